@@ -1,0 +1,51 @@
+"""MDP terms of the gait task, pure batched torch: gait clock, rewards, commands, terrain curriculum."""
+
+from legged_gait.envs.mdp.commands import (
+    AGILE_CID,
+    CURRICULUM_NAMES,
+    FIXED_CID,
+    STANDING_CID,
+    CommandCfg,
+    CommandSampler,
+    curriculum_ids,
+)
+from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES, TerrainCurriculum, TerrainCurriculumCfg
+from legged_gait.envs.mdp.gait import (
+    CAMP_STANCE,
+    GAIT_NAMES,
+    GAITS,
+    STANDING_ID,
+    GaitCfg,
+    GaitClock,
+    advance_phase,
+    contact_schedule,
+    leg_phases,
+)
+from legged_gait.envs.mdp.rewards import REWARD_TERMS, RewardCfg, RewardManager, RewardScales, get_reward_fn
+
+__all__ = [
+    "AGILE_CID",
+    "CAMP_STANCE",
+    "CURRICULUM_NAMES",
+    "FIXED_CID",
+    "GAITS",
+    "GAIT_NAMES",
+    "REWARD_TERMS",
+    "STANDING_CID",
+    "STANDING_ID",
+    "TERRAIN_TYPES",
+    "CommandCfg",
+    "CommandSampler",
+    "GaitCfg",
+    "GaitClock",
+    "RewardCfg",
+    "RewardManager",
+    "RewardScales",
+    "TerrainCurriculum",
+    "TerrainCurriculumCfg",
+    "advance_phase",
+    "contact_schedule",
+    "curriculum_ids",
+    "get_reward_fn",
+    "leg_phases",
+]

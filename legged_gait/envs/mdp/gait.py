@@ -1,0 +1,330 @@
+"""Gait clock: leg phases (paper eq. "leg phase compute") and desired contact schedule (eq. "contact schedule").
+
+A gait is four periodic phases phi_i in [0, 1), i = 1..4 for the legs FL, FR, RL, RR (leg 0 <-> phi_1).
+phi_1 advances with the stepping frequency f [Hz]; the other legs follow with constant offsets
+(varphi_2, varphi_3, varphi_4). A leg is in stance while phi_i <= phi_stance and swings after.
+
+Everything is batched over environments, lives on the clock's device, and the per-step methods
+(``step``, ``phases``, ``contact_des``, ``gait_obs``, ``camp_cond``) never synchronise with the host.
+
+Shapes: N = number of environments. ``phi1 (N,)``, ``offsets (N, 3)``, ``freq (N,)`` [Hz],
+``stance (N,)``, ``height_cmd (N,)`` [m], ``gait_id (N,)`` long in 0..4 (``GAIT_NAMES``), 5 = standing
+(``STANDING_ID``), -1 = custom offsets given to ``set`` (``CUSTOM_ID``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import torch
+from torch import Tensor
+
+from legged_gait.utils.config import ConfigError
+
+# phase offsets (varphi_2, varphi_3, varphi_4) of FR, RL, RR relative to FL (paper, Sec. "Latent Space")
+GAITS: OrderedDict[str, tuple[float, float, float]] = OrderedDict(
+    walk=(0.5, 0.25, 0.75),
+    trot=(0.5, 0.5, 0.0),
+    pace=(0.5, 0.0, 0.5),
+    pronk=(0.0, 0.0, 0.0),
+    bound=(0.0, 0.5, 0.5),
+)
+GAIT_NAMES: tuple[str, ...] = tuple(GAITS)
+# stance ratios of the CAMP dataset (paper, Table "Motion dataset of CAMP")
+CAMP_STANCE: dict[str, float] = {"walk": 0.75, "trot": 0.5, "pace": 0.5, "pronk": 0.5, "bound": 0.5}
+NUM_GAITS = len(GAITS)
+STANDING_ID = NUM_GAITS  # gait_id of the standing gait (f = 0, all feet in contact)
+CUSTOM_ID = -1  # gait_id after ``GaitClock.set`` with explicit offsets
+STANDING_STANCE = 0.5  # phi_stance shown in the observation of a standing env (not used by C_des)
+
+GaitName = Literal["walk", "trot", "pace", "pronk", "bound"]
+
+
+def _check_range(name: str, rng: Sequence[float], lo: float | None = None, hi: float | None = None) -> None:
+    """Raise ConfigError unless ``rng`` is an ordered pair inside [lo, hi]."""
+    if len(rng) != 2 or rng[0] > rng[1]:
+        raise ConfigError(f"{name}: expected (low, high) with low <= high, got {rng!r}")
+    if (lo is not None and rng[0] < lo) or (hi is not None and rng[1] > hi):
+        raise ConfigError(f"{name}: {rng!r} must lie within [{lo}, {hi}]")
+
+
+@dataclass
+class GaitCfg:
+    """Gait sampling for the two groups (paper, Sec. "Training Curriculum"); defaults = paper values.
+
+    Common group: one of the five gaits, a random phi_1, and f [Hz], phi_stance, h_b^cmd [m] sampled
+    independently and uniformly from ``freq_range``, ``stance_range``, ``height_range`` at the start of
+    every episode (and every ``resample_time_s`` seconds if set; phi_1 then stays continuous).
+    With probability ``standing_prob`` a common env gets the standing gait instead (f = 0, offsets 0,
+    phi_stance 0.5 in the observation, C_des = 1 on all legs, h_b^cmd still sampled). The paper is silent
+    on standing; 0.1 is our choice so the policy learns to stand still (zero velocity command, see
+    ``commands.py``).
+
+    Adaptive group: its latent z comes from the gait generator, so g_t is not read by the actor there; we
+    still give it valid values, ``adaptive_gait`` at ``adaptive_freq`` Hz with ``adaptive_stance``, and the
+    paper's fixed h_b^cmd = ``adaptive_height`` = 0.3 m (which the base-height reward tracks).
+    """
+
+    freq_range: tuple[float, float] = (1.0, 4.0)  # f [Hz]
+    stance_range: tuple[float, float] = (0.25, 0.75)  # phi_stance
+    height_range: tuple[float, float] = (0.1, 0.4)  # h_b^cmd [m]
+    sigma: float = 0.05  # std of the Gaussian CDF in C_des
+    dt: float = 0.02  # policy step [s]
+    standing_prob: float = 0.1  # not in the paper (see class docstring)
+    resample_time_s: float | None = None  # None: resample per episode only
+    adaptive_height: float = 0.3  # h_b^cmd of the adaptive group [m]
+    adaptive_gait: GaitName = "trot"
+    adaptive_freq: float = 2.0  # [Hz]
+    adaptive_stance: float = 0.5
+
+    def validate(self) -> None:
+        _check_range("freq_range", self.freq_range, lo=0.0)
+        if self.freq_range[0] <= 0.0:
+            raise ConfigError(f"freq_range: low must be > 0 Hz (f = 0 is the standing gait), got {self.freq_range}")
+        _check_range("stance_range", self.stance_range, lo=0.0, hi=1.0)
+        if not (0.0 < self.stance_range[0] and self.stance_range[1] < 1.0):
+            raise ConfigError(f"stance_range: must lie strictly inside (0, 1), got {self.stance_range}")
+        _check_range("height_range", self.height_range, lo=0.0)
+        for name in ("sigma", "dt", "adaptive_height", "adaptive_freq"):
+            if getattr(self, name) <= 0.0:
+                raise ConfigError(f"{name}: must be > 0, got {getattr(self, name)}")
+        if not 0.0 < self.adaptive_stance < 1.0:
+            raise ConfigError(f"adaptive_stance: must lie in (0, 1), got {self.adaptive_stance}")
+        if not 0.0 <= self.standing_prob <= 1.0:
+            raise ConfigError(f"standing_prob: must lie in [0, 1], got {self.standing_prob}")
+        if self.resample_time_s is not None and self.resample_time_s <= 0.0:
+            raise ConfigError(f"resample_time_s: must be > 0 or null, got {self.resample_time_s}")
+        if self.adaptive_gait not in GAITS:
+            raise ConfigError(f"adaptive_gait: {self.adaptive_gait!r} is not one of {list(GAITS)}")
+
+
+# ---------------------------------------------------------------- equations of the paper
+
+
+def advance_phase(phi1: Tensor, freq: Tensor, dt: float) -> Tensor:
+    """phi_1^{t+1} = (phi_1^t + f dt) mod 1. ``phi1``, ``freq`` [Hz]: (N,); returns (N,) in [0, 1)."""
+    return torch.remainder(phi1 + freq * dt, 1.0)
+
+
+def leg_phases(phi1: Tensor, offsets: Tensor) -> Tensor:
+    """phi_i = (phi_1 + varphi_i) mod 1 for i = 2..4. ``phi1 (N,)``, ``offsets (N, 3)`` -> (N, 4) FL, FR, RL, RR."""
+    full = torch.cat([torch.zeros_like(phi1).unsqueeze(-1), offsets], dim=-1)
+    return torch.remainder(phi1.unsqueeze(-1) + full, 1.0)
+
+
+def normal_cdf(x: Tensor, sigma: float) -> Tensor:
+    """Phi(x, sigma): CDF of N(0, sigma^2) at x."""
+    return 0.5 * (1.0 + torch.erf(x / (sigma * math.sqrt(2.0))))
+
+
+def warped_phase(phases: Tensor, stance: Tensor) -> Tensor:
+    """bar phi_i: stance phase [0, phi_stance] -> [0, 0.5], swing (phi_stance, 1) -> (0.5, 1).
+
+    ``phases (N, 4)``, ``stance (N,)`` -> (N, 4).
+    """
+    s = stance.unsqueeze(-1)
+    in_stance = 0.5 * phases / s
+    in_swing = 0.5 + 0.5 * (phases - s) / (1.0 - s)
+    return torch.where(phases <= s, in_stance, in_swing)
+
+
+def contact_schedule(phases: Tensor, stance: Tensor, sigma: float) -> Tensor:
+    """Desired contact probability C_i^des (paper eq. "contact schedule", from walk-these-ways).
+
+    C = Phi(bar phi) [1 - Phi(bar phi - 0.5)] + Phi(bar phi - 1) [1 - Phi(bar phi - 1.5)], Phi with std
+    ``sigma``. ~1 mid-stance, ~0 mid-swing, 0.5 at touch-down (phi = 0) and at lift-off (phi = phi_stance).
+    ``phases (N, 4)`` in [0, 1), ``stance (N,)`` in (0, 1) -> (N, 4) in [0, 1].
+    """
+    pb = warped_phase(phases, stance)
+    first = normal_cdf(pb, sigma) * (1.0 - normal_cdf(pb - 0.5, sigma))
+    second = normal_cdf(pb - 1.0, sigma) * (1.0 - normal_cdf(pb - 1.5, sigma))
+    return first + second
+
+
+def gait_table(device: torch.device | str = "cpu") -> tuple[Tensor, Tensor]:
+    """Per gait id 0..5 (five gaits, then standing): offsets (6, 3) and CAMP stance ratios (6,)."""
+    offsets = torch.tensor([*GAITS.values(), (0.0, 0.0, 0.0)], dtype=torch.float32, device=device)
+    stance = torch.tensor([*(CAMP_STANCE[g] for g in GAITS), STANDING_STANCE], dtype=torch.float32, device=device)
+    return offsets, stance
+
+
+# ---------------------------------------------------------------- the clock
+
+
+def _uniform(n: int, rng: Sequence[float], device: torch.device) -> Tensor:
+    """(n,) samples uniform in [rng[0], rng[1])."""
+    return rng[0] + (rng[1] - rng[0]) * torch.rand(n, device=device)
+
+
+class GaitClock:
+    """Per-env gait parameters and phase clock.
+
+    Attributes (all on ``device``): ``phi1 (N,)``, ``offsets (N, 3)``, ``freq (N,)`` [Hz], ``stance (N,)``,
+    ``height_cmd (N,)`` [m], ``gait_id (N,)`` long, ``is_common (N,)`` bool (group given at the last
+    resample), ``time_since_resample (N,)`` [s].
+    """
+
+    _STATE = ("phi1", "offsets", "freq", "stance", "height_cmd", "gait_id", "is_common", "time_since_resample")
+
+    def __init__(self, num_envs: int, cfg: GaitCfg | None = None, device: torch.device | str = "cpu"):
+        self.cfg = cfg or GaitCfg()
+        self.cfg.validate()
+        self.num_envs = num_envs
+        self.device = torch.device(device)
+        self._table_offsets, self._table_stance = gait_table(self.device)
+        n, dev = num_envs, self.device
+        self.phi1 = torch.zeros(n, device=dev)
+        self.gait_id = torch.full((n,), GAIT_NAMES.index(self.cfg.adaptive_gait), dtype=torch.long, device=dev)
+        self.offsets = self._table_offsets[self.gait_id].clone()
+        self.freq = torch.full((n,), self.cfg.adaptive_freq, device=dev)
+        self.stance = torch.full((n,), self.cfg.adaptive_stance, device=dev)
+        self.height_cmd = torch.full((n,), self.cfg.adaptive_height, device=dev)
+        self.is_common = torch.zeros(n, dtype=torch.bool, device=dev)
+        self.time_since_resample = torch.zeros(n, device=dev)
+
+    # ------------------------------------------------------------ per step
+    def step(self) -> None:
+        """Advance phi_1 by f dt (paper eq. "leg phase compute"); with ``resample_time_s``, re-draw the
+        gait parameters (not phi_1) of common envs whose timer ran out, without a host sync."""
+        self.phi1.copy_(advance_phase(self.phi1, self.freq, self.cfg.dt))
+        self.time_since_resample.add_(self.cfg.dt)
+        if self.cfg.resample_time_s is not None:
+            self._periodic_resample()
+
+    def phases(self) -> Tensor:
+        """(N, 4) leg phases phi_1..phi_4 (FL, FR, RL, RR) in [0, 1)."""
+        return leg_phases(self.phi1, self.offsets)
+
+    def contact_des(self) -> Tensor:
+        """(N, 4) desired contact C_i^des in [0, 1]; all ones for standing envs (f = 0)."""
+        c = contact_schedule(self.phases(), self.stance, self.cfg.sigma)
+        return torch.where(self.is_standing().unsqueeze(-1), torch.ones_like(c), c)
+
+    def is_standing(self) -> Tensor:
+        """(N,) bool: f == 0 (standing gait)."""
+        return self.freq == 0.0
+
+    def gait_obs(self) -> Tensor:
+        """(N, 8) g_t = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2, varphi_3, varphi_4, f, phi_stance, h_b^cmd]."""
+        angle = 2.0 * math.pi * self.phi1
+        cols = [torch.sin(angle), torch.cos(angle), *self.offsets.unbind(-1), self.freq, self.stance, self.height_cmd]
+        return torch.stack(cols, dim=-1)
+
+    def camp_cond(self) -> Tensor:
+        """(N, 5) g^p = (varphi_2, varphi_3, varphi_4, phi_stance, f), the CAMP discriminator's condition."""
+        return torch.cat([self.offsets, self.stance.unsqueeze(-1), self.freq.unsqueeze(-1)], dim=-1)
+
+    # ------------------------------------------------------------ sampling
+    def _sample(self, is_common: Tensor) -> dict[str, Tensor]:
+        """New parameters for ``len(is_common)`` envs: common group per the paper, adaptive group fixed."""
+        cfg, dev, m = self.cfg, self.device, is_common.shape[0]
+        common_id = torch.randint(NUM_GAITS, (m,), device=dev)
+        standing = is_common & (torch.rand(m, device=dev) < cfg.standing_prob)
+        common_id = torch.where(standing, torch.full_like(common_id, STANDING_ID), common_id)
+        adaptive_id = torch.full_like(common_id, GAIT_NAMES.index(cfg.adaptive_gait))
+        gait_id = torch.where(is_common, common_id, adaptive_id)
+
+        freq = torch.where(is_common, _uniform(m, cfg.freq_range, dev), torch.full((m,), cfg.adaptive_freq, device=dev))
+        stance = torch.where(
+            is_common, _uniform(m, cfg.stance_range, dev), torch.full((m,), cfg.adaptive_stance, device=dev)
+        )
+        height = torch.where(
+            is_common, _uniform(m, cfg.height_range, dev), torch.full((m,), cfg.adaptive_height, device=dev)
+        )
+        freq = torch.where(standing, torch.zeros_like(freq), freq)
+        stance = torch.where(standing, torch.full_like(stance, STANDING_STANCE), stance)
+        phi1 = torch.where(standing, torch.zeros(m, device=dev), torch.rand(m, device=dev))
+        return {
+            "phi1": phi1,
+            "offsets": self._table_offsets[gait_id],
+            "freq": freq,
+            "stance": stance,
+            "height_cmd": height,
+            "gait_id": gait_id,
+        }
+
+    def resample(self, env_ids: Tensor, is_common: Tensor | bool) -> None:
+        """Draw new gaits for ``env_ids (M,)`` (episode start). ``is_common (M,)`` bool (or one bool for all):
+        the group of those envs."""
+        is_common = torch.as_tensor(is_common, dtype=torch.bool, device=self.device).expand(env_ids.shape[0])
+        new = self._sample(is_common)
+        for name, value in new.items():
+            getattr(self, name)[env_ids] = value
+        self.is_common[env_ids] = is_common
+        self.time_since_resample[env_ids] = 0.0
+
+    def _periodic_resample(self) -> None:
+        """Re-draw f, phi_stance, h_b^cmd and the gait of common envs past ``resample_time_s`` (phi_1 kept)."""
+        due = self.is_common & (self.time_since_resample >= self.cfg.resample_time_s - 1e-6)
+        new = self._sample(self.is_common)
+        for name in ("offsets", "freq", "stance", "height_cmd", "gait_id"):
+            old = getattr(self, name)
+            mask = due.view(-1, *([1] * (old.dim() - 1)))
+            old.copy_(torch.where(mask, new[name], old))
+        # phi_1 is kept: a standing env that starts stepping resumes from its frozen phase
+        self.time_since_resample.masked_fill_(due, 0.0)
+
+    def set(
+        self,
+        env_ids: Tensor | None,
+        gait: str | Sequence[float],
+        freq: float | None = None,
+        stance: float | None = None,
+        height: float | None = None,
+        phi1: float | None = None,
+    ) -> None:
+        """Fix the gait of ``env_ids`` (None = all) for play/evaluation.
+
+        ``gait``: a name of ``GAITS``, ``"standing"``, or explicit offsets (varphi_2, varphi_3, varphi_4)
+        (gait_id = ``CUSTOM_ID``). Defaults: f = 2 Hz (0 for standing), phi_stance = the CAMP ratio of the
+        gait (0.5 for custom offsets), h_b^cmd = ``cfg.adaptive_height``, phi_1 unchanged.
+        """
+        gait_id, offsets, default_stance = self._resolve_gait(gait)
+        standing = gait_id == STANDING_ID
+        if standing and freq not in (None, 0.0):
+            raise ValueError(f"the standing gait has f = 0, got freq={freq}")
+        if not standing and freq is not None and freq <= 0.0:
+            raise ValueError(f"freq must be > 0 Hz for a stepping gait, got {freq}")
+        idx = slice(None) if env_ids is None else env_ids
+        self.gait_id[idx] = gait_id
+        self.offsets[idx] = torch.tensor(offsets, dtype=torch.float32, device=self.device)
+        self.freq[idx] = 0.0 if standing else (2.0 if freq is None else float(freq))
+        self.stance[idx] = default_stance if stance is None else float(stance)
+        self.height_cmd[idx] = self.cfg.adaptive_height if height is None else float(height)
+        if phi1 is not None:
+            self.phi1[idx] = float(phi1) % 1.0
+        self.time_since_resample[idx] = 0.0
+
+    @staticmethod
+    def _resolve_gait(gait: str | Sequence[float]) -> tuple[int, tuple[float, float, float], float]:
+        """(gait_id, offsets, default stance) of a gait name, ``"standing"`` or explicit offsets."""
+        if isinstance(gait, str):
+            if gait == "standing":
+                return STANDING_ID, (0.0, 0.0, 0.0), STANDING_STANCE
+            if gait not in GAITS:
+                raise ValueError(f"unknown gait {gait!r}; choose one of {[*GAITS, 'standing']}")
+            return GAIT_NAMES.index(gait), GAITS[gait], CAMP_STANCE[gait]
+        offsets = tuple(float(o) % 1.0 for o in gait)
+        if len(offsets) != 3:
+            raise ValueError(f"explicit gait offsets need 3 values (varphi_2, varphi_3, varphi_4), got {gait!r}")
+        return CUSTOM_ID, offsets, 0.5
+
+    # ------------------------------------------------------------ checkpointing
+    def state_dict(self) -> dict[str, Tensor]:
+        """Copies of all per-env tensors."""
+        return {name: getattr(self, name).clone() for name in self._STATE}
+
+    def load_state_dict(self, state: dict[str, Tensor]) -> None:
+        """Restore from ``state_dict()`` (same num_envs); tensors are moved to this clock's device."""
+        for name in self._STATE:
+            cur = getattr(self, name)
+            value = state[name].to(device=self.device, dtype=cur.dtype)
+            if value.shape != cur.shape:
+                raise ValueError(
+                    f"GaitClock.load_state_dict: {name} has shape {tuple(value.shape)}, not {tuple(cur.shape)}"
+                )
+            cur.copy_(value)

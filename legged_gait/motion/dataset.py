@@ -1,0 +1,201 @@
+"""CAMP motion dataset: gait table, contact schedule, clip assembly (IK) and the ``.npz`` file format.
+
+File ``resources/robots/go1/camp_dataset.npz`` (written by ``legged_gait.scripts.generate_camp_dataset``),
+C clips of F = ``NUM_FRAMES`` = 101 frames at t = 0, 0.02, ..., 2.0 s (``FPS`` = 50; 100 transitions spanning
+the paper's 2 s; every clip holds a whole number of gait cycles, so the last frame repeats the first one up to
+the forward displacement of the base):
+
+==============  =================  ========================================================================
+key             shape / dtype      content
+==============  =================  ========================================================================
+``states``      (C, F, 30) f32     CAMP state = joint pos (12, absolute, rad, model order), joint vel (12,
+                                   rad/s), base linear velocity (3, m/s), base angular velocity (3, rad/s),
+                                   both velocities in the base frame (same layout as the ``camp_state`` obs)
+``base_pos``    (C, F, 3) f32      trunk origin in the world, m (ground plane z = 0)
+``base_quat``   (C, F, 4) f32      trunk orientation (w, x, y, z), base -> world
+``grf``         (C, F, 4, 3) f32   ground reaction force on each foot (world frame, N) from the optimization
+``gait_params`` (C, 5) f32         (phi_2, phi_3, phi_4, phi_stance, f [Hz]), layout of the ``camp_cond`` obs
+``gait_names``  (C,) str           gait name per clip
+``speed``       (C,) f32           commanded (= average) forward speed, m/s
+``fps``         () int64           50
+``joint_names`` (12,) str          ``legged_gait.robots.go1.JOINT_NAMES``
+==============  =================  ========================================================================
+
+Leg phase (paper eq. "leg phase"): phi_1(t) = f t mod 1, phi_i = (phi_1 + varphi_i) mod 1 for the legs
+FR, RL, RR; a leg is in stance while its phase is below phi_stance.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from legged_gait.motion.kinematics import inverse_kinematics, joint_limit_margin, joint_velocities, quat_to_rotmat
+from legged_gait.robots.go1 import CAMP_DATASET, JOINT_NAMES
+
+# paper Table "Motion dataset of CAMP": name -> (phi_2, phi_3, phi_4, phi_stance)
+CAMP_GAITS: dict[str, tuple[float, float, float, float]] = {
+    "walking": (0.5, 0.25, 0.75, 0.75),
+    "trotting": (0.5, 0.5, 0.0, 0.5),
+    "pacing": (0.5, 0.0, 0.5, 0.5),
+    "pronking": (0.0, 0.0, 0.0, 0.5),
+    "bounding": (0.0, 0.5, 0.5, 0.5),
+}
+CAMP_FREQS = (2.0, 4.0)  # Hz, slow and fast clip per gait
+FPS = 50
+CLIP_DURATION = 2.0  # s
+NUM_FRAMES = int(round(CLIP_DURATION * FPS)) + 1
+STATE_DIM = 30
+# slices of the 30-d CAMP state
+JOINT_POS = slice(0, 12)
+JOINT_VEL = slice(12, 24)
+BASE_LIN_VEL = slice(24, 27)
+BASE_ANG_VEL = slice(27, 30)
+
+REQUIRED_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", "fps", "joint_names")
+
+
+def gait_params(name: str, freq: float) -> np.ndarray:
+    """(5,) gait parameters (phi_2, phi_3, phi_4, phi_stance, f) of a gait of :data:`CAMP_GAITS` at ``freq`` Hz."""
+    return np.array([*CAMP_GAITS[name], freq], dtype=np.float64)
+
+
+def clip_times(duration: float = CLIP_DURATION, fps: int = FPS) -> np.ndarray:
+    """(F,) frame times in s, 0 .. duration inclusive at ``fps``."""
+    return np.arange(int(round(duration * fps)) + 1, dtype=np.float64) / fps
+
+
+def leg_phases(t: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Leg phases (..., 4) in [0, 1) at times ``t`` (...) s for gait parameters ``params`` (5,), phi_1(0) = 0."""
+    params = np.asarray(params, dtype=np.float64)
+    offsets = np.concatenate([[0.0], params[:3]])
+    return np.mod(np.asarray(t, dtype=np.float64)[..., None] * params[4] + offsets, 1.0)
+
+
+def stance_mask(t: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Scheduled stance (..., 4) bool at times ``t`` (...) s: phase < phi_stance."""
+    return leg_phases(t, params) < params[3]
+
+
+def make_clip(
+    name: str, params: np.ndarray, speed: float, samples: dict[str, np.ndarray]
+) -> dict[str, np.ndarray | str | float]:
+    """Assemble one clip from a sampled base/foot trajectory by inverse kinematics.
+
+    ``samples`` (F frames) holds ``base_pos`` (F, 3) m, ``base_quat`` (F, 4), ``base_lin_vel`` (F, 3) m/s world
+    frame, ``base_ang_vel`` (F, 3) rad/s base frame, ``feet`` (F, 4, 3) m and ``feet_vel`` (F, 4, 3) m/s world
+    frame, ``grf`` (F, 4, 3) N (e.g. ``TOSolution.sample``). Joint velocities are the analytic time derivative of
+    the IK (:func:`legged_gait.motion.kinematics.joint_velocities`). Returns the per-clip arrays of the file
+    format plus ``ik_error`` (F, 4) m (FK residual of the IK).
+    """
+    joint_pos, ik_error = inverse_kinematics(samples["base_pos"], samples["base_quat"], samples["feet"])
+    joint_vel = joint_velocities(
+        joint_pos,
+        samples["base_quat"],
+        samples["base_lin_vel"],
+        samples["base_ang_vel"],
+        samples["feet"],
+        samples["feet_vel"],
+        samples["base_pos"],
+    )
+    rot = quat_to_rotmat(samples["base_quat"])
+    lin_vel_body = np.einsum("fji,fj->fi", rot, samples["base_lin_vel"])
+    states = np.concatenate([joint_pos, joint_vel, lin_vel_body, samples["base_ang_vel"]], axis=-1)
+    return {
+        "name": name,
+        "gait_params": np.asarray(params, dtype=np.float64),
+        "speed": float(speed),
+        "states": states,
+        "base_pos": samples["base_pos"],
+        "base_quat": samples["base_quat"],
+        "grf": samples["grf"],
+        "ik_error": ik_error,
+    }
+
+
+def stack_clips(clips: list[dict], fps: int = FPS) -> dict[str, np.ndarray]:
+    """Dataset dict in the file format (see module docstring) from clips made by :func:`make_clip`."""
+    return {
+        "states": np.stack([c["states"] for c in clips]).astype(np.float32),
+        "base_pos": np.stack([c["base_pos"] for c in clips]).astype(np.float32),
+        "base_quat": np.stack([c["base_quat"] for c in clips]).astype(np.float32),
+        "grf": np.stack([c["grf"] for c in clips]).astype(np.float32),
+        "gait_params": np.stack([c["gait_params"] for c in clips]).astype(np.float32),
+        "gait_names": np.array([c["name"] for c in clips]),
+        "speed": np.array([c["speed"] for c in clips], dtype=np.float32),
+        "fps": np.array(fps, dtype=np.int64),
+        "joint_names": np.array(JOINT_NAMES),
+    }
+
+
+def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) -> None:
+    """Raise ``ValueError`` listing every problem: missing keys, inconsistent shapes, non-finite values, wrong
+    joint names, non-unit quaternions, gait parameters out of range, joint positions outside the limits
+    (by more than ``limit_tol`` rad)."""
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if missing:
+        raise ValueError(f"CAMP dataset misses keys {missing}")
+    problems = []
+    states = data["states"]
+    if states.ndim != 3 or states.shape[2] != STATE_DIM:
+        raise ValueError(f"states must be (clips, frames, {STATE_DIM}), got {states.shape}")
+    clips, frames = states.shape[:2]
+    expected = {
+        "base_pos": (clips, frames, 3),
+        "base_quat": (clips, frames, 4),
+        "grf": (clips, frames, 4, 3),
+        "gait_params": (clips, 5),
+        "gait_names": (clips,),
+        "speed": (clips,),
+        "fps": (),
+        "joint_names": (len(JOINT_NAMES),),
+    }
+    problems += [f"{k} has shape {data[k].shape}, expected {s}" for k, s in expected.items() if data[k].shape != s]
+    if problems:
+        raise ValueError("; ".join(problems))
+    for key in ("states", "base_pos", "base_quat", "grf", "gait_params", "speed"):
+        if not np.all(np.isfinite(data[key])):
+            problems.append(f"{key} has non-finite values")
+    if tuple(str(n) for n in data["joint_names"]) != JOINT_NAMES:
+        problems.append(f"joint_names {list(data['joint_names'])} differ from the model order {list(JOINT_NAMES)}")
+    if int(data["fps"]) != FPS:
+        problems.append(f"fps is {int(data['fps'])}, expected {FPS}")
+    quat_err = np.abs(np.linalg.norm(data["base_quat"], axis=-1) - 1.0).max(initial=0.0)
+    if quat_err > 1e-4:
+        problems.append(f"base_quat not unit (max |norm - 1| = {quat_err:.2e})")
+    gp = data["gait_params"]
+    if np.any((gp[:, :3] < 0) | (gp[:, :3] >= 1)) or np.any((gp[:, 3] <= 0) | (gp[:, 3] >= 1)) or np.any(gp[:, 4] <= 0):
+        problems.append("gait_params out of range (offsets in [0, 1), phi_stance in (0, 1), f > 0)")
+    margin = joint_limit_margin(states[..., JOINT_POS]).min(initial=np.inf)
+    if margin < -limit_tol:
+        problems.append(f"joint positions outside the limits by {-margin:.4f} rad")
+    if problems:
+        raise ValueError("; ".join(problems))
+
+
+def save_camp_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
+    """Validate and write ``data`` as an uncompressed-key, deflate-compressed ``.npz`` that ``np.load`` reads.
+
+    Zip entries carry a fixed timestamp, so the same arrays always give the same bytes.
+    """
+    validate_camp_dataset(data)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for key in sorted(data):
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with zf.open(info, "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asarray(data[key]), allow_pickle=False)
+    tmp.replace(path)
+
+
+def load_camp_dataset(path: str | Path = CAMP_DATASET) -> dict[str, np.ndarray]:
+    """Load and validate a CAMP dataset file; returns a dict of numpy arrays (keys as in the module docstring)."""
+    with np.load(path, allow_pickle=False) as f:
+        data = {k: f[k] for k in f.files}
+    validate_camp_dataset(data)
+    return data

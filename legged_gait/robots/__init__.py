@@ -1,0 +1,1 @@
+"""Robot descriptions: constants that must agree with the MJCF files under resources/robots/."""

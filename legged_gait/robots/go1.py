@@ -1,0 +1,63 @@
+"""Unitree Go1 constants, in the model's (= the paper's) leg order FL, FR, RL, RR.
+
+Everything that must agree with ``resources/robots/go1/go1.xml`` is defined here once.
+Figures from ``shared/reference/unitree_go1.md``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+GO1_XML = REPO_ROOT / "resources" / "robots" / "go1" / "go1.xml"
+CAMP_DATASET = REPO_ROOT / "resources" / "robots" / "go1" / "camp_dataset.npz"
+
+LEG_NAMES = ("FL", "FR", "RL", "RR")  # paper order; leg i <-> phase phi_{i+1}
+JOINT_TYPES = ("hip", "thigh", "calf")
+JOINT_NAMES = tuple(f"{leg}_{j}_joint" for leg in LEG_NAMES for j in JOINT_TYPES)
+FOOT_NAMES = tuple(f"{leg}_foot" for leg in LEG_NAMES)
+# +1 for left legs, -1 for right legs; +1 front, -1 rear
+LEG_SIDE = np.array([1.0, -1.0, 1.0, -1.0])
+LEG_FRONT = np.array([1.0, 1.0, -1.0, -1.0])
+
+# kinematics (m)
+HIP_OFFSET_X = 0.1881
+HIP_OFFSET_Y = 0.04675
+THIGH_OFFSET_Y = 0.08  # hip-abduction axis to thigh frame, along y (the "abduction" link)
+THIGH_LENGTH = 0.213
+CALF_LENGTH = 0.213
+FOOT_RADIUS = 0.023
+
+# Nominal joint positions (model order); the action is an offset from these. This is the Go1 pose of
+# legged_gym / walk-these-ways: with the paper's soft PD (kp 20) the reference's (0, 0.9, -1.8) sags
+# until the rear knees touch the ground, this one settles at a trunk height of ~0.27 m.
+NOMINAL_JOINT_POS = np.array(
+    [0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5], dtype=np.float64
+)
+HOME_BASE_HEIGHT = 0.33  # m, trunk origin at the home keyframe (legs at the nominal pose, feet touching)
+STANDING_BASE_HEIGHT = 0.27  # m, where the trunk settles under the PD targets of the nominal pose
+SPAWN_BASE_HEIGHT = 0.34
+
+# joint limits (rad), torque limits (N m), velocity limits (rad/s)
+JOINT_RANGE = {"hip": (-0.863, 0.863), "thigh": (-0.686, 4.501), "calf": (-2.818, -0.888)}
+TORQUE_LIMIT = {"hip": 23.7, "thigh": 23.7, "calf": 35.55}
+VELOCITY_LIMIT = {"hip": 30.1, "thigh": 30.1, "calf": 20.06}
+JOINT_LOWER = np.array([JOINT_RANGE[j][0] for _ in LEG_NAMES for j in JOINT_TYPES])
+JOINT_UPPER = np.array([JOINT_RANGE[j][1] for _ in LEG_NAMES for j in JOINT_TYPES])
+TORQUE_LIMITS = np.array([TORQUE_LIMIT[j] for _ in LEG_NAMES for j in JOINT_TYPES])
+
+# controller of the paper
+KP = 20.0
+KD = 0.5
+ACTION_SCALE = 0.25
+POLICY_DT = 0.02  # 50 Hz
+PHYSICS_DT = 0.005  # 200 Hz, decimation 4
+
+TOTAL_MASS_APPROX = 12.8  # kg (sum of link masses)
+
+
+def hip_positions() -> np.ndarray:
+    """(4, 3) positions of the hip-abduction joints in the trunk frame, leg order FL, FR, RL, RR."""
+    return np.stack([LEG_FRONT * HIP_OFFSET_X, LEG_SIDE * HIP_OFFSET_Y, np.zeros(4)], axis=1)

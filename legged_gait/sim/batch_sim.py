@@ -1,0 +1,229 @@
+"""Batched MuJoCo on NVIDIA Warp (mujoco-warp), exposed to torch without copies.
+
+`BatchSim` wraps one `mujoco.MjModel` as a mujoco-warp `Model`/`Data` pair with ``nworld = num_envs``
+and gives torch views (``wp.to_torch``, shared memory) of the state and outputs the env needs. Writes into
+these views are writes into the simulator: ``sim.ctrl[:] = targets`` is the whole actuation path.
+
+On CUDA, the ``decimation`` physics substeps are captured once as a CUDA graph and replayed by `step()`;
+the masked world reset is captured as a second graph. torch and warp share one CUDA stream, so no
+synchronisation is needed between the env's tensor code and the physics. On the CPU (tests, CI) the
+same calls run eagerly on Warp's CPU device.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+import torch
+import warp as wp
+
+wp.config.log_level = wp.LOG_WARNING  # before warp initialises: no banner, no per-module load lines
+
+import mujoco_warp as mjw  # noqa: E402
+
+# Overflow bits that mean lost contacts/constraints (the world's physics is wrong until it is reset).
+# ITERATIONS / LS_ITERATIONS only say the solver used all its iterations; they are not data loss.
+LOST_DATA_OVERFLOW = int(
+    mjw.OverflowType.NEFC
+    | mjw.OverflowType.NJMAX_NNZ
+    | mjw.OverflowType.BROADPHASE
+    | mjw.OverflowType.NARROWPHASE
+    | mjw.OverflowType.CCD
+    | mjw.OverflowType.HFIELD
+    | mjw.OverflowType.CONTACT_MATCH
+    | mjw.OverflowType.NVMAX
+    | mjw.OverflowType.EPA_HORIZON
+)
+
+# Model fields that domain randomization may set per world (leading batch dim = num_envs).
+RANDOMIZABLE_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")
+
+
+def _warp_device(device: str | torch.device) -> str:
+    dev = torch.device(device)
+    if dev.type == "cuda":
+        return f"cuda:{dev.index or 0}"
+    if dev.type == "cpu":
+        return "cpu"
+    raise ValueError(f"device: {device!r} is not supported; use 'cpu' or 'cuda[:N]'")
+
+
+class BatchSim:
+    """`num_envs` copies of one MuJoCo model stepped together on one device.
+
+    Args:
+        mjm: the compiled host model (build it with `mujoco.MjSpec` so terrain can be added first).
+        num_envs: number of worlds.
+        device: ``"cuda:0"`` or ``"cpu"``.
+        decimation: physics substeps per `step()` call.
+        nconmax: contacts allocated per world (all worlds share one pool of ``nconmax * num_envs``).
+        njmax: constraint rows allocated per world.
+        randomized_fields: model fields given a per-world copy (see `RANDOMIZABLE_FIELDS`).
+        use_graph: capture `step()` and `reset()` as CUDA graphs (ignored on the CPU).
+
+    Torch views (all shaped ``(num_envs, ...)``, float32 unless said): ``qpos (N, nq)``, ``qvel (N, nv)``,
+    ``qacc (N, nv)``, ``ctrl (N, nu)``, ``actuator_force (N, nu)``, ``xpos (N, nbody, 3)``,
+    ``xquat (N, nbody, 4)`` (w, x, y, z), ``site_xpos (N, nsite, 3)``, ``sensordata (N, nsensordata)``,
+    ``xfrc_applied (N, nbody, 6)`` (force, torque in world frame, applied at the body's COM),
+    ``overflow (N,)`` int32 bitmask of `mujoco_warp.OverflowType` since the world's last reset
+    (`overflowed()` tells which worlds lost contacts or constraints and must be reset).
+    """
+
+    def __init__(
+        self,
+        mjm: mujoco.MjModel,
+        num_envs: int,
+        device: str = "cuda:0",
+        decimation: int = 4,
+        nconmax: int = 32,
+        njmax: int = 160,
+        randomized_fields: Sequence[str] = (),
+        use_graph: bool = True,
+    ) -> None:
+        if num_envs < 1:
+            raise ValueError(f"num_envs: must be >= 1, got {num_envs}")
+        if decimation < 1:
+            raise ValueError(f"decimation: must be >= 1, got {decimation}")
+        unknown = sorted(set(randomized_fields) - set(RANDOMIZABLE_FIELDS))
+        if unknown:
+            raise ValueError(f"randomized_fields: {unknown} not allowed; choose from {list(RANDOMIZABLE_FIELDS)}")
+        self.mjm = mjm
+        self.num_envs = num_envs
+        self.decimation = decimation
+        self.torch_device = torch.device(device)
+        self.wp_device = _warp_device(device)
+        self.is_cuda = self.torch_device.type == "cuda"
+        self.use_graph = use_graph and self.is_cuda
+
+        wp.init()
+        self._stream = None
+        with wp.ScopedDevice(self.wp_device):
+            if self.is_cuda:
+                # one stream for torch and warp: env tensor code and physics are ordered without syncs
+                self._stream = wp.get_stream(self.wp_device)
+                torch.cuda.set_stream(wp.stream_to_torch(self._stream))
+            self.model = mjw.put_model(mjm, batch_sizes={f: num_envs for f in randomized_fields})
+            self.model.opt.warn_overflow = 0  # overflow is reported per world through `overflow`, not printed
+            self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=nconmax, njmax=njmax)
+            self._reset_mask_wp = wp.zeros(num_envs, dtype=bool)
+        self.nconmax, self.njmax = nconmax, njmax
+
+        d = self.data
+        self.qpos = wp.to_torch(d.qpos)
+        self.qvel = wp.to_torch(d.qvel)
+        self.qacc = wp.to_torch(d.qacc)
+        self.qacc_warmstart = wp.to_torch(d.qacc_warmstart)
+        self.ctrl = wp.to_torch(d.ctrl)
+        self.actuator_force = wp.to_torch(d.actuator_force)
+        self.xpos = wp.to_torch(d.xpos)
+        self.xquat = wp.to_torch(d.xquat)
+        self.site_xpos = wp.to_torch(d.site_xpos)
+        self.sensordata = wp.to_torch(d.sensordata)
+        self.xfrc_applied = wp.to_torch(d.xfrc_applied)
+        self.overflow = wp.to_torch(d.overflow)
+        self._reset_mask = wp.to_torch(self._reset_mask_wp)
+        self.model_fields = {f: wp.to_torch(getattr(self.model, f)) for f in randomized_fields}
+
+        # defaults of per-world fields, to randomize around (kept on the device)
+        self.default_fields = {f: v.clone() for f, v in self.model_fields.items()}
+
+        self._step_graph = None
+        self._reset_graph = None
+        self._compile()
+
+    # ------------------------------------------------------------------ names -> indices
+    def body_id(self, name: str) -> int:
+        return self._id(mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def geom_id(self, name: str) -> int:
+        return self._id(mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    def site_id(self, name: str) -> int:
+        return self._id(mujoco.mjtObj.mjOBJ_SITE, name)
+
+    def _id(self, obj: mujoco.mjtObj, name: str) -> int:
+        i = mujoco.mj_name2id(self.mjm, obj, name)
+        if i < 0:
+            raise KeyError(f"{obj.name[6:].lower()} {name!r} is not in the model")
+        return i
+
+    def sensor(self, name: str) -> torch.Tensor:
+        """Torch view ``(N, dim)`` of one named sensor's slice of ``sensordata`` (no copy)."""
+        i = self._id(mujoco.mjtObj.mjOBJ_SENSOR, name)
+        adr, dim = int(self.mjm.sensor_adr[i]), int(self.mjm.sensor_dim[i])
+        return self.sensordata[:, adr : adr + dim]
+
+    def sensor_slices(self, names: Sequence[str]) -> torch.Tensor:
+        """Index tensor into ``sensordata`` columns for several same-sized sensors: ``(len(names), dim)``."""
+        cols = []
+        for n in names:
+            i = self._id(mujoco.mjtObj.mjOBJ_SENSOR, n)
+            adr, dim = int(self.mjm.sensor_adr[i]), int(self.mjm.sensor_dim[i])
+            cols.append(np.arange(adr, adr + dim))
+        return torch.as_tensor(np.stack(cols), device=self.torch_device, dtype=torch.long)
+
+    # ------------------------------------------------------------------ stepping
+    def _physics(self) -> None:
+        for _ in range(self.decimation):
+            mjw.step(self.model, self.data)
+
+    def _reset_worlds(self) -> None:
+        mjw.reset_data(self.model, self.data, self._reset_mask_wp)
+
+    def _compile(self) -> None:
+        """Compile kernels (first call) and, on CUDA, capture the step and reset graphs."""
+        with wp.ScopedDevice(self.wp_device):
+            self._reset_mask.zero_()
+            self._reset_worlds()
+            self._physics()
+            self._reset_mask.fill_(True)
+            self._reset_worlds()
+            self._reset_mask.zero_()
+            if self.use_graph:
+                with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
+                    self._physics()
+                self._step_graph = cap.graph
+                with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
+                    self._reset_worlds()
+                self._reset_graph = cap.graph
+
+    def step(self) -> None:
+        """Advance every world by ``decimation`` physics steps with the current ``ctrl``."""
+        if self._step_graph is not None:
+            wp.capture_launch(self._step_graph, stream=self._stream)
+        else:
+            with wp.ScopedDevice(self.wp_device):
+                self._physics()
+
+    def forward(self) -> None:
+        """Recompute derived quantities (kinematics, sensors) from the current state, all worlds."""
+        with wp.ScopedDevice(self.wp_device):
+            mjw.forward(self.model, self.data)
+
+    def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None):
+        """Reset the worlds ``env_ids`` (long, (M,)) to the given state, leaving every other world untouched.
+
+        Clears the worlds' contacts, warm start, applied forces and overflow flags (mujoco-warp's masked
+        ``reset_data``), then writes ``qpos (M, nq)``, ``qvel (M, nv)`` and optionally ``ctrl (M, nu)``.
+        Derived quantities (xpos, sensors) of those worlds are refreshed by the next `step()`.
+        """
+        self._reset_mask.zero_()
+        self._reset_mask[env_ids] = True
+        if self._reset_graph is not None:
+            wp.capture_launch(self._reset_graph, stream=self._stream)
+        else:
+            with wp.ScopedDevice(self.wp_device):
+                self._reset_worlds()
+        self.qpos[env_ids] = qpos
+        self.qvel[env_ids] = qvel
+        if ctrl is not None:
+            self.ctrl[env_ids] = ctrl
+
+    def overflowed(self) -> torch.Tensor:
+        """``(N,)`` bool: worlds that lost contacts or constraints (buffer overflow) since their last reset.
+
+        Solver-iteration flags (the solver ran all its iterations) are not counted: the state stays valid.
+        """
+        return (self.overflow & LOST_DATA_OVERFLOW) != 0
