@@ -214,3 +214,16 @@ def joint_limit_margin(joint_pos: np.ndarray) -> np.ndarray:
     """Distance (..., 12), rad, of each joint to its nearer limit (``JOINT_LOWER``/``JOINT_UPPER``); < 0 = violated."""
     q = np.asarray(joint_pos, dtype=np.float64)
     return np.minimum(q - JOINT_LOWER, JOINT_UPPER - q)
+
+
+def static_joint_torques(joint_pos: np.ndarray, base_quat: np.ndarray, grf_world: np.ndarray) -> np.ndarray:
+    """Joint torques (..., 12), N m, that balance the ground reaction forces ``grf_world`` (..., 4, 3) (N, world
+    frame, acting on the feet) through massless legs: tau_i = -J_i(q)^T R^T f_i. Joint pos (..., 12), quat (..., 4).
+    """
+    rot = quat_to_rotmat(base_quat)
+    f_base = np.einsum("...ji,...lj->...li", rot, np.asarray(grf_world, dtype=np.float64))
+    q = np.asarray(joint_pos, dtype=np.float64)
+    tau = [
+        -np.einsum("...ji,...j->...i", leg_jacobian(q[..., 3 * i : 3 * i + 3], i), f_base[..., i, :]) for i in range(4)
+    ]
+    return np.concatenate(tau, axis=-1)

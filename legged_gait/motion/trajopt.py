@@ -9,7 +9,7 @@ four feet::
     I domega/dt = R^T sum_i (p_foot_i - p) x f_i - omega x I omega.
 
 Contact schedule: fixed by the gait parameters (phi_2, phi_3, phi_4, phi_stance, f) (phase convention of
-``legged_gait.motion.dataset``). One cycle of period T = 1/f is split into N = ``nodes_per_cycle`` intervals;
+``legged_gait.motion.dataset``). One cycle of period T = 1/f is split into N intervals (:func:`cycle_nodes`);
 trapezoidal collocation, forces piecewise linear between nodes. A force is a decision variable only on nodes
 whose two adjacent intervals lie inside the foot's stance, so forces are exactly zero in swing (and flight
 phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z, 0 <= f_z <= ``max_normal_force``.
@@ -17,7 +17,7 @@ phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z, 0 
 Feet: a stance foot stays at its foothold on the ground (foot-sphere centre at z = ``FOOT_RADIUS``); the
 foothold (x, y) of each leg is a decision variable, successive footholds are one stride (speed x T) apart; a
 swing foot follows a fixed smooth profile between footholds (minimum-jerk in x, a 16 s^2 (1-s)^2 bump of
-``swing_height`` in z, zero velocity at lift-off and touch-down). Kinematic reach at every node: the foot,
+``min(swing_height, swing_height_rate x swing duration)`` in z, zero velocity at lift-off and touch-down). Kinematic reach at every node: the foot,
 in the base frame, within a box around its nominal position and within the knee's reach of the thigh joint.
 Periodicity: x(T) = x(0) shifted by speed x T in world x, which also fixes the average forward speed.
 
@@ -101,10 +101,11 @@ def composite_rigid_body(joint_pos: np.ndarray = NOMINAL_JOINT_POS) -> tuple[flo
 class TOConfig:
     """Trajectory-optimization settings (SI units)."""
 
-    nodes_per_cycle: int = 24  # collocation intervals per gait cycle (multiple of 4 puts the table's switches on nodes)
+    node_dt: float = 0.01  # s, longest collocation interval; intervals per cycle are a multiple of 4 (see cycle_nodes)
     mu: float = 0.6  # friction coefficient of the linearized cone
     max_normal_force: float = 160.0  # N per foot
-    swing_height: float = 0.06  # m, apex of the swing-foot bump above the stance height
+    swing_height: float = 0.06  # m, apex of the swing-foot bump above the stance height ...
+    swing_height_rate: float = 0.5  # m/s, ... at most this times the swing duration (slows short swings' knees)
     base_height: float = 0.30  # m, target height of the trunk origin above the ground
     reach_box: tuple[float, float, float] = (0.15, 0.07, 0.07)  # m, half sizes around the nominal foot (base frame)
     max_extension: float = MAX_LEG_EXTENSION - 0.015  # m, thigh joint to foot distance, with a margin
@@ -119,6 +120,18 @@ class TOConfig:
     init_noise: float = 1e-3  # scale of the seeded perturbation of the initial guess (m, rad, m/s, units of m g)
     max_iter: int = 1000
     tol: float = 1e-8
+
+
+def cycle_nodes(params: np.ndarray, node_dt: float) -> int:
+    """Collocation intervals N per cycle: the smallest multiple of 4 with T / N <= ``node_dt`` s (a multiple of 4
+    puts every contact switch of the paper's gaits on a node)."""
+    return 4 * int(np.ceil(1.0 / (float(params[4]) * node_dt * 4) - 1e-9))
+
+
+def swing_apex(params: np.ndarray, config: TOConfig) -> float:
+    """Swing-foot apex height above the stance height, m, for gait ``params`` (5,)."""
+    swing_duration = (1.0 - float(params[3])) / float(params[4])
+    return min(config.swing_height, config.swing_height_rate * swing_duration)
 
 
 def nominal_feet(base_height: float) -> np.ndarray:
@@ -167,11 +180,37 @@ def force_nodes(params: np.ndarray, nodes: int) -> np.ndarray:
 
 
 def _hermite(p0, d0, p1, d1, s, h):
-    """Cubic Hermite value and derivative on [0, 1] (s (...,1)), node values p and time derivatives d, step h s."""
+    """Cubic Hermite value and derivative on [0, 1] (s (..., 1)), node values p and time derivatives d, step h s."""
     h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
     g00, g10, g01, g11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
     value = h00 * p0 + h10 * h * d0 + h01 * p1 + h11 * h * d1
     deriv = (g00 * p0 + g10 * h * d0 + g01 * p1 + g11 * h * d1) / h
+    return value, deriv
+
+
+def _hermite5(p0, v0, a0, p1, v1, a1, s, h):
+    """Quintic Hermite value and derivative on [0, 1] (s (..., 1)) through node values p, velocities v and
+    accelerations a (time derivatives), step h s; C2 across nodes, exact for polynomials up to degree 5."""
+    s2, s3, s4, s5 = s**2, s**3, s**4, s**5
+    basis = (
+        1 - 10 * s3 + 15 * s4 - 6 * s5,
+        h * (s - 6 * s3 + 8 * s4 - 3 * s5),
+        h**2 * (s2 - 3 * s3 + 3 * s4 - s5) / 2,
+        h**2 * (s3 - 2 * s4 + s5) / 2,
+        h * (-4 * s3 + 7 * s4 - 3 * s5),
+        10 * s3 - 15 * s4 + 6 * s5,
+    )
+    dbasis = (
+        -30 * s2 + 60 * s3 - 30 * s4,
+        h * (1 - 18 * s2 + 32 * s3 - 15 * s4),
+        h**2 * (2 * s - 9 * s2 + 12 * s3 - 5 * s4) / 2,
+        h**2 * (3 * s2 - 8 * s3 + 5 * s4) / 2,
+        h * (-12 * s2 + 28 * s3 - 15 * s4),
+        30 * s2 - 60 * s3 + 30 * s4,
+    )
+    coeffs = (p0, v0, a0, a1, v1, p1)
+    value = sum(b * c for b, c in zip(basis, coeffs))
+    deriv = sum(b * c for b, c in zip(dbasis, coeffs)) / h
     return value, deriv
 
 
@@ -209,8 +248,9 @@ class TOSolution:
     def sample(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """Evaluate the (tiled) trajectory at ``times`` (F,) s (any t >= 0).
 
-        Base and attitude: cubic Hermite between nodes through the node values and their dynamics
-        derivatives (exact for ballistic flight); forces linear between nodes; feet from the schedule.
+        COM: quintic Hermite between nodes through the node positions, velocities and dynamics accelerations
+        (C2, exact for ballistic flight); attitude: cubic Hermite through roll-pitch-yaw and their rates;
+        forces linear between nodes (as in the collocation); feet from the schedule.
         Returns ``base_pos`` (F, 3), ``base_quat`` (F, 4), ``base_lin_vel`` (F, 3) world frame,
         ``base_ang_vel`` (F, 3) body frame, ``rpy`` (F, 3), ``com_pos`` (F, 3), ``com_vel`` (F, 3),
         ``feet`` (F, 4, 3), ``feet_vel`` (F, 4, 3), ``grf`` (F, 4, 3) N, ``stance`` (F, 4) bool.
@@ -227,15 +267,18 @@ class TOSolution:
         u = (t - cycle * self.period) / h
         k = np.clip(np.floor(u).astype(int), 0, nodes - 1)
         s = (u - k)[:, None]
-        x, xd = _hermite(state[k], state_dot[k], state[k + 1], state_dot[k + 1], s, h)
-        com = x[:, 0:3] + (cycle * self.stride)[:, None] * np.array([1.0, 0.0, 0.0])
-        com_vel, rpy, rpy_rate = x[:, 3:6], x[:, 6:9], xd[:, 6:9]
+        i, j = k, k + 1
+        com, com_vel = _hermite5(
+            state[i, 0:3], state[i, 3:6], state_dot[i, 3:6], state[j, 0:3], state[j, 3:6], state_dot[j, 3:6], s, h
+        )
+        com = com + (cycle * self.stride)[:, None] * np.array([1.0, 0.0, 0.0])
+        rpy, rpy_rate = _hermite(state[i, 6:9], state_dot[i, 6:9], state[j, 6:9], state_dot[j, 6:9], s, h)
         omega = rpy_rates_to_body_omega(rpy, rpy_rate)
         quat = rpy_to_quat(rpy)
         rot = quat_to_rotmat(quat)
         base_pos = com - rot @ self.com_offset
         base_vel = com_vel - np.einsum("fij,fj->fi", rot, np.cross(omega, self.com_offset))
-        off = swing_offsets(t, self.params, self.stride, self.config.swing_height)
+        off = swing_offsets(t, self.params, self.stride, swing_apex(self.params, self.config))
         feet = np.stack(
             [self.footholds[:, 0] + off["dx"], np.broadcast_to(self.footholds[:, 1], off["dx"].shape), off["z"]], -1
         )
@@ -307,7 +350,7 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     ca = _casadi()
     config = config or TOConfig()
     params = np.asarray(params, dtype=np.float64)
-    nodes = config.nodes_per_cycle
+    nodes = cycle_nodes(params, config.node_dt)
     period = 1.0 / params[4]
     h = period / nodes
     stride = speed * period
@@ -316,7 +359,7 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     dynamics = _dynamics_function(ca, mass, inertia)
 
     t_nodes = np.arange(nodes) * h
-    off = swing_offsets(t_nodes, params, stride, config.swing_height)  # (N, 4)
+    off = swing_offsets(t_nodes, params, stride, swing_apex(params, config))  # (N, 4)
     loaded = force_nodes(params, nodes)  # (N, 4)
     feet_nom = nominal_feet(config.base_height)
     thigh_offset = np.stack([np.zeros(4), LEG_SIDE * THIGH_OFFSET_Y, np.zeros(4)], axis=1)

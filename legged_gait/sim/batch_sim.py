@@ -221,6 +221,23 @@ class BatchSim:
         if ctrl is not None:
             self.ctrl[env_ids] = ctrl
 
+    def reset_where(
+        self, mask: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
+    ) -> None:
+        """Masked `reset`: reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)``
+        (rows of other worlds are ignored). No index lists and no host sync: the per-step reset path."""
+        self._reset_mask.copy_(mask)
+        if self._reset_graph is not None:
+            wp.capture_launch(self._reset_graph, stream=self._stream)
+        else:
+            with wp.ScopedDevice(self.wp_device):
+                self._reset_worlds()
+        m = mask.unsqueeze(-1)
+        self.qpos.copy_(torch.where(m, qpos, self.qpos))
+        self.qvel.copy_(torch.where(m, qvel, self.qvel))
+        if ctrl is not None:
+            self.ctrl.copy_(torch.where(m, ctrl, self.ctrl))
+
     def overflowed(self) -> torch.Tensor:
         """``(N,)`` bool: worlds that lost contacts or constraints (buffer overflow) since their last reset.
 

@@ -146,13 +146,24 @@ def apply_overrides(cfg: Any, overrides: list[str] | None) -> Any:
         if "=" not in item:
             raise ConfigError(f"override {item!r}: expected key=value (e.g. env.num_envs=512)")
         key, raw = item.split("=", 1)
-        value = yaml.safe_load(raw)
+        value = _parse_scalar(raw)
         *parents, leaf = key.strip().split(".")
         nested: dict[str, Any] = {leaf: value}
         for p in reversed(parents):
             nested = {p: nested}
         update(cfg, nested)
     return cfg
+
+
+def _parse_scalar(raw: str) -> Any:
+    """YAML value of a command-line override; also numbers YAML 1.1 leaves as strings (``1e-4``)."""
+    value = yaml.safe_load(raw)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def dump_yaml(cfg: Any, path: str | Path | None = None) -> str:

@@ -191,6 +191,22 @@ class CommandSampler:
         self._clear(env_ids)
         return cmd
 
+    def sample_where(self, mask: Tensor, curriculum_ids: Tensor) -> Tensor:
+        """Masked `sample`: new commands (N, 3) for all envs; the cells, ids and accumulators of the envs in
+        ``mask (N,)`` are updated, the others kept. The caller keeps its old commands outside ``mask``."""
+        everyone = torch.arange(self.num_envs, device=self.device)
+        old = (
+            self.cells.clone(),
+            self.curriculum_ids.clone(),
+            self.lin_sum.clone(),
+            self.ang_sum.clone(),
+            self.steps.clone(),
+        )
+        cmd = self.sample(everyone, curriculum_ids)
+        for cur, prev in zip((self.cells, self.curriculum_ids, self.lin_sum, self.ang_sum, self.steps), old):
+            cur.copy_(torch.where(mask, cur, prev))
+        return cmd
+
     def _clear(self, env_ids: Tensor) -> None:
         self.lin_sum[env_ids] = 0.0
         self.ang_sum[env_ids] = 0.0
@@ -241,6 +257,21 @@ class CommandSampler:
         ok = self.update(env_ids, self.curriculum_ids[env_ids], self.cells[env_ids], lin, ang)
         self._clear(env_ids)
         return lin, ang, ok
+
+    def finish_segment_where(self, mask: Tensor) -> Tensor:
+        """Masked `finish_segment`: end the command segments of the envs in ``mask (N,)`` and grow the grids
+        from them; returns the success mask (N,) (False outside ``mask``). No host sync."""
+        denom = self.steps.clamp(min=float(self.segment_steps))
+        lin, ang = self.lin_sum / denom, self.ang_sum / denom
+        everyone = torch.arange(self.num_envs, device=self.device)
+        # envs outside the mask get tracking 0: below any threshold, so they cannot grow a grid
+        zero = torch.zeros_like(lin)
+        ok = self.update(
+            everyone, self.curriculum_ids, self.cells, torch.where(mask, lin, zero), torch.where(mask, ang, zero)
+        )
+        for acc in (self.lin_sum, self.ang_sum, self.steps):
+            acc.masked_fill_(mask, 0.0)
+        return ok & mask
 
     # ------------------------------------------------------------ logging / checkpointing
     def range_stats(self) -> dict[str, Tensor]:

@@ -257,6 +257,16 @@ class GaitClock:
         self.is_common[env_ids] = is_common
         self.time_since_resample[env_ids] = 0.0
 
+    def resample_where(self, mask: Tensor, is_common: Tensor) -> None:
+        """Masked `resample`: draw new gaits for the envs in ``mask (N,)`` (group ``is_common (N,)``), leave the
+        others untouched. No index lists, no host sync (the env's per-step reset path)."""
+        new = self._sample(is_common)
+        for name, value in new.items():
+            old = getattr(self, name)
+            old.copy_(torch.where(mask.view(-1, *([1] * (old.dim() - 1))), value, old))
+        self.is_common.copy_(torch.where(mask, is_common, self.is_common))
+        self.time_since_resample.masked_fill_(mask, 0.0)
+
     def _periodic_resample(self) -> None:
         """Re-draw f, phi_stance, h_b^cmd and the gait of common envs past ``resample_time_s`` (phi_1 kept)."""
         due = self.is_common & (self.time_since_resample >= self.cfg.resample_time_s - 1e-6)

@@ -287,6 +287,17 @@ class RewardManager:
             sums[env_ids] = 0.0
         return log
 
+    def reset_where(self, mask: Tensor) -> dict[str, Tensor]:
+        """Masked `reset`: {"Episode_Reward/<term>": mean episode sum over the envs in ``mask (N,)``} as 0-dim
+        tensors (0 when the mask is empty), and zero their sums. No host sync."""
+        log = {}
+        w = mask.float()
+        count = w.sum().clamp(min=1.0)
+        for name, sums in self.episode_sums.items():
+            log[f"Episode_Reward/{name}"] = (sums * w).sum() / count
+            sums.masked_fill_(mask, 0.0)
+        return log
+
     def episode_mean_raw(self, name: str, env_ids: Tensor, num_steps: Tensor | float) -> Tensor:
         """(M,) unweighted per-step mean of term ``name`` over the episode so far: sum / (scale dt steps).
 

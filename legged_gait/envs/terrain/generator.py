@@ -496,7 +496,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
             rng = _tile_rng(cfg.seed, i, j)
             if kind in ("stairs_up", "stairs_down"):
                 h = _lerp(cfg.stair_height, d)
-                lo, hi = (int(math.ceil(w / res_map - _EPS)) for w in cfg.stair_width)
+                lo = int(math.ceil(cfg.stair_width[0] / res_map - _EPS))
                 hi = max(int(math.floor(cfg.stair_width[1] / res_map + _EPS)), lo)
                 w = rng.integers(lo, hi + 1) * res_map
                 stair_width[i, j] = w
@@ -624,7 +624,7 @@ def make_test_terrain(
         hmap = _rasterize(hfields, box_pos, box_size, box_quat, origin, res_map, shape)
         map_res = res_map
     spawn = np.zeros(3)
-    spawn[2] = 0.0 if kind == "flat" else _spawn_height(hmap, origin, res_map, spawn[:2])
+    spawn[2] = float(bilinear(hmap, origin, map_res, np.zeros(1), np.zeros(1))[0])  # 0 unless start < 0
     return Terrain(
         cfg=cfg,
         hfields=hfields,

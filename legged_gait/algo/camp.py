@@ -1,0 +1,254 @@
+"""Conditional adversarial motion priors (CAMP, paper Sec. II-D): discriminator, its loss, data and style reward.
+
+Shapes: S = CAMP state dim (30: joint pos 12, joint vel 12, base lin vel 3, base ang vel 3, base frame),
+C = condition dim (5: g^p = phi_2, phi_3, phi_4, phi_stance, f), B = batch.
+
+* :class:`ConditionalDiscriminator` D_theta(s_t, s_{t+1} | g^p): MLP [1024, 512] (ReLU, as AMP's discriminator) on
+  concat(norm(s_t), norm(s_{t+1}), g^p) -> scalar score. ``norm`` is one running normalizer of s (rsl-rl's
+  EmpiricalNormalization) fitted on expert *and* policy states; g^p is already O(1) and enters raw.
+* :func:`discriminator_loss`: least-squares GAN (expert -> +1, policy -> -1, the two expectations summed as in the
+  paper) + (alpha^gp / 2) E_expert[|grad D|^2]. The paper writes grad_theta; as AMP (Peng et al. 2021) we penalize
+  the gradient w.r.t. the discriminator's *state inputs* (normalized s_t, s_{t+1}), squared. The condition g^p is
+  left out of the penalty so that D can stay sharp across conditions (a flat D in g^p cannot tell "trot motion
+  under the walk condition" from the expert's trot).
+* :func:`style_reward`: r^s = max(0, 1 - 0.25 (d - 1)^2).
+* :class:`MotionDataset`: the npz (``states`` [clips, frames, S], ``gait_params`` [clips, C]) as consecutive
+  transitions on the device; :class:`ReplayBuffer`: fixed-size ring of policy transitions on the device.
+* :class:`DiscriminatorTrainer`: the discriminator's own Adam optimizer and one update step.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+import torch.nn as nn
+from rsl_rl.modules import MLP, EmpiricalNormalization
+
+
+class Transitions(NamedTuple):
+    """A batch of CAMP transitions."""
+
+    state: torch.Tensor
+    """s_t, (B, S)."""
+    next_state: torch.Tensor
+    """s_{t+1}, (B, S)."""
+    cond: torch.Tensor
+    """g^p, (B, C)."""
+
+
+def style_reward(score: torch.Tensor) -> torch.Tensor:
+    """r^s = max(0, 1 - 0.25 (d - 1)^2) elementwise; d = 1 -> 1, d = -1 -> 0, d = 3 -> 0."""
+    return torch.clamp(1.0 - 0.25 * (score - 1.0).square(), min=0.0)
+
+
+class ConditionalDiscriminator(nn.Module):
+    """D_theta(s_t, s_{t+1} | g^p) -> score (B,), with a running normalizer of s inside (saved in its state dict)."""
+
+    def __init__(
+        self,
+        state_dim: int = 30,
+        cond_dim: int = 5,
+        hidden_dims: tuple[int, ...] | list[int] = (1024, 512),
+        activation: str = "relu",
+        state_normalization: bool = True,
+    ) -> None:
+        super().__init__()
+        self.state_dim, self.cond_dim = state_dim, cond_dim
+        self.state_normalization = state_normalization
+        self.state_normalizer = EmpiricalNormalization(state_dim) if state_normalization else nn.Identity()
+        self.net = MLP(2 * state_dim + cond_dim, 1, hidden_dims, activation)
+
+    @property
+    def head(self) -> nn.Linear:
+        """The output (logit) layer."""
+        return self.net[-1]  # type: ignore[return-value]
+
+    def trunk_parameters(self) -> list[nn.Parameter]:
+        """All parameters except the output layer's."""
+        head = {id(p) for p in self.head.parameters()}
+        return [p for p in self.net.parameters() if id(p) not in head]
+
+    def normalized_states(self, state: torch.Tensor, next_state: torch.Tensor) -> torch.Tensor:
+        """(B, S), (B, S) -> concat(norm(s_t), norm(s_{t+1})) (B, 2S)."""
+        return torch.cat([self.state_normalizer(state), self.state_normalizer(next_state)], dim=-1)
+
+    def score_normalized(self, states_n: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        """(B, 2S) normalized states, (B, C) -> (B,) scores."""
+        return self.net(torch.cat([states_n, cond], dim=-1)).squeeze(-1)
+
+    def forward(self, state: torch.Tensor, next_state: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        """(B, S), (B, S), (B, C) -> d_score (B,)."""
+        return self.score_normalized(self.normalized_states(state, next_state), cond)
+
+    @torch.no_grad()
+    def update_normalization(self, states: torch.Tensor) -> None:
+        """Fit the state normalizer on (N, S) states (call with expert and policy states)."""
+        if self.state_normalization:
+            self.state_normalizer.update(states)  # type: ignore[operator]
+
+
+class DiscriminatorLoss(NamedTuple):
+    """Discriminator loss terms (scalars)."""
+
+    total: torch.Tensor
+    lsgan: torch.Tensor
+    grad_penalty: torch.Tensor
+    expert_score: torch.Tensor
+    """Mean D on expert samples."""
+    policy_score: torch.Tensor
+    """Mean D on policy samples."""
+    accuracy: torch.Tensor
+    """Mean of P(D(expert) > 0) and P(D(policy) < 0)."""
+
+
+def discriminator_loss(
+    disc: ConditionalDiscriminator, expert: Transitions, policy: Transitions, grad_penalty_coef: float
+) -> DiscriminatorLoss:
+    """E_D[(D - 1)^2] + E_A[(D + 1)^2] + (alpha^gp / 2) E_D[|d D / d(norm s_t, norm s_{t+1})|^2]."""
+    expert_in = disc.normalized_states(expert.state, expert.next_state).detach().requires_grad_(True)
+    d_expert = disc.score_normalized(expert_in, expert.cond)
+    d_policy = disc(policy.state, policy.next_state, policy.cond)
+    lsgan = (d_expert - 1.0).square().mean() + (d_policy + 1.0).square().mean()
+    (grad,) = torch.autograd.grad(d_expert.sum(), expert_in, create_graph=True)
+    grad_penalty = 0.5 * grad_penalty_coef * grad.square().sum(dim=-1).mean()
+    with torch.no_grad():
+        accuracy = 0.5 * ((d_expert > 0).float().mean() + (d_policy < 0).float().mean())
+    return DiscriminatorLoss(
+        total=lsgan + grad_penalty,
+        lsgan=lsgan,
+        grad_penalty=grad_penalty,
+        expert_score=d_expert.detach().mean(),
+        policy_score=d_policy.detach().mean(),
+        accuracy=accuracy,
+    )
+
+
+class MotionDataset:
+    """Expert CAMP transitions from the dataset npz, kept on ``device``.
+
+    Every clip of ``states`` [clips, frames, S] gives frames - 1 transitions (s_t, s_{t+1}) with the clip's
+    ``gait_params`` [clips, C] as condition; transitions never cross clips and those with non-finite values are
+    dropped. ``fps`` (if stored) must equal ``expected_fps`` (1 / policy dt), otherwise s_{t+1} would not be one
+    policy step after s_t.
+    """
+
+    def __init__(self, path: str | Path, device: str | torch.device = "cpu", expected_fps: float | None = None) -> None:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"CAMP dataset not found: {path} (generate it with scripts/generate_camp_dataset)")
+        with np.load(path, allow_pickle=False) as data:
+            for key in ("states", "gait_params"):
+                if key not in data:
+                    raise ValueError(f"{path}: missing array {key!r}; found {sorted(data.keys())}")
+            states = np.asarray(data["states"], dtype=np.float32)
+            cond = np.asarray(data["gait_params"], dtype=np.float32)
+            fps = float(data["fps"]) if "fps" in data else None
+        if states.ndim != 3 or states.shape[1] < 2:
+            raise ValueError(f"{path}: states must be [clips, frames >= 2, state_dim], got {states.shape}")
+        if cond.ndim != 2 or cond.shape[0] != states.shape[0]:
+            raise ValueError(f"{path}: gait_params must be [clips={states.shape[0]}, cond_dim], got {cond.shape}")
+        if expected_fps is not None and fps is not None and abs(fps - expected_fps) > 1e-6 * expected_fps:
+            raise ValueError(f"{path}: fps {fps} != policy rate {expected_fps} (1 / dt)")
+        clips, frames, state_dim = states.shape
+        s = states[:, :-1].reshape(-1, state_dim)
+        s_next = states[:, 1:].reshape(-1, state_dim)
+        c = np.repeat(cond, frames - 1, axis=0)
+        finite = np.isfinite(s).all(1) & np.isfinite(s_next).all(1) & np.isfinite(c).all(1)
+        if not finite.any():
+            raise ValueError(f"{path}: no finite transitions")
+        self.path, self.fps, self.device = path, fps, device
+        self.state_dim, self.cond_dim, self.num_clips = state_dim, cond.shape[1], clips
+        self.transitions = Transitions(
+            torch.as_tensor(s[finite], device=device),
+            torch.as_tensor(s_next[finite], device=device),
+            torch.as_tensor(c[finite], device=device),
+        )
+
+    def __len__(self) -> int:
+        return self.transitions.state.shape[0]
+
+    def sample(self, batch_size: int) -> Transitions:
+        """Uniformly sampled (with replacement) batch of ``batch_size`` expert transitions."""
+        idx = torch.randint(0, len(self), (batch_size,), device=self.device)
+        return Transitions(*(t[idx] for t in self.transitions))
+
+
+class ReplayBuffer:
+    """Fixed-capacity ring buffer of policy transitions on ``device`` (insert/sample are batched, no host sync)."""
+
+    def __init__(self, capacity: int, state_dim: int, cond_dim: int, device: str | torch.device = "cpu") -> None:
+        if capacity < 1:
+            raise ValueError(f"replay buffer capacity must be >= 1, got {capacity}")
+        self.capacity, self.device = capacity, device
+        self._data = Transitions(
+            torch.zeros(capacity, state_dim, device=device),
+            torch.zeros(capacity, state_dim, device=device),
+            torch.zeros(capacity, cond_dim, device=device),
+        )
+        self._next = 0
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    def insert(self, batch: Transitions) -> None:
+        """Write (n, .) rows at the cursor, overwriting the oldest; only the last ``capacity`` rows of a batch stay."""
+        n = batch.state.shape[0]
+        if n == 0:
+            return
+        if n > self.capacity:
+            batch = Transitions(*(t[-self.capacity :] for t in batch))
+            n = self.capacity
+        idx = (self._next + torch.arange(n, device=self.device)) % self.capacity
+        for buf, rows in zip(self._data, batch):
+            buf[idx] = rows
+        self._next = (self._next + n) % self.capacity
+        self._size = min(self._size + n, self.capacity)
+
+    def sample(self, batch_size: int) -> Transitions:
+        """Uniform batch (with replacement) from the filled part."""
+        if self._size == 0:
+            raise RuntimeError("replay buffer is empty")
+        idx = torch.randint(0, self._size, (batch_size,), device=self.device)
+        return Transitions(*(t[idx] for t in self._data))
+
+
+class DiscriminatorTrainer:
+    """Owns the discriminator's Adam optimizer (L2 on trunk and logit layer) and performs one update."""
+
+    def __init__(
+        self,
+        disc: ConditionalDiscriminator,
+        learning_rate: float = 1e-4,
+        weight_decay: float = 1e-3,
+        logit_weight_decay: float = 1e-1,
+        grad_penalty_coef: float = 10.0,
+    ) -> None:
+        self.disc = disc
+        self.grad_penalty_coef = grad_penalty_coef
+        self.optimizer = torch.optim.Adam(
+            [
+                {"params": disc.trunk_parameters(), "weight_decay": weight_decay},
+                {"params": list(disc.head.parameters()), "weight_decay": logit_weight_decay},
+            ],
+            lr=learning_rate,
+        )
+
+    def step(self, expert: Transitions, policy: Transitions) -> DiscriminatorLoss:
+        """One Adam step on the loss, then fit the state normalizer on both batches; returns detached terms."""
+        loss = discriminator_loss(self.disc, expert, policy, self.grad_penalty_coef)
+        self.optimizer.zero_grad()
+        loss.total.backward()
+        self.optimizer.step()
+        self.disc.update_normalization(torch.cat([expert.state, policy.state], dim=0))
+        return DiscriminatorLoss(*(t.detach() for t in loss))
+
+    def state_dict(self) -> dict:
+        return {"discriminator": self.disc.state_dict(), "optimizer": self.optimizer.state_dict()}
+
+    def load_state_dict(self, state: dict, strict: bool = True) -> None:
+        self.disc.load_state_dict(state["discriminator"], strict=strict)
+        self.optimizer.load_state_dict(state["optimizer"])

@@ -1,0 +1,355 @@
+"""CAMPPPO: rsl-rl PPO + conditional adversarial motion priors + the supervised velocity estimator.
+
+Per env step (batched, no host sync): the common group's transitions (s_t, s_{t+1} | g^p) are scored by the
+discriminator, r^s * style_reward_weight * dt is added to their reward, and they are pushed into the replay buffer.
+s_t / g^p are the observations the action was taken from, s_{t+1} is the new ``camp_state`` except for envs done this
+step, which use ``extras["camp_terminal_state"]`` (the state before the reset).
+
+Per update: the parent's PPO mini-batch loop (clipped surrogate, clipped value loss, entropy, adaptive KL learning
+rate, gradient clipping) with two additions in the same backward pass through the PPO optimizer: the estimator loss
+MSE(v_hat, base_lin_vel) and optional per-sample weights (HRL masking); after each PPO mini-batch, one discriminator
+step on an expert and a replay mini-batch with the discriminator's own optimizer.
+
+Training frameworks (``framework``):
+
+* ``"concurrent"`` (paper): all envs train everything, the common group through the gait encoder and the adaptive
+  group through the gait generator (routing in :class:`~legged_gait.algo.models.GaitActor`).
+* ``"hrl"`` (paper's ablation): for the first ``hrl_phase1_iterations`` updates only the common group's samples
+  enter the losses (weights 1/0 per sample) and the gait generator is frozen; afterwards STMEnc, estimator, gait
+  encoder, low-level network, sigma and the actor's normalizers are frozen and only the adaptive group's samples
+  train the generator and the critic.
+
+Not supported (raised at construction): recurrent models, RND, symmetry augmentation, multi-GPU.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+from rsl_rl.algorithms import PPO
+from rsl_rl.storage import RolloutStorage
+from tensordict import TensorDict
+
+from legged_gait.algo.camp import (
+    ConditionalDiscriminator,
+    DiscriminatorLoss,
+    DiscriminatorTrainer,
+    MotionDataset,
+    ReplayBuffer,
+    Transitions,
+    style_reward,
+)
+from legged_gait.algo.config import CAMPCfg
+from legged_gait.algo.models import GaitActor
+from legged_gait.utils.config import from_dict
+
+OBS_CAMP_STATE = "camp_state"
+OBS_CAMP_COND = "camp_cond"
+OBS_GROUP = "group"
+OBS_BASE_LIN_VEL = "base_lin_vel"
+EXTRA_TERMINAL_STATE = "camp_terminal_state"
+FRAMEWORKS = ("concurrent", "hrl")
+
+
+def weighted_mean(x: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
+    """Mean of (B,) ``x``; with (B,) 0/1 ``weights`` the mean over the weighted rows."""
+    if weights is None:
+        return x.mean()
+    return (x * weights).sum() / weights.sum().clamp_min(1.0)
+
+
+def weighted_standardize(x: torch.Tensor, weights: torch.Tensor | None, eps: float = 1e-8) -> torch.Tensor:
+    """(x - mean) / (std + eps) with statistics over the weighted rows (``weights`` broadcastable to ``x``)."""
+    if weights is None:
+        return (x - x.mean()) / (x.std() + eps)
+    w = weights.expand_as(x)
+    n = w.sum().clamp_min(2.0)
+    mean = (x * w).sum() / n
+    var = ((x - mean).square() * w).sum() / (n - 1.0)
+    return (x - mean) / (var.sqrt() + eps)
+
+
+class CAMPPPO(PPO):
+    """PPO with CAMP style rewards, a discriminator update, the estimator loss and the HRL ablation."""
+
+    actor: GaitActor
+
+    def __init__(
+        self,
+        actor: GaitActor,
+        critic: nn.Module,
+        storage: RolloutStorage,
+        *,
+        camp_cfg: dict | None = None,
+        estimator_loss_coef: float = 1.0,
+        framework: str = "concurrent",
+        hrl_phase1_iterations: int = 0,
+        **ppo_kwargs,
+    ) -> None:
+        """Build PPO (``ppo_kwargs`` go to :class:`rsl_rl.algorithms.PPO`) and the CAMP parts.
+
+        Args:
+            camp_cfg: Mapping of :class:`~legged_gait.algo.config.CAMPCfg` fields (strictly checked).
+            estimator_loss_coef: Weight of MSE(v_hat, base_lin_vel) in the PPO loss.
+            framework: ``"concurrent"`` or ``"hrl"``.
+            hrl_phase1_iterations: Updates in HRL phase 1 (ignored for ``"concurrent"``).
+        """
+        if not isinstance(actor, GaitActor):
+            raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
+        if framework not in FRAMEWORKS:
+            raise ValueError(f"framework {framework!r} is not allowed; choose one of {list(FRAMEWORKS)}")
+        for key in ("rnd_cfg", "symmetry_cfg", "multi_gpu_cfg"):
+            if ppo_kwargs.get(key):
+                raise NotImplementedError(f"CAMPPPO does not support {key}")
+        if actor.is_recurrent or getattr(critic, "is_recurrent", False):
+            raise NotImplementedError("CAMPPPO supports feed-forward models only")
+        super().__init__(actor, critic, storage, **ppo_kwargs)
+        if hasattr(critic, "bind_latent"):
+            critic.bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
+
+        self.framework = framework
+        self.hrl_phase1_iterations = hrl_phase1_iterations
+        self.estimator_loss_coef = estimator_loss_coef
+        self.camp_cfg: CAMPCfg = from_dict(CAMPCfg, dict(camp_cfg or {}))
+        cfg = self.camp_cfg
+        self.motion_data = MotionDataset(cfg.resolved_dataset_path(), self.device, expected_fps=1.0 / cfg.dt)
+        self.discriminator = ConditionalDiscriminator(
+            state_dim=self.motion_data.state_dim,
+            cond_dim=self.motion_data.cond_dim,
+            hidden_dims=cfg.hidden_dims,
+            activation=cfg.activation,
+            state_normalization=cfg.state_normalization,
+        ).to(self.device)
+        self.disc_trainer = DiscriminatorTrainer(
+            self.discriminator,
+            learning_rate=cfg.learning_rate,
+            weight_decay=cfg.weight_decay,
+            logit_weight_decay=cfg.logit_weight_decay,
+            grad_penalty_coef=cfg.grad_penalty_coef,
+        )
+        self.replay = ReplayBuffer(
+            cfg.replay_buffer_size, self.motion_data.state_dim, self.motion_data.cond_dim, self.device
+        )
+        self.style_reward_scale = cfg.style_reward_weight * cfg.dt
+        self.learning_iteration = 0
+        """Completed updates (drives the HRL phase; saved with the checkpoint)."""
+
+        self._common_ids: torch.Tensor | None = None
+        self._prev_state: torch.Tensor | None = None
+        self._prev_cond: torch.Tensor | None = None
+        self._style_reward_sum = torch.zeros((), device=self.device)
+        self._style_reward_count = 0
+
+    # ------------------------------------------------------------------ groups and phases
+    @property
+    def common_env_ids(self) -> torch.Tensor | None:
+        """(n_common,) indices of the common-group envs (read once from the first observation)."""
+        return self._common_ids
+
+    @property
+    def hrl_phase(self) -> int | None:
+        """1 or 2 for ``framework == "hrl"`` (from the number of completed updates), else None."""
+        if self.framework != "hrl":
+            return None
+        return 1 if self.learning_iteration < self.hrl_phase1_iterations else 2
+
+    def _init_groups(self, obs: TensorDict) -> None:
+        state_dim = obs[OBS_CAMP_STATE].shape[-1]
+        if state_dim != self.motion_data.state_dim or obs[OBS_CAMP_COND].shape[-1] != self.motion_data.cond_dim:
+            raise ValueError(
+                f"env CAMP state/cond dims ({state_dim}, {obs[OBS_CAMP_COND].shape[-1]}) differ from the dataset's "
+                f"({self.motion_data.state_dim}, {self.motion_data.cond_dim})"
+            )
+        self._common_ids = torch.nonzero(obs[OBS_GROUP].reshape(-1) < 0.5).squeeze(-1).to(self.device)
+
+    @staticmethod
+    def sample_weights(group: torch.Tensor, phase: int | None) -> torch.Tensor | None:
+        """Loss weights from the (..., 1) group flags: None (all), phase 1 -> common rows, phase 2 -> adaptive."""
+        if phase is None:
+            return None
+        flag = group.squeeze(-1)
+        return (flag < 0.5).float() if phase == 1 else (flag > 0.5).float()
+
+    def _apply_phase(self, phase: int | None) -> None:
+        self.actor.set_trainable(skills=phase != 2, generator=phase != 1)
+
+    # ------------------------------------------------------------------ rollout
+    def act(self, obs: TensorDict) -> torch.Tensor:
+        """PPO's act; also keeps s_t and g^p of the common envs for the style reward."""
+        if self._common_ids is None:
+            self._init_groups(obs)
+        ids = self._common_ids
+        self._prev_state = obs[OBS_CAMP_STATE][ids]  # index_select copies: safe if the env reuses buffers
+        self._prev_cond = obs[OBS_CAMP_COND][ids]
+        return super().act(obs)
+
+    def process_env_step(
+        self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict[str, torch.Tensor]
+    ) -> None:
+        """Add the style reward of the common envs, store their transitions, then PPO's bookkeeping."""
+        ids = self._common_ids
+        if ids is not None and ids.numel() > 0:
+            done = dones.reshape(-1)[ids].bool().unsqueeze(-1)
+            terminal = extras[EXTRA_TERMINAL_STATE].to(self.device)[ids]
+            next_state = torch.where(done, terminal, obs[OBS_CAMP_STATE][ids])
+            batch = Transitions(self._prev_state, next_state, self._prev_cond)  # type: ignore[arg-type]
+            r_style = style_reward(self.discriminator(*batch))
+            bonus = torch.zeros_like(rewards.reshape(-1)).index_add_(0, ids, r_style * self.style_reward_scale)
+            rewards = rewards + bonus.view_as(rewards)
+            self.replay.insert(batch)
+            self._style_reward_sum += r_style.sum()
+            self._style_reward_count += ids.numel()
+        super().process_env_step(obs, rewards, dones, extras)
+
+    # ------------------------------------------------------------------ update
+    def update(self) -> dict[str, float]:
+        """PPO epochs (+ estimator loss, HRL weights) with one discriminator step per mini-batch."""
+        phase = self.hrl_phase
+        self._apply_phase(phase)
+        st = self.storage
+        if phase is not None and not self.normalize_advantage_per_mini_batch:
+            # compute_returns standardized over all samples; restandardize over the ones that train
+            st.advantages = weighted_standardize(
+                st.advantages, self.sample_weights(st.observations[OBS_GROUP], phase).unsqueeze(-1)
+            )
+
+        ppo_sums: dict[str, torch.Tensor] = {}
+        disc_sums: dict[str, torch.Tensor] = {}
+        num_disc_steps = 0
+        for batch in st.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+            weights = self.sample_weights(batch.observations[OBS_GROUP], phase)
+            for key, value in self._ppo_step(batch, weights).items():
+                ppo_sums[key] = ppo_sums.get(key, 0.0) + value
+            disc = self._discriminator_step()
+            if disc is not None:
+                num_disc_steps += 1
+                for key, value in disc._asdict().items():
+                    disc_sums[key] = disc_sums.get(key, 0.0) + value
+
+        obs = st.observations.flatten(0, 1)
+        if phase != 2:  # phase 2 keeps the frozen skills' input statistics
+            actor_w = self.sample_weights(obs[OBS_GROUP], phase)
+            self.actor.update_normalization(obs if actor_w is None else obs[actor_w > 0])
+        self.critic.update_normalization(obs)
+
+        num_updates = self.num_learning_epochs * self.num_mini_batches
+        loss_dict = {key: float(value / num_updates) for key, value in ppo_sums.items()}
+        names = {
+            "total": "disc",
+            "lsgan": "disc_lsgan",
+            "grad_penalty": "disc_grad_penalty",
+            "expert_score": "disc_expert",
+            "policy_score": "disc_policy",
+            "accuracy": "disc_accuracy",
+        }
+        for key, value in disc_sums.items():
+            loss_dict[names[key]] = float(value / num_disc_steps)
+        if self._style_reward_count > 0:
+            loss_dict["style_reward"] = float(self._style_reward_sum / self._style_reward_count)
+        self._style_reward_sum.zero_()
+        self._style_reward_count = 0
+        if phase is not None:
+            loss_dict["hrl_phase"] = float(phase)
+
+        st.clear()
+        self.learning_iteration += 1
+        return loss_dict
+
+    def _ppo_step(self, batch: RolloutStorage.Batch, weights: torch.Tensor | None) -> dict[str, torch.Tensor]:
+        """One PPO gradient step on a mini-batch (parent's losses, optionally weighted) + the estimator loss."""
+        obs = batch.observations
+        advantages = batch.advantages.squeeze(-1)  # type: ignore[union-attr]
+        if self.normalize_advantage_per_mini_batch:
+            with torch.no_grad():
+                advantages = weighted_standardize(advantages, weights)
+        with torch.amp.autocast(  # type: ignore[attr-defined]
+            device_type=torch.device(self.device).type, enabled=self.use_mixed_precision, dtype=torch.bfloat16
+        ):
+            self.actor(obs, stochastic_output=True)
+            log_prob = self.actor.get_output_log_prob(batch.actions)  # type: ignore[arg-type]
+            values = self.critic(obs)
+            entropy = self.actor.output_entropy
+            velocity = self.actor.last_features.velocity  # type: ignore[union-attr]
+            self._adapt_learning_rate(batch.old_distribution_params, self.actor.output_distribution_params, weights)
+
+            ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))  # type: ignore[union-attr]
+            surrogate = torch.max(
+                -advantages * ratio, -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param)
+            )
+            value_err = (values - batch.returns).square()
+            if self.use_clipped_value_loss:
+                value_clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
+                value_err = torch.max(value_err, (value_clipped - batch.returns).square())
+            estimator_err = (velocity - obs[OBS_BASE_LIN_VEL]).square().mean(dim=-1)
+
+            surrogate_loss = weighted_mean(surrogate, weights)
+            value_loss = weighted_mean(value_err.squeeze(-1), weights)
+            entropy_mean = weighted_mean(entropy, weights)
+            estimator_loss = weighted_mean(estimator_err, weights)
+            loss = (
+                surrogate_loss
+                + self.value_loss_coef * value_loss
+                - self.entropy_coef * entropy_mean
+                + self.estimator_loss_coef * estimator_loss
+            )
+
+        self.optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+        return {
+            "value": value_loss.detach(),
+            "surrogate": surrogate_loss.detach(),
+            "entropy": entropy_mean.detach(),
+            "estimator": estimator_loss.detach(),
+        }
+
+    def _adapt_learning_rate(
+        self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None
+    ) -> None:
+        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples."""
+        if self.desired_kl is None or self.schedule != "adaptive":
+            return
+        with torch.inference_mode():
+            kl_mean = weighted_mean(self.actor.get_kl_divergence(old_params, new_params), weights)
+            if kl_mean > self.desired_kl * 2.0:
+                self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+            elif self.desired_kl / 2.0 > kl_mean > 0.0:
+                self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+            for group in self.optimizer.param_groups:
+                group["lr"] = self.learning_rate
+
+    def _discriminator_step(self) -> DiscriminatorLoss | None:
+        if len(self.replay) == 0:
+            return None
+        batch_size = self.camp_cfg.batch_size
+        return self.disc_trainer.step(self.motion_data.sample(batch_size), self.replay.sample(batch_size))
+
+    # ------------------------------------------------------------------ modes and checkpoints
+    def train_mode(self) -> None:
+        super().train_mode()
+        self.discriminator.train()
+
+    def eval_mode(self) -> None:
+        super().eval_mode()
+        self.discriminator.eval()
+
+    def save(self) -> dict:
+        """PPO's dict + discriminator (with its state normalizer), its optimizer and the update counter."""
+        saved = super().save()
+        saved["camp_state_dict"] = self.disc_trainer.state_dict()
+        saved["camp_ppo_iteration"] = self.learning_iteration
+        return saved
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """PPO's load + the CAMP state (``load_cfg["discriminator"]``; all of it when ``load_cfg`` is None)."""
+        load_iteration = super().load(loaded_dict, load_cfg, strict)
+        if load_cfg is None or load_cfg.get("discriminator"):
+            if "camp_state_dict" in loaded_dict:
+                self.disc_trainer.load_state_dict(loaded_dict["camp_state_dict"], strict=strict)
+            elif strict:
+                raise KeyError("checkpoint has no 'camp_state_dict' (discriminator); pass strict=False to skip it")
+        if load_iteration and "camp_ppo_iteration" in loaded_dict:
+            self.learning_iteration = int(loaded_dict["camp_ppo_iteration"])
+        return load_iteration

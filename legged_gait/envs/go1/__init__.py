@@ -1,0 +1,20 @@
+"""Go1 tasks: ``go1_gaits`` (the paper's setup) and ``go1_gaits_flat`` (flat ground only, for quick runs)."""
+
+from legged_gait.envs import register
+from legged_gait.envs.go1.go1_gaits import go1_gaits_env_cfg, go1_gaits_flat_env_cfg, go1_gaits_train_cfg
+from legged_gait.envs.legged_env import GaitEnv
+
+register(
+    "go1_gaits",
+    GaitEnv,
+    go1_gaits_env_cfg,
+    go1_gaits_train_cfg,
+    "Go1, common group on flat ground + adaptive group on the five terrain types (paper)",
+)
+register(
+    "go1_gaits_flat",
+    GaitEnv,
+    go1_gaits_flat_env_cfg,
+    go1_gaits_train_cfg,
+    "Go1, both groups on a plane (quick runs, tests)",
+)

@@ -1,0 +1,98 @@
+"""Dynamics randomization and perturbations, written in place into the simulator's per-world fields.
+
+All functions take a boolean ``mask (N,)`` of the worlds to change (no host sync, no index lists) and
+write with ``torch.where`` into the zero-copy views of `BatchSim` (its ``model_fields`` and
+``xfrc_applied``).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from legged_gait.utils.math import rotate, uniform
+
+RANDOMIZED_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")
+
+
+class DynamicsRandomizer:
+    """Per-world friction, trunk mass and COM, motor strength; external force on the trunk.
+
+    Args:
+        sim: the `BatchSim` (created with ``randomized_fields = RANDOMIZED_FIELDS``).
+        cfg: `DomainRandCfg`.
+        foot_geoms: geom ids of the feet (friction is randomized on them; MuJoCo takes the max of a pair).
+        trunk_body: body id of the trunk.
+    """
+
+    def __init__(self, sim, cfg, foot_geoms: list[int], trunk_body: int):
+        self.sim, self.cfg = sim, cfg
+        self.device = sim.torch_device
+        self.feet = torch.as_tensor(foot_geoms, device=self.device, dtype=torch.long)
+        self.trunk = trunk_body
+        n = sim.num_envs
+        self.friction = torch.ones(n, device=self.device)
+        self.added_mass = torch.zeros(n, device=self.device)
+        self.com_offset = torch.zeros(n, 3, device=self.device)
+        self.motor_strength = torch.ones(n, device=self.device)
+        self.ext_force = torch.zeros(n, 3, device=self.device)  # N, world frame
+        self.ext_point = torch.zeros(n, 3, device=self.device)  # m, base frame, relative to the trunk origin
+
+    def randomize(self, mask: Tensor) -> None:
+        """Draw new dynamics for the worlds in ``mask (N,)`` and write them into the model fields."""
+        cfg, n, dev = self.cfg, self.sim.num_envs, self.device
+        if not cfg.enabled:
+            return
+        m1 = mask.unsqueeze(-1)
+        self.friction = torch.where(mask, uniform(n, *cfg.friction_range, dev), self.friction)
+        self.added_mass = torch.where(mask, uniform(n, *cfg.added_mass_range, dev), self.added_mass)
+        self.com_offset = torch.where(m1, uniform((n, 3), *cfg.com_offset_range, dev), self.com_offset)
+        self.motor_strength = torch.where(mask, uniform(n, *cfg.motor_strength_range, dev), self.motor_strength)
+        has_force = torch.rand(n, device=dev) < cfg.ext_force_prob
+        f = uniform((n, 3), -cfg.max_ext_force, cfg.max_ext_force, dev)
+        f[:, 2] *= 0.5
+        f = torch.where(has_force.unsqueeze(-1), f, torch.zeros_like(f))
+        self.ext_force = torch.where(m1, f, self.ext_force)
+        self.ext_point = torch.where(m1, uniform((n, 3), *cfg.ext_force_point_range, dev), self.ext_point)
+        self._write()
+
+    def _write(self) -> None:
+        """Write the current per-world draws into the model fields (only the randomized entries)."""
+        f, d = self.sim.model_fields, self.sim.default_fields
+        f["geom_friction"][:, self.feet, 0] = self.friction.unsqueeze(-1)
+        f["body_mass"][:, self.trunk] = d["body_mass"][:, self.trunk] + self.added_mass
+        f["body_ipos"][:, self.trunk] = d["body_ipos"][:, self.trunk] + self.com_offset
+        s = self.motor_strength.unsqueeze(-1)
+        f["actuator_gainprm"][:, :, 0] = d["actuator_gainprm"][:, :, 0] * s  # kp
+        f["actuator_biasprm"][:, :, 1] = d["actuator_biasprm"][:, :, 1] * s  # -kp
+        f["actuator_biasprm"][:, :, 2] = d["actuator_biasprm"][:, :, 2] * s  # -kv
+
+    def apply_external_force(self, base_pos: Tensor, base_rot: Tensor) -> None:
+        """Write the constant external force and its torque about the trunk COM into ``xfrc_applied``.
+
+        The force acts at ``ext_point`` (base frame); MuJoCo applies ``xfrc_applied`` at the body COM, so the
+        torque ``(p - com) x F`` is added. ``base_pos (N, 3)``, ``base_rot (N, 3, 3)``.
+        """
+        if not self.cfg.enabled:
+            return
+        ipos = self.sim.default_fields["body_ipos"][:, self.trunk] + self.com_offset  # (N, 3) base frame
+        lever = rotate(base_rot, self.ext_point - ipos)
+        torque = torch.cross(lever, self.ext_force, dim=-1)
+        self.sim.xfrc_applied[:, self.trunk, :3] = self.ext_force
+        self.sim.xfrc_applied[:, self.trunk, 3:] = torque
+
+    def push(self, qvel: Tensor, mask: Tensor) -> None:
+        """Velocity kick of the base (legged_gym's push): add a random xy velocity to the worlds in ``mask``."""
+        if not self.cfg.enabled or self.cfg.max_push_vel <= 0:
+            return
+        kick = uniform((qvel.shape[0], 2), -self.cfg.max_push_vel, self.cfg.max_push_vel, self.device)
+        qvel[:, :2] += torch.where(mask.unsqueeze(-1), kick, torch.zeros_like(kick))
+
+    def state_dict(self) -> dict[str, Tensor]:
+        names = ("friction", "added_mass", "com_offset", "motor_strength", "ext_force", "ext_point")
+        return {k: getattr(self, k).clone() for k in names}
+
+    def load_state_dict(self, state: dict[str, Tensor]) -> None:
+        for k, v in state.items():
+            setattr(self, k, v.to(self.device))
+        self._write()

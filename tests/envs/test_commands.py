@@ -1,0 +1,185 @@
+"""Command sampling and the grid-adaptive curriculum."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from legged_gait.envs.mdp.commands import (
+    AGILE_CID,
+    FIXED_CID,
+    STANDING_CID,
+    CommandCfg,
+    CommandSampler,
+    curriculum_ids,
+)
+from legged_gait.utils.config import ConfigError, from_dict
+
+
+def cell_of(s: CommandSampler, vx: float, wz: float) -> int:
+    """Index of the cell whose centre is (vx, wz)."""
+    hit = ((s.cell_vx - vx).abs() < 1e-6) & ((s.cell_wz - wz).abs() < 1e-6)
+    return int(hit.nonzero()[0, 0])
+
+
+def test_grid_layout_and_initial_cells():
+    s = CommandSampler(4)
+    assert (s.n_vx, s.n_wz) == (13, 12)  # [-2, 4.5] and [-3, 3] in 0.5 cells
+    enabled = s.weights > 0
+    assert enabled.shape == (8, 13 * 12)
+    assert int(enabled[0].sum()) == 16  # 4 x 4 cells around zero in [-1, 1]^2
+    assert bool((s.cell_vx[enabled[0]].abs() < 1).all() and (s.cell_wz[enabled[0]].abs() < 1).all())
+    assert int(enabled[FIXED_CID].sum()) == 16
+
+
+def test_samples_stay_in_enabled_cells():
+    torch.manual_seed(0)
+    n = 3000
+    s = CommandSampler(n)
+    cmd = s.sample(torch.arange(n), torch.zeros(n, dtype=torch.long))
+    assert cmd.shape == (n, 3)
+    assert float(cmd[:, 0].abs().max()) <= 1.0 and float(cmd[:, 2].abs().max()) <= 1.0
+    assert float(cmd[:, 1].abs().max()) <= 0.6
+    assert bool((s.weights[0, s.cells] > 0).all())
+    speed = torch.linalg.norm(cmd[:, :2], dim=1)
+    assert bool(((speed == 0) | (speed >= 0.2)).all())  # small commands are zeroed
+    assert 0.0 < float((speed == 0).float().mean()) < 0.2
+    assert float(cmd[:, 0].max()) > 0.95 and float(cmd[:, 2].min()) < -0.95  # the whole box is reached
+
+
+def test_standing_gets_zero_and_fixed_group_its_range():
+    torch.manual_seed(1)
+    n = 2000
+    s = CommandSampler(n)
+    cids = torch.where(torch.arange(n) < 1000, STANDING_CID, FIXED_CID)
+    cmd = s.sample(torch.arange(n), cids)
+    assert torch.equal(cmd[:1000], torch.zeros(1000, 3))
+    fixed = cmd[1000:]
+    assert float(fixed[:, 0].abs().max()) <= 1.0 and float(fixed[:, 2].abs().max()) <= 1.0
+    assert float(fixed[:, 1].abs().max()) <= 0.6 and float(fixed[:, 1].abs().max()) > 0.55
+
+
+def test_good_tracking_enables_neighbours_of_that_grid_only():
+    s = CommandSampler(2)
+    c = cell_of(s, 0.75, 0.75)  # corner of the initial box
+    new = cell_of(s, 1.25, 1.25)
+    assert float(s.weights[0, new]) == 0.0
+    ok = s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.85]))
+    assert bool(ok[0])
+    assert float(s.weights[0, new]) == pytest.approx(0.2)
+    assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
+    assert float(s.weights[0, cell_of(s, 1.25, -0.25)]) == 0.0  # two omega cells away
+    assert float(s.weights[0, cell_of(s, 1.75, 0.75)]) == 0.0  # two cells away
+    assert float(s.weights[0, c]) == 1.0  # clipped at 1
+    assert torch.equal(s.weights[1:], CommandSampler(2).weights[1:])
+    for _ in range(10):
+        s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.9]))
+    assert float(s.weights[0, new]) == 1.0
+
+
+@pytest.mark.parametrize("lin, ang", [(0.5, 0.9), (0.9, 0.6), (0.8, 0.9)])
+def test_bad_tracking_changes_nothing(lin, ang):
+    s = CommandSampler(1)
+    before = s.weights.clone()
+    c = cell_of(s, 0.75, 0.75)
+    ok = s.update(torch.tensor([0]), torch.tensor([2]), torch.tensor([c]), torch.tensor([lin]), torch.tensor([ang]))
+    assert not bool(ok[0])
+    assert torch.equal(s.weights, before)
+
+
+def test_frozen_grids_and_disabled_curriculum_do_not_grow():
+    s = CommandSampler(2)
+    before = s.weights.clone()
+    c = torch.tensor([cell_of(s, 0.75, 0.75)] * 2)
+    good = torch.ones(2)
+    s.update(torch.arange(2), torch.tensor([STANDING_CID, FIXED_CID]), c, good, good)
+    assert torch.equal(s.weights, before)
+    off = CommandSampler(1, CommandCfg(curriculum=False))
+    off.update(torch.tensor([0]), torch.tensor([0]), c[:1], good[:1], good[:1])
+    assert torch.equal(off.weights, before)
+
+
+def test_neighbours_do_not_wrap_across_grid_rows():
+    s = CommandSampler(1)
+    edge = cell_of(s, 0.75, 2.75)  # last omega cell of its v_x row
+    s.weights[0, edge] = 1.0
+    s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([edge]), torch.ones(1), torch.ones(1))
+    assert float(s.weights[0, cell_of(s, 1.25, -2.75)]) == 0.0  # next flat index, other side of the grid
+    assert float(s.weights[0, cell_of(s, 1.25, 2.75)]) == pytest.approx(0.2)
+
+
+def test_batched_updates_and_sampling_after_growth():
+    torch.manual_seed(2)
+    s = CommandSampler(4)
+    cells = torch.tensor([cell_of(s, 0.75, 0.25)] * 3 + [cell_of(s, 0.75, 0.25)])
+    cids = torch.tensor([0, 0, AGILE_CID, 1])
+    lin = torch.tensor([0.95, 0.95, 0.95, 0.1])
+    s.update(torch.arange(4), cids, cells, lin, torch.ones(4))
+    assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)  # duplicates count once
+    assert float(s.weights[AGILE_CID, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
+    assert float(s.weights[1, cell_of(s, 1.25, 0.25)]) == 0.0
+    n = 4000
+    big = CommandSampler(n)
+    big.weights.copy_(s.weights)
+    cmd = big.sample(torch.arange(n), torch.zeros(n, dtype=torch.long))
+    assert bool((big.weights[0, big.cells] > 0).all())
+    assert float(cmd[:, 0].max()) > 1.0 and float(cmd[:, 0].max()) <= 1.5
+
+
+def test_range_stats():
+    s = CommandSampler(1)
+    stats = s.range_stats()
+    assert float(stats["Curriculum/walk/max_vx"]) == 1.0 and float(stats["Curriculum/agile/min_vx"]) == -1.0
+    c = cell_of(s, 0.75, 0.75)
+    s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.ones(1), torch.ones(1))
+    stats = s.range_stats()
+    assert float(stats["Curriculum/walk/max_vx"]) == 1.5
+    assert float(stats["Curriculum/walk/max_abs_wz"]) == 1.5
+    assert float(stats["Curriculum/trot/max_vx"]) == 1.0
+    assert "Curriculum/fixed/max_vx" not in stats and "Curriculum/standing/max_vx" not in stats
+
+
+def test_accumulate_and_finish_segment():
+    s = CommandSampler(2, dt=0.02)  # 500 steps per 10 s segment
+    s.sample(torch.arange(2), torch.tensor([0, 0]))
+    s.cells[:] = cell_of(s, 0.75, 0.75)
+    for step in range(500):
+        alive = torch.tensor([1.0, 1.0 if step < 250 else 0.0])  # env 1 falls half-way
+        s.accumulate(0.9 * alive, 0.9 * alive)
+    lin, ang, ok = s.finish_segment(torch.tensor([0, 1]))
+    torch.testing.assert_close(lin, torch.tensor([0.9, 0.45]))
+    assert ok.tolist() == [True, False]
+    assert float(s.steps.abs().sum()) == 0.0 and float(s.lin_sum.abs().sum()) == 0.0
+    assert float(s.weights[0, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
+
+
+def test_curriculum_ids_mapping():
+    gait_id = torch.tensor([0, 3, 5, 1, 1])
+    is_common = torch.tensor([True, True, True, False, False])
+    agile = torch.tensor([False, True, False, True, False])
+    assert curriculum_ids(gait_id, is_common, agile).tolist() == [0, 3, STANDING_CID, AGILE_CID, FIXED_CID]
+
+
+def test_state_dict_round_trip():
+    torch.manual_seed(3)
+    a = CommandSampler(8)
+    a.sample(torch.arange(8), torch.arange(8))
+    a.update(torch.arange(8), a.curriculum_ids, a.cells, torch.ones(8), torch.ones(8))
+    a.accumulate(torch.rand(8), torch.rand(8))
+    b = CommandSampler(8)
+    b.load_state_dict(a.state_dict())
+    for name, value in a.state_dict().items():
+        assert torch.equal(getattr(b, name), value), name
+    with pytest.raises(ValueError, match="cells"):
+        CommandSampler(4).load_state_dict(a.state_dict())
+
+
+def test_empty_sample_and_config_validation():
+    s = CommandSampler(2)
+    assert s.sample(torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long)).shape == (0, 3)
+    with pytest.raises(ConfigError, match="adaptive_vx"):
+        from_dict(CommandCfg, {"adaptive_vx": [-1.2, 1.0]})
+    with pytest.raises(ConfigError, match="vx_limits"):
+        from_dict(CommandCfg, {"vx_limits": [-2.0, 4.3]})
+    with pytest.raises(ConfigError, match="lin_threshold"):
+        from_dict(CommandCfg, {"lin_threshold": 1.5})

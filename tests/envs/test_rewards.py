@@ -1,0 +1,185 @@
+"""Reward terms on hand-made env states, computed by hand, and the manager's weighting and sums."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+import torch
+
+from legged_gait.envs.mdp import rewards as R
+from legged_gait.envs.mdp.gait import GaitClock
+from legged_gait.envs.mdp.rewards import RewardCfg, RewardManager
+from legged_gait.utils.config import ConfigError, apply_overrides
+
+DT = 0.02
+
+
+def make_env(n: int = 2, k: int = 9) -> SimpleNamespace:
+    """A resting robot: zero velocities/commands, nominal height, trot clock, all in the common group."""
+    gait = GaitClock(n)
+    gait.set(None, "trot", freq=2.0, stance=0.5, height=0.3, phi1=0.0)
+    return SimpleNamespace(
+        num_envs=n,
+        dt=DT,
+        commands=torch.zeros(n, 3),
+        base_lin_vel=torch.zeros(n, 3),
+        base_ang_vel=torch.zeros(n, 3),
+        base_height=torch.full((n,), 0.3),
+        torques=torch.zeros(n, 12),
+        dof_vel=torch.zeros(n, 12),
+        last_dof_vel=torch.zeros(n, 12),
+        actions=torch.zeros(n, 12),
+        last_actions=torch.zeros(n, 12),
+        foot_forces=torch.zeros(n, 4, 3),
+        foot_vel=torch.zeros(n, 4, 3),
+        penalized_contact_forces=torch.zeros(n, k, 3),
+        gait=gait,
+        is_common=torch.ones(n, dtype=torch.bool),
+    )
+
+
+def test_tracking_terms_by_hand():
+    env = make_env()
+    env.commands[:] = torch.tensor([1.0, 0.2, 0.5])
+    env.base_lin_vel[0] = torch.tensor([1.0, 0.2, 0.7])  # z velocity is not tracked
+    env.base_ang_vel[0] = torch.tensor([0.3, 0.1, 0.5])
+    env.base_lin_vel[1] = torch.tensor([0.7, 0.6, 0.0])  # error (0.3, -0.4): squared norm 0.25
+    env.base_ang_vel[1] = torch.tensor([0.0, 0.0, 0.2])  # error 0.3
+    lin, ang = R.tracking_lin_vel(env), R.tracking_ang_vel(env)
+    assert float(lin[0]) == 1.0 and float(ang[0]) == 1.0
+    assert float(lin[1]) == pytest.approx(math.exp(-0.25 / 0.15), rel=1e-5)
+    assert float(ang[1]) == pytest.approx(math.exp(-0.09 / 0.15), rel=1e-5)
+
+
+def test_perfect_tracking_gives_exactly_scale_times_dt():
+    env = make_env()
+    env.commands[:] = torch.tensor([2.0, -0.3, 1.0])
+    env.base_lin_vel[:, :2] = env.commands[:, :2]
+    env.base_ang_vel[:, 2] = env.commands[:, 2]
+    mgr = RewardManager({"tracking_lin_vel": 1.0, "tracking_ang_vel": 0.5}, DT, set())
+    assert torch.equal(mgr.compute(env), torch.full((2,), 1.0 * DT + 0.5 * DT))
+
+
+def test_regularisation_terms_by_hand():
+    env = make_env()
+    env.torques[:] = 2.0  # 12 * 4
+    env.dof_vel[:] = 1.0  # (1 / 0.02)^2 * 12
+    env.actions[:] = 0.5  # 12 * 0.25
+    env.base_height[:] = torch.tensor([0.25, 0.3])
+    env.gait.height_cmd[1] = 0.4
+    assert torch.allclose(R.torques(env), torch.full((2,), 48.0))
+    assert torch.allclose(R.dof_acc(env), torch.full((2,), 30000.0))
+    assert torch.allclose(R.action_rate(env), torch.full((2,), 3.0))
+    assert torch.allclose(R.base_height(env), torch.tensor([0.0025, 0.01]))
+
+
+def test_collision_counts_bodies_above_threshold():
+    env = make_env()
+    env.penalized_contact_forces[0, 0] = torch.tensor([0.0, 0.0, 5.0])  # trunk
+    env.penalized_contact_forces[0, 4] = torch.tensor([3.0, 4.0, 0.0])  # a calf, 5 N sideways
+    env.penalized_contact_forces[0, 5] = torch.tensor([0.0, 0.0, 0.05])  # below 0.1 N
+    env.penalized_contact_forces[1, :] = torch.tensor([0.0, 0.2, 0.0])  # all 9 bodies
+    torch.testing.assert_close(R.collision(env), torch.tensor([2.0, 9.0]))
+
+
+def test_gait_contact_standing_robot_in_stance_is_zero():
+    env = make_env()
+    env.gait.set(None, "standing")
+    env.foot_forces[..., 2] = 32.0  # a 13 kg robot on four feet
+    assert torch.equal(R.gait_contact(env), torch.zeros(2))
+
+
+def test_gait_contact_loaded_swing_foot_and_slipping_stance_foot():
+    env = make_env()
+    env.gait.set(None, "trot", stance=0.5, phi1=0.75)  # FL, RR mid-swing; FR, RL mid-stance
+    c = env.gait.contact_des()
+    assert float(c[0, 0]) < 1e-3 and float(c[0, 1]) > 0.999
+    env.foot_forces[0, 0] = torch.tensor([0.0, 0.0, 100.0])  # swinging FL carries 100 N
+    env.foot_vel[1, 1] = torch.tensor([1.0, 0.5, 0.7])  # standing FR slides; z ignored
+    r = R.gait_contact(env)
+    expected0 = -(1 - float(c[0, 0])) * (1 - math.exp(-(100.0**2) / 50.0))
+    expected1 = -float(c[1, 1]) * (1 - math.exp(-1.25 / 1.25))
+    assert float(r[0]) == pytest.approx(expected0, rel=1e-5)
+    assert float(r[0]) == pytest.approx(-1.0, abs=1e-3)
+    assert float(r[1]) == pytest.approx(expected1, rel=1e-4)
+
+
+def test_gait_contact_is_zeroed_for_adaptive_group():
+    env = make_env()
+    env.gait.set(None, "trot", phi1=0.75)
+    env.foot_forces[:, 0, 2] = 100.0
+    env.is_common = torch.tensor([True, False])
+    mgr = RewardManager({"gait_contact": 1.0}, DT, {"gait_contact"})
+    total = mgr.compute(env)
+    assert float(total[1]) == 0.0
+    assert float(total[0]) == pytest.approx(float(R.gait_contact(env)[0]) * DT, rel=1e-6)
+    assert float(mgr.raw["gait_contact"][1]) < -0.9  # the raw term exists, only the weight is masked
+
+
+def test_dt_scaling_and_total_is_sum_of_terms():
+    env = make_env()
+    env.torques[:] = 1.0
+    env.actions[:] = 0.1
+    env.commands[:, 0] = 0.5
+    scales = {"tracking_lin_vel": 1.0, "torques": -1e-4, "action_rate": -0.1}
+    a = RewardManager(scales, 0.02, set()).compute(env)
+    b = RewardManager(scales, 0.01, set()).compute(env)
+    torch.testing.assert_close(a, 2 * b)
+    by_hand = (math.exp(-0.25 / 0.15) * 1.0 - 12 * 1e-4 - 0.1 * 12 * 0.01) * 0.02
+    torch.testing.assert_close(a, torch.full((2,), by_hand))
+
+
+def test_manager_skips_zero_scales_and_rejects_unknown_terms():
+    mgr = RewardManager({"torques": -1e-4, "collision": 0.0}, DT, set())
+    assert mgr.term_names == ["torques"]
+    with pytest.raises(ConfigError, match="jump"):
+        RewardManager({"jump": 1.0}, DT, set())
+    with pytest.raises(ConfigError, match="sigmaa"):
+        RewardManager({"tracking_lin_vel": 1.0}, DT, set(), params={"tracking_lin_vel": {"sigmaa": 1.0}})
+
+
+def test_episode_sums_and_reset():
+    env = make_env(3)
+    env.torques[:] = torch.tensor([1.0, 2.0, 3.0]).view(3, 1)
+    mgr = RewardManager({"torques": -1e-4}, DT, set(), num_envs=3)
+    for _ in range(3):
+        mgr.compute(env)
+    per_step = -1e-4 * DT * 12 * torch.tensor([1.0, 4.0, 9.0])
+    torch.testing.assert_close(mgr.episode_sums["torques"], 3 * per_step)
+    torch.testing.assert_close(mgr.episode_mean_raw("torques", torch.tensor([1, 2]), 3), torch.tensor([48.0, 108.0]))
+    log = mgr.reset(torch.tensor([0, 2]))
+    assert isinstance(log["Episode_Reward/torques"], torch.Tensor)
+    torch.testing.assert_close(log["Episode_Reward/torques"], (3 * per_step[[0, 2]]).mean())
+    torch.testing.assert_close(mgr.episode_sums["torques"], torch.tensor([0.0, 3 * float(per_step[1]), 0.0]))
+    assert mgr.reset(torch.zeros(0, dtype=torch.long)) == {}
+
+
+def test_default_cfg_has_paper_weights_and_runs():
+    cfg = RewardCfg()
+    assert cfg.scale_dict() == {
+        "tracking_lin_vel": 1.0,
+        "tracking_ang_vel": 0.5,
+        "torques": -1e-4,
+        "dof_acc": -2.5e-7,
+        "action_rate": -0.1,
+        "base_height": -1.0,
+        "collision": -0.1,
+        "gait_contact": 1.0,
+    }
+    env = make_env()
+    mgr = RewardManager.from_cfg(cfg, DT)
+    total = mgr.compute(env)
+    assert len(mgr.term_names) == 8
+    # resting robot with zero command, trot clock at phi1 = 0 with no foot forces: only r^g is nonzero
+    torch.testing.assert_close(total, torch.full((2,), 1.5 * DT))
+
+
+def test_cfg_overrides_merge_and_validate():
+    cfg = apply_overrides(RewardCfg(), ["scales.torques=-2.0e-4"])  # YAML 1.1 reads "-2e-4" as a string
+    assert cfg.scales.torques == -2e-4 and cfg.scales.gait_contact == 1.0
+    with pytest.raises(ConfigError, match="unknown key"):
+        apply_overrides(RewardCfg(), ["scales.jump=1.0"])
+    with pytest.raises(ConfigError, match="common_only"):
+        apply_overrides(RewardCfg(), ["common_only=[jump]"])

@@ -1,0 +1,151 @@
+"""Trajectory optimization: composite rigid body vs MuJoCo, a small re-solve, schedule/physics of its solution."""
+
+import mujoco
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from legged_gait.motion.dataset import gait_params, make_clip, stance_mask
+from legged_gait.motion.trajopt import (
+    GRAVITY,
+    TOConfig,
+    composite_rigid_body,
+    cycle_nodes,
+    force_nodes,
+    solve_gait,
+)
+from legged_gait.robots.go1 import FOOT_RADIUS, GO1_XML, NOMINAL_JOINT_POS
+
+SPEED = 0.5
+SMALL = TOConfig(node_dt=0.02)  # short problem: 16 intervals per cycle at 4 Hz
+
+
+@pytest.fixture(scope="module")
+def trot():
+    return solve_gait(gait_params("trotting", 4.0), SPEED, SMALL, seed=0)
+
+
+@pytest.fixture(scope="module")
+def pronk():
+    return solve_gait(gait_params("pronking", 4.0), SPEED, SMALL, seed=0)
+
+
+def test_composite_rigid_body_matches_mujoco():
+    model = mujoco.MjModel.from_xml_path(str(GO1_XML))
+    data = mujoco.MjData(model)
+    data.qpos[:7] = [0, 0, 0, 1, 0, 0, 0]
+    data.qpos[7:] = NOMINAL_JOINT_POS
+    mujoco.mj_forward(model, data)
+    mass, com, inertia = composite_rigid_body()
+    trunk = model.body("trunk").id
+    assert mass == pytest.approx(model.body_subtreemass[trunk], rel=1e-6)
+    np.testing.assert_allclose(com, data.subtree_com[trunk], atol=1e-3)
+    # rotational block of the free joint = inertia about the trunk origin (trunk axes, identity orientation)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    about_com = full[3:6, 3:6] - mass * (com @ com * np.eye(3) - np.outer(com, com))
+    np.testing.assert_allclose(inertia, about_com, atol=2e-3)
+
+
+def test_cycle_nodes_and_force_nodes():
+    assert cycle_nodes(gait_params("trotting", 4.0), 0.02) == 16
+    assert cycle_nodes(gait_params("walking", 2.0), 0.01) % 4 == 0
+    params = gait_params("walking", 2.0)
+    nodes = cycle_nodes(params, 0.01)
+    loaded = force_nodes(params, nodes)
+    h = 1.0 / (nodes * params[4])
+    times = np.arange(nodes) * h
+    # a loaded node is in stance, and so are the midpoints of both intervals next to it
+    for shift in (-0.5 * h, 0.0, 0.5 * h):
+        assert np.all(stance_mask(times + shift, params)[loaded])
+    # every stance interval but the touch-down and lift-off nodes is loaded
+    assert loaded.sum(axis=0).tolist() == [int(0.75 * nodes) - 1] * 4
+
+
+def test_small_solve_converges(trot):
+    assert trot.success and trot.status == "Solve_Succeeded"
+    assert trot.max_violation < 1e-6
+    assert trot.solve_time < 10.0
+    assert trot.state.shape == (16, 12)
+
+
+def test_solution_is_deterministic_for_a_seed(trot):
+    again = solve_gait(gait_params("trotting", 4.0), SPEED, SMALL, seed=0)
+    np.testing.assert_array_equal(again.state, trot.state)
+    np.testing.assert_array_equal(again.forces, trot.forces)
+
+
+def test_periodic_with_commanded_average_speed(trot):
+    sample = trot.sample(np.array([0.0, trot.period, 3 * trot.period]))
+    np.testing.assert_allclose(sample["com_pos"][1] - sample["com_pos"][0], [SPEED * trot.period, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(sample["com_pos"][2] - sample["com_pos"][0], [3 * SPEED * trot.period, 0, 0], atol=1e-9)
+    for key in ("com_vel", "rpy", "base_ang_vel", "grf"):
+        np.testing.assert_allclose(sample[key][1], sample[key][0], atol=1e-9)
+
+
+def test_forces_respect_schedule_friction_and_limits(trot):
+    times = np.linspace(0.0, trot.period, 400, endpoint=False)
+    sample = trot.sample(times)
+    grf = sample["grf"]
+    assert np.all(grf[~sample["stance"]] == 0.0)
+    fz = grf[..., 2]
+    assert fz.min() >= -1e-9 and fz.max() <= SMALL.max_normal_force + 1e-6
+    assert np.all(np.abs(grf[..., :2]) <= SMALL.mu * fz[..., None] + 1e-6)
+    # average vertical force carries the weight over a cycle
+    assert grf[..., 2].sum(axis=1).mean() == pytest.approx(trot.mass * GRAVITY, rel=0.02)
+
+
+def test_feet_fixed_in_stance_lifted_in_swing(trot):
+    times = np.linspace(0.0, 2 * trot.period, 800, endpoint=False)
+    sample = trot.sample(times)
+    stance = sample["stance"]
+    np.testing.assert_allclose(sample["feet"][..., 2][stance], FOOT_RADIUS, atol=1e-12)
+    assert np.all(sample["feet_vel"][stance] == 0.0)
+    assert sample["feet"][..., 2][~stance].max() == pytest.approx(FOOT_RADIUS + SMALL.swing_height, abs=1e-3)
+    # a stance foot sits on its foothold; the n-th stance of a leg is n strides further
+    offsets = np.concatenate([[0.0], trot.params[:3]])
+    n = np.floor(times[:, None] * trot.params[4] + offsets)
+    on_foothold = sample["feet"][..., :2] - n[..., None] * np.array([trot.stride, 0.0])
+    footholds = np.broadcast_to(trot.footholds, on_foothold.shape)
+    np.testing.assert_allclose(on_foothold[stance], footholds[stance], atol=1e-12)
+
+
+def test_dynamics_residual_of_the_interpolated_trajectory(trot):
+    """Finite-difference COM acceleration of the sampled trajectory matches sum(f)/m + g at the nodes."""
+    nodes = trot.state.shape[0]
+    h = trot.period / nodes
+    eps = 1e-5
+    times = np.arange(1, nodes) * h
+    acc = (trot.sample(times + eps)["com_vel"] - trot.sample(times - eps)["com_vel"]) / (2 * eps)
+    expected = trot.forces[1:].sum(axis=1) / trot.mass + np.array([0.0, 0.0, -GRAVITY])
+    np.testing.assert_allclose(acc, expected, atol=0.1)
+
+
+def test_clip_velocities_are_time_derivatives(trot):
+    """Joint and base velocities of a clip equal finite differences of its joint positions and base position."""
+    times = np.linspace(0.05, 0.2, 31)
+    eps = 1e-6
+    params = trot.params
+    clips = [make_clip("trotting", params, SPEED, trot.sample(times + d)) for d in (-eps, 0.0, eps)]
+    q_minus, q_plus = clips[0]["states"][:, :12], clips[2]["states"][:, :12]
+    np.testing.assert_allclose(clips[1]["states"][:, 12:24], (q_plus - q_minus) / (2 * eps), atol=1e-3)
+    sample = trot.sample(times)
+    v_fd = (trot.sample(times + eps)["base_pos"] - trot.sample(times - eps)["base_pos"]) / (2 * eps)
+    np.testing.assert_allclose(sample["base_lin_vel"], v_fd, atol=1e-5)
+
+
+def test_pronk_flight_is_ballistic(pronk):
+    assert pronk.success
+    times = np.linspace(0.0, pronk.period, 500, endpoint=False)
+    sample = pronk.sample(times)
+    flight = ~sample["stance"].any(axis=1)
+    assert flight.sum() > 100
+    assert np.all(sample["grf"][flight] == 0.0)
+    eps = 1e-5
+    inner = flight & np.roll(flight, 1) & np.roll(flight, -1)
+    acc = (pronk.sample(times[inner] + eps)["com_vel"] - pronk.sample(times[inner] - eps)["com_vel"]) / (2 * eps)
+    np.testing.assert_allclose(acc, np.tile([0.0, 0.0, -GRAVITY], (inner.sum(), 1)), atol=1e-4)
+    # and the node dynamics themselves: gravity only on flight nodes
+    loaded = force_nodes(pronk.params, pronk.state.shape[0]).any(axis=1)
+    np.testing.assert_allclose(pronk.state_dot[~loaded, 3:6], np.tile([0, 0, -GRAVITY], ((~loaded).sum(), 1)))
