@@ -176,7 +176,7 @@ def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) 
 
 
 def save_camp_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
-    """Validate and write ``data`` as an uncompressed-key, deflate-compressed ``.npz`` that ``np.load`` reads.
+    """Validate ``data`` and write it as a deflate-compressed ``.npz`` (one ``KEY.npy`` entry per array).
 
     Zip entries carry a fixed timestamp, so the same arrays always give the same bytes.
     """

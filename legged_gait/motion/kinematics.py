@@ -130,8 +130,8 @@ def leg_ik(p_foot: np.ndarray, leg: int) -> tuple[np.ndarray, np.ndarray]:
     """Leg joint angles (..., 3), rad, that put the foot at ``p_foot`` (..., 3) (base frame, m); knee backward.
 
     Unreachable targets are clamped (straight knee when too far, foot on the thigh axis when too close to the
-    abduction axis), so the result is always finite. Returns ``(q_leg, error)`` with ``error`` (...) the distance in m between
-    ``leg_fk(q_leg)`` and the target (0 for reachable targets up to rounding).
+    abduction axis), so the result is always finite. Returns ``(q_leg, error)`` with ``error`` (...) the distance
+    in m between ``leg_fk(q_leg)`` and the target (0 for reachable targets up to rounding).
     """
     p = np.asarray(p_foot, dtype=np.float64)
     rel = p - HIPS[leg]
@@ -156,7 +156,8 @@ def leg_ik(p_foot: np.ndarray, leg: int) -> tuple[np.ndarray, np.ndarray]:
 # whole robot, world frame
 # ----------------------------------------------------------------------------------------------------------------
 def feet_world_to_base(base_pos: np.ndarray, base_quat: np.ndarray, feet_world: np.ndarray) -> np.ndarray:
-    """Foot positions (..., 4, 3) in the base frame from world positions (..., 4, 3), base pos (..., 3), quat (..., 4)."""
+    """Foot positions (..., 4, 3) in the base frame from world positions (..., 4, 3); base pos (..., 3), quat (..., 4)
+    (w, x, y, z)."""
     rot = quat_to_rotmat(base_quat)
     delta = np.asarray(feet_world, dtype=np.float64) - np.asarray(base_pos, dtype=np.float64)[..., None, :]
     return np.einsum("...ji,...lj->...li", rot, delta)

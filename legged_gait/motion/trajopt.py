@@ -17,8 +17,9 @@ phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z, 0 
 Feet: a stance foot stays at its foothold on the ground (foot-sphere centre at z = ``FOOT_RADIUS``); the
 foothold (x, y) of each leg is a decision variable, successive footholds are one stride (speed x T) apart; a
 swing foot follows a fixed smooth profile between footholds (minimum-jerk in x, a 16 s^2 (1-s)^2 bump of
-``min(swing_height, swing_height_rate x swing duration)`` in z, zero velocity at lift-off and touch-down). Kinematic reach at every node: the foot,
-in the base frame, within a box around its nominal position and within the knee's reach of the thigh joint.
+``min(swing_height, swing_height_rate x swing duration)`` in z, zero velocity at lift-off and touch-down).
+Kinematic reach at every node: the foot, in the base frame, within a box around its nominal position and within
+the knee's reach of the thigh joint.
 Periodicity: x(T) = x(0) shifted by speed x T in world x, which also fixes the average forward speed.
 
 Cost (per-node means of squared, scaled terms): forces, force changes, base height error, roll/pitch/yaw,
@@ -362,7 +363,6 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     off = swing_offsets(t_nodes, params, stride, swing_apex(params, config))  # (N, 4)
     loaded = force_nodes(params, nodes)  # (N, 4)
     feet_nom = nominal_feet(config.base_height)
-    thigh_offset = np.stack([np.zeros(4), LEG_SIDE * THIGH_OFFSET_Y, np.zeros(4)], axis=1)
 
     opti = ca.Opti()
     state = opti.variable(12, nodes)
@@ -376,13 +376,13 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
         return force_var[:, index[k, i]] * weight if index[k, i] >= 0 else ca.DM.zeros(3)
 
     def feet_at(k: int):
-        return [
-            ca.vertcat(footholds[0, i] + off["dx"][k, i], footholds[1, i], off["z"][k, i]) for i in range(4)
-        ]
+        return [ca.vertcat(footholds[0, i] + off["dx"][k, i], footholds[1, i], off["z"][k, i]) for i in range(4)]
 
     shift = ca.DM([stride, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
-    xdot = [dynamics(state[:, k], ca.vertcat(*[force(k, i) for i in range(4)]), ca.vertcat(*feet_at(k))) for k in
-            range(nodes)]
+    xdot = [
+        dynamics(state[:, k], ca.vertcat(*[force(k, i) for i in range(4)]), ca.vertcat(*feet_at(k)))
+        for k in range(nodes)
+    ]
     cost = 0
     for k in range(nodes):
         k1 = (k + 1) % nodes

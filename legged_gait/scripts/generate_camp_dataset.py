@@ -62,7 +62,8 @@ def parse_gait(text: str) -> tuple[str, tuple[float, float, float, float]]:
     """``NAME`` of :data:`CAMP_GAITS` or ``NAME:phi_2,phi_3,phi_4,phi_stance`` -> (name, offsets + stance)."""
     if ":" not in text:
         if text not in CAMP_GAITS:
-            raise argparse.ArgumentTypeError(f"unknown gait {text!r}; known: {', '.join(CAMP_GAITS)} or NAME:p2,p3,p4,ps")
+            known = ", ".join(CAMP_GAITS)
+            raise argparse.ArgumentTypeError(f"unknown gait {text!r}; known: {known} or NAME:p2,p3,p4,ps")
         return text, CAMP_GAITS[text]
     name, values = text.split(":", 1)
     numbers = tuple(float(v) for v in values.split(","))
@@ -140,7 +141,7 @@ def plot_gait_diagram(clip: dict, fps: int, path: Path) -> None:
     gp = clip["gait_params"]
     ax_bar.set_title(
         f"{clip['name']}  f = {gp[4]:g} Hz  offsets ({gp[0]:g}, {gp[1]:g}, {gp[2]:g})  stance {gp[3]:g}  "
-        f"v = {clip['speed']:g} m/s   (blue: FK contact, grey: schedule)",
+        f"v = {clip['speed']:g} m/s   (blue: FK foot height < {1e3 * CONTACT_HEIGHT:g} mm, grey: schedule)",
         fontsize=9,
     )
     ax_h.set_ylabel("foot height [cm]")

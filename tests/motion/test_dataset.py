@@ -78,8 +78,8 @@ def test_stance_feet_do_not_slide(data):
     for c, params in enumerate(data["gait_params"]):
         feet = clip_feet(data, c)
         stance = stance_mask(times, params)
-        same_stance = stance[1:] & stance[:-1] & (np.floor(times[1:, None] * params[4] + [0, *params[:3]]) ==
-                                                   np.floor(times[:-1, None] * params[4] + [0, *params[:3]]))
+        cycle = np.floor(times[:, None] * params[4] + np.array([0.0, *params[:3]]))  # index of the leg's stance
+        same_stance = stance[1:] & stance[:-1] & (cycle[1:] == cycle[:-1])
         slip = np.linalg.norm(np.diff(feet, axis=0), axis=-1)[same_stance]
         assert slip.size > 100 and slip.max() < 1e-3, data["gait_names"][c]
 
