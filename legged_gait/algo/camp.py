@@ -204,9 +204,15 @@ class ReplayBuffer:
             n = self.capacity
         idx = (self._next + torch.arange(n, device=self.device)) % self.capacity
         for buf, rows in zip(self._data, batch):
-            buf[idx] = rows
+            buf[idx] = rows.to(buf.dtype)
         self._next = (self._next + n) % self.capacity
         self._size = min(self._size + n, self.capacity)
+
+    def latest(self, n: int) -> Transitions:
+        """The ``n`` most recently inserted rows, oldest first (for inspection)."""
+        n = min(n, self._size)
+        idx = (self._next - n + torch.arange(n, device=self.device)) % self.capacity
+        return Transitions(*(t[idx] for t in self._data))
 
     def sample(self, batch_size: int) -> Transitions:
         """Uniform batch (with replacement) from the filled part."""

@@ -69,10 +69,15 @@ def task_configs(name: str, overrides: list[str] | None = None, num_envs: int | 
 
 
 def make_env(
-    name: str, num_envs: int | None = None, device: str = "cuda:0", overrides: list[str] | None = None, env_cfg=None
+    name: str,
+    num_envs: int | None = None,
+    device: str = "cuda:0",
+    overrides: list[str] | None = None,
+    env_cfg=None,
+    **env_kwargs,
 ):
     """Build the env of task ``name`` (or of an explicit ``env_cfg``); ``overrides`` are env keys
-    (with or without the ``env.`` prefix)."""
+    (with or without the ``env.`` prefix); ``env_kwargs`` go to the env class (e.g. ``terrain=``)."""
     task = get_task(name)
     if env_cfg is None:
         env_cfg = task.env_cfg()
@@ -81,7 +86,7 @@ def make_env(
         env_o = [o[4:] if o.startswith("env.") else o for o in overrides or []]
         apply_overrides(env_cfg, env_o)
         env_cfg.validate()
-    return task.env_cls(env_cfg, device=device)
+    return task.env_cls(env_cfg, device=device, **env_kwargs)
 
 
 _loaded = False

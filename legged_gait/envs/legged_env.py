@@ -28,14 +28,13 @@ from legged_gait.envs.mdp.curriculum import TerrainCurriculum
 from legged_gait.envs.mdp.gait import GAIT_NAMES, GaitClock
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager
-from legged_gait.envs.terrain import HeightMap, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.spec import HISTORY_LEN, NUM_ACTIONS, PROPRIO_DIM
+from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
 
-PROPRIO_DIM = 42
-HISTORY_LEN = 5
 PENALIZED_SENSORS = tuple(f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")) + (
     "trunk_contact",
 )
@@ -47,14 +46,16 @@ class GaitEnv(VecEnv):
     Args:
         cfg: the env config (`EnvCfg`); validated here, before any device work.
         device: ``"cuda:0"`` or ``"cpu"``.
+        terrain: a prebuilt `Terrain` instead of ``generate_terrain(cfg.terrain)`` (evaluation tracks from
+            `make_test_terrain`: every env then spawns at the track's start).
     """
 
-    def __init__(self, cfg: EnvCfg, device: str = "cuda:0"):
+    def __init__(self, cfg: EnvCfg, device: str = "cuda:0", terrain: Terrain | None = None):
         cfg.validate()
         self.cfg = cfg
         self.device = torch.device(device)
         self.num_envs = cfg.num_envs
-        self.num_actions = 12
+        self.num_actions = NUM_ACTIONS
         self.dt = cfg.dt
         self.max_episode_length = int(math.ceil(cfg.termination.episode_length_s / self.dt))
         torch.manual_seed(cfg.seed)
@@ -65,7 +66,7 @@ class GaitEnv(VecEnv):
         # ---------------------------------------------------------------- scene and simulator
         spec = load_robot_spec()
         spec.option.timestep = cfg.sim.physics_dt
-        self.terrain = generate_terrain(cfg.terrain)
+        self.terrain = terrain if terrain is not None else generate_terrain(cfg.terrain)
         add_terrain_to_spec(spec, self.terrain)
         self.mjm = spec.compile()
         self.sim = BatchSim(

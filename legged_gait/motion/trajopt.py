@@ -44,7 +44,7 @@ from legged_gait.motion.kinematics import (
     rpy_rates_to_body_omega,
     rpy_to_quat,
 )
-from legged_gait.robots.go1 import FOOT_RADIUS, LEG_FRONT, LEG_SIDE, NOMINAL_JOINT_POS, THIGH_OFFSET_Y
+from legged_gait.robots.go1 import FOOT_RADIUS, LEG_FRONT, LEG_SIDE, NOMINAL_JOINT_POS, THIGH_LENGTH, THIGH_OFFSET_Y
 
 GRAVITY = 9.81  # m/s^2
 
@@ -80,7 +80,7 @@ def composite_rigid_body(joint_pos: np.ndarray = NOMINAL_JOINT_POS) -> tuple[flo
         rot_thigh = rot_hip @ _rot_y(q2)
         rot_calf = rot_thigh @ _rot_y(q3)
         pos_thigh = HIPS[leg] + rot_hip @ np.array([0.0, side * THIGH_OFFSET_Y, 0.0])
-        pos_calf = pos_thigh + rot_thigh @ np.array([0.0, 0.0, -0.213])
+        pos_calf = pos_thigh + rot_thigh @ np.array([0.0, 0.0, -THIGH_LENGTH])
         hip_com = HIPS[leg] + rot_hip @ np.array([-front * 0.0049166, -side * 0.00762615, -8.865e-05])
         thigh_com = pos_thigh + rot_thigh @ np.array([-0.00304722, -side * 0.019315, -0.0305004])
         calf_com = pos_calf + rot_calf @ np.array([0.00429862, side * 0.000976676, -0.146197])
@@ -145,8 +145,9 @@ def nominal_feet(base_height: float) -> np.ndarray:
 def swing_offsets(t: np.ndarray, params: np.ndarray, stride: float, swing_height: float) -> dict[str, np.ndarray]:
     """Foot motion relative to the leg's foothold at times ``t`` (...) s, per leg (..., 4).
 
-    The foot of leg i is at (F_ix + ``dx``, F_iy, ``z``) with F_i the foothold of the stance at phase
-    phi_1 f t + varphi_i in [0, phi_stance); later stances are ``stride`` m further in x. Returns ``dx`` m,
+    The foot of leg i is at (F_ix + ``dx``, F_iy, ``z``) with F_i the foothold of the stance during which the
+    unwrapped leg phase f t + varphi_i lies in [0, phi_stance); the n-th later stance is n ``stride`` m further
+    in x. Returns ``dx`` m,
     ``z`` m (world height of the foot centre), ``vx``, ``vz`` m/s and ``stance`` (bool).
     """
     params = np.asarray(params, dtype=np.float64)

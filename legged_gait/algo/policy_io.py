@@ -1,0 +1,40 @@
+"""Load trained models from checkpoints without building an env (export, play, evaluation, sim2sim)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from rsl_rl.utils import resolve_obs_groups
+from rsl_rl.utils.utils import resolve_class
+
+from legged_gait.algo.config import TrainCfg
+from legged_gait.envs.spec import NUM_ACTIONS, zero_observations
+from legged_gait.utils.config import load_yaml
+
+
+def run_train_cfg(checkpoint: str | Path) -> TrainCfg:
+    """The train config saved beside a checkpoint (``train.yaml``), or the defaults if there is none."""
+    path = Path(checkpoint).parent / "train.yaml"
+    return load_yaml(TrainCfg, path) if path.is_file() else TrainCfg()
+
+
+def build_actor(train_cfg: TrainCfg, device: str | torch.device = "cpu"):
+    """A freshly initialised actor of ``train_cfg`` (the observation dims come from `legged_gait.envs.spec`)."""
+    cfg = train_cfg.to_rsl_rl_dict()
+    obs = zero_observations(1, device)
+    obs_groups = resolve_obs_groups(obs, cfg["obs_groups"], ["actor", "critic"])
+    actor_class, actor_cfg = resolve_class(cfg["actor"])
+    return actor_class(obs, obs_groups, "actor", NUM_ACTIONS, **actor_cfg).to(device)
+
+
+def load_actor(checkpoint: str | Path, device: str | torch.device = "cpu", train_cfg: TrainCfg | None = None):
+    """The trained actor of ``checkpoint`` (eval mode) and the checkpoint's iteration."""
+    if not Path(checkpoint).is_file():
+        raise FileNotFoundError(f"checkpoint: no file at {checkpoint}")
+    train_cfg = train_cfg or run_train_cfg(checkpoint)
+    actor = build_actor(train_cfg, device)
+    state = torch.load(checkpoint, map_location=device, weights_only=False)
+    actor.load_state_dict(state["actor_state_dict"])
+    actor.eval()
+    return actor, int(state.get("iter", 0))

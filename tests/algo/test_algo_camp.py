@@ -1,0 +1,149 @@
+"""CAMP parts: style reward, discriminator loss and input-gradient penalty, dataset, replay buffer, trainer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import torch.nn as nn
+from dummy_env import write_synthetic_camp_dataset
+
+from legged_gait.algo.camp import (
+    ConditionalDiscriminator,
+    DiscriminatorTrainer,
+    MotionDataset,
+    ReplayBuffer,
+    Transitions,
+    discriminator_loss,
+    style_reward,
+)
+
+
+def random_transitions(n: int, seed: int, dtype: torch.dtype = torch.float32) -> Transitions:
+    g = torch.Generator().manual_seed(seed)
+    return Transitions(
+        torch.randn(n, 30, generator=g, dtype=dtype),
+        torch.randn(n, 30, generator=g, dtype=dtype),
+        torch.rand(n, 5, generator=g, dtype=dtype),
+    )
+
+
+def test_style_reward_formula():
+    d = torch.tensor([1.0, -1.0, 3.0, 0.0, 2.0, -5.0])
+    torch.testing.assert_close(style_reward(d), torch.tensor([1.0, 0.0, 0.0, 0.75, 0.75, 0.0]))
+
+
+def test_discriminator_shapes_match_the_paper_table():
+    disc = ConditionalDiscriminator()
+    linears = [(m.in_features, m.out_features) for m in disc.modules() if isinstance(m, nn.Linear)]
+    assert linears == [(30 + 30 + 5, 1024), (1024, 512), (512, 1)]
+    assert all(isinstance(m, nn.ReLU) for m in list(disc.net)[1:-1:2])
+    assert disc.head is disc.net[-1]
+    t = random_transitions(7, 0)
+    assert disc(*t).shape == (7,)
+
+
+def test_lsgan_loss_of_a_constant_discriminator():
+    disc = ConditionalDiscriminator(hidden_dims=(16,), state_normalization=False)
+    nn.init.zeros_(disc.head.weight)
+    nn.init.constant_(disc.head.bias, 0.5)
+    loss = discriminator_loss(disc, random_transitions(32, 1), random_transitions(32, 2), grad_penalty_coef=10.0)
+    torch.testing.assert_close(loss.lsgan, torch.tensor((0.5 - 1.0) ** 2 + (0.5 + 1.0) ** 2))
+    assert loss.grad_penalty == 0.0  # D is flat
+    assert loss.accuracy == 0.5  # expert all > 0, policy none < 0
+    torch.testing.assert_close(loss.total, loss.lsgan)
+
+
+def test_gradient_penalty_is_half_alpha_squared_input_gradient_of_states_only():
+    torch.manual_seed(0)
+    disc = ConditionalDiscriminator(hidden_dims=(32, 16), activation="elu", state_normalization=True).double()
+    disc.update_normalization(torch.randn(100, 30, dtype=torch.float64) * 2.0 + 1.0)
+    expert = random_transitions(6, 3, torch.float64)
+    alpha = 10.0
+    loss = discriminator_loss(disc, expert, random_transitions(6, 4, torch.float64), grad_penalty_coef=alpha)
+
+    x = disc.normalized_states(expert.state, expert.next_state).detach()
+    h = 1e-6
+    grad_states = torch.zeros_like(x)
+    for j in range(x.shape[1]):  # central finite differences w.r.t. the normalized state inputs
+        e = torch.zeros_like(x)
+        e[:, j] = h
+        with torch.no_grad():
+            grad_states[:, j] = (disc.score_normalized(x + e, expert.cond) - disc.score_normalized(x - e, expert.cond)) / (2 * h)
+    expected = 0.5 * alpha * grad_states.square().sum(-1).mean()
+    torch.testing.assert_close(loss.grad_penalty, expected, rtol=1e-6, atol=1e-9)
+
+    cond = expert.cond.clone().requires_grad_(True)
+    (grad_cond,) = torch.autograd.grad(disc.score_normalized(x, cond).sum(), cond)
+    assert grad_cond.abs().sum() > 0  # D depends on g^p, but the penalty leaves that gradient out
+
+
+def test_motion_dataset_builds_consecutive_in_clip_transitions(tmp_path):
+    path = write_synthetic_camp_dataset(tmp_path / "camp.npz", clips=3, frames=10)
+    data = np.load(path)
+    ds = MotionDataset(path, expected_fps=50.0)
+    assert len(ds) == 3 * 9 and ds.state_dim == 30 and ds.cond_dim == 5
+    states = torch.as_tensor(data["states"])
+    torch.testing.assert_close(ds.transitions.state[9:18], states[1, :-1])
+    torch.testing.assert_close(ds.transitions.next_state[9:18], states[1, 1:])
+    torch.testing.assert_close(ds.transitions.cond[9:18], torch.as_tensor(data["gait_params"])[1].expand(9, 5))
+    batch = ds.sample(64)
+    assert batch.state.shape == (64, 30) and batch.next_state.shape == (64, 30) and batch.cond.shape == (64, 5)
+    assert batch.state.device == torch.device("cpu")
+
+
+def test_motion_dataset_rejects_bad_files(tmp_path):
+    path = write_synthetic_camp_dataset(tmp_path / "camp.npz", clips=2, frames=5)
+    with pytest.raises(ValueError, match="fps"):
+        MotionDataset(path, expected_fps=100.0)
+    with pytest.raises(FileNotFoundError):
+        MotionDataset(tmp_path / "missing.npz")
+    np.savez(tmp_path / "bad.npz", states=np.zeros((2, 5, 30)))
+    with pytest.raises(ValueError, match="gait_params"):
+        MotionDataset(tmp_path / "bad.npz")
+    np.savez(tmp_path / "bad2.npz", states=np.zeros((2, 30)), gait_params=np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="states must be"):
+        MotionDataset(tmp_path / "bad2.npz")
+    states = np.zeros((2, 5, 30), dtype=np.float32)
+    states[1, 2:] = np.nan  # padded clip: transitions touching NaN frames are dropped
+    np.savez(tmp_path / "nan.npz", states=states, gait_params=np.zeros((2, 5)))
+    assert len(MotionDataset(tmp_path / "nan.npz")) == 4 + 1
+
+
+def test_replay_buffer_is_a_ring():
+    buf = ReplayBuffer(capacity=5, state_dim=30, cond_dim=5)
+    with pytest.raises(RuntimeError, match="empty"):
+        buf.sample(1)
+
+    def rows(values: list[float]) -> Transitions:
+        v = torch.tensor(values, dtype=torch.float32).unsqueeze(-1)
+        return Transitions(v.expand(-1, 30), -v.expand(-1, 30), v.expand(-1, 5))
+
+    buf.insert(rows([1, 2, 3]))
+    assert len(buf) == 3
+    assert set(buf.sample(200).state[:, 0].tolist()) == {1.0, 2.0, 3.0}
+    buf.insert(rows([4, 5, 6, 7]))
+    assert len(buf) == 5
+    assert buf.latest(5).state[:, 0].tolist() == [3.0, 4.0, 5.0, 6.0, 7.0]
+    torch.testing.assert_close(buf.latest(5).next_state, -buf.latest(5).state)
+    buf.insert(rows([10, 11, 12, 13, 14, 15, 16]))  # larger than the capacity: the newest 5 stay
+    assert buf.latest(5).state[:, 0].tolist() == [12.0, 13.0, 14.0, 15.0, 16.0]
+
+
+def test_trainer_step_updates_discriminator_and_fits_normalizer_on_expert_and_policy():
+    torch.manual_seed(0)
+    disc = ConditionalDiscriminator(hidden_dims=(64, 32))
+    trainer = DiscriminatorTrainer(disc, learning_rate=1e-3)
+    params = {id(p) for group in trainer.optimizer.param_groups for p in group["params"]}
+    assert params == {id(p) for p in disc.parameters()}
+    assert [g["weight_decay"] for g in trainer.optimizer.param_groups] == [1e-3, 1e-1]
+    expert, policy = random_transitions(64, 5), random_transitions(64, 6)
+    expert = Transitions(expert.state + 3.0, expert.next_state + 3.0, expert.cond)
+    before = [p.detach().clone() for p in disc.parameters()]
+    out = trainer.step(expert, policy)
+    assert all(not torch.equal(b, p) for b, p in zip(before, disc.parameters()))
+    assert int(disc.state_normalizer.count) == 128
+    torch.testing.assert_close(disc.state_normalizer.mean, torch.cat([expert.state, policy.state]).mean(0))
+    assert not out.total.requires_grad
+    losses = [trainer.step(expert, policy).total.item() for _ in range(30)]
+    assert losses[-1] < out.total.item()
