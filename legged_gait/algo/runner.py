@@ -72,7 +72,8 @@ class GaitRunner(OnPolicyRunner):
         """Load a checkpoint (see OnPolicyRunner.load) and restore the env curriculum state if present."""
         loaded = torch.load(path, weights_only=False, map_location=map_location)
         if self.alg.load(loaded, load_cfg, strict):
-            self.current_learning_iteration = loaded["iter"]
+            # "iter" is the last completed iteration: continue with the next one (rsl-rl would repeat it)
+            self.current_learning_iteration = loaded["iter"] + 1
         if (load_cfg is None or load_cfg.get("env")) and "env_state_dict" in loaded and self._env_has_state():
             self.env.load_state_dict(loaded["env_state_dict"])  # type: ignore[attr-defined]
         return loaded["infos"]
