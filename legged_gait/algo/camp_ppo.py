@@ -190,6 +190,8 @@ class CAMPPPO(PPO):
         ids = self._common_ids
         if ids is not None and ids.numel() > 0:
             done = dones.reshape(-1)[ids].bool().unsqueeze(-1)
+            if EXTRA_TERMINAL_STATE not in extras:
+                raise KeyError(f"env extras lack {EXTRA_TERMINAL_STATE!r} (the CAMP state before resets)")
             terminal = extras[EXTRA_TERMINAL_STATE].to(self.device)[ids]
             next_state = torch.where(done, terminal, obs[OBS_CAMP_STATE][ids])
             batch = Transitions(self._prev_state, next_state, self._prev_cond)  # type: ignore[arg-type]

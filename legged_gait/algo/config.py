@@ -39,7 +39,12 @@ def _require(ok: bool, path: str, value: Any, allowed: str) -> None:
 
 
 def _check_dims(path: str, dims: list[int]) -> None:
-    _require(len(dims) > 0 and all(isinstance(d, int) and d > 0 for d in dims), path, dims, "expected a non-empty list of positive integers")
+    _require(
+        len(dims) > 0 and all(isinstance(d, int) and d > 0 for d in dims),
+        path,
+        dims,
+        "expected a non-empty list of positive integers",
+    )
 
 
 def _check_literal(path: str, value: Any, allowed: tuple[Any, ...]) -> None:
@@ -55,7 +60,7 @@ class RunnerCfg:
     save_interval: int = 500
     experiment_name: str = "go1_gaits"
     run_name: str = ""
-    logger: Literal["tensorboard", "wandb", "neptune"] = "tensorboard"
+    logger: Literal["tensorboard"] = "tensorboard"  # W&B/Neptune need extra keys; not wired up
     check_for_nan: bool = True
     save_on_interrupt: bool = True
     obs_groups: dict[str, list[str]] = field(
@@ -66,7 +71,7 @@ class RunnerCfg:
         _require(self.num_steps_per_env >= 1, f"{prefix}.num_steps_per_env", self.num_steps_per_env, "must be >= 1")
         _require(self.max_iterations >= 1, f"{prefix}.max_iterations", self.max_iterations, "must be >= 1")
         _require(self.save_interval >= 1, f"{prefix}.save_interval", self.save_interval, "must be >= 1")
-        _check_literal(f"{prefix}.logger", self.logger, ("tensorboard", "wandb", "neptune"))
+        _check_literal(f"{prefix}.logger", self.logger, ("tensorboard",))
         for key in ("actor", "critic"):
             groups = self.obs_groups.get(key)
             _require(
@@ -76,7 +81,9 @@ class RunnerCfg:
                 "expected a non-empty list of observation group names",
             )
         missing = [g for g in ACTOR_OBS_GROUPS if g not in self.obs_groups["actor"]]
-        _require(not missing, f"{prefix}.obs_groups.actor", self.obs_groups["actor"], f"must contain {ACTOR_OBS_GROUPS}")
+        _require(
+            not missing, f"{prefix}.obs_groups.actor", self.obs_groups["actor"], f"must contain {ACTOR_OBS_GROUPS}"
+        )
 
 
 @dataclass
@@ -104,7 +111,9 @@ class CAMPCfg:
         _require(self.weight_decay >= 0, f"{prefix}.weight_decay", self.weight_decay, "must be >= 0")
         _require(self.logit_weight_decay >= 0, f"{prefix}.logit_weight_decay", self.logit_weight_decay, "must be >= 0")
         _require(self.grad_penalty_coef >= 0, f"{prefix}.grad_penalty_coef", self.grad_penalty_coef, "must be >= 0")
-        _require(self.style_reward_weight >= 0, f"{prefix}.style_reward_weight", self.style_reward_weight, "must be >= 0")
+        _require(
+            self.style_reward_weight >= 0, f"{prefix}.style_reward_weight", self.style_reward_weight, "must be >= 0"
+        )
         _require(self.dt > 0, f"{prefix}.dt", self.dt, "must be > 0 (seconds per policy step)")
         _require(self.batch_size >= 1, f"{prefix}.batch_size", self.batch_size, "must be >= 1")
         _require(
@@ -145,7 +154,9 @@ class AlgorithmCfg:
     camp: CAMPCfg = field(default_factory=CAMPCfg)
 
     def validate(self, prefix: str = "algorithm") -> None:
-        _require(self.num_learning_epochs >= 1, f"{prefix}.num_learning_epochs", self.num_learning_epochs, "must be >= 1")
+        _require(
+            self.num_learning_epochs >= 1, f"{prefix}.num_learning_epochs", self.num_learning_epochs, "must be >= 1"
+        )
         _require(self.num_mini_batches >= 1, f"{prefix}.num_mini_batches", self.num_mini_batches, "must be >= 1")
         _require(self.clip_param > 0, f"{prefix}.clip_param", self.clip_param, "must be > 0")
         _require(0 < self.gamma <= 1, f"{prefix}.gamma", self.gamma, "must be in (0, 1]")
@@ -162,7 +173,10 @@ class AlgorithmCfg:
         )
         _check_literal(f"{prefix}.framework", self.framework, ("concurrent", "hrl"))
         _require(
-            self.hrl_phase1_iterations >= 0, f"{prefix}.hrl_phase1_iterations", self.hrl_phase1_iterations, "must be >= 0"
+            self.hrl_phase1_iterations >= 0,
+            f"{prefix}.hrl_phase1_iterations",
+            self.hrl_phase1_iterations,
+            "must be >= 0",
         )
         self.camp.validate(f"{prefix}.camp")
 

@@ -56,7 +56,11 @@ def policy_metadata(policy: DeployableGaitPolicy) -> dict[str, Any]:
             "shape": ["B", policy.gait_dim],
             "layout": ["sin(2 pi phi_1)", "cos(2 pi phi_1)", "phi_2", "phi_3", "phi_4", "f", "phi_stance", "h_b_cmd"],
         },
-        {"name": "mode", "shape": ["B", 1], "layout": "0 = gait encoder (commanded gait), 1 = gait generator (adaptive)"},
+        {
+            "name": "mode",
+            "shape": ["B", 1],
+            "layout": "0 = gait encoder (commanded gait), 1 = gait generator (adaptive)",
+        },
     ]
     return {
         "inputs": inputs,

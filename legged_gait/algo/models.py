@@ -152,7 +152,9 @@ class GaitActor(MLPModel):
         self.stm_encoder = MLP(self.history_dim, history_latent_dim, stm_hidden_dims, activation)
         self.velocity_estimator = MLP(history_latent_dim, velocity_dim, estimator_hidden_dims, activation)
         self.gait_encoder = MLP(self.gait_dim, latent_dim, gait_encoder_hidden_dims, activation)
-        self.gait_generator = MLP(self.command_dim + self.proprio_dim, latent_dim, gait_generator_hidden_dims, activation)
+        self.gait_generator = MLP(
+            self.command_dim + self.proprio_dim, latent_dim, gait_generator_hidden_dims, activation
+        )
 
         self.obs_normalization = obs_normalization
         self.input_normalizers = nn.ModuleDict(
@@ -167,6 +169,12 @@ class GaitActor(MLPModel):
         self.latent_eps = latent_eps
         self.gait_source: GaitSource = "group"
         self.last_features: GaitFeatures | None = None
+
+    def __getstate__(self) -> dict:
+        """Drop the cached features (non-leaf tensors) so that deepcopy/pickle of the actor work."""
+        state = self.__dict__.copy()
+        state["last_features"] = None
+        return state
 
     # ------------------------------------------------------------------ structure
     @property

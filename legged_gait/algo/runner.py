@@ -5,6 +5,8 @@
   ``interrupted_model_<it>.pt`` to the log dir and re-raises;
 * env curriculum state: if the env has ``state_dict()`` / ``load_state_dict()`` it is saved with the checkpoint
   (``env_state_dict``) and restored by :meth:`load` (``load_cfg["env"]``; always when ``load_cfg`` is None);
+* resuming: :meth:`load` sets ``current_learning_iteration`` to the checkpoint's ``iter`` + 1 (``iter`` is the last
+  completed iteration; the stock runner would repeat it);
 * the TensorBoard writer is flushed when :meth:`learn` returns or raises.
 
 Logging needs nothing extra: CAMPPPO's loss dict (``disc``, ``disc_accuracy``, ``estimator``, ``style_reward``, ...)

@@ -373,6 +373,20 @@ class GaitEnv(VecEnv):
         self.forced_gait = True
         self.gait.set(env_ids, gait, freq=freq, stance=stance, height=height)
 
+    def set_groups(self, is_common: Tensor) -> None:
+        """Reassign worlds to the common (gait encoder) or adaptive (gait generator) group (play/evaluation).
+
+        ``is_common (N,)`` bool: True = common group (``obs["group"] == 0``, z_t from the gait encoder under the
+        actor's ``"group"`` source), False = adaptive group (``obs["group"] == 1``, gait generator). Updates the
+        current observation at once. Spawn origins and command sampling of later resets follow the new groups;
+        the terrain curriculum's set of active worlds (training only) is left as built.
+        """
+        mask = torch.as_tensor(is_common, dtype=torch.bool, device=self.device).reshape(self.num_envs)
+        self.is_common.copy_(mask)
+        self.gait.is_common.copy_(mask)
+        self.num_common = int(mask.sum())  # a count from here on: common worlds need not be ids [0, num_common)
+        self.obs["group"] = (~self.is_common).float().unsqueeze(-1)
+
     def set_commands(self, commands: Tensor) -> None:
         """Overwrite the velocity commands (N, 3) (play/evaluation; resampling still happens every segment
         unless ``cfg.commands.resample_time_s`` is raised)."""

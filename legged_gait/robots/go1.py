@@ -33,9 +33,7 @@ FOOT_RADIUS = 0.023
 # Nominal joint positions (model order); the action is an offset from these. This is the Go1 pose of
 # legged_gym / walk-these-ways: with the paper's soft PD (kp 20) the reference's (0, 0.9, -1.8) sags
 # until the rear knees touch the ground, this one settles at a trunk height of ~0.27 m.
-NOMINAL_JOINT_POS = np.array(
-    [0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5], dtype=np.float64
-)
+NOMINAL_JOINT_POS = np.array([0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5], dtype=np.float64)
 HOME_BASE_HEIGHT = 0.33  # m, trunk origin at the home keyframe (legs at the nominal pose, feet touching)
 STANDING_BASE_HEIGHT = 0.27  # m, where the trunk settles under the PD targets of the nominal pose
 SPAWN_BASE_HEIGHT = 0.34

@@ -14,7 +14,6 @@ All configuration is validated before the simulator or the GPU is touched.
 from __future__ import annotations
 
 import argparse
-import os
 import random
 import sys
 import time

@@ -69,7 +69,9 @@ def test_gradient_penalty_is_half_alpha_squared_input_gradient_of_states_only():
         e = torch.zeros_like(x)
         e[:, j] = h
         with torch.no_grad():
-            grad_states[:, j] = (disc.score_normalized(x + e, expert.cond) - disc.score_normalized(x - e, expert.cond)) / (2 * h)
+            grad_states[:, j] = (
+                disc.score_normalized(x + e, expert.cond) - disc.score_normalized(x - e, expert.cond)
+            ) / (2 * h)
     expected = 0.5 * alpha * grad_states.square().sum(-1).mean()
     torch.testing.assert_close(loss.grad_penalty, expected, rtol=1e-6, atol=1e-9)
 

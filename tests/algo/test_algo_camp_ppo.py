@@ -129,7 +129,8 @@ def test_save_load_round_trip_restores_discriminator_optimizers_and_env_state(tr
     assert b.optimizer.state_dict()["param_groups"][0]["lr"] == a.optimizer.state_dict()["param_groups"][0]["lr"]
     assert b.learning_rate == a.learning_rate
     assert b.learning_iteration == a.learning_iteration == ITERATIONS
-    assert fresh.current_learning_iteration == runner.current_learning_iteration
+    # the checkpoint's iter is the last completed iteration; a resumed run continues with the next one
+    assert fresh.current_learning_iteration == runner.current_learning_iteration + 1
     assert fresh.env.curriculum_level == runner.env.curriculum_level
 
 

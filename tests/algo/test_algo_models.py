@@ -114,7 +114,10 @@ def test_group_mask_routes_each_group_through_its_own_branch(obs):
 def test_gradients_of_each_group_reach_only_its_branch(obs):
     actor, _ = build_models(obs)
     common = obs["group"].squeeze(-1) < 0.5
-    for rows, silent, active in ((common, actor.gait_generator, actor.gait_encoder), (~common, actor.gait_encoder, actor.gait_generator)):
+    for rows, silent, active in (
+        (common, actor.gait_generator, actor.gait_encoder),
+        (~common, actor.gait_encoder, actor.gait_generator),
+    ):
         actor.zero_grad(set_to_none=True)
         actor(obs)[rows].sum().backward()
         assert all(p.grad is None or (p.grad == 0).all() for p in silent.parameters())

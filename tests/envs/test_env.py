@@ -127,7 +127,7 @@ def test_overflowed_world_is_reset(flat_env):
 def test_time_out_after_episode_length():
     env = make_env("go1_gaits_flat", num_envs=4, device="cpu", overrides=["termination.episode_length_s=0.1"])
     assert env.max_episode_length == 5
-    for i in range(5):
+    for _ in range(5):
         _, _, dones, extras = env.step(torch.zeros(4, 12))
     assert extras["time_outs"].all() and dones.all()
     assert (env.episode_length_buf == 0).all()

@@ -16,8 +16,22 @@ FAST = ["runner.num_steps_per_env=4", "algorithm.camp.batch_size=64", "runner.sa
 def first_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("logs")
     log_dir = train.main(
-        ["--task", "go1_gaits_flat", "--num_envs", "16", "--device", "cpu", "--max_iterations", "3",
-         "--log_root", str(root), "--run_name", "first", "--set", *FAST]
+        [
+            "--task",
+            "go1_gaits_flat",
+            "--num_envs",
+            "16",
+            "--device",
+            "cpu",
+            "--max_iterations",
+            "3",
+            "--log_root",
+            str(root),
+            "--run_name",
+            "first",
+            "--set",
+            *FAST,
+        ]
     )
     return root, Path(log_dir)
 
@@ -38,8 +52,20 @@ def test_run_dir_has_resolved_configs_events_and_checkpoints(first_run):
 def test_resume_continues_iteration_and_export_matches_actor(first_run):
     root, log_dir = first_run
     resumed = train.main(
-        ["--task", "go1_gaits_flat", "--device", "cpu", "--max_iterations", "1", "--log_root", str(root),
-         "--run_name", "resumed", "--resume", str(log_dir / "model_2.pt")]
+        [
+            "--task",
+            "go1_gaits_flat",
+            "--device",
+            "cpu",
+            "--max_iterations",
+            "1",
+            "--log_root",
+            str(root),
+            "--run_name",
+            "resumed",
+            "--resume",
+            str(log_dir / "model_2.pt"),
+        ]
     )
     ckpt = torch.load(Path(resumed) / "model_3.pt", weights_only=False)
     assert ckpt["iter"] == 3

@@ -90,7 +90,9 @@ def test_overflow_flag_set_and_cleared_by_reset(step_scene):
 
 
 def test_bad_arguments_are_named():
-    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>")
+    m = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
     with pytest.raises(ValueError, match="randomized_fields"):
         BatchSim(m, 2, device="cpu", randomized_fields=("dof_frictionloss",))
     with pytest.raises(ValueError, match="device"):

@@ -1,0 +1,15 @@
+"""Evaluation and analysis of trained gait policies (paper, Sec. "Results and Discussion").
+
+* :mod:`~legged_gait.analysis.metrics`: tracking RMSE, gait fidelity from foot contacts, circular statistics, DTW;
+* :mod:`~legged_gait.analysis.rollout`: evaluation envs (test tracks, randomization off), per-world gait/group
+  assignment, several actors batched in one env, latent injection into the actor (slerp transitions);
+* :mod:`~legged_gait.analysis.protocol`: the agile / robust tests of the ablation table and the gait-fidelity test;
+* :mod:`~legged_gait.analysis.tables`: Markdown / CSV writers in the paper's layout;
+* :mod:`~legged_gait.analysis.latent_space`: z_t recordings of the gait skills, t-SNE, DTW matrix;
+* :mod:`~legged_gait.analysis.play`: scheduled rollouts with smooth latent transitions, video and plots;
+* :mod:`~legged_gait.analysis.sim2sim`: the exported policy in native MuJoCo with the deploy-time observations;
+* :mod:`~legged_gait.analysis.render`, :mod:`~legged_gait.analysis.plots`: offscreen video, figures;
+* :mod:`~legged_gait.analysis.smoke`: randomly initialised checkpoints for pipeline checks and tests.
+
+Everything imports lazily from the scripts under ``legged_gait/scripts``; nothing here needs a GPU.
+"""

@@ -1,0 +1,543 @@
+"""The paper's ablation tests (agile, robust) and a gait-fidelity test, batched: one env per terrain condition.
+
+Agile test (paper, Sec. "Ablation Study"): normal flat and rough flat (+-3 cm), v_x^cmd = 1, 2, 3, 4 m/s, the adaptive
+gait (gait generator) and the five common gaits at f = 4 Hz (gait encoder; phi_stance of the CAMP table: walk 0.75,
+others 0.5; h_b^cmd 0.3 m). Metric: RMSE of the base-frame v_x against v_x^cmd over the run after a start-up
+transient (``agile_transient_s``, the acceleration from standing); a world that terminates (trunk contact, fall)
+counts as standing still (v_x = 0) for the rest of the run. Per world one RMSE; per seed the mean over its runs;
+the cell reports mean +- std (population std) over the seeds.
+
+Robust test: stairs of 25 cm tread and 5, 10, 15, 20 cm risers; slopes of 10, 20, 30, 40 deg; v_x^cmd = 0.4 m/s;
+common gaits at 2 Hz. Success: the base gets more than 4 m (in x, from its start, staying on the 6 m wide track)
+within 20 s without termination. Cell: success rate over the runs [%].
+
+Gait fidelity (beyond the paper): the five gaits at f = 2, 3, 4 Hz on flat ground at ``fidelity_speed``; each foot's
+duty factor and phase offset relative to FL from its contacts (||F|| > ``contact_threshold``), against the commanded
+phi_stance and offsets (see `legged_gait.analysis.metrics`).
+
+Seeds and runs. All worlds of a condition run in one batched env (runs x seeds x gaits [x speeds]); a (seed, run)
+pair is one world with its own random initial state (joint positions +-0.1 rad, base velocity +-0.2, gait phase
+phi_1), drawn by the env's generator seeded with ``seed``. The rough track is drawn once from ``seed``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from legged_gait.analysis.metrics import circular_distance, circular_mean, gait_fidelity
+from legged_gait.analysis.rollout import (
+    EVAL_NOTES,
+    BatchedPolicy,
+    WorldSpec,
+    configure_worlds,
+    eval_env_cfg,
+    make_eval_env,
+    pad_specs,
+)
+from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
+from legged_gait.envs.terrain.generator import make_test_terrain
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of the ablation table: ``actor`` 0 = the evaluated checkpoint, 1 = the HRL checkpoint;
+    ``gait`` None = adaptive (gait generator)."""
+
+    name: str
+    actor: int
+    gait: str | None
+
+
+COMMON_COLUMNS: tuple[Column, ...] = (
+    Column("Walking", 0, "walk"),
+    Column("Trotting", 0, "trot"),
+    Column("Pacing", 0, "pace"),
+    Column("Pronking", 0, "pronk"),
+    Column("Bounding", 0, "bound"),
+)
+ADAPTIVE_C = Column("Adaptive(C)", 0, None)
+ADAPTIVE_H = Column("Adaptive(H)", 1, None)
+GAIT_LABELS = {"walk": "Walking", "trot": "Trotting", "pace": "Pacing", "pronk": "Pronking", "bound": "Bounding"}
+
+
+def table_columns(with_hrl: bool) -> list[Column]:
+    """Columns in the paper's order; Adaptive(H) only with an HRL checkpoint."""
+    return [ADAPTIVE_C, *([ADAPTIVE_H] if with_hrl else []), *COMMON_COLUMNS]
+
+
+@dataclass
+class EvalSettings:
+    """Sizes and task parameters of the tests (defaults: the paper's; times in s, speeds in m/s)."""
+
+    runs: int = 5
+    seeds: int = 5
+    seed: int = 0
+    height_cmd: float = 0.3  # h_b^cmd [m] of the common gaits
+    # agile
+    agile_speeds: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0)
+    agile_freq: float = 4.0
+    agile_duration_s: float = 10.0
+    agile_transient_s: float = 2.0
+    rough_amplitude: float = 0.03  # m
+    rough_width: float = 10.0  # m
+    # robust
+    robust_speed: float = 0.4
+    robust_freq: float = 2.0
+    robust_duration_s: float = 20.0
+    robust_distance: float = 4.0  # m
+    stair_heights: tuple[float, ...] = (0.05, 0.10, 0.15, 0.20)  # m
+    stair_width: float = 0.25  # m
+    slope_degrees: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
+    track_width: float = 6.0  # m
+    # gait fidelity
+    fidelity_freqs: tuple[float, ...] = (2.0, 3.0, 4.0)
+    fidelity_speed: float = 0.5
+    fidelity_duration_s: float = 5.0
+    fidelity_transient_s: float = 1.0
+    contact_threshold: float = 1.0  # N
+
+    @classmethod
+    def quick(cls, **changes) -> EvalSettings:
+        """CPU smoke sizes: one run, two seeds, about a second per test; every table row and column is kept."""
+        base = cls(
+            runs=1,
+            seeds=2,
+            agile_duration_s=0.6,
+            agile_transient_s=0.2,
+            robust_duration_s=0.4,
+            fidelity_duration_s=0.8,
+            fidelity_transient_s=0.2,
+        )
+        return replace(base, **changes)
+
+
+@dataclass
+class Cell:
+    """One aggregated result. ``metric``: ``"rmse"`` [m/s] or ``"success"`` [%]; ``mean``/``std`` over seeds
+    (rmse) or the rate over runs (success, std NaN); ``fall_rate`` [%] of worlds that terminated."""
+
+    test: str
+    terrain: str
+    param: float
+    label: str
+    column: str
+    metric: str
+    mean: float
+    std: float
+    n_worlds: int
+    fall_rate: float
+    extra: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------- row labels (paper's task parameters)
+
+
+def agile_label(speed: float) -> str:
+    return f"v_x^cmd = {speed:g} m/s"
+
+
+def stairs_label(height: float) -> str:
+    return f"h_stair = {height * 100:g} cm"
+
+
+def slope_label(degrees: float) -> str:
+    return f"theta_slope = {degrees:g} deg"
+
+
+def agile_conditions(s: EvalSettings) -> list[tuple[str, str, float]]:
+    """(terrain row name, track kind, track parameter)."""
+    return [("Normal flat", "flat", 0.0), ("Rough flat", "rough", s.rough_amplitude)]
+
+
+def robust_conditions(s: EvalSettings) -> list[tuple[str, str, float, str]]:
+    """(terrain row name, track kind, parameter, row label)."""
+    return [("Stairs", "stairs", h, stairs_label(h)) for h in s.stair_heights] + [
+        ("Slopes", "slope", d, slope_label(d)) for d in s.slope_degrees
+    ]
+
+
+# ---------------------------------------------------------------- one batched rollout
+
+
+Log = Callable[[str], None]
+
+
+def _build(checkpoint, specs: list[WorldSpec], terrain, duration_s: float, seed: int, device: str):
+    cfg = eval_env_cfg(checkpoint, num_envs=len(specs), duration_s=duration_s, seed=seed)
+    env = make_eval_env(cfg, terrain, device=device)
+    specs = pad_specs(specs, env.num_envs)
+    configure_worlds(env, specs)
+    return env, specs
+
+
+def _policy(actors, specs: list[WorldSpec], device) -> BatchedPolicy:
+    return BatchedPolicy(actors, torch.tensor([s.actor for s in specs], dtype=torch.long, device=device))
+
+
+def run_agile_condition(
+    actors, checkpoint, terrain, specs: list[WorldSpec], s: EvalSettings, device: str
+) -> dict[str, np.ndarray]:
+    """Roll out the agile worlds ``specs`` on ``terrain``; per world: ``rmse`` [m/s], ``fell`` (bool),
+    ``mean_vx`` [m/s] after the transient (alive steps only)."""
+    env, specs = _build(checkpoint, specs, terrain, s.agile_duration_s, s.seed, device)
+    policy = _policy(actors, specs, env.device)
+    dt = env.dt
+    steps = int(round(s.agile_duration_s / dt))
+    vcmd = torch.tensor([sp.command[0] for sp in specs], device=env.device)
+    alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    sq = torch.zeros(env.num_envs, device=env.device)
+    v_sum = torch.zeros_like(sq)
+    v_cnt = torch.zeros_like(sq)
+    counted = 0
+    obs = env.get_observations()
+    for k in range(steps):
+        obs, _, dones, _ = env.step(policy(obs))
+        alive &= ~dones
+        if (k + 1) * dt > s.agile_transient_s + 1e-9:
+            v = torch.where(alive, env.base_lin_vel[:, 0], torch.zeros_like(vcmd))
+            sq += (vcmd - v) ** 2
+            v_sum += torch.where(alive, v, 0.0)
+            v_cnt += alive.float()
+            counted += 1
+    rmse = (sq / counted).sqrt() if counted else torch.full_like(sq, float("nan"))
+    out = {
+        "rmse": rmse.cpu().numpy(),
+        "fell": (~alive).cpu().numpy(),
+        "mean_vx": (v_sum / v_cnt.clamp(min=1)).where(v_cnt > 0, torch.nan).cpu().numpy(),
+    }
+    del env
+    return out
+
+
+def run_robust_condition(
+    actors, checkpoint, terrain, specs: list[WorldSpec], s: EvalSettings, device: str
+) -> dict[str, np.ndarray]:
+    """Roll out the robust worlds; per world: ``success`` (bool), ``time_s`` to success (NaN if none),
+    ``progress`` [m] (largest x reached from the start while alive), ``fell`` (bool)."""
+    env, specs = _build(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device)
+    policy = _policy(actors, specs, env.device)
+    dt = env.dt
+    steps = int(round(s.robust_duration_s / dt))
+    start = env.base_pos[:, :2].clone()
+    n = env.num_envs
+    alive = torch.ones(n, dtype=torch.bool, device=env.device)
+    success = torch.zeros_like(alive)
+    t_success = torch.full((n,), float("nan"), device=env.device)
+    progress = torch.zeros(n, device=env.device)
+    obs = env.get_observations()
+    for k in range(steps):
+        obs, _, dones, _ = env.step(policy(obs))
+        alive &= ~dones
+        dx = env.base_pos[:, 0] - start[:, 0]
+        on_track = (env.base_pos[:, 1] - start[:, 1]).abs() < s.track_width / 2
+        progress = torch.where(alive, torch.maximum(progress, dx), progress)
+        reached = alive & on_track & (dx > s.robust_distance) & ~success
+        t_success = torch.where(reached, torch.full_like(t_success, (k + 1) * dt), t_success)
+        success |= reached
+    out = {
+        "success": success.cpu().numpy(),
+        "time_s": t_success.cpu().numpy(),
+        "progress": progress.cpu().numpy(),
+        "fell": (~alive).cpu().numpy(),
+    }
+    del env
+    return out
+
+
+def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list[WorldSpec], dict[str, np.ndarray]]:
+    """Common gaits x ``fidelity_freqs`` x runs on flat ground; returns the specs and per-world arrays
+    ``contacts (N, T, 4)``, ``contact_des (N, T, 4)``, ``alive (N, T)`` (bool, after each step), ``dt``."""
+    specs = [
+        WorldSpec(
+            actor=0,
+            gait=g,
+            freq=f,
+            height=s.height_cmd,
+            command=(s.fidelity_speed, 0.0, 0.0),
+            tags={"gait": g, "freq": f, "run": r},
+        )
+        for g in GAITS
+        for f in s.fidelity_freqs
+        for r in range(s.runs)
+    ]
+    n_real = len(specs)
+    env, specs = _build(checkpoint, specs, make_test_terrain("flat"), s.fidelity_duration_s, s.seed, device)
+    policy = _policy(actors[:1], specs, env.device)
+    steps = int(round(s.fidelity_duration_s / env.dt))
+    alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    contacts, des, alives = [], [], []
+    obs = env.get_observations()
+    for _ in range(steps):
+        obs, _, dones, _ = env.step(policy(obs))
+        alive &= ~dones
+        contacts.append(torch.linalg.norm(env.foot_forces, dim=-1) > s.contact_threshold)
+        des.append(env.gait.contact_des())
+        alives.append(alive.clone())
+    arrays = {
+        "contacts": torch.stack(contacts, dim=1)[:n_real].cpu().numpy(),
+        "contact_des": torch.stack(des, dim=1)[:n_real].cpu().numpy(),
+        "alive": torch.stack(alives, dim=1)[:n_real].cpu().numpy(),
+        "dt": np.float64(env.dt),
+    }
+    del env
+    return specs[:n_real], arrays
+
+
+# ---------------------------------------------------------------- the tests
+
+
+def _seed_stats(values: np.ndarray, seeds: np.ndarray) -> tuple[float, float, list[float]]:
+    """Mean over the runs of each seed, then mean and population std over the seeds (NaN-aware)."""
+    per_seed = []
+    for sd in np.unique(seeds):
+        v = values[seeds == sd]
+        per_seed.append(float(np.nanmean(v)) if np.isfinite(v).any() else float("nan"))
+    arr = np.array(per_seed)
+    if not np.isfinite(arr).any():
+        return float("nan"), float("nan"), per_seed
+    return float(np.nanmean(arr)), float(np.nanstd(arr)), per_seed
+
+
+def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, device: str, log: Log = print):
+    """The agile rows of the ablation table: list of :class:`Cell` (metric ``"rmse"``)."""
+    cells: list[Cell] = []
+    length = max(s.agile_speeds) * s.agile_duration_s + 5.0
+    for terrain_name, kind, param in agile_conditions(s):
+        t0 = time.time()
+        specs = [
+            WorldSpec(
+                actor=c.actor,
+                gait=c.gait,
+                freq=s.agile_freq,
+                height=s.height_cmd,
+                command=(v, 0.0, 0.0),
+                tags={"speed": v, "column": c.name, "seed": sd, "run": r},
+            )
+            for v in s.agile_speeds
+            for c in columns
+            for sd in range(s.seeds)
+            for r in range(s.runs)
+        ]
+        terrain = make_test_terrain(kind, param, length=length, width=s.rough_width, seed=s.seed)
+        res = run_agile_condition(actors, checkpoint, terrain, specs, s, device)
+        n = len(specs)
+        speed = np.array([sp.tags["speed"] for sp in specs])
+        col = np.array([sp.tags["column"] for sp in specs])
+        seed = np.array([sp.tags["seed"] for sp in specs])
+        for v in s.agile_speeds:
+            for c in columns:
+                m = (speed == v) & (col == c.name)
+                mean, std, per_seed = _seed_stats(res["rmse"][:n][m], seed[m])
+                vx = res["mean_vx"][:n][m]
+                cells.append(
+                    Cell(
+                        "agile",
+                        terrain_name,
+                        v,
+                        agile_label(v),
+                        c.name,
+                        "rmse",
+                        mean,
+                        std,
+                        int(m.sum()),
+                        100.0 * float(res["fell"][:n][m].mean()),
+                        {"per_seed": per_seed, "mean_vx": float(np.nanmean(vx)) if np.isfinite(vx).any() else None},
+                    )
+                )
+        log(f"[evaluate] agile {terrain_name}: {n} worlds, {time.time() - t0:.1f} s")
+    return cells
+
+
+def robust_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, device: str, log: Log = print):
+    """The robust rows of the ablation table: list of :class:`Cell` (metric ``"success"``)."""
+    cells: list[Cell] = []
+    length = s.robust_distance + 2.0
+    for terrain_name, kind, param, label in robust_conditions(s):
+        t0 = time.time()
+        specs = [
+            WorldSpec(
+                actor=c.actor,
+                gait=c.gait,
+                freq=s.robust_freq,
+                height=s.height_cmd,
+                command=(s.robust_speed, 0.0, 0.0),
+                tags={"column": c.name, "run": r},
+            )
+            for c in columns
+            for r in range(s.runs)
+        ]
+        terrain = make_test_terrain(
+            kind, param, length=length, width=s.track_width, step_width=s.stair_width, seed=s.seed
+        )
+        res = run_robust_condition(actors, checkpoint, terrain, specs, s, device)
+        n = len(specs)
+        col = np.array([sp.tags["column"] for sp in specs])
+        for c in columns:
+            m = col == c.name
+            times = res["time_s"][:n][m]
+            cells.append(
+                Cell(
+                    "robust",
+                    terrain_name,
+                    param,
+                    label,
+                    c.name,
+                    "success",
+                    100.0 * float(res["success"][:n][m].mean()),
+                    float("nan"),
+                    int(m.sum()),
+                    100.0 * float(res["fell"][:n][m].mean()),
+                    {
+                        "mean_progress_m": float(res["progress"][:n][m].mean()),
+                        "mean_time_to_success_s": float(np.nanmean(times)) if np.isfinite(times).any() else None,
+                    },
+                )
+            )
+        log(f"[evaluate] robust {label} ({terrain_name}): {n} worlds, {time.time() - t0:.1f} s")
+    return cells
+
+
+@dataclass
+class FidelityRow:
+    """Gait fidelity of one (gait, f): commanded vs measured (means over the worlds; offsets circular means).
+
+    duty: measured duty factor, mean over legs and worlds; duty_std: std over worlds of the per-world leg mean;
+    offset_error: max over FR, RL, RR of the circular distance to the commanded offset [cycles], mean over worlds;
+    locking: resultant length of the touch-down phases (1 = phase-locked to f), mean over legs and worlds;
+    agreement: fraction of samples with contact == (C_des > 0.5) [%]; step_freq: touch-downs per second [Hz].
+    """
+
+    gait: str
+    freq: float
+    stance_cmd: float
+    offsets_cmd: tuple[float, float, float]
+    duty: float
+    duty_std: float
+    duty_per_leg: tuple[float, float, float, float]
+    offsets: tuple[float, float, float]
+    offset_error: float
+    locking: float
+    agreement: float
+    step_freq: float
+    fall_rate: float
+    n_worlds: int
+
+
+def _nanmean(x) -> float:
+    x = np.asarray(x, dtype=np.float64)
+    return float(np.nanmean(x)) if np.isfinite(x).any() else float("nan")
+
+
+def fidelity_test(actors, checkpoint, s: EvalSettings, device: str, log: Log = print) -> list[FidelityRow]:
+    """Gait fidelity per common gait and frequency (see module docstring)."""
+    t0 = time.time()
+    specs, a = run_fidelity(actors, checkpoint, s, device)
+    dt = float(a["dt"])
+    t = np.arange(a["alive"].shape[1]) * dt + dt
+    valid = a["alive"] & (t[None, :] > s.fidelity_transient_s + 1e-9)
+    freq = np.array([sp.freq for sp in specs])
+    fid = gait_fidelity(a["contacts"], freq, dt, valid=valid, contact_des=a["contact_des"])
+    gaits = np.array([sp.gait for sp in specs])
+    rows = []
+    for g, offsets_cmd in GAITS.items():
+        for f in s.fidelity_freqs:
+            m = (gaits == g) & (freq == f)
+            duty_w = np.nanmean(fid.duty[m], axis=1) if np.isfinite(fid.duty[m]).any() else np.full(m.sum(), np.nan)
+            off = fid.offsets[m]  # (W, 3)
+            ok = np.isfinite(off)
+            mean_off, _ = circular_mean(np.where(ok, off, 0.0), axis=0, weights=ok.astype(float))
+            err = circular_distance(off, np.array(offsets_cmd)[None, :])
+            err_w = np.where(np.isfinite(err).all(axis=1), err.max(axis=1, initial=0.0), np.nan)
+            rows.append(
+                FidelityRow(
+                    gait=g,
+                    freq=float(f),
+                    stance_cmd=CAMP_STANCE[g],
+                    offsets_cmd=tuple(float(o) for o in offsets_cmd),
+                    duty=_nanmean(duty_w),
+                    duty_std=float(np.nanstd(duty_w)) if np.isfinite(duty_w).any() else float("nan"),
+                    duty_per_leg=tuple(_nanmean(fid.duty[m][:, i]) for i in range(4)),
+                    offsets=tuple(float(o) for o in mean_off),
+                    offset_error=_nanmean(err_w),
+                    locking=_nanmean(fid.locking[m]),
+                    agreement=100.0 * _nanmean(fid.agreement[m]),
+                    step_freq=_nanmean(fid.step_freq[m]),
+                    fall_rate=100.0 * float((~a["alive"][m, -1]).mean()),
+                    n_worlds=int(m.sum()),
+                )
+            )
+    log(f"[evaluate] gait fidelity: {len(specs)} worlds, {time.time() - t0:.1f} s")
+    return rows
+
+
+def evaluate(
+    checkpoint: str | Path,
+    out_dir: str | Path,
+    settings: EvalSettings,
+    hrl_checkpoint: str | Path | None = None,
+    device: str = "cpu",
+    tests: Sequence[str] = ("agile", "robust", "fidelity"),
+    log: Log = print,
+) -> dict:
+    """Run the tests and write ``ablation.{md,csv}``, ``ablation_long.csv``, ``fidelity.{md,csv}`` and
+    ``results.json`` to ``out_dir``; returns the results dict (cells, fidelity rows, settings, notes)."""
+    from legged_gait.algo.policy_io import load_actor
+    from legged_gait.analysis import tables
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    actor, iteration = load_actor(checkpoint, device)
+    actors = [actor]
+    if hrl_checkpoint is not None:
+        actors.append(load_actor(hrl_checkpoint, device)[0])
+    columns = table_columns(hrl_checkpoint is not None)
+    cells: list[Cell] = []
+    if "agile" in tests:
+        cells += agile_test(actors, checkpoint, columns, settings, device, log)
+    if "robust" in tests:
+        cells += robust_test(actors, checkpoint, columns, settings, device, log)
+    fidelity = fidelity_test(actors, checkpoint, settings, device, log) if "fidelity" in tests else []
+    notes = {
+        "evaluation_env": EVAL_NOTES,
+        "agile": (
+            f"RMSE of base-frame v_x vs v_x^cmd over t in ({settings.agile_transient_s:g}, "
+            f"{settings.agile_duration_s:g}] s (start-up transient skipped); after a termination the world counts "
+            "as standing (v_x = 0); mean +- population std over seeds of the per-seed mean over runs"
+        ),
+        "robust": (
+            f"success = base x > {settings.robust_distance:g} m from the start, |y| < {settings.track_width / 2:g} m, "
+            f"within {settings.robust_duration_s:g} s, no termination; rate over {settings.runs} runs"
+        ),
+        "fidelity": (
+            f"contact = ||foot force|| > {settings.contact_threshold:g} N; window t > "
+            f"{settings.fidelity_transient_s:g} s until a termination, trimmed to whole periods; offsets from "
+            "touch-down phases (circular means), relative to FL"
+        ),
+    }
+    results = {
+        "checkpoint": str(checkpoint),
+        "iteration": iteration,
+        "hrl_checkpoint": None if hrl_checkpoint is None else str(hrl_checkpoint),
+        "device": device,
+        "settings": asdict(settings),
+        "columns": [c.name for c in columns],
+        "cells": [asdict(c) for c in cells],
+        "fidelity": [asdict(r) for r in fidelity],
+        "notes": notes,
+    }
+    files = tables.write_evaluation(out, results, settings)
+    results["files"] = files
+    tables.write_json(out / "results.json", results)
+    return results
+
+
+def nan_to_none(x: float) -> float | None:
+    """JSON-friendly float."""
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x

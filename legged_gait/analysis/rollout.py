@@ -1,0 +1,281 @@
+"""Evaluation rollouts: envs with randomization off, per-world gaits and groups, batched actors, latent injection.
+
+A *world spec* says how one world of a batched `GaitEnv` is driven: which actor, whether z_t comes from the gait
+encoder (a commanded gait: name, f [Hz], phi_stance, h_b^cmd [m]) or from the gait generator (adaptive gait), and
+its velocity command. :func:`configure_worlds` applies a list of specs to an env (groups via
+:meth:`GaitEnv.set_groups`, gaits via :meth:`GaitEnv.set_gait` with ``env_ids``, commands via
+:meth:`GaitEnv.set_commands`); :class:`BatchedPolicy` evaluates several actors on their worlds of one env (the
+actor's ``"group"`` gait source then picks encoder / generator per world from ``obs["group"]``).
+
+Latent injection (play's smooth transitions): :func:`low_level_actions` runs the actor's own sub-modules (STMEnc,
+estimator, low-level network) on an explicit z_t, :func:`encode_gait` / :func:`generate_latent` give the two
+latent sources, :func:`slerp` interpolates on the unit sphere.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+from torch import Tensor
+
+from legged_gait.algo.models import GaitActor, unit_latent
+from legged_gait.envs.config import EnvCfg
+from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS, STANDING_STANCE
+from legged_gait.utils.config import apply_overrides, load_yaml
+
+#: What evaluation switches off, as env overrides (reported with every result).
+EVAL_OVERRIDES: tuple[str, ...] = (
+    "domain_rand.enabled=false",  # friction / added mass / COM / motor-strength draws, pushes, external forces
+    "noise.enabled=false",  # observation noise
+    "init.xy_noise=0.0",  # spawn exactly at the track's start ...
+    "init.random_yaw=false",  # ... facing +x (along the track)
+    "terrain_curriculum.enabled=false",
+    "gait.resample_time_s=null",
+)
+EVAL_NOTES = (
+    "domain randomization off (friction, added mass, COM shift, motor strength, pushes, external forces); "
+    "observation noise off; spawn at the track start facing +x (no xy offset, no random yaw); "
+    "kept: joint-position (+-0.1 rad) and base-velocity (+-0.2) noise of the initial state and a random initial "
+    "gait phase phi_1, the per-world randomness behind runs and seeds"
+)
+
+
+# ---------------------------------------------------------------- env construction
+
+
+def eval_env_cfg(
+    checkpoint: str | Path | None = None,
+    task: str = "go1_gaits",
+    num_envs: int = 2,
+    duration_s: float = 20.0,
+    overrides: Sequence[str] = (),
+    seed: int = 0,
+) -> EnvCfg:
+    """Env config for evaluation: the run's ``env.yaml`` beside ``checkpoint`` (else the task's defaults), with
+    :data:`EVAL_OVERRIDES`, commands held for the whole run and no time-out before ``duration_s`` [s].
+
+    ``num_envs`` is raised to 2 if smaller (the env needs both groups to exist at construction).
+    """
+    from legged_gait.envs import get_task
+
+    path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
+    cfg = load_yaml(EnvCfg, path) if path is not None and path.is_file() else get_task(task).env_cfg()
+    hold = max(1000.0, duration_s + 1.0)
+    apply_overrides(
+        cfg,
+        [
+            *EVAL_OVERRIDES,
+            "terrain.mesh_type=terrain",
+            f"commands.resample_time_s={hold}",
+            f"termination.episode_length_s={max(cfg.termination.episode_length_s, duration_s + 1.0)}",
+            f"seed={seed}",
+            *overrides,
+        ],
+    )
+    cfg.num_envs = max(2, int(num_envs))
+    cfg.validate()
+    return cfg
+
+
+def make_eval_env(cfg: EnvCfg, terrain, device: str = "cpu"):
+    """A `GaitEnv` of ``cfg`` on a prebuilt test track (``make_test_terrain``)."""
+    from legged_gait.envs.legged_env import GaitEnv
+
+    return GaitEnv(cfg, device=device, terrain=terrain)
+
+
+# ---------------------------------------------------------------- per-world specs
+
+
+@dataclass
+class WorldSpec:
+    """How one world is driven.
+
+    actor: index into the actor list of :class:`BatchedPolicy`.
+    gait: a name of ``GAITS``, ``"standing"``, or None for the adaptive gait (gait generator).
+    freq: f [Hz] (ignored for standing); stance: phi_stance (None: the CAMP ratio); height: h_b^cmd [m].
+    command: (v_x [m/s], v_y [m/s], omega_z [rad/s]) in the base frame.
+    tags: free labels carried through to the results (condition, column, seed, run ...).
+    """
+
+    actor: int = 0
+    gait: str | None = None
+    freq: float = 2.0
+    stance: float | None = None
+    height: float = 0.3
+    command: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tags: dict = field(default_factory=dict)
+
+    @property
+    def adaptive(self) -> bool:
+        return self.gait is None
+
+    def gait_params(self, env_cfg: EnvCfg) -> tuple[str, float, float, float]:
+        """(gait name, f, phi_stance, h_b) given to `set_gait` (adaptive worlds: the config's adaptive gait)."""
+        g = env_cfg.gait
+        if self.gait is None:
+            return g.adaptive_gait, g.adaptive_freq, g.adaptive_stance, g.adaptive_height
+        if self.gait == "standing":
+            return "standing", 0.0, STANDING_STANCE, self.height
+        if self.gait not in GAITS:
+            raise ValueError(f"unknown gait {self.gait!r}; choose one of {[*GAITS, 'standing']} or None (adaptive)")
+        stance = CAMP_STANCE[self.gait] if self.stance is None else self.stance
+        return self.gait, self.freq, stance, self.height
+
+
+def pad_specs(specs: Sequence[WorldSpec], num_envs: int) -> list[WorldSpec]:
+    """``specs`` extended to ``num_envs`` with copies of the first (filler worlds; their results are dropped)."""
+    out = list(specs)
+    while len(out) < num_envs:
+        out.append(WorldSpec(**{**specs[0].__dict__, "tags": {"filler": True}}))
+    return out
+
+
+def configure_worlds(env, specs: Sequence[WorldSpec]) -> None:
+    """Apply ``specs`` (one per world) to ``env``: groups, gaits (fixed for the run), commands.
+
+    The current observation's gait and command groups are refreshed, so the first action already sees them.
+    """
+    n = env.num_envs
+    if len(specs) != n:
+        raise ValueError(f"configure_worlds: {len(specs)} specs for {n} worlds")
+    dev = env.device
+    env.set_groups(torch.tensor([not s.adaptive for s in specs], dtype=torch.bool, device=dev))
+    groups: dict[tuple, list[int]] = {}
+    for i, s in enumerate(specs):
+        groups.setdefault(s.gait_params(env.cfg), []).append(i)
+    for (gait, freq, stance, height), ids in groups.items():
+        idx = torch.tensor(ids, dtype=torch.long, device=dev)
+        env.set_gait(gait, freq=None if gait == "standing" else freq, stance=stance, height=height, env_ids=idx)
+    env.set_commands(torch.tensor([s.command for s in specs], dtype=torch.float32, device=dev))
+    obs = env.get_observations()
+    obs["gait"] = env.gait.gait_obs()  # the observation was computed before the gaits were set
+    obs["camp_cond"] = env.gait.camp_cond()
+
+
+def command_tensor(specs: Sequence[WorldSpec], device) -> Tensor:
+    """(N, 3) commands of ``specs``."""
+    return torch.tensor([s.command for s in specs], dtype=torch.float32, device=device)
+
+
+# ---------------------------------------------------------------- actors
+
+
+class BatchedPolicy:
+    """Deterministic actions of several actors, each on its own worlds of one env.
+
+    ``actors``: the actors (their gait source is set to ``"group"``: ``obs["group"]`` picks encoder / generator
+    per world); ``actor_index (N,)`` long: which actor drives each world.
+    """
+
+    def __init__(self, actors: Sequence[GaitActor], actor_index: Tensor):
+        self.actors = list(actors)
+        for a in self.actors:
+            a.set_gait_source("group")
+            a.eval()
+        self.actor_index = actor_index
+        self._ids = [torch.nonzero(actor_index == k).flatten() for k in range(len(self.actors))]
+
+    @torch.inference_mode()
+    def __call__(self, obs: TensorDict) -> Tensor:
+        if len(self.actors) == 1:
+            return self.actors[0](obs)
+        out = None
+        for actor, ids in zip(self.actors, self._ids):
+            if ids.numel() == 0:
+                continue
+            a = actor(obs[ids])
+            if out is None:
+                out = torch.zeros(obs.batch_size[0], a.shape[-1], device=a.device)
+            out[ids] = a
+        return out
+
+    @torch.inference_mode()
+    def latent(self, obs: TensorDict) -> Tensor:
+        """(N, latent_dim) z_t of every world from its own actor (``actor.features(obs).latent``)."""
+        if len(self.actors) == 1:
+            return self.actors[0].features(obs).latent
+        out = None
+        for actor, ids in zip(self.actors, self._ids):
+            if ids.numel() == 0:
+                continue
+            z = actor.features(obs[ids]).latent
+            if out is None:
+                out = torch.zeros(obs.batch_size[0], z.shape[-1], device=z.device)
+            out[ids] = z
+        return out
+
+
+# ---------------------------------------------------------------- latent injection
+
+
+def gait_observation(phi1: Tensor, offsets: Tensor, freq: Tensor, stance: Tensor, height: Tensor) -> Tensor:
+    """g_t (B, 8) = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2..4, f, phi_stance, h_b^cmd] (the env's layout).
+
+    ``phi1 (B,)``, ``offsets (B, 3)``, ``freq``, ``stance``, ``height`` (B,) or broadcastable scalars.
+    """
+    b = phi1.shape[0]
+    angle = 2.0 * math.pi * phi1
+
+    def col(x):
+        return torch.as_tensor(x, dtype=phi1.dtype, device=phi1.device).expand(b)
+
+    offsets = torch.as_tensor(offsets, dtype=phi1.dtype, device=phi1.device).expand(b, 3)
+    return torch.stack(
+        [torch.sin(angle), torch.cos(angle), *offsets.unbind(-1), col(freq), col(stance), col(height)], dim=-1
+    )
+
+
+def encode_gait(actor: GaitActor, gait_obs: Tensor) -> Tensor:
+    """z (B, latent_dim) of the gait encoder for explicit gait observations ``gait_obs (B, 8)``."""
+    g = actor.input_normalizers[actor.gait_group](gait_obs)
+    return unit_latent(actor.gait_encoder(g), actor.latent_eps)
+
+
+def generate_latent(actor: GaitActor, obs: TensorDict) -> Tensor:
+    """z (B, latent_dim) of the gait generator on (command, proprio) of ``obs``."""
+    norms = actor.input_normalizers
+    x = torch.cat(
+        [norms[actor.command_group](obs[actor.command_group]), norms[actor.proprio_group](obs[actor.proprio_group])],
+        dim=-1,
+    )
+    return unit_latent(actor.gait_generator(x), actor.latent_eps)
+
+
+def low_level_actions(actor: GaitActor, obs: TensorDict, z: Tensor) -> Tensor:
+    """Deterministic actions (B, 12) of ``actor`` with the latent replaced by ``z (B, latent_dim)``.
+
+    Same computation as ``actor(obs)`` (STMEnc -> h_t, estimator -> v_hat, low-level on (c_t, h_t, v_hat, z_t),
+    tanh, the distribution's deterministic output) with z_t given instead of taken from encoder / generator.
+    """
+    norms = actor.input_normalizers
+    command_n = norms[actor.command_group](obs[actor.command_group])
+    h = actor.stm_encoder(norms[actor.history_group](obs[actor.history_group]))
+    v_hat = actor.velocity_estimator(h)
+    out = actor.mlp(torch.cat([command_n, h, v_hat, z], dim=-1))
+    return actor.distribution.deterministic_output(out)
+
+
+def slerp(z0: Tensor, z1: Tensor, alpha: Tensor | float, eps: float = 1e-6) -> Tensor:
+    """Spherical interpolation between unit vectors ``z0``, ``z1`` (B, D) at ``alpha`` in [0, 1] (scalar or (B,)).
+
+    Result is on the unit sphere; nearly (anti)parallel pairs fall back to normalized linear interpolation.
+    """
+    a = torch.as_tensor(alpha, dtype=z0.dtype, device=z0.device)
+    if a.dim() == 0:
+        a = a.expand(z0.shape[0])
+    a = a.unsqueeze(-1)
+    z0 = unit_latent(z0)
+    z1 = unit_latent(z1)
+    cos = (z0 * z1).sum(-1, keepdim=True).clamp(-1.0, 1.0)
+    theta = torch.arccos(cos)
+    sin = torch.sin(theta)
+    safe = sin.abs() > eps
+    w0 = torch.where(safe, torch.sin((1 - a) * theta) / torch.where(safe, sin, torch.ones_like(sin)), 1 - a)
+    w1 = torch.where(safe, torch.sin(a * theta) / torch.where(safe, sin, torch.ones_like(sin)), a)
+    return unit_latent(w0 * z0 + w1 * z1)
