@@ -308,7 +308,9 @@ def _seed_stats(values: np.ndarray, seeds: np.ndarray) -> tuple[float, float, li
 def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, device: str, log: Log = print):
     """The agile rows of the ablation table: list of :class:`Cell` (metric ``"rmse"``)."""
     cells: list[Cell] = []
-    length = max(s.agile_speeds) * s.agile_duration_s + 5.0
+    # the rough patch starts behind the spawn point, so the whole run is on rough ground
+    start = -1.0
+    length = max(s.agile_speeds) * s.agile_duration_s + 5.0 - start
     for terrain_name, kind, param in agile_conditions(s):
         t0 = time.time()
         specs = [
@@ -325,7 +327,7 @@ def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, d
             for sd in range(s.seeds)
             for r in range(s.runs)
         ]
-        terrain = make_test_terrain(kind, param, length=length, width=s.rough_width, seed=s.seed)
+        terrain = make_test_terrain(kind, param, length=length, width=s.rough_width, start=start, seed=s.seed)
         res = run_agile_condition(actors, checkpoint, terrain, specs, s, device)
         n = len(specs)
         speed = np.array([sp.tags["speed"] for sp in specs])

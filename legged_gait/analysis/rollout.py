@@ -55,11 +55,14 @@ def eval_env_cfg(
     duration_s: float = 20.0,
     overrides: Sequence[str] = (),
     seed: int = 0,
+    test_track: bool = True,
 ) -> EnvCfg:
     """Env config for evaluation: the run's ``env.yaml`` beside ``checkpoint`` (else the task's defaults), with
     :data:`EVAL_OVERRIDES`, commands held for the whole run and no time-out before ``duration_s`` [s].
 
-    ``num_envs`` is raised to 2 if smaller (the env needs both groups to exist at construction).
+    ``test_track``: the env will get a prebuilt track (``make_test_terrain``), so ``terrain.mesh_type`` is set to
+    ``terrain``; False keeps the config's own terrain (grid or plane). ``num_envs`` is raised to 2 if smaller
+    (the env needs both groups to exist at construction).
     """
     from legged_gait.envs import get_task
 
@@ -70,7 +73,7 @@ def eval_env_cfg(
         cfg,
         [
             *EVAL_OVERRIDES,
-            "terrain.mesh_type=terrain",
+            *(["terrain.mesh_type=terrain"] if test_track else []),
             f"commands.resample_time_s={hold}",
             f"termination.episode_length_s={max(cfg.termination.episode_length_s, duration_s + 1.0)}",
             f"seed={seed}",
@@ -82,8 +85,8 @@ def eval_env_cfg(
     return cfg
 
 
-def make_eval_env(cfg: EnvCfg, terrain, device: str = "cpu"):
-    """A `GaitEnv` of ``cfg`` on a prebuilt test track (``make_test_terrain``)."""
+def make_eval_env(cfg: EnvCfg, terrain=None, device: str = "cpu"):
+    """A `GaitEnv` of ``cfg`` on a prebuilt test track (``make_test_terrain``; None: the config's terrain)."""
     from legged_gait.envs.legged_env import GaitEnv
 
     return GaitEnv(cfg, device=device, terrain=terrain)

@@ -200,8 +200,7 @@ class GaitEnv(VecEnv):
         self.base_rot.copy_(quat_to_mat(self.base_quat))
         self.base_lin_vel.copy_(rotate_inverse(self.base_rot, qvel[:, :3]))
         self.base_ang_vel.copy_(qvel[:, 3:6])  # free joint: angular velocity in the body frame
-        gravity = torch.tensor([0.0, 0.0, -1.0], device=self.device).expand(self.num_envs, 3)
-        self.projected_gravity.copy_(rotate_inverse(self.base_rot, gravity))
+        self.projected_gravity.copy_(self.base_rot[:, 2, :].neg())  # R^T (0, 0, -1): minus the third row of R
         self.dof_pos.copy_(qpos[:, 7:])
         self.dof_vel.copy_(qvel[:, 6:])
         if reset_mask is not None:

@@ -279,7 +279,7 @@ class CommandSampler:
         enabled cells), ``max_abs_wz`` [rad/s] and ``enabled_cells`` (fraction)."""
         enabled = self.weights > 0
         hx, hw = 0.5 * self.cfg.vx_bin, 0.5 * self.cfg.wz_bin
-        inf = torch.tensor(float("inf"), device=self.device)
+        inf = float("inf")
         max_vx = torch.where(enabled, self.cell_vx + hx, -inf).amax(dim=1)
         min_vx = torch.where(enabled, self.cell_vx - hx, inf).amin(dim=1)
         max_wz = torch.where(enabled, self.cell_wz.abs() + hw, torch.zeros_like(self.cell_wz)).amax(dim=1)

@@ -1,0 +1,239 @@
+"""Scheduled play rollouts: a sequence of gait segments with smooth latent transitions, traced for plots and video.
+
+A schedule is a comma-separated list of ``gait[@f]:seconds`` items, gait one of ``walk trot pace pronk bound standing
+adaptive`` (``adaptive``: z_t from the gait generator), ``f`` the stepping frequency [Hz] (default ``--freq``), e.g.
+``"walk:2,trot@3:2,pace:2,pronk:2,bound:2,adaptive:2"``.
+
+Transitions. z_t of a gait segment is the gait encoder's latent of the commanded g_t, of an adaptive segment the gait
+generator's. For ``transition_s`` after a segment boundary, z_t = slerp(z_old, z_new, alpha) with alpha rising
+linearly from 0 to 1, where z_old is the previous segment's latent source evaluated now (the encoder on g_t with the
+previous gait's offsets, f, phi_stance, h_b at the current phi_1, or the generator on the current state) and z_new
+the new one; the env's gait clock switches at the boundary (phi_1 continues). z_t enters the actor's own low-level
+network through :func:`~legged_gait.analysis.rollout.low_level_actions` (the model is not modified).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from legged_gait.analysis.rollout import encode_gait, gait_observation, generate_latent, low_level_actions, slerp
+from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS, STANDING_STANCE
+
+SEGMENT_GAITS = (*GAITS, "standing", "adaptive")
+
+
+@dataclass
+class Segment:
+    """One schedule item: ``gait`` in :data:`SEGMENT_GAITS`, ``duration_s`` [s], ``freq`` [Hz] (None: default)."""
+
+    gait: str
+    duration_s: float
+    freq: float | None = None
+
+    @property
+    def adaptive(self) -> bool:
+        return self.gait == "adaptive"
+
+    def label(self, default_freq: float) -> str:
+        if self.gait in ("adaptive", "standing"):
+            return self.gait
+        return f"{self.gait} {self.freq or default_freq:g}Hz"
+
+
+def parse_segment(token: str, default_duration: float | None = None) -> Segment:
+    """``"gait[@f][:seconds]"`` -> :class:`Segment`; ValueError on bad input."""
+    token = token.strip()
+    if not token:
+        raise ValueError("empty schedule item")
+    head, _, dur = token.partition(":")
+    gait, _, freq = head.partition("@")
+    gait = gait.strip().lower()
+    if gait not in SEGMENT_GAITS:
+        raise ValueError(f"schedule item {token!r}: gait {gait!r} is not one of {list(SEGMENT_GAITS)}")
+    if dur.strip():
+        duration = float(dur)
+    elif default_duration is not None:
+        duration = default_duration
+    else:
+        raise ValueError(f"schedule item {token!r}: no duration (write gait:seconds)")
+    if duration <= 0:
+        raise ValueError(f"schedule item {token!r}: duration must be > 0 s")
+    f = float(freq) if freq.strip() else None
+    if f is not None and (f <= 0 or gait in ("standing", "adaptive")):
+        raise ValueError(f"schedule item {token!r}: a frequency > 0 Hz is only for stepping gaits")
+    return Segment(gait, duration, f)
+
+
+def parse_schedule(text: str) -> list[Segment]:
+    """Comma-separated ``gait[@f]:seconds`` items -> segments."""
+    segs = [parse_segment(t) for t in text.split(",") if t.strip()]
+    if not segs:
+        raise ValueError("the schedule is empty")
+    return segs
+
+
+def interactive_segments(
+    first: Iterable[Segment],
+    default_duration: float,
+    read: Callable[[str], str] = input,
+    write: Callable[[str], None] = print,
+) -> Iterator[Segment]:
+    """The segments of ``first``, then one per line read from ``read`` (stdin by default) until an empty line, ``q``
+    or end of input; a line is ``gait[@f][:seconds]`` (``default_duration`` if no seconds are given)."""
+    yield from first
+    prompt = f"next gait {list(SEGMENT_GAITS)}[@f][:seconds] (empty or q to stop): "
+    while True:
+        try:
+            line = read(prompt)
+        except EOFError:
+            return
+        if line.strip().lower() in ("", "q", "quit", "exit"):
+            return
+        try:
+            yield parse_segment(line, default_duration)
+        except ValueError as e:
+            write(f"[play] {e}")
+
+
+@dataclass
+class PlayTrace:
+    """World 0 per policy step: ``time (T,)`` [s], ``contacts (T, 4)`` bool (FL, FR, RL, RR), ``contact_des (T, 4)``
+    (NaN during adaptive segments: no commanded schedule), ``velocity (T, 3)`` measured (v_x, v_y [m/s], omega_z
+    [rad/s], base frame), ``command (T, 3)``, ``latent (T, D)``, ``fell (T,)`` bool; ``segments`` (t0, t1, label)."""
+
+    time: np.ndarray
+    contacts: np.ndarray
+    contact_des: np.ndarray
+    velocity: np.ndarray
+    command: np.ndarray
+    latent: np.ndarray
+    fell: np.ndarray
+    segments: list[tuple[float, float, str]] = field(default_factory=list)
+
+    def save(self, path: str | Path) -> Path:
+        np.savez(
+            path,
+            time=self.time,
+            contacts=self.contacts,
+            contact_des=self.contact_des,
+            velocity=self.velocity,
+            command=self.command,
+            latent=self.latent,
+            fell=self.fell,
+            segment_start=np.array([s[0] for s in self.segments]),
+            segment_end=np.array([s[1] for s in self.segments]),
+            segment_label=np.array([s[2] for s in self.segments]),
+        )
+        return Path(path)
+
+
+def _gait_params(seg: Segment, default_freq: float, height: float, env_cfg) -> tuple[str, float, float, float]:
+    """(gait name for set_gait, f, phi_stance, h_b) of a segment (adaptive: the config's adaptive gait)."""
+    if seg.adaptive:
+        g = env_cfg.gait
+        return g.adaptive_gait, g.adaptive_freq, g.adaptive_stance, g.adaptive_height
+    if seg.gait == "standing":
+        return "standing", 0.0, STANDING_STANCE, height
+    return seg.gait, seg.freq or default_freq, CAMP_STANCE[seg.gait], height
+
+
+@torch.inference_mode()
+def run_play(
+    env,
+    actor,
+    segments: Iterable[Segment],
+    command: tuple[float, float, float] = (1.0, 0.0, 0.0),
+    default_freq: float = 2.0,
+    height: float = 0.3,
+    transition_s: float = 0.5,
+    video=None,
+    video_every: int = 1,
+    contact_threshold: float = 1.0,
+    log: Callable[[str], None] = print,
+) -> PlayTrace:
+    """Run ``segments`` on every world of ``env`` with ``actor`` (all worlds get the same gait and command).
+
+    ``command`` (v_x, v_y, omega_z) applies to stepping and adaptive segments, standing gets zero. ``video``: a
+    :class:`~legged_gait.analysis.render.VideoRecorder` of ``env.mjm`` fed world 0's qpos every ``video_every``
+    steps. Returns world 0's :class:`PlayTrace`.
+    """
+    dev, n, dt = env.device, env.num_envs, env.dt
+    obs = env.get_observations()
+    rec: dict[str, list] = {k: [] for k in ("contacts", "des", "vel", "cmd", "z", "fell")}
+    seg_marks: list[tuple[float, float, str]] = []
+    prev: tuple[Segment, tuple] | None = None
+    step = 0
+    for seg in segments:
+        name, f, stance, h = _gait_params(seg, default_freq, height, env.cfg)
+        env.set_groups(torch.full((n,), not seg.adaptive, dtype=torch.bool, device=dev))
+        env.set_gait(name, freq=None if name == "standing" else f, stance=stance, height=h)
+        obs["gait"] = env.gait.gait_obs()  # the clock changed after the observation was made
+        cmd = torch.zeros(3) if seg.gait == "standing" else torch.tensor(command, dtype=torch.float32)
+        cmd = cmd.to(dev).expand(n, 3)
+        env.set_commands(cmd)
+        steps = max(1, int(round(seg.duration_s / dt)))
+        t0 = step * dt
+        log(f"[play] t = {t0:5.2f} s: {seg.label(default_freq)} for {steps * dt:g} s")
+        for k in range(steps):
+            z_new = generate_latent(actor, obs) if seg.adaptive else encode_gait(actor, obs["gait"])
+            if prev is not None and (k + 1) * dt <= transition_s + 1e-9:
+                pseg, (pname, pf, pst, ph) = prev
+                if pseg.adaptive:
+                    z_old = generate_latent(actor, obs)
+                else:
+                    offsets = torch.tensor(GAITS.get(pname, (0.0, 0.0, 0.0)), dtype=torch.float32, device=dev)
+                    g_old = gait_observation(env.gait.phi1, offsets, pf, pst, ph)
+                    z_old = encode_gait(actor, g_old)
+                z = slerp(z_old, z_new, (k + 1) * dt / transition_s)
+            else:
+                z = z_new
+            obs, _, dones, _ = env.step(low_level_actions(actor, obs, z))
+            env.set_commands(cmd)  # a reset resamples commands; keep the schedule's
+            rec["contacts"].append((torch.linalg.norm(env.foot_forces[0], dim=-1) > contact_threshold).cpu().numpy())
+            des = env.gait.contact_des()[0].cpu().numpy()
+            rec["des"].append(np.full(4, np.nan) if seg.adaptive else des)
+            rec["vel"].append(
+                torch.stack([env.base_lin_vel[0, 0], env.base_lin_vel[0, 1], env.base_ang_vel[0, 2]]).cpu().numpy()
+            )
+            rec["cmd"].append(cmd[0].cpu().numpy())
+            rec["z"].append(z[0].cpu().numpy())
+            rec["fell"].append(bool(dones[0]))
+            step += 1
+            if video is not None and step % video_every == 0:
+                video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
+        seg_marks.append((t0, step * dt, seg.label(default_freq)))
+        prev = (seg, (name, f, stance, h))
+    if step == 0:
+        raise ValueError("run_play: the schedule has no segments")
+    return PlayTrace(
+        time=np.arange(1, step + 1) * dt,
+        contacts=np.array(rec["contacts"]),
+        contact_des=np.array(rec["des"]),
+        velocity=np.array(rec["vel"]),
+        command=np.array(rec["cmd"]),
+        latent=np.array(rec["z"]),
+        fell=np.array(rec["fell"]),
+        segments=seg_marks,
+    )
+
+
+def write_plots(trace: PlayTrace, out_dir: str | Path) -> dict[str, str]:
+    """``gait_diagram.png``, ``velocity_tracking.png`` and ``trace.npz`` in ``out_dir``."""
+    from legged_gait.analysis.plots import plot_gait_diagram, plot_velocity_tracking
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return {
+        "gait_diagram": str(
+            plot_gait_diagram(trace.time, trace.contacts, trace.contact_des, out / "gait_diagram.png", trace.segments)
+        ),
+        "velocity_tracking": str(
+            plot_velocity_tracking(trace.time, trace.velocity, trace.command, out / "velocity_tracking.png", trace.segments)
+        ),
+        "trace": str(trace.save(out / "trace.npz")),
+    }

@@ -1,0 +1,288 @@
+"""Sim-to-sim: the exported TorchScript policy in native MuJoCo (CPU) with the deploy-time observation pipeline only.
+
+What the policy sees is what the Go1 measures: the IMU orientation (``base_quat`` framequat sensor) turned into the
+projected gravity, the IMU gyro (``imu_gyro``, base frame), the joint encoders (positions and velocities of the
+12 motors), and the previous action; the gait input comes from :class:`DeployGaitClock`, the paper's phase equation
+run by the controller itself. No simulator state besides those sensors enters the policy (base linear velocity,
+contacts and heights are never read); the true base velocity is used only to *score* tracking.
+
+Timing: policy at 50 Hz, physics at 200 Hz (4 ``mj_step`` per action), PD inside the model's position actuators
+(kp 20, kv 0.5) with ``ctrl = q_nominal + 0.25 * action`` (clipped by the actuators' ctrlrange), as in training.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
+from legged_gait.envs.spec import HISTORY_LEN
+from legged_gait.robots import go1
+
+DEPLOY_GAITS = (*GAITS, "standing", "adaptive")
+
+
+class DeployGaitClock:
+    """The controller's gait clock (paper eq. "leg phase compute"): phi_1 <- (phi_1 + f dt) mod 1.
+
+    ``offsets`` (varphi_2, varphi_3, varphi_4), ``freq`` f [Hz] (0: standing), ``stance`` phi_stance, ``height``
+    h_b^cmd [m], ``dt`` [s]. :meth:`observation` is g_t of the env's layout; call :meth:`step` once per action.
+    """
+
+    def __init__(
+        self,
+        offsets: tuple[float, float, float],
+        freq: float,
+        stance: float,
+        height: float,
+        dt: float = go1.POLICY_DT,
+        phi1: float = 0.0,
+    ):
+        self.offsets = np.asarray(offsets, dtype=np.float64)
+        self.freq, self.stance, self.height, self.dt = float(freq), float(stance), float(height), float(dt)
+        self.phi1 = float(phi1) % 1.0
+
+    def step(self) -> None:
+        self.phi1 = (self.phi1 + self.freq * self.dt) % 1.0
+
+    def phases(self) -> np.ndarray:
+        """(4,) phi_1..phi_4 (FL, FR, RL, RR)."""
+        return np.mod(self.phi1 + np.concatenate([[0.0], self.offsets]), 1.0)
+
+    def observation(self) -> np.ndarray:
+        """(8,) g_t = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2..4, f, phi_stance, h_b^cmd] (float32)."""
+        a = 2.0 * math.pi * self.phi1
+        return np.array(
+            [math.sin(a), math.cos(a), *self.offsets, self.freq, self.stance, self.height], dtype=np.float32
+        )
+
+
+def gait_clock_for(
+    gait: str, freq: float = 2.0, stance: float | None = None, height: float = 0.3, dt: float = go1.POLICY_DT
+) -> tuple[DeployGaitClock, float]:
+    """(clock, mode) of a gait name: mode 0 = gait encoder, 1 = gait generator (``"adaptive"``; the clock then
+    shows the training's adaptive default, trot at 2 Hz, which the generator does not read)."""
+    if gait not in DEPLOY_GAITS:
+        raise ValueError(f"gait {gait!r}: choose one of {list(DEPLOY_GAITS)}")
+    if gait == "adaptive":
+        return DeployGaitClock(GAITS["trot"], 2.0, 0.5, height, dt), 1.0
+    if gait == "standing":
+        return DeployGaitClock((0.0, 0.0, 0.0), 0.0, 0.5, height, dt), 0.0
+    if freq <= 0:
+        raise ValueError(f"freq must be > 0 Hz for {gait}, got {freq}")
+    return DeployGaitClock(GAITS[gait], freq, CAMP_STANCE[gait] if stance is None else stance, height, dt), 0.0
+
+
+class DeployObservation:
+    """The robot-side proprioception o_t^p (42) and its 5-step history from sensors of a native MuJoCo model.
+
+    Layout (= the env's ``proprio``): projected gravity (3) from the IMU quaternion, gyro (3), joint positions minus
+    nominal (12), joint velocities (12), previous action (12). The history is filled with the first observation
+    after :meth:`reset`, like the env does at an episode start.
+    """
+
+    def __init__(self, model):
+        import mujoco
+
+        def sensor(name: str) -> slice:
+            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            if i < 0:
+                raise KeyError(f"sensor {name!r} is not in the model")
+            adr = int(model.sensor_adr[i])
+            return slice(adr, adr + int(model.sensor_dim[i]))
+
+        self._quat = sensor("base_quat")
+        self._gyro = sensor("imu_gyro")
+        jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in go1.JOINT_NAMES]
+        if min(jids) < 0:
+            raise KeyError("the model lacks some of the Go1 joints")
+        self._qadr = np.array([model.jnt_qposadr[j] for j in jids])
+        self._vadr = np.array([model.jnt_dofadr[j] for j in jids])
+        self.nominal = np.asarray(go1.NOMINAL_JOINT_POS, dtype=np.float64)
+        self.history: deque[np.ndarray] = deque(maxlen=HISTORY_LEN)
+
+    def joint_pos(self, data) -> np.ndarray:
+        """(12,) joint encoder positions [rad], model order."""
+        return data.qpos[self._qadr].copy()
+
+    def proprio(self, data, last_action: np.ndarray) -> np.ndarray:
+        """(42,) o_t^p from the sensors of ``data`` (after ``mj_forward``/``mj_step``) and the previous action."""
+        w, x, y, z = data.sensordata[self._quat] / np.linalg.norm(data.sensordata[self._quat])
+        # third row of R(q) (body -> world) is the world z axis in body coordinates; gravity is -z
+        gravity = -np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
+        gyro = data.sensordata[self._gyro]
+        q = data.qpos[self._qadr] - self.nominal
+        dq = data.qvel[self._vadr]
+        return np.concatenate([gravity, gyro, q, dq, last_action]).astype(np.float32)
+
+    def reset(self, data, last_action: np.ndarray) -> np.ndarray:
+        o = self.proprio(data, last_action)
+        self.history.clear()
+        for _ in range(HISTORY_LEN):
+            self.history.append(o)
+        return np.concatenate(list(self.history))
+
+    def update(self, data, last_action: np.ndarray) -> np.ndarray:
+        """Append the current o_t^p; returns the (210,) history, oldest first."""
+        if not self.history:
+            return self.reset(data, last_action)
+        self.history.append(self.proprio(data, last_action))
+        return np.concatenate(list(self.history))
+
+
+@dataclass
+class Sim2SimResult:
+    """Outcome of a sim2sim run. Velocities in the base frame: v [m/s], omega_z [rad/s]; RMSE over the steps after
+    ``transient_s`` until the end or a fall; NaN if there were none."""
+
+    gait: str
+    freq: float
+    command: tuple[float, float, float]
+    duration_s: float
+    stayed_up: bool
+    fall_time_s: float | None
+    transient_s: float
+    rmse_vx: float
+    rmse_vy: float
+    rmse_wz: float
+    mean_vx: float
+    mean_vy: float
+    mean_wz: float
+    mean_base_height: float
+    distance_x: float
+    steps: int
+    video: str | None = None
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def load_policy(path: str | Path) -> torch.jit.ScriptModule:
+    """The exported TorchScript policy (``export_policy.py``) on the CPU, eval mode."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"policy: no file at {path}")
+    policy = torch.jit.load(str(path), map_location="cpu")
+    policy.eval()
+    return policy
+
+
+def run_sim2sim(
+    policy,
+    gait: str = "trot",
+    freq: float = 2.0,
+    command: tuple[float, float, float] = (1.0, 0.0, 0.0),
+    duration_s: float = 10.0,
+    stance: float | None = None,
+    height: float = 0.3,
+    transient_s: float | None = None,
+    video_path: str | Path | None = None,
+    model=None,
+    trunk_contact_force: float = 1.0,
+    min_base_height: float = 0.05,
+    log: Callable[[str], None] | None = None,
+) -> Sim2SimResult:
+    """Run ``policy`` (TorchScript, ``(proprio_history, command, gait, mode) -> action``) in native MuJoCo.
+
+    ``model``: default Go1 on an infinite floor (`legged_gait.sim.scene.go1_on_floor`), started from its ``home``
+    keyframe. A fall is trunk contact above ``trunk_contact_force`` [N], the base below ``min_base_height`` [m] or a
+    non-finite state; the run stops there. ``transient_s`` (default min(1 s, duration / 2)) is skipped by the RMSE.
+    """
+    import mujoco
+
+    from legged_gait.sim.scene import go1_on_floor
+
+    model = model if model is not None else go1_on_floor()
+    model.opt.timestep = go1.PHYSICS_DT
+    decimation = int(round(go1.POLICY_DT / model.opt.timestep))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
+    obs_pipe = DeployObservation(model)
+    data.ctrl[:] = obs_pipe.nominal
+    mujoco.mj_forward(model, data)
+    clock, mode = gait_clock_for(gait, freq, stance, height)
+    cmd = np.zeros(3) if gait == "standing" else np.asarray(command, dtype=np.float64)
+    trunk_sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "trunk_contact")
+    trunk_adr = int(model.sensor_adr[trunk_sensor])
+    transient = min(1.0, 0.5 * duration_s) if transient_s is None else transient_s
+
+    video = None
+    if video_path is not None:
+        from legged_gait.analysis.render import VideoRecorder
+
+        video = VideoRecorder(model, video_path, fps=1.0 / go1.POLICY_DT)
+    cmd_t = torch.tensor(cmd, dtype=torch.float32).unsqueeze(0)
+    mode_t = torch.tensor([[mode]], dtype=torch.float32)
+    action = np.zeros(12)
+    history = obs_pipe.reset(data, action.astype(np.float32))
+    steps = int(round(duration_s / go1.POLICY_DT))
+    vel, heights = [], []
+    fall_time, k = None, 0
+    x0 = float(data.qpos[0])
+    try:
+        for k in range(steps):
+            with torch.inference_mode():
+                out = policy(
+                    torch.from_numpy(history).unsqueeze(0),
+                    cmd_t,
+                    torch.from_numpy(clock.observation()).unsqueeze(0),
+                    mode_t,
+                )
+            action = np.clip(out[0].numpy().astype(np.float64), -10.0, 10.0)
+            data.ctrl[:] = obs_pipe.nominal + go1.ACTION_SCALE * action
+            for _ in range(decimation):
+                mujoco.mj_step(model, data)
+            clock.step()
+            history = obs_pipe.update(data, action.astype(np.float32))
+            # scoring only (true state; not seen by the policy)
+            quat = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, quat)
+            v_base = rot.reshape(3, 3).T @ data.qvel[:3]
+            vel.append([v_base[0], v_base[1], data.qvel[5]])
+            heights.append(float(data.qpos[2]))
+            if video is not None:
+                video.frame(data)
+            finite = np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
+            trunk_force = float(np.linalg.norm(data.sensordata[trunk_adr : trunk_adr + 3]))
+            if not finite or trunk_force > trunk_contact_force or data.qpos[2] < min_base_height:
+                fall_time = (k + 1) * go1.POLICY_DT
+                break
+    finally:
+        if video is not None:
+            video.close()
+    v = np.array(vel) if vel else np.zeros((0, 3))
+    t = (np.arange(len(v)) + 1) * go1.POLICY_DT
+    m = t > transient + 1e-9
+    err = v[m] - cmd[None, :]
+    with np.errstate(invalid="ignore"):
+        rmse = np.sqrt((err**2).mean(axis=0)) if m.any() else np.full(3, np.nan)
+        mean_v = v[m].mean(axis=0) if m.any() else np.full(3, np.nan)
+    res = Sim2SimResult(
+        gait=gait,
+        freq=0.0 if gait == "standing" else clock.freq,
+        command=tuple(float(c) for c in cmd),
+        duration_s=float(duration_s),
+        stayed_up=fall_time is None,
+        fall_time_s=fall_time,
+        transient_s=float(transient),
+        rmse_vx=float(rmse[0]),
+        rmse_vy=float(rmse[1]),
+        rmse_wz=float(rmse[2]),
+        mean_vx=float(mean_v[0]),
+        mean_vy=float(mean_v[1]),
+        mean_wz=float(mean_v[2]),
+        mean_base_height=float(np.mean(heights)) if heights else float("nan"),
+        distance_x=float(data.qpos[0] - x0),
+        steps=len(v),
+        video=None if video is None else str(video.path),
+    )
+    if log is not None:
+        log(f"[sim2sim] {gait}: stayed up {res.stayed_up}, RMSE v_x {res.rmse_vx:.3f} m/s after {transient:g} s")
+    return res

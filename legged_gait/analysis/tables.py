@@ -1,0 +1,178 @@
+"""Result tables as Markdown and CSV: the paper's ablation table layout and the gait-fidelity table.
+
+Ablation table (paper, Table "Ablation study"): columns Terrain, Task parameters, Adaptive(C), [Adaptive(H)], Walking,
+Trotting, Pacing, Pronking, Bounding; rows Normal flat v = 1..4 m/s, Rough flat v = 1..4 m/s (RMSE "mean ± std"
+[m/s]), Stairs h = 5..20 cm, Slopes 10..40 deg (success rate [%]). Undefined or not-run cells read ``N/A``.
+The CSV has the same header and one line per row (no section lines); ``ablation_long.csv`` has one line per cell
+with the numbers (mean, std, worlds, fall rate and extras).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+NA = "N/A"
+AGILE_TITLE = "Agile locomotion test for following longitudinal velocity commands (tracking error [RMSE, m/s])"
+ROBUST_TITLE = "Robust locomotion test for climbing different terrains (success rate [%])"
+
+
+def _finite(x) -> bool:
+    return x is not None and isinstance(x, int | float) and math.isfinite(x)
+
+
+def format_cell(cell: dict | None) -> str:
+    """``"0.412 ± 0.031"`` (rmse), ``"80"`` (success) or ``N/A``."""
+    if cell is None or not _finite(cell["mean"]):
+        return NA
+    if cell["metric"] == "rmse":
+        std = cell["std"]
+        return f"{cell['mean']:.3f} ± {std:.3f}" if _finite(std) else f"{cell['mean']:.3f}"
+    return f"{cell['mean']:.0f}"
+
+
+def ablation_rows(results: dict, settings) -> list[tuple[str, str, str, list[str]]]:
+    """(section, terrain, task parameters, cells per column) in the paper's row order."""
+    from legged_gait.analysis.protocol import agile_conditions, agile_label, robust_conditions
+
+    columns = results["columns"]
+    index = {(c["terrain"], c["label"], c["column"]): c for c in results["cells"]}
+    rows = []
+    for terrain, _, _ in agile_conditions(settings):
+        for v in settings.agile_speeds:
+            label = agile_label(v)
+            rows.append(("agile", terrain, label, [format_cell(index.get((terrain, label, c))) for c in columns]))
+    for terrain, _, _, label in robust_conditions(settings):
+        rows.append(("robust", terrain, label, [format_cell(index.get((terrain, label, c))) for c in columns]))
+    return rows
+
+
+def _md_line(cells: list[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def ablation_markdown(results: dict, settings) -> str:
+    columns = results["columns"]
+    header = ["Terrain", "Task parameters", *columns]
+    lines = [_md_line(header), _md_line(["---"] * len(header))]
+    section, last_terrain = None, None
+    for sec, terrain, label, cells in ablation_rows(results, settings):
+        if sec != section:
+            title = AGILE_TITLE if sec == "agile" else ROBUST_TITLE
+            lines.append(_md_line([f"**{title}**", *[""] * (len(header) - 1)]))
+            section, last_terrain = sec, None
+        lines.append(_md_line([terrain if terrain != last_terrain else "", label, *cells]))
+        last_terrain = terrain
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def fidelity_header() -> list[str]:
+    return [
+        "Gait",
+        "f [Hz]",
+        "phi_stance cmd",
+        "duty meas",
+        "duty FL/FR/RL/RR",
+        "offsets cmd",
+        "offsets meas",
+        "offset error [cycles]",
+        "phase locking R",
+        "C_des agreement [%]",
+        "step freq [Hz]",
+        "falls [%]",
+        "worlds",
+    ]
+
+
+def _num(x, fmt: str = "{:.2f}") -> str:
+    return fmt.format(x) if _finite(x) else NA
+
+
+def _tuple(xs, fmt: str = "{:.2f}") -> str:
+    return "(" + ", ".join(_num(x, fmt) for x in xs) + ")"
+
+
+def fidelity_rows(results: dict) -> list[list[str]]:
+    from legged_gait.analysis.protocol import GAIT_LABELS
+
+    rows = []
+    for r in results["fidelity"]:
+        duty = _num(r["duty"]) + (f" ± {r['duty_std']:.2f}" if _finite(r["duty_std"]) and _finite(r["duty"]) else "")
+        rows.append(
+            [
+                GAIT_LABELS.get(r["gait"], r["gait"]),
+                f"{r['freq']:g}",
+                f"{r['stance_cmd']:g}",
+                duty,
+                "/".join(_num(x) for x in r["duty_per_leg"]),
+                _tuple(r["offsets_cmd"], "{:g}"),
+                _tuple(r["offsets"]),
+                _num(r["offset_error"], "{:.3f}"),
+                _num(r["locking"]),
+                _num(r["agreement"], "{:.1f}"),
+                _num(r["step_freq"]),
+                _num(r["fall_rate"], "{:.0f}"),
+                str(r["n_worlds"]),
+            ]
+        )
+    return rows
+
+
+def long_rows(results: dict) -> tuple[list[str], list[list]]:
+    header = ["test", "terrain", "param", "label", "column", "metric", "mean", "std", "n_worlds", "fall_rate", "extra"]
+    rows = [
+        [c["test"], c["terrain"], c["param"], c["label"], c["column"], c["metric"], c["mean"], c["std"]]
+        + [c["n_worlds"], c["fall_rate"], json.dumps(_jsonable(c["extra"]))]
+        for c in results["cells"]
+    ]
+    return header, rows
+
+
+def write_evaluation(out: Path, results: dict, settings) -> dict[str, str]:
+    """Write the tables of ``results`` (see :func:`legged_gait.analysis.protocol.evaluate`); returns the paths."""
+    out = Path(out)
+    files: dict[str, str] = {}
+    if results["cells"]:
+        (out / "ablation.md").write_text(ablation_markdown(results, settings))
+        header = ["Terrain", "Task parameters", *results["columns"]]
+        write_csv(out / "ablation.csv", header, [[t, p, *c] for _, t, p, c in ablation_rows(results, settings)])
+        write_csv(out / "ablation_long.csv", *long_rows(results))
+        files.update(
+            ablation_md=str(out / "ablation.md"),
+            ablation_csv=str(out / "ablation.csv"),
+            ablation_long_csv=str(out / "ablation_long.csv"),
+        )
+    if results["fidelity"]:
+        rows = fidelity_rows(results)
+        header = fidelity_header()
+        md = [_md_line(header), _md_line(["---"] * len(header)), *(_md_line(r) for r in rows)]
+        (out / "fidelity.md").write_text("\n".join(md) + "\n")
+        write_csv(out / "fidelity.csv", header, rows)
+        files.update(fidelity_md=str(out / "fidelity.md"), fidelity_csv=str(out / "fidelity.csv"))
+    return files
+
+
+def _jsonable(x):
+    """NaN/inf -> None, tuples -> lists, numpy scalars -> Python, recursively."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if hasattr(x, "item") and not isinstance(x, str):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def write_json(path: Path, data: dict) -> None:
+    Path(path).write_text(json.dumps(_jsonable(data), indent=1, allow_nan=False))

@@ -1,0 +1,58 @@
+"""Latent-space analysis of a checkpoint: t-SNE of the gait skills' z_t and the DTW distance matrix between them.
+
+    python legged_gait/scripts/analyze_latent.py --checkpoint logs/go1_gaits/<run>/model_5000.pt [--out DIR]
+
+Skills (paper, Sec. "Latent Space Analysis"): walking, trotting, pacing, pronking, bounding at 2, 3, 4 Hz and standing
+(h_b^cmd 0.1 -> 0.4 m, f = 0) through the gait encoder; the gait generator's adaptive gait sprinting at 4 m/s on flat
+ground and climbing 20 cm stairs (25 cm tread) at 0.4 m/s; 2 s each (``--duration_s``) after a ``--warmup_s`` start.
+Writes ``latents.npz``, ``tsne.png``, ``dtw.png`` (darker = closer) and ``dtw.csv`` to ``--out`` (default
+``<run dir>/latent``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--out", default=None)
+    p.add_argument("--duration_s", type=float, default=2.0, help="recorded time per skill [s]")
+    p.add_argument("--warmup_s", type=float, default=1.0, help="start-up before recording [s]")
+    p.add_argument("--common_speed", type=float, default=0.5, help="v_x^cmd of the common gaits [m/s]")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = parse_args(argv)
+    import torch
+
+    from legged_gait.algo.policy_io import load_actor
+    from legged_gait.analysis.latent_space import analyze, default_skills
+
+    device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
+    if not Path(args.checkpoint).is_file():
+        raise SystemExit(f"--checkpoint: no file at {args.checkpoint}")
+    actor, it = load_actor(args.checkpoint, device)
+    out = Path(args.out) if args.out else Path(args.checkpoint).parent / "latent"
+    files = analyze(
+        actor,
+        out,
+        checkpoint=args.checkpoint,
+        skills=default_skills(common_speed=args.common_speed),
+        duration_s=args.duration_s,
+        warmup_s=args.warmup_s,
+        device=device,
+        seed=args.seed,
+    )
+    print(json.dumps({"iteration": it, **files}, indent=1))
+    return files
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""Evaluate a checkpoint: the paper's agile / robust ablation tests and a gait-fidelity test.
+
+    python legged_gait/scripts/evaluate.py --checkpoint logs/go1_gaits/<run>/model_5000.pt
+    python legged_gait/scripts/evaluate.py --checkpoint C.pt --hrl_checkpoint H.pt --out eval/   # + Adaptive(H)
+    python legged_gait/scripts/evaluate.py --checkpoint C.pt --device cpu --quick                # CPU smoke run
+
+Writes ``ablation.md`` / ``ablation.csv`` (the paper's table layout), ``ablation_long.csv`` (numbers per cell),
+``fidelity.md`` / ``fidelity.csv`` and ``results.json`` to ``--out`` (default ``<run dir>/eval``). Every condition
+(terrain x parameter) is one batched env holding all its runs x seeds x gaits [x speeds]; domain randomization,
+pushes, external forces and observation noise are off (see ``legged_gait.analysis.protocol``).
+``--quick``: 1 run, 2 seeds and sub-second rollouts (every row and column is still produced).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+TESTS = ("agile", "robust", "fidelity")
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--checkpoint", required=True, help="the concurrent-framework checkpoint (Adaptive(C), gaits)")
+    p.add_argument("--hrl_checkpoint", default=None, help="HRL-ablation checkpoint: adds the Adaptive(H) column")
+    p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
+    p.add_argument("--out", default=None, help="output directory (default: <checkpoint dir>/eval)")
+    p.add_argument("--runs", type=int, default=None, help="runs per seed (default 5; --quick 1)")
+    p.add_argument("--seeds", type=int, default=None, help="seeds of the agile test (default 5; --quick 2)")
+    p.add_argument("--seed", type=int, default=0, help="base seed of the env generator and the rough track")
+    p.add_argument("--duration_s", type=float, default=None, help="agile run length [s] (default 10)")
+    p.add_argument("--transient_s", type=float, default=None, help="agile start-up skipped by the RMSE [s] (2)")
+    p.add_argument("--robust_duration_s", type=float, default=None, help="time limit of the robust test [s] (20)")
+    p.add_argument("--fidelity_duration_s", type=float, default=None, help="gait-fidelity run length [s] (5)")
+    p.add_argument("--tests", nargs="+", choices=TESTS, default=list(TESTS))
+    p.add_argument("--quick", action="store_true", help="CPU smoke sizes (explicit flags still win)")
+    return p.parse_args(argv)
+
+
+def settings_from_args(args: argparse.Namespace):
+    from legged_gait.analysis.protocol import EvalSettings
+
+    s = EvalSettings.quick() if args.quick else EvalSettings()
+    changes = {
+        "runs": args.runs,
+        "seeds": args.seeds,
+        "agile_duration_s": args.duration_s,
+        "agile_transient_s": args.transient_s,
+        "robust_duration_s": args.robust_duration_s,
+        "fidelity_duration_s": args.fidelity_duration_s,
+    }
+    s = replace(s, seed=args.seed, **{k: v for k, v in changes.items() if v is not None})
+    if s.runs < 1 or s.seeds < 1:
+        raise SystemExit("--runs and --seeds must be >= 1")
+    return s
+
+
+def main(argv: list[str] | None = None) -> dict:
+    args = parse_args(argv)
+    import torch
+
+    from legged_gait.analysis.protocol import evaluate
+
+    device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
+    if not Path(args.checkpoint).is_file():
+        raise SystemExit(f"--checkpoint: no file at {args.checkpoint}")
+    if args.hrl_checkpoint is not None and not Path(args.hrl_checkpoint).is_file():
+        raise SystemExit(f"--hrl_checkpoint: no file at {args.hrl_checkpoint}")
+    settings = settings_from_args(args)
+    out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
+    t0 = time.time()
+    results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
+    print(f"[evaluate] done in {time.time() - t0:.1f} s; wrote {', '.join(sorted(results['files'].values()))}")
+    if "ablation_md" in results["files"]:
+        print(Path(results["files"]["ablation_md"]).read_text())
+    if "fidelity_md" in results["files"]:
+        print(Path(results["files"]["fidelity_md"]).read_text())
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""Export TensorBoard scalars of one or more runs to CSV and PNG curves.
+
+    python legged_gait/scripts/export_scalars.py logs/go1_gaits/<run> [more runs] --out docs/results/training
+
+Writes ``scalars.csv`` (columns: run, tag, step, wall_time, value) and ``curves.png`` with the tags a
+person checks first (tracking rewards, style reward, D accuracy, contact reward, estimator loss,
+terrain level, command range); runs given in order are concatenated (resumed training).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+DEFAULT_TAGS = (
+    "Episode_Reward/tracking_lin_vel",
+    "Episode_Reward/tracking_ang_vel",
+    "Loss/style_reward",
+    "Loss/disc_accuracy",
+    "Episode_Reward/gait_contact",
+    "Loss/estimator",
+    "Curriculum/terrain_level_mean",
+    "Curriculum/trot/max_vx",
+    "Train/mean_reward",
+    "Train/mean_episode_length",
+)
+
+
+def read_scalars(run_dir: str | Path) -> dict[str, list[tuple[int, float, float]]]:
+    """{tag: [(step, wall_time, value), ...]} from the TensorBoard event files of ``run_dir``."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    return {tag: [(e.step, e.wall_time, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+
+
+def write_csv(runs: list[Path], out: Path) -> dict[str, list[tuple[int, float, float]]]:
+    merged: dict[str, list[tuple[int, float, float]]] = {}
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "scalars.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["run", "tag", "step", "wall_time", "value"])
+        for run in runs:
+            for tag, rows in read_scalars(run).items():
+                merged.setdefault(tag, []).extend(rows)
+                for step, wall, value in rows:
+                    w.writerow([run.name, tag, step, f"{wall:.3f}", f"{value:.6g}"])
+    for rows in merged.values():
+        rows.sort()
+    return merged
+
+
+def plot(merged: dict[str, list[tuple[int, float, float]]], tags: tuple[str, ...], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tags = tuple(t for t in tags if t in merged)
+    if not tags:
+        return
+    cols = 3
+    rows = (len(tags) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
+    for ax, tag in zip(axes.flat, tags):
+        steps = [r[0] for r in merged[tag]]
+        values = [r[2] for r in merged[tag]]
+        ax.plot(steps, values, lw=1.2)
+        ax.set_title(tag, fontsize=9)
+        ax.set_xlabel("iteration", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(tags) :]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> Path:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+")
+    p.add_argument("--out", required=True)
+    p.add_argument("--tags", nargs="*", default=list(DEFAULT_TAGS))
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    merged = write_csv([Path(r) for r in args.runs], out)
+    plot(merged, tuple(args.tags), out / "curves.png")
+    print(f"wrote {out / 'scalars.csv'} and {out / 'curves.png'} ({len(merged)} tags)")
+    return out
+
+
+if __name__ == "__main__":
+    main()
