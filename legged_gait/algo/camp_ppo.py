@@ -19,7 +19,18 @@ Training frameworks (``framework``):
   encoder, low-level network, sigma and the actor's normalizers are frozen and only the adaptive group's samples
   train the generator and the critic.
 
-Not supported (raised at construction): recurrent models, RND, symmetry augmentation, multi-GPU.
+Multi-GPU (``multi_gpu_cfg`` from rsl-rl's runner, one process per GPU, ``torch.distributed`` initialized): as
+rsl-rl's PPO, the PPO gradients of actor (estimator included) and critic are averaged over the ranks after every
+backward pass (before gradient clipping) and the adaptive-KL learning rate uses the rank-averaged KL (rank 0 decides,
+then broadcasts the rate); the discriminator's gradients are averaged the same way before each of its Adam steps (a
+step pre-hook on its optimizer, so :meth:`DiscriminatorTrainer.step` is unchanged); :meth:`broadcast_parameters`
+also sends rank 0's discriminator (weights and state normalizer) to all ranks. The normalizers (actor/critic input
+normalizers and the discriminator's state normalizer, all rsl-rl ``EmpiricalNormalization``) stay identical on all
+ranks because their ``update`` all-reduces the batch count, mean and variance whenever ``torch.distributed`` is
+initialized: every rank adds the pooled statistics of all ranks' batches. Each rank's losses are means over its own
+mini-batch, so the averaged gradient is that of the mean of the ranks' losses (equal shares of envs per rank).
+
+Not supported (raised at construction): recurrent models, RND, symmetry augmentation.
 """
 
 from __future__ import annotations
@@ -28,6 +39,7 @@ import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
+from rsl_rl.utils import reduce_gradients_in_buckets
 from tensordict import TensorDict
 
 from legged_gait.algo.camp import (
@@ -98,7 +110,7 @@ class CAMPPPO(PPO):
             raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
         if framework not in FRAMEWORKS:
             raise ValueError(f"framework {framework!r} is not allowed; choose one of {list(FRAMEWORKS)}")
-        for key in ("rnd_cfg", "symmetry_cfg", "multi_gpu_cfg"):
+        for key in ("rnd_cfg", "symmetry_cfg"):
             if ppo_kwargs.get(key):
                 raise NotImplementedError(f"CAMPPPO does not support {key}")
         if actor.is_recurrent or getattr(critic, "is_recurrent", False):
@@ -127,6 +139,9 @@ class CAMPPPO(PPO):
             logit_weight_decay=cfg.logit_weight_decay,
             grad_penalty_coef=cfg.grad_penalty_coef,
         )
+        if self.is_multi_gpu:
+            # average the discriminator's gradients over the ranks right before each of its optimizer steps
+            self.disc_trainer.optimizer.register_step_pre_hook(lambda *_: self._reduce_discriminator_gradients())
         self.replay = ReplayBuffer(
             cfg.replay_buffer_size, self.motion_data.state_dim, self.motion_data.cond_dim, self.device
         )
@@ -297,6 +312,8 @@ class CAMPPPO(PPO):
 
         self.optimizer.zero_grad()
         loss.backward()
+        if self.is_multi_gpu:
+            self.reduce_parameters()  # average over the ranks, then clip (as rsl-rl's PPO)
         nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
@@ -310,23 +327,64 @@ class CAMPPPO(PPO):
     def _adapt_learning_rate(
         self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None
     ) -> None:
-        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples."""
+        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples (and over the ranks)."""
         if self.desired_kl is None or self.schedule != "adaptive":
             return
         with torch.inference_mode():
             kl_mean = weighted_mean(self.actor.get_kl_divergence(old_params, new_params), weights)
-            if kl_mean > self.desired_kl * 2.0:
-                self.learning_rate = max(1e-5, self.learning_rate / 1.5)
-            elif self.desired_kl / 2.0 > kl_mean > 0.0:
-                self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+            if self.is_multi_gpu:
+                torch.distributed.all_reduce(kl_mean, op=torch.distributed.ReduceOp.SUM)
+                kl_mean /= self.gpu_world_size
+            if self.gpu_global_rank == 0:
+                if kl_mean > self.desired_kl * 2.0:
+                    self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+                elif self.desired_kl / 2.0 > kl_mean > 0.0:
+                    self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+            if self.is_multi_gpu:
+                lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # exact (rsl-rl: fp32)
+                torch.distributed.broadcast(lr, src=0)
+                self.learning_rate = lr.item()
             for group in self.optimizer.param_groups:
                 group["lr"] = self.learning_rate
 
     def _discriminator_step(self) -> DiscriminatorLoss | None:
-        if len(self.replay) == 0:
+        has_data = len(self.replay) > 0
+        if self.is_multi_gpu:  # the step is collective: all ranks step or none does
+            flag = torch.tensor(int(has_data), device=self.device)
+            torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MIN)
+            has_data = bool(flag.item())
+        if not has_data:
             return None
         batch_size = self.camp_cfg.batch_size
         return self.disc_trainer.step(self.motion_data.sample(batch_size), self.replay.sample(batch_size))
+
+    # ------------------------------------------------------------------ multi-GPU
+    def broadcast_parameters(self) -> None:
+        """rsl-rl's broadcast of rank 0's actor and critic (weights and normalizers) + the discriminator's."""
+        super().broadcast_parameters()
+        for tensor in self.discriminator.state_dict().values():
+            torch.distributed.broadcast(tensor, src=0)
+
+    def _reduce_gradients(self, params: list[nn.Parameter]) -> None:
+        """Average the gradients of ``params`` over the ranks (rsl-rl's bucketed all-reduce).
+
+        A trainable parameter without a gradient on this rank takes part with a zero gradient, so that every rank
+        reduces the same list of tensors (rsl-rl's helper skips ``grad is None``, which would pair up different
+        tensors if the ranks disagreed); frozen parameters (``requires_grad`` False, e.g. in HRL phases) are skipped
+        on all ranks alike.
+        """
+        params = [p for p in params if p.requires_grad]
+        for p in params:
+            if p.grad is None:
+                p.grad = torch.zeros_like(p)
+        reduce_gradients_in_buckets(params, self.gpu_world_size, self.grad_reduce_bucket_mb)
+
+    def reduce_parameters(self) -> None:
+        """Average the actor's (estimator included) and critic's gradients over the ranks."""
+        self._reduce_gradients([*self.actor.parameters(), *self.critic.parameters()])
+
+    def _reduce_discriminator_gradients(self) -> None:
+        self._reduce_gradients(list(self.discriminator.parameters()))
 
     # ------------------------------------------------------------------ modes and checkpoints
     def train_mode(self) -> None:

@@ -25,7 +25,14 @@ import numpy as np
 import torch
 
 from legged_gait.analysis.metrics import dtw_matrix
-from legged_gait.analysis.rollout import BatchedPolicy, WorldSpec, configure_worlds, eval_env_cfg, make_eval_env, pad_specs
+from legged_gait.analysis.rollout import (
+    BatchedPolicy,
+    WorldSpec,
+    configure_worlds,
+    eval_env_cfg,
+    make_eval_env,
+    pad_specs,
+)
 from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.terrain.generator import make_test_terrain
 
@@ -63,7 +70,9 @@ def default_skills(
     skills.append(Skill("Standing", "Standing", WorldSpec(gait="standing", height=0.1), "flat"))
     skills.append(Skill("AG (sprinting)", "AG (sprinting)", WorldSpec(gait=None, command=(sprint_speed, 0, 0)), "flat"))
     skills.append(
-        Skill("AG (climbing stairs)", "AG (climbing stairs)", WorldSpec(gait=None, command=(stairs_speed, 0, 0)), "stairs")
+        Skill(
+            "AG (climbing stairs)", "AG (climbing stairs)", WorldSpec(gait=None, command=(stairs_speed, 0, 0)), "stairs"
+        )
     )
     return skills
 

@@ -23,7 +23,9 @@ TWO_PI = 2.0 * np.pi
 # ---------------------------------------------------------------- circular statistics
 
 
-def circular_mean(phases: np.ndarray, axis: int = -1, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def circular_mean(
+    phases: np.ndarray, axis: int = -1, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Circular mean of phases in cycles (period 1) along ``axis``: (mean in [0, 1), resultant length R in [0, 1]).
 
     ``weights`` (same shape, >= 0) masks samples; where all weights are 0 the mean and R are NaN.
@@ -103,7 +105,7 @@ class GaitFidelity:
     duty: (N, 4) fraction of the window in contact (the measured phi_stance per leg).
     offsets: (N, 3) measured varphi_2..4 in [0, 1) (NaN without touch-downs of FL or of that leg).
     locking: (N, 4) resultant length R of the touch-down phases per leg (NaN without touch-downs).
-    step_freq: (N, 4) touch-downs per second per leg [Hz].
+    step_freq: (N, 4) touch-downs per second per leg [Hz] (from the first to the last touch-down; NaN below two).
     agreement: (N,) fraction of (step, leg) samples whose contact equals ``C_des > 0.5`` (NaN if no C_des given).
     window_steps: (N,) number of steps evaluated (a whole number of commanded periods when possible).
     """
@@ -174,8 +176,13 @@ def gait_fidelity(
     phase = np.mod(time[None, :] * f[:, None], 1.0)[:, :, None] * np.ones((1, 1, legs))  # (N, T, 4)
     psi, locking = circular_mean(phase, axis=1, weights=onset.astype(np.float64))  # (N, 4)
     offsets = np.mod(psi[:, :1] - psi[:, 1:], 1.0)
+    # stepping frequency from the mean interval between the first and the last touch-down of each leg
+    n_on = onset.sum(axis=1)  # (N, 4)
+    steps_idx = np.arange(t)[None, :, None]
+    first_on = np.where(onset, steps_idx, t).min(axis=1)
+    last_on = np.where(onset, steps_idx, -1).max(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        step_freq = onset.sum(axis=1) / (nw[:, None] * dt)
+        step_freq = np.where(n_on >= 2, (n_on - 1) / ((last_on - first_on) * dt), np.nan)
     if contact_des is not None:
         des = np.asarray(contact_des, dtype=np.float64) > 0.5
         with np.errstate(invalid="ignore", divide="ignore"):

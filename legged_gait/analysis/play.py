@@ -233,7 +233,9 @@ def write_plots(trace: PlayTrace, out_dir: str | Path) -> dict[str, str]:
             plot_gait_diagram(trace.time, trace.contacts, trace.contact_des, out / "gait_diagram.png", trace.segments)
         ),
         "velocity_tracking": str(
-            plot_velocity_tracking(trace.time, trace.velocity, trace.command, out / "velocity_tracking.png", trace.segments)
+            plot_velocity_tracking(
+                trace.time, trace.velocity, trace.command, out / "velocity_tracking.png", trace.segments
+            )
         ),
         "trace": str(trace.save(out / "trace.npz")),
     }

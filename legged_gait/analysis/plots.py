@@ -77,14 +77,16 @@ def plot_heatmap(
                 v = matrix[i, j]
                 if np.isfinite(v):
                     color = "white" if v < 0.5 * hi else "black"
-                    ax.text(j, i, f"{v:.0f}" if hi >= 100 else f"{v:.1f}", ha="center", va="center", fontsize=5, color=color)
+                    ax.text(
+                        j, i, f"{v:.0f}" if hi >= 100 else f"{v:.1f}", ha="center", va="center", fontsize=5, color=color
+                    )
     fig.colorbar(im, ax=ax, label=cbar_label, fraction=0.046, pad=0.04)
     ax.set_title(title)
     return _save(fig, path)
 
 
 def _segment_marks(ax, segments: Sequence[tuple[float, float, str]]) -> None:
-    for t0, _t1, name in segments:
+    for t0, _t1, _name in segments:
         ax.axvline(t0, color="0.5", lw=0.8, ls="--")
     for t0, t1, name in segments:
         ax.text(0.5 * (t0 + t1), 1.01, name, transform=ax.get_xaxis_transform(), ha="center", va="bottom", fontsize=8)
@@ -113,10 +115,17 @@ def plot_gait_diagram(
         edges = np.diff(np.concatenate([[0], on.astype(int), [0]]))
         starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
         bars = [(time[s] - dt / 2, (e - s) * dt) for s, e in zip(starts, ends)]
-        ax.broken_barh(bars, (y - 0.35, 0.7), facecolors="tab:blue", alpha=0.75, label="stance (measured)" if leg == 0 else None)
+        ax.broken_barh(
+            bars, (y - 0.35, 0.7), facecolors="tab:blue", alpha=0.75, label="stance (measured)" if leg == 0 else None
+        )
         if contact_des is not None:
-            ax.plot(time, y - 0.35 + 0.7 * np.asarray(contact_des)[:, leg], color="tab:red", lw=0.9,
-                    label="C_des (commanded)" if leg == 0 else None)
+            ax.plot(
+                time,
+                y - 0.35 + 0.7 * np.asarray(contact_des)[:, leg],
+                color="tab:red",
+                lw=0.9,
+                label="C_des (commanded)" if leg == 0 else None,
+            )
     ax.set_yticks([3, 2, 1, 0], LEG_LABELS)
     ax.set_xlabel("time [s]")
     ax.set_xlim(time[0] - dt, time[-1] + dt)

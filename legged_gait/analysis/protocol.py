@@ -184,21 +184,24 @@ def _policy(actors, specs: list[WorldSpec], device) -> BatchedPolicy:
 def run_agile_condition(
     actors, checkpoint, terrain, specs: list[WorldSpec], s: EvalSettings, device: str
 ) -> dict[str, np.ndarray]:
-    """Roll out the agile worlds ``specs`` on ``terrain``; per world: ``rmse`` [m/s], ``fell`` (bool),
-    ``mean_vx`` [m/s] after the transient (alive steps only)."""
+    """Roll out the agile worlds ``specs`` on ``terrain``; per world: ``rmse`` [m/s], ``fell`` (bool, terminated),
+    ``overflowed`` (bool, terminated because the simulator lost contacts: an artefact, not a fall), ``mean_vx``
+    [m/s] after the transient (alive steps only)."""
     env, specs = _build(checkpoint, specs, terrain, s.agile_duration_s, s.seed, device)
     policy = _policy(actors, specs, env.device)
     dt = env.dt
     steps = int(round(s.agile_duration_s / dt))
     vcmd = torch.tensor([sp.command[0] for sp in specs], device=env.device)
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    lost = torch.zeros_like(alive)
     sq = torch.zeros(env.num_envs, device=env.device)
     v_sum = torch.zeros_like(sq)
     v_cnt = torch.zeros_like(sq)
     counted = 0
     obs = env.get_observations()
     for k in range(steps):
-        obs, _, dones, _ = env.step(policy(obs))
+        obs, _, dones, extras = env.step(policy(obs))
+        lost |= alive & extras["overflowed"]
         alive &= ~dones
         if (k + 1) * dt > s.agile_transient_s + 1e-9:
             v = torch.where(alive, env.base_lin_vel[:, 0], torch.zeros_like(vcmd))
@@ -210,6 +213,7 @@ def run_agile_condition(
     out = {
         "rmse": rmse.cpu().numpy(),
         "fell": (~alive).cpu().numpy(),
+        "overflowed": lost.cpu().numpy(),
         "mean_vx": (v_sum / v_cnt.clamp(min=1)).where(v_cnt > 0, torch.nan).cpu().numpy(),
     }
     del env
@@ -220,7 +224,7 @@ def run_robust_condition(
     actors, checkpoint, terrain, specs: list[WorldSpec], s: EvalSettings, device: str
 ) -> dict[str, np.ndarray]:
     """Roll out the robust worlds; per world: ``success`` (bool), ``time_s`` to success (NaN if none),
-    ``progress`` [m] (largest x reached from the start while alive), ``fell`` (bool)."""
+    ``progress`` [m] (largest x reached from the start while alive), ``fell`` and ``overflowed`` (bool)."""
     env, specs = _build(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device)
     policy = _policy(actors, specs, env.device)
     dt = env.dt
@@ -228,12 +232,14 @@ def run_robust_condition(
     start = env.base_pos[:, :2].clone()
     n = env.num_envs
     alive = torch.ones(n, dtype=torch.bool, device=env.device)
+    lost = torch.zeros_like(alive)
     success = torch.zeros_like(alive)
     t_success = torch.full((n,), float("nan"), device=env.device)
     progress = torch.zeros(n, device=env.device)
     obs = env.get_observations()
     for k in range(steps):
-        obs, _, dones, _ = env.step(policy(obs))
+        obs, _, dones, extras = env.step(policy(obs))
+        lost |= alive & extras["overflowed"]
         alive &= ~dones
         dx = env.base_pos[:, 0] - start[:, 0]
         on_track = (env.base_pos[:, 1] - start[:, 1]).abs() < s.track_width / 2
@@ -246,6 +252,7 @@ def run_robust_condition(
         "time_s": t_success.cpu().numpy(),
         "progress": progress.cpu().numpy(),
         "fell": (~alive).cpu().numpy(),
+        "overflowed": lost.cpu().numpy(),
     }
     del env
     return out
@@ -253,7 +260,8 @@ def run_robust_condition(
 
 def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list[WorldSpec], dict[str, np.ndarray]]:
     """Common gaits x ``fidelity_freqs`` x runs on flat ground; returns the specs and per-world arrays
-    ``contacts (N, T, 4)``, ``contact_des (N, T, 4)``, ``alive (N, T)`` (bool, after each step), ``dt``."""
+    ``contacts (N, T, 4)``, ``contact_des (N, T, 4)``, ``alive (N, T)`` (bool, after each step), ``overflowed (N,)``,
+    ``dt``."""
     specs = [
         WorldSpec(
             actor=0,
@@ -272,10 +280,12 @@ def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list
     policy = _policy(actors[:1], specs, env.device)
     steps = int(round(s.fidelity_duration_s / env.dt))
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+    lost = torch.zeros_like(alive)
     contacts, des, alives = [], [], []
     obs = env.get_observations()
     for _ in range(steps):
-        obs, _, dones, _ = env.step(policy(obs))
+        obs, _, dones, extras = env.step(policy(obs))
+        lost |= alive & extras["overflowed"]
         alive &= ~dones
         contacts.append(torch.linalg.norm(env.foot_forces, dim=-1) > s.contact_threshold)
         des.append(env.gait.contact_des())
@@ -284,6 +294,7 @@ def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list
         "contacts": torch.stack(contacts, dim=1)[:n_real].cpu().numpy(),
         "contact_des": torch.stack(des, dim=1)[:n_real].cpu().numpy(),
         "alive": torch.stack(alives, dim=1)[:n_real].cpu().numpy(),
+        "overflowed": lost[:n_real].cpu().numpy(),
         "dt": np.float64(env.dt),
     }
     del env
@@ -350,10 +361,14 @@ def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, d
                         std,
                         int(m.sum()),
                         100.0 * float(res["fell"][:n][m].mean()),
-                        {"per_seed": per_seed, "mean_vx": float(np.nanmean(vx)) if np.isfinite(vx).any() else None},
+                        {
+                            "per_seed": per_seed,
+                            "mean_vx": float(np.nanmean(vx)) if np.isfinite(vx).any() else None,
+                            "overflowed_worlds": int(res["overflowed"][:n][m].sum()),
+                        },
                     )
                 )
-        log(f"[evaluate] agile {terrain_name}: {n} worlds, {time.time() - t0:.1f} s")
+        log(f"[evaluate] agile {terrain_name}: {n} worlds, {time.time() - t0:.1f} s{_overflow_note(res, n)}")
     return cells
 
 
@@ -399,10 +414,11 @@ def robust_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, 
                     {
                         "mean_progress_m": float(res["progress"][:n][m].mean()),
                         "mean_time_to_success_s": float(np.nanmean(times)) if np.isfinite(times).any() else None,
+                        "overflowed_worlds": int(res["overflowed"][:n][m].sum()),
                     },
                 )
             )
-        log(f"[evaluate] robust {label} ({terrain_name}): {n} worlds, {time.time() - t0:.1f} s")
+        log(f"[evaluate] robust {label} ({terrain_name}): {n} worlds, {time.time() - t0:.1f} s{_overflow_note(res, n)}")
     return cells
 
 
@@ -430,6 +446,13 @@ class FidelityRow:
     step_freq: float
     fall_rate: float
     n_worlds: int
+    overflowed_worlds: int = 0
+
+
+def _overflow_note(res: dict, n: int) -> str:
+    """Log suffix when worlds were terminated by lost contacts/constraints (raise ``sim.nconmax``/``njmax``)."""
+    k = int(np.asarray(res["overflowed"])[:n].sum())
+    return f"; WARNING: {k} worlds lost contacts (overflow), counted as terminated" if k else ""
 
 
 def _nanmean(x) -> float:
@@ -473,9 +496,10 @@ def fidelity_test(actors, checkpoint, s: EvalSettings, device: str, log: Log = p
                     step_freq=_nanmean(fid.step_freq[m]),
                     fall_rate=100.0 * float((~a["alive"][m, -1]).mean()),
                     n_worlds=int(m.sum()),
+                    overflowed_worlds=int(a["overflowed"][m].sum()),
                 )
             )
-    log(f"[evaluate] gait fidelity: {len(specs)} worlds, {time.time() - t0:.1f} s")
+    log(f"[evaluate] gait fidelity: {len(specs)} worlds, {time.time() - t0:.1f} s{_overflow_note(a, len(specs))}")
     return rows
 
 

@@ -32,7 +32,8 @@ class VideoRecorder:
         path: the MP4 file (H.264 through imageio-ffmpeg); frames are encoded as they come (no frame buffer).
         width, height: frame size [px] (multiples of 16 encode best).
         fps: frame rate of the MP4.
-        distance, elevation, azimuth: camera distance [m] and angles [deg] relative to the tracked body.
+        distance, elevation, azimuth: camera distance [m] and angles [deg] relative to the tracked body (default: a
+            side view from the robot's right, slightly from behind).
         grid: spacing [m] of reference lines drawn on z = 0 around the robot (the plain floor shows no motion
             under a tracking camera); None: no lines.
     """
@@ -45,9 +46,9 @@ class VideoRecorder:
         height: int = 480,
         fps: float = 50.0,
         body: str = "trunk",
-        distance: float = 1.8,
-        elevation: float = -18.0,
-        azimuth: float = 135.0,
+        distance: float = 2.0,
+        elevation: float = -15.0,
+        azimuth: float = 60.0,
         grid: float | None = 0.5,
     ):
         import mujoco
@@ -101,8 +102,14 @@ class VideoRecorder:
                 a = np.array([x0 + t, y0, 0.002]) if axis == 0 else np.array([x0, y0 + t, 0.002])
                 b = a + (np.array([0.0, 2 * half, 0.0]) if axis == 0 else np.array([2 * half, 0.0, 0.0]))
                 geom = scene.geoms[scene.ngeom]
-                mj.mjv_initGeom(geom, mj.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
-                                np.array([0.8, 0.8, 0.8, 0.6], dtype=np.float32))
+                mj.mjv_initGeom(
+                    geom,
+                    mj.mjtGeom.mjGEOM_LINE,
+                    np.zeros(3),
+                    np.zeros(3),
+                    np.eye(3).ravel(),
+                    np.array([0.8, 0.8, 0.8, 0.6], dtype=np.float32),
+                )
                 mj.mjv_connector(geom, mj.mjtGeom.mjGEOM_LINE, 1.5, a, b)
                 scene.ngeom += 1
 

@@ -24,6 +24,8 @@ DEFAULT_TAGS = (
     "Curriculum/trot/max_vx",
     "Train/mean_reward",
     "Train/mean_episode_length",
+    "Perf/collection_time",
+    "Perf/learning_time",
 )
 
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -52,9 +51,9 @@ def parse_terrain(spec: str):
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    from legged_gait.analysis.render import default_gl_backend
+    import torch
 
-    import torch  # noqa: E402  (after argument parsing: --help stays fast)
+    from legged_gait.analysis.render import default_gl_backend
 
     device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
     default_gl_backend(device)
@@ -73,7 +72,9 @@ def main(argv: list[str] | None = None) -> dict:
     total = sum(s.duration_s for s in segments)
     duration = 3600.0 if args.interactive else total
     terrain = parse_terrain(args.terrain) if args.terrain else None
-    cfg = eval_env_cfg(None, task=args.task, num_envs=args.num_envs, duration_s=duration, test_track=terrain is not None)
+    cfg = eval_env_cfg(
+        None, task=args.task, num_envs=args.num_envs, duration_s=duration, test_track=terrain is not None
+    )
     env = make_eval_env(cfg, terrain, device=device)
     actor, it = load_actor(args.checkpoint, device)
     print(f"[play] {args.checkpoint} (iteration {it}) on {args.task}, {env.num_envs} worlds, {device}")
@@ -83,7 +84,9 @@ def main(argv: list[str] | None = None) -> dict:
         from legged_gait.analysis.render import VideoRecorder
 
         every = max(1, int(round(1.0 / (env.dt * args.video_fps))))
-        video = VideoRecorder(env.mjm, args.video, width=args.width, height=args.video_height, fps=1.0 / (env.dt * every))
+        video = VideoRecorder(
+            env.mjm, args.video, width=args.width, height=args.video_height, fps=1.0 / (env.dt * every)
+        )
     else:
         every = 1
     items = interactive_segments(segments, default_duration=2.0) if args.interactive else segments

@@ -66,10 +66,12 @@
         <body name="FL_thigh" pos="0 0.08 0">
           <inertial pos="-0.00304722 -0.019315 -0.0305004" mass="1.009" diaginertia="0.00478717 0.00460903 0.000709268"/>
           <joint name="FL_thigh_joint" class="thigh"/>
+          <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="FL_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="FL_calf" pos="0 0 -0.213">
             <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="FL_calf_joint" class="calf"/>
+            <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="FL_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
             <geom name="FL_foot" class="foot" pos="0 0 -0.213"/>
             <site name="FL_foot_site" pos="0 0 -0.213" size="0.01"/>
@@ -83,10 +85,12 @@
         <body name="FR_thigh" pos="0 -0.08 0">
           <inertial pos="-0.00304722 0.019315 -0.0305004" mass="1.009" diaginertia="0.00478717 0.00460903 0.000709268"/>
           <joint name="FR_thigh_joint" class="thigh"/>
+          <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="FR_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="FR_calf" pos="0 0 -0.213">
             <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="FR_calf_joint" class="calf"/>
+            <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="FR_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
             <geom name="FR_foot" class="foot" pos="0 0 -0.213"/>
             <site name="FR_foot_site" pos="0 0 -0.213" size="0.01"/>
@@ -100,10 +104,12 @@
         <body name="RL_thigh" pos="0 0.08 0">
           <inertial pos="-0.00304722 -0.019315 -0.0305004" mass="1.009" diaginertia="0.00478717 0.00460903 0.000709268"/>
           <joint name="RL_thigh_joint" class="thigh"/>
+          <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="RL_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="RL_calf" pos="0 0 -0.213">
             <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="RL_calf_joint" class="calf"/>
+            <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="RL_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
             <geom name="RL_foot" class="foot" pos="0 0 -0.213"/>
             <site name="RL_foot_site" pos="0 0 -0.213" size="0.01"/>
@@ -117,10 +123,12 @@
         <body name="RR_thigh" pos="0 -0.08 0">
           <inertial pos="-0.00304722 0.019315 -0.0305004" mass="1.009" diaginertia="0.00478717 0.00460903 0.000709268"/>
           <joint name="RR_thigh_joint" class="thigh"/>
+          <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="RR_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="RR_calf" pos="0 0 -0.213">
             <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="RR_calf_joint" class="calf"/>
+            <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="RR_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
             <geom name="RR_foot" class="foot" pos="0 0 -0.213"/>
             <site name="RR_foot_site" pos="0 0 -0.213" size="0.01"/>

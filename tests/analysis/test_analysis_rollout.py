@@ -1,0 +1,114 @@
+"""Evaluation plumbing on a real (CPU) env: the GaitEnv.set_groups hook, per-world specs, batched actors, latent
+injection and slerp."""
+
+import math
+
+import pytest
+import torch
+
+from legged_gait.algo.policy_io import build_actor, load_actor, run_train_cfg
+from legged_gait.analysis.rollout import (
+    EVAL_OVERRIDES,
+    BatchedPolicy,
+    WorldSpec,
+    configure_worlds,
+    encode_gait,
+    eval_env_cfg,
+    gait_observation,
+    generate_latent,
+    low_level_actions,
+    slerp,
+)
+from legged_gait.envs.mdp.gait import GAITS
+
+
+def test_eval_cfg_switches_randomization_off(random_checkpoint):
+    cfg = eval_env_cfg(random_checkpoint, num_envs=1, duration_s=30.0)
+    assert cfg.num_envs == 2  # the env needs both groups at construction
+    assert not cfg.domain_rand.enabled and not cfg.noise.enabled
+    assert cfg.init.xy_noise == 0.0 and not cfg.init.random_yaw
+    assert cfg.commands.resample_time_s > 30.0 and cfg.termination.episode_length_s >= 31.0
+    assert cfg.terrain.mesh_type == "terrain" and "noise.enabled=false" in EVAL_OVERRIDES
+
+
+def test_set_groups_hook_switches_the_latent_source_per_world(eval_env):
+    env = eval_env
+    env.set_groups(torch.tensor([True, False, True, False]))
+    assert env.get_observations()["group"].flatten().tolist() == [0.0, 1.0, 0.0, 1.0]
+    assert env.is_common.tolist() == [True, False, True, False] and env.num_common == 2
+    obs, *_ = env.step(torch.zeros(4, 12))
+    assert obs["group"].flatten().tolist() == [0.0, 1.0, 0.0, 1.0]
+
+
+def test_configure_worlds_sets_gait_group_command_per_world(eval_env):
+    env = eval_env
+    specs = [
+        WorldSpec(gait="walk", freq=4.0, command=(1.0, 0.0, 0.0)),
+        WorldSpec(gait=None, command=(2.0, 0.0, 0.0)),
+        WorldSpec(gait="bound", freq=3.0, height=0.25, command=(0.5, 0.1, 0.2)),
+        WorldSpec(gait="standing", height=0.1),
+    ]
+    configure_worlds(env, specs)
+    obs = env.get_observations()
+    assert obs["group"].flatten().tolist() == [0.0, 1.0, 0.0, 0.0]
+    assert torch.allclose(env.gait.offsets[0], torch.tensor(GAITS["walk"]))
+    assert env.gait.freq.tolist() == pytest.approx([4.0, env.cfg.gait.adaptive_freq, 3.0, 0.0])
+    assert env.gait.stance.tolist() == pytest.approx([0.75, env.cfg.gait.adaptive_stance, 0.5, 0.5])
+    assert env.gait.height_cmd.tolist() == pytest.approx([0.3, env.cfg.gait.adaptive_height, 0.25, 0.1])
+    assert torch.allclose(obs["gait"], env.gait.gait_obs())
+    assert torch.allclose(obs["command"][2], torch.tensor([0.5, 0.1, 0.2]))
+    # the env keeps these gaits across steps
+    env.step(torch.zeros(4, 12))
+    assert env.gait.freq.tolist() == pytest.approx([4.0, env.cfg.gait.adaptive_freq, 3.0, 0.0])
+    g = env.gait
+    assert torch.allclose(gait_observation(g.phi1, g.offsets, g.freq, g.stance, g.height_cmd), g.gait_obs())
+
+
+def test_latent_injection_reproduces_the_actor(eval_env, random_checkpoint):
+    env = eval_env
+    configure_worlds(env, [WorldSpec(gait="trot"), WorldSpec(gait=None), WorldSpec(gait="pace"), WorldSpec()])
+    obs = env.step(torch.zeros(4, 12))[0]
+    actor, _ = load_actor(random_checkpoint)
+    with torch.inference_mode():
+        actor.set_gait_source("group")
+        z = actor.features(obs).latent
+        assert torch.allclose(low_level_actions(actor, obs, z), actor(obs), atol=1e-6)
+        actor.set_gait_source("encoder")
+        assert torch.allclose(encode_gait(actor, obs["gait"]), actor.features(obs).latent, atol=1e-6)
+        actor.set_gait_source("generator")
+        assert torch.allclose(generate_latent(actor, obs), actor.features(obs).latent, atol=1e-6)
+        assert torch.allclose(low_level_actions(actor, obs, generate_latent(actor, obs)), actor(obs), atol=1e-6)
+        actor.set_gait_source("group")
+
+
+def test_batched_policy_drives_each_world_with_its_actor(eval_env, random_checkpoint):
+    env = eval_env
+    specs = [WorldSpec(gait=None), WorldSpec(gait=None, actor=1), WorldSpec(gait="walk", actor=1), WorldSpec()]
+    configure_worlds(env, specs)
+    obs = env.get_observations()
+    a0, _ = load_actor(random_checkpoint)
+    torch.manual_seed(123)
+    a1 = build_actor(run_train_cfg(random_checkpoint)).eval()
+    policy = BatchedPolicy([a0, a1], torch.tensor([0, 1, 1, 0]))
+    with torch.inference_mode():
+        out = policy(obs)
+        ref0, ref1 = a0(obs), a1(obs)
+        z = policy.latent(obs)
+    assert torch.allclose(out[[0, 3]], ref0[[0, 3]]) and torch.allclose(out[[1, 2]], ref1[[1, 2]])
+    assert not torch.allclose(ref0[1], ref1[1])
+    assert torch.allclose(z.norm(dim=-1), torch.ones(4), atol=1e-5)
+
+
+def test_slerp_on_the_unit_sphere():
+    torch.manual_seed(0)
+    z0 = torch.nn.functional.normalize(torch.randn(5, 16), dim=-1)
+    z1 = torch.nn.functional.normalize(torch.randn(5, 16), dim=-1)
+    assert torch.allclose(slerp(z0, z1, 0.0), z0, atol=1e-6) and torch.allclose(slerp(z0, z1, 1.0), z1, atol=1e-6)
+    mid = slerp(z0, z1, 0.5)
+    assert torch.allclose(mid.norm(dim=-1), torch.ones(5), atol=1e-6)
+    angle = torch.arccos((z0 * z1).sum(-1))
+    assert torch.allclose(torch.arccos((z0 * mid).sum(-1).clamp(-1, 1)), angle / 2, atol=1e-4)
+    # per-row alphas, and the parallel case falls back to a finite result
+    out = slerp(z0, z0, torch.linspace(0, 1, 5))
+    assert torch.allclose(out, z0, atol=1e-6)
+    assert math.isclose(float(slerp(z0[:1], z1[:1], torch.tensor([0.25])).norm()), 1.0, abs_tol=1e-6)
