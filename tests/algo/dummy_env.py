@@ -23,20 +23,10 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from legged_gait.algo.config import TrainCfg
+from legged_gait.envs.spec import OBSERVATION_DIMS
 from legged_gait.robots import go1
 
-OBS_DIMS = {
-    "proprio": 42,
-    "proprio_history": 210,
-    "command": 3,
-    "gait": 8,
-    "privileged": 21,
-    "height_scan": 187,
-    "group": 1,
-    "camp_state": 30,
-    "camp_cond": 5,
-    "base_lin_vel": 3,
-}
+OBS_DIMS = OBSERVATION_DIMS
 HISTORY = 5
 # phi_2, phi_3, phi_4, phi_stance of walk, trot, pace, pronk, bound (paper Table II)
 GAITS = torch.tensor(

@@ -116,6 +116,11 @@ def _assert_states_equal(a: dict, b: dict) -> None:
             assert torch.equal(value, b[name][key]), f"{name}.{key} differs between ranks"
 
 
+def _named(name: str, key: str):
+    """assert_close message: the tensor's name in front of the default mismatch report."""
+    return lambda report: f"{name}.{key}: {report}"
+
+
 def _pooled(norms: list[dict[str, torch.Tensor]]) -> dict[str, torch.Tensor]:
     """Count, mean and (population) variance of the union of batches whose moments the normalizers hold."""
     n = [s["count"].double() for s in norms]
@@ -237,7 +242,7 @@ def test_distributed_update_averages_gradients_and_syncs_normalizers(dataset, tm
     for name, model in models.items():
         for key, param in model.named_parameters():
             assert not torch.equal(param, pre[0]["init"][name][key]) or param.grad.abs().max() == 0, f"{name}.{key}"
-            torch.testing.assert_close(final[name][key], param.detach(), rtol=1e-5, atol=1e-6, msg=f"{name}.{key}")
+            torch.testing.assert_close(final[name][key], param.detach(), rtol=1e-5, atol=1e-6, msg=_named(name, key))
 
     # (c) normalizers = single-process normalizers fitted on both ranks' data
     expected_norm = _single_process_alg(dataset, **EXACT)
@@ -252,7 +257,7 @@ def test_distributed_update_averages_gradients_and_syncs_normalizers(dataset, tm
         for key, buf in buffers.items():
             if key.endswith("count"):  # fitted for the first time in this update
                 assert int(pre[0]["init"][name][key]) == 0 and int(buf) == all_obs.batch_size[0]
-            torch.testing.assert_close(final[name][key], buf, rtol=1e-5, atol=1e-6, msg=f"{name}.{key}")
+            torch.testing.assert_close(final[name][key], buf, rtol=1e-5, atol=1e-6, msg=_named(name, key))
     # discriminator: each single-process reference fitted its (fresh) normalizer on its rank's batch only
     prefix = "state_normalizer."
     per_rank = [ref.discriminator.state_normalizer.state_dict() for ref in refs]

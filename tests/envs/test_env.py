@@ -6,10 +6,12 @@ import pytest
 import torch
 
 from legged_gait.envs import get_task, list_tasks, make_env, task_configs
+from legged_gait.envs.spec import OBSERVATION_DIMS
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
 from legged_gait.utils.math import quat_to_mat
 
+# the paper's dims, written out here on purpose (the spec module must agree with the paper, not with itself)
 PAPER_DIMS = {
     "proprio": 42,
     "proprio_history": 5 * 42,
@@ -38,7 +40,7 @@ def test_registry_lists_tasks_and_rejects_unknown():
 
 def test_observation_groups_have_the_papers_dims(flat_env):
     obs = flat_env.get_observations()
-    assert {k: v.shape[-1] for k, v in obs.items()} == PAPER_DIMS
+    assert {k: v.shape[-1] for k, v in obs.items()} == PAPER_DIMS == OBSERVATION_DIMS
     assert obs.batch_size == torch.Size([8])
     group = obs["group"][:, 0]
     assert torch.equal(group, torch.tensor([0.0] * 4 + [1.0] * 4))  # half common, half adaptive

@@ -38,6 +38,7 @@ from torch import Tensor
 
 from legged_gait.envs.mdp.gait import GAIT_NAMES, NUM_GAITS
 from legged_gait.utils.config import ConfigError
+from legged_gait.utils.state import TensorState
 
 CURRICULUM_NAMES: tuple[str, ...] = (*GAIT_NAMES, "standing", "agile", "fixed")
 STANDING_CID = NUM_GAITS  # 5
@@ -119,7 +120,7 @@ def curriculum_ids(gait_id: Tensor, is_common: Tensor, agile: Tensor) -> Tensor:
     return torch.where(is_common, gait_id.clamp(0, STANDING_CID), adaptive)
 
 
-class CommandSampler:
+class CommandSampler(TensorState):
     """Per-curriculum command grids and per-env bookkeeping of the cell each env is tracking.
 
     Attributes: ``weights (NUM_CURRICULA, C)`` sampling weight per cell, C = n_vx * n_wz, cell
@@ -292,17 +293,3 @@ class CommandSampler:
             out[f"Curriculum/{name}/max_abs_wz"] = max_wz[cid]
             out[f"Curriculum/{name}/enabled_cells"] = frac[cid]
         return out
-
-    def state_dict(self) -> dict[str, Tensor]:
-        return {name: getattr(self, name).clone() for name in self._STATE}
-
-    def load_state_dict(self, state: dict[str, Tensor]) -> None:
-        """Restore from ``state_dict()``; shapes must match (same grid and num_envs)."""
-        for name in self._STATE:
-            cur = getattr(self, name)
-            value = state[name].to(device=self.device, dtype=cur.dtype)
-            if value.shape != cur.shape:
-                raise ValueError(
-                    f"CommandSampler.load_state_dict: {name} has shape {tuple(value.shape)}, not {tuple(cur.shape)}"
-                )
-            cur.copy_(value)

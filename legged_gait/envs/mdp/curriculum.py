@@ -22,6 +22,7 @@ import torch
 from torch import Tensor
 
 from legged_gait.utils.config import ConfigError
+from legged_gait.utils.state import TensorState
 
 TERRAIN_TYPES: tuple[str, ...] = ("rough_flat", "slope", "wave", "stairs", "steps")
 
@@ -68,7 +69,7 @@ def _spread(active: Tensor, num_cols: int) -> Tensor:
     return torch.where(active, cols, torch.zeros_like(cols))
 
 
-class TerrainCurriculum:
+class TerrainCurriculum(TensorState):
     """Per-env terrain level/column with legged_gym's up/down rule and the agile switch on rough flats.
 
     Args:
@@ -149,17 +150,3 @@ class TerrainCurriculum:
             out[f"Curriculum/terrain_level_{name}"] = (self.levels.float() * mask).sum() / mask.sum().clamp(min=1.0)
         out["Curriculum/agile_fraction"] = (self.agile.float() * act).sum() / n
         return out
-
-    def state_dict(self) -> dict[str, Tensor]:
-        return {name: getattr(self, name).clone() for name in self._STATE}
-
-    def load_state_dict(self, state: dict[str, Tensor]) -> None:
-        """Restore from ``state_dict()`` (same num_envs)."""
-        for name in self._STATE:
-            cur = getattr(self, name)
-            value = state[name].to(device=self.device, dtype=cur.dtype)
-            if value.shape != cur.shape:
-                raise ValueError(
-                    f"TerrainCurriculum.load_state_dict: {name} has shape {tuple(value.shape)}, not {tuple(cur.shape)}"
-                )
-            cur.copy_(value)

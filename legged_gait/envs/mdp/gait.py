@@ -24,6 +24,7 @@ import torch
 from torch import Tensor
 
 from legged_gait.utils.config import ConfigError
+from legged_gait.utils.state import TensorState
 
 # phase offsets (varphi_2, varphi_3, varphi_4) of FR, RL, RR relative to FL (paper, Sec. "Latent Space")
 GAITS: OrderedDict[str, tuple[float, float, float]] = OrderedDict(
@@ -160,7 +161,7 @@ def _uniform(n: int, rng: Sequence[float], device: torch.device) -> Tensor:
     return rng[0] + (rng[1] - rng[0]) * torch.rand(n, device=device)
 
 
-class GaitClock:
+class GaitClock(TensorState):
     """Per-env gait parameters and phase clock.
 
     Attributes (all on ``device``): ``phi1 (N,)``, ``offsets (N, 3)``, ``freq (N,)`` [Hz], ``stance (N,)``,
@@ -322,19 +323,3 @@ class GaitClock:
         if len(offsets) != 3:
             raise ValueError(f"explicit gait offsets need 3 values (varphi_2, varphi_3, varphi_4), got {gait!r}")
         return CUSTOM_ID, offsets, 0.5
-
-    # ------------------------------------------------------------ checkpointing
-    def state_dict(self) -> dict[str, Tensor]:
-        """Copies of all per-env tensors."""
-        return {name: getattr(self, name).clone() for name in self._STATE}
-
-    def load_state_dict(self, state: dict[str, Tensor]) -> None:
-        """Restore from ``state_dict()`` (same num_envs); tensors are moved to this clock's device."""
-        for name in self._STATE:
-            cur = getattr(self, name)
-            value = state[name].to(device=self.device, dtype=cur.dtype)
-            if value.shape != cur.shape:
-                raise ValueError(
-                    f"GaitClock.load_state_dict: {name} has shape {tuple(value.shape)}, not {tuple(cur.shape)}"
-                )
-            cur.copy_(value)
