@@ -281,7 +281,6 @@ class GaitEnv(VecEnv):
             self.terrain_curriculum.update(
                 torch.arange(n, device=dev), up & mask & ran, down & mask & ran & ~self.time_outs
             )
-        self.command_sampler.finish_segment_where(mask & (self.episode_length_buf > 0))
 
         # origins: adaptive envs on their tile, common envs on the flat area
         if self.has_terrain:
