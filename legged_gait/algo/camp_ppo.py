@@ -61,6 +61,7 @@ OBS_GROUP = "group"
 OBS_BASE_LIN_VEL = "base_lin_vel"
 EXTRA_TERMINAL_STATE = "camp_terminal_state"
 FRAMEWORKS = ("concurrent", "hrl")
+STEP_FREQ_INDEX = 4  # camp_cond = (phi_2, phi_3, phi_4, phi_stance, f)
 
 
 def weighted_mean(x: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
@@ -210,7 +211,9 @@ class CAMPPPO(PPO):
             terminal = extras[EXTRA_TERMINAL_STATE].to(self.device)[ids]
             next_state = torch.where(done, terminal, obs[OBS_CAMP_STATE][ids])
             batch = Transitions(self._prev_state, next_state, self._prev_cond)  # type: ignore[arg-type]
-            r_style = style_reward(self.discriminator(*batch))
+            # standing (f = 0, our addition to the paper's gaits) has no clip in the CAMP dataset: no style prior
+            stepping = (self._prev_cond[:, STEP_FREQ_INDEX] > 0).to(rewards.dtype)  # type: ignore[index]
+            r_style = style_reward(self.discriminator(*batch)) * stepping
             bonus = torch.zeros_like(rewards.reshape(-1)).index_add_(0, ids, r_style * self.style_reward_scale)
             rewards = rewards + bonus.view_as(rewards)
             self.replay.insert(batch)

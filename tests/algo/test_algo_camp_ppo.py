@@ -78,6 +78,27 @@ def test_style_reward_goes_to_common_envs_and_terminal_transitions_use_the_termi
     assert len(alg.replay) == n_common  # adaptive transitions are not stored
 
 
+def test_standing_envs_get_no_style_reward(dataset):
+    """f = 0 (standing) has no CAMP clip: those common envs get no style prior."""
+    torch.manual_seed(0)
+    runner = make_runner(dataset)
+    env, alg = runner.env, runner.alg
+    with torch.inference_mode():
+        obs = env.get_observations()
+        obs["camp_cond"][0, 4] = 0.0  # env 0 (common) stands, env 1 (common) steps
+        alg._prev_cond = obs["camp_cond"][alg.common_env_ids].clone()
+        alg._prev_state = obs["camp_state"][alg.common_env_ids].clone()
+        actions = alg.act(obs)
+        obs_next, rewards, dones, extras = env.step(actions)
+        alg._prev_cond[0, 4] = 0.0
+        alg.process_env_step(obs_next, rewards, dones, extras)
+        stored = alg.storage.rewards[0].squeeze(-1)
+        bootstrap = alg.gamma * alg.storage.values[0].squeeze(-1) * extras["time_outs"]
+        bonus = stored - rewards - bootstrap
+    assert bonus[0] == 0.0
+    assert bonus[1] > 0.0
+
+
 def test_discriminator_loss_gradients_reach_only_the_discriminator(trained):
     runner, _ = trained
     alg = runner.alg

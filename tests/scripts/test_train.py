@@ -49,6 +49,17 @@ def test_run_dir_has_resolved_configs_events_and_checkpoints(first_run):
     assert not list(log_dir.glob("*.tmp"))
 
 
+def test_export_scalars_writes_csv_and_curves(first_run, tmp_path):
+    from legged_gait.scripts import export_scalars
+
+    _, log_dir = first_run
+    out = export_scalars.main([str(log_dir), "--out", str(tmp_path)])
+    rows = (out / "scalars.csv").read_text().splitlines()
+    tags = {r.split(",")[1] for r in rows[1:]}
+    assert {"Loss/estimator", "Loss/disc", "Episode_Reward/tracking_lin_vel"} <= tags
+    assert (out / "curves.png").stat().st_size > 10_000
+
+
 def test_resume_continues_iteration_and_export_matches_actor(first_run):
     root, log_dir = first_run
     resumed = train.main(

@@ -1,0 +1,29 @@
+"""benchmark.py runs on the CPU at tiny sizes and prints the figures it promises (no timing assertions)."""
+
+import json
+
+from legged_gait.scripts import benchmark
+
+
+def _last_json(text: str) -> dict:
+    return json.loads(text[text.index("{\n") :])
+
+
+def test_physics_benchmark_prints_steps_per_second_and_native_baseline(capsys):
+    benchmark.main(
+        ["physics", "--device", "cpu", "--nworld", "2", "--steps", "3", "--graph", "off", "--native_seconds", "0.2"]
+    )
+    out = _last_json(capsys.readouterr().out)
+    assert out["native_mujoco_steps_per_s_1_thread"] > 0
+    (row,) = out["results"]
+    assert row["nworld"] == 2 and row["graph"] is False
+    assert row["physics_steps_per_s"] > 0 and row["overflowed_worlds"] == 0
+    assert out["solver"]["iterations"] == 4 and out["solver"]["cone"] == "mjCONE_PYRAMIDAL"
+
+
+def test_env_benchmark_counts_overflows(capsys):
+    benchmark.main(["env", "--task", "go1_gaits_flat", "--device", "cpu", "--num_envs", "4", "--steps", "3"])
+    (row,) = _last_json(capsys.readouterr().out)["results"]
+    assert row["env_steps_per_s"] > 0
+    assert row["physics_steps_per_s"] == row["env_steps_per_s"] * 4
+    assert row["overflowed_world_steps"] == 0 and row["ngeom"] > 20
