@@ -203,8 +203,12 @@ class GaitEnv(VecEnv):
         self.projected_gravity.copy_(self.base_rot[:, 2, :].neg())  # R^T (0, 0, -1): minus the third row of R
         self.dof_pos.copy_(qpos[:, 7:])
         self.dof_vel.copy_(qvel[:, 6:])
+        yaw = yaw_from_quat(self.base_quat)
+        self.height_scan.copy_(self.base_pos[:, 2:3] - self.height_map.scan(self.base_pos, yaw))
+        self.base_height.copy_(self.base_pos[:, 2] - self.height_map.query(self.base_pos[:, :2]))
         if reset_mask is not None:
-            # worlds reset this step: their previous-step buffers restart from the new state
+            # worlds reset this step: their previous-step buffers restart from the new state; sensor readings
+            # (contact forces, foot velocities) are refreshed by the next physics step
             self.last_dof_vel.copy_(torch.where(reset_mask.unsqueeze(-1), self.dof_vel, self.last_dof_vel))
             return
         self.torques.copy_(sim.actuator_force)
@@ -212,9 +216,6 @@ class GaitEnv(VecEnv):
         self.foot_forces.copy_(-sd[:, self._foot_force_cols])  # sensor: force of the foot on the ground
         self.foot_vel.copy_(sd[:, self._foot_vel_cols])
         self.penalized_contact_forces.copy_(sd[:, self._penalized_cols])
-        yaw = yaw_from_quat(self.base_quat)
-        self.height_scan.copy_(self.base_pos[:, 2:3] - self.height_map.scan(self.base_pos, yaw))
-        self.base_height.copy_(self.base_pos[:, 2] - self.height_map.query(self.base_pos[:, :2]))
 
     def _camp_state(self) -> Tensor:
         """(N, 30) CAMP state: joint pos (absolute), joint vel, base lin vel, base ang vel (base frame)."""

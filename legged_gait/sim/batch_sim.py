@@ -189,6 +189,14 @@ class BatchSim:
                     self._reset_worlds()
                 self._reset_graph = cap.graph
 
+    def _launch_reset(self) -> None:
+        """Masked reset_data of the worlds flagged in ``_reset_mask`` (captured graph on CUDA)."""
+        if self._reset_graph is not None:
+            wp.capture_launch(self._reset_graph, stream=self._stream)
+        else:
+            with wp.ScopedDevice(self.wp_device):
+                self._reset_worlds()
+
     def step(self) -> None:
         """Advance every world by ``decimation`` physics steps with the current ``ctrl``."""
         if self._step_graph is not None:
@@ -211,11 +219,7 @@ class BatchSim:
         """
         self._reset_mask.zero_()
         self._reset_mask[env_ids] = True
-        if self._reset_graph is not None:
-            wp.capture_launch(self._reset_graph, stream=self._stream)
-        else:
-            with wp.ScopedDevice(self.wp_device):
-                self._reset_worlds()
+        self._launch_reset()
         self.qpos[env_ids] = qpos
         self.qvel[env_ids] = qvel
         if ctrl is not None:
@@ -227,11 +231,7 @@ class BatchSim:
         """Masked `reset`: reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)``
         (rows of other worlds are ignored). No index lists and no host sync: the per-step reset path."""
         self._reset_mask.copy_(mask)
-        if self._reset_graph is not None:
-            wp.capture_launch(self._reset_graph, stream=self._stream)
-        else:
-            with wp.ScopedDevice(self.wp_device):
-                self._reset_worlds()
+        self._launch_reset()
         m = mask.unsqueeze(-1)
         self.qpos.copy_(torch.where(m, qpos, self.qpos))
         self.qvel.copy_(torch.where(m, qvel, self.qvel))
