@@ -127,6 +127,46 @@ def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: 
     }
 
 
+def profile_env(task: str, num_envs: int, device: str, steps: int, overrides: list[str], top: int) -> dict:
+    """torch.profiler over ``steps`` env steps after a warm-up; the top ops by device (or CPU) time go to stderr.
+
+    Also counts host<->device synchronisations of one env step with ``torch.cuda.set_sync_debug_mode("warn")``.
+    """
+    import sys
+    import warnings
+
+    from torch.profiler import ProfilerActivity, profile
+
+    from legged_gait.envs import make_env
+
+    env = make_env(task, num_envs=num_envs, device=device, overrides=overrides)
+    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
+    for _ in range(20):
+        actions.normal_(0.0, 0.3)
+        env.step(actions)
+    _sync(device)
+    syncs = None
+    if device.startswith("cuda"):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            torch.cuda.set_sync_debug_mode("warn")
+            env.step(actions)
+            torch.cuda.set_sync_debug_mode("default")
+        syncs = [str(w.message).splitlines()[0] for w in caught if "synchroniz" in str(w.message)]
+    acts = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.startswith("cuda") else [])
+    with profile(activities=acts) as prof:
+        for _ in range(steps):
+            actions.normal_(0.0, 0.3)
+            env.step(actions)
+        _sync(device)
+    key = "self_cuda_time_total" if device.startswith("cuda") else "self_cpu_time_total"
+    print(prof.key_averages().table(sort_by=key, row_limit=top), file=sys.stderr)
+    ev = prof.key_averages()
+    n_kernels = sum(e.count for e in ev if getattr(e, "device_type", None) == torch.autograd.DeviceType.CUDA)
+    return {"task": task, "num_envs": num_envs, "steps": steps, "syncs_per_step": syncs,
+            "device_events_per_step": n_kernels / steps}
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="mode", required=True)
@@ -144,6 +184,13 @@ def main(argv: list[str] | None = None) -> None:
     ev.add_argument("--device", default="cuda:0")
     ev.add_argument("--steps", type=int, default=200)
     ev.add_argument("--set", dest="overrides", nargs="*", default=[])
+    pr = sub.add_parser("profile", help="torch.profiler table of env steps (stderr) and host syncs per step")
+    pr.add_argument("--task", default="go1_gaits_flat")
+    pr.add_argument("--num_envs", type=int, default=4096)
+    pr.add_argument("--device", default="cuda:0")
+    pr.add_argument("--steps", type=int, default=20)
+    pr.add_argument("--top", type=int, default=40)
+    pr.add_argument("--set", dest="overrides", nargs="*", default=[])
     args = p.parse_args(argv)
 
     info = {"device": args.device, "torch": torch.__version__}
@@ -169,6 +216,8 @@ def main(argv: list[str] | None = None) -> None:
             "native_mujoco_steps_per_s_1_thread": native,
             "results": results,
         }
+    elif args.mode == "profile":
+        out = {**info, "results": [profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top)]}
     else:
         results = [env_benchmark(args.task, n, args.device, args.steps, args.overrides) for n in args.num_envs]
         out = {**info, "results": results}
