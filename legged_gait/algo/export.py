@@ -76,7 +76,7 @@ def policy_metadata(policy: DeployableGaitPolicy) -> dict[str, Any]:
         },
         "joint_names": list(go1.JOINT_NAMES),
         "nominal_joint_pos": [float(x) for x in go1.NOMINAL_JOINT_POS],
-        "action_scale": go1.ACTION_SCALE,
+        "action_scale": [float(x) for x in go1.ACTION_SCALE],
         "joint_target": "nominal_joint_pos + action_scale * action",
         "pd_gains": {"kp": go1.KP, "kd": go1.KD},
         "control_dt": go1.POLICY_DT,

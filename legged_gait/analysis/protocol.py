@@ -42,6 +42,7 @@ from legged_gait.analysis.rollout import (
     pad_specs,
 )
 from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
+from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.envs.terrain.generator import make_test_terrain
 
 
@@ -96,6 +97,10 @@ class EvalSettings:
     stair_width: float = 0.25  # m
     slope_degrees: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
     track_width: float = 6.0  # m
+    # sliding friction of the robust tracks (MuJoCo takes the max of foot 0.8 and terrain): standing on a slope
+    # of theta needs mu >= tan(theta) = 0.84 at 40 deg, walking up it more; 1.0 keeps every test feasible
+    # (and equals the training terrain's friction, TerrainCfg.friction)
+    robust_friction: float = 1.0
     # gait fidelity
     fidelity_freqs: tuple[float, ...] = (2.0, 3.0, 4.0)
     fidelity_speed: float = 0.5
@@ -391,7 +396,13 @@ def robust_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, 
             for r in range(s.runs)
         ]
         terrain = make_test_terrain(
-            kind, param, length=length, width=s.track_width, step_width=s.stair_width, seed=s.seed
+            kind,
+            param,
+            length=length,
+            width=s.track_width,
+            step_width=s.stair_width,
+            seed=s.seed,
+            cfg=TerrainCfg(friction=(s.robust_friction, 0.005, 0.0001)),
         )
         res = run_robust_condition(actors, checkpoint, terrain, specs, s, device)
         n = len(specs)

@@ -32,6 +32,7 @@ from legged_gait.utils.config import apply_overrides, load_yaml
 EVAL_OVERRIDES: tuple[str, ...] = (
     "domain_rand.enabled=false",  # friction / added mass / COM / motor-strength draws, pushes, external forces
     "noise.enabled=false",  # observation noise
+    "sim.graph_env_step=false",  # play/eval change gaits, groups and commands between steps
     "init.xy_noise=0.0",  # spawn exactly at the track's start ...
     "init.random_yaw=false",  # ... facing +x (along the track)
     "terrain_curriculum.enabled=false",

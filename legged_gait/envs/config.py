@@ -26,6 +26,7 @@ class SimCfg:
     nconmax: int = 32  # contacts per world (pool of nconmax * num_envs)
     njmax: int = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
+    graph_env_step: bool = True  # CUDA-graph the env's post-physics tensor code too (GPU only; training)
 
     def validate(self) -> None:
         if self.decimation < 1:
@@ -38,10 +39,25 @@ class SimCfg:
 
 @dataclass
 class ControlCfg:
-    """Joint PD targets q* = q_nominal + action_scale * a (paper: Kp 20, Kd 0.5 in the model's actuators)."""
+    """Joint PD targets q* = q_nominal + action_scale * a (paper: Kp 20, Kd 0.5 in the model's actuators).
 
-    action_scale: float = go1.ACTION_SCALE
-    clip_actions: float = 10.0
+    ``action_scale`` per joint type (hip, thigh, calf) [rad]: with the actor's tanh mean, |a| < 1 must reach
+    every target the task needs (see ``go1.ACTION_SCALE_HIP_THIGH_CALF``). ``clip_actions`` bounds a sampled
+    action (mean + noise) so that no target leaves the reachable band by more than the noise.
+    """
+
+    action_scale: tuple[float, float, float] = go1.ACTION_SCALE_HIP_THIGH_CALF
+    clip_actions: float = 1.5
+
+    def validate(self) -> None:
+        if len(self.action_scale) != 3 or any(s <= 0 for s in self.action_scale):
+            raise ConfigError(f"control.action_scale: need 3 positive values (hip, thigh, calf), got {self.action_scale}")
+        if self.clip_actions <= 0:
+            raise ConfigError(f"control.clip_actions: must be > 0, got {self.clip_actions}")
+
+    def joint_scale(self) -> list[float]:
+        """The scale of each of the 12 joints, model order."""
+        return [s for _ in go1.LEG_NAMES for s in self.action_scale]
 
 
 @dataclass
@@ -122,7 +138,7 @@ class EnvCfg:
             raise ConfigError(f"num_envs: must be >= 2 (one env per group at least), got {self.num_envs}")
         if not 0.0 < self.common_fraction < 1.0:
             raise ConfigError(f"common_fraction: must lie in (0, 1), got {self.common_fraction}")
-        for part in (self.sim, self.terrain, self.terrain_curriculum, self.gait, self.commands, self.rewards):
+        for part in (self.sim, self.control, self.terrain, self.terrain_curriculum, self.gait, self.commands, self.rewards):
             part.validate()
         if abs(self.gait.dt - self.dt) > 1e-9:
             raise ConfigError(f"gait.dt: must equal sim.physics_dt * sim.decimation = {self.dt}, got {self.gait.dt}")

@@ -7,6 +7,12 @@ curricula, randomization) and `legged_gait.envs.terrain`. One policy step:
     -> state from the zero-copy views -> gait clock -> terminations -> rewards
     -> masked resets (no index lists, no host sync) -> observations
 
+Everything after the physics (`_post_physics`) is batched torch code without host syncs; on CUDA it is
+captured once as a torch CUDA graph (``cfg.sim.graph_env_step``) and replayed every step, so a step costs
+three launches (the eager pre-physics writes, the physics graph, the post-physics graph) instead of ~1000.
+State that lives across steps is therefore only ever updated in place (``copy_``/``masked_fill_``), never
+rebound: a graph replays reads and writes of fixed addresses.
+
 Env ids ``[0, num_common)`` form the common group (flat area, gait encoder, r^c and r^s), the rest the
 adaptive group (terrain curriculum, gait generator). Membership is fixed for the whole run.
 """
@@ -38,6 +44,11 @@ from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, u
 PENALIZED_SENSORS = tuple(f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")) + (
     "trunk_contact",
 )
+#: Why an episode ended (logged per gait): trunk contact, base below ``min_base_height``, lost physics
+#: (overflow or non-finite state), time-out.
+TERMINATION_CAUSES = ("trunk_contact", "fell", "physics", "time_out")
+#: Eager env steps before the post-physics graph is captured (warms the allocator and lazy buffers).
+GRAPH_WARMUP_STEPS = 3
 
 
 class GaitEnv(VecEnv):
@@ -84,6 +95,7 @@ class GaitEnv(VecEnv):
         self._foot_force_cols = sim.sensor_slices([f"{f}_force" for f in go1.FOOT_NAMES])  # (4, 3)
         self._foot_vel_cols = sim.sensor_slices([f"{f}_vel" for f in go1.FOOT_NAMES])
         self._penalized_cols = sim.sensor_slices(PENALIZED_SENSORS)  # (9, 3)
+        self._trunk_sensor = PENALIZED_SENSORS.index("trunk_contact")
         self.trunk_body = sim.body_id("trunk")
         self.randomizer = DynamicsRandomizer(
             sim, cfg.domain_rand, [sim.geom_id(f) for f in go1.FOOT_NAMES], self.trunk_body
@@ -105,15 +117,19 @@ class GaitEnv(VecEnv):
         self.has_terrain = cfg.terrain.mesh_type == "terrain"
         self.tile_origins = torch.as_tensor(self.terrain.tile_origins, dtype=torch.float32, device=dev)
         self.flat_origins = torch.as_tensor(self.terrain.flat_origins, dtype=torch.float32, device=dev)
+        self._all_ids = torch.arange(n, device=dev)
+        self._flat_slot = self._all_ids % self.flat_origins.shape[0]
         self.reward_manager = RewardManager.from_cfg(cfg.rewards, self.dt, num_envs=n, device=dev)
 
         # ---------------------------------------------------------------- buffers
         self.nominal = torch.tensor(go1.NOMINAL_JOINT_POS, dtype=torch.float32, device=dev)
+        self.action_scale = torch.tensor(cfg.control.joint_scale(), dtype=torch.float32, device=dev)
         self.home_qpos = torch.tensor(self.mjm.key("home").qpos, dtype=torch.float32, device=dev)
         z3 = lambda: torch.zeros(n, 3, device=dev)  # noqa: E731
         z12 = lambda: torch.zeros(n, 12, device=dev)  # noqa: E731
         self.actions, self.last_actions = z12(), z12()
         self.dof_pos, self.dof_vel, self.last_dof_vel, self.torques = z12(), z12(), z12(), z12()
+        self.last_dof_pos = z12()
         self.base_pos, self.base_lin_vel, self.base_ang_vel, self.projected_gravity = z3(), z3(), z3(), z3()
         self.base_quat = torch.zeros(n, 4, device=dev)
         self.base_rot = torch.eye(3, device=dev).repeat(n, 1, 1)
@@ -123,17 +139,25 @@ class GaitEnv(VecEnv):
         self.penalized_contact_forces = torch.zeros(n, len(PENALIZED_SENSORS), 3, device=dev)
         self.commands = z3()
         self.env_origins = z3()
-        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
+        self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.proprio_history = torch.zeros(n, HISTORY_LEN, PROPRIO_DIM, device=dev)
         self.height_scan = torch.zeros(n, 187, device=dev)
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
         self._lin_track_sum = torch.zeros(n, device=dev)
         self._cmd_speed_sum = torch.zeros(n, device=dev)
+        self._contact_sum = torch.zeros(n, device=dev)  # episode sum of the unweighted r^c (gait diagnostics)
+        self._term_cause = torch.zeros(n, len(TERMINATION_CAUSES), dtype=torch.bool, device=dev)
         self._push_steps = max(1, int(round(cfg.domain_rand.push_interval_s / self.dt)))
         self.extras: dict = {"log": {}}
         self._ema_state: dict[str, Tensor] = {}
         self.forced_gait = False  # play/eval: keep the gait set by `set_gait`, don't resample on reset
+        self._log_keys: list[str] | None = None
+        self._post_graph = None  # torch.cuda.CUDAGraph of `_post_physics` (captured at the first step)
+        self._graph_out: tuple | None = None
+        self._eager_steps = 0
+        self.use_env_graph = cfg.sim.graph_env_step and self.device.type == "cuda"
 
         everyone = torch.ones(n, dtype=torch.bool, device=dev)
         self._reset_where(everyone, log=False)
@@ -141,38 +165,93 @@ class GaitEnv(VecEnv):
         self._refresh_state()
         self._compute_observations(reset_mask=everyone)
 
+    # ------------------------------------------------------------------ episode length (in-place setter)
+    @property
+    def episode_length_buf(self) -> Tensor:
+        """(N,) long steps since each env's reset. Assigning copies in place (rsl-rl's runner assigns random
+        lengths at start), so the captured step graph keeps reading the same buffer."""
+        return self._episode_length_buf
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: Tensor) -> None:
+        self._episode_length_buf.copy_(value)
+
     # ------------------------------------------------------------------ VecEnv
     def get_observations(self) -> TensorDict:
         return self.obs
 
     def step(self, actions: Tensor) -> tuple[TensorDict, Tensor, Tensor, dict]:
+        self._pre_physics(actions)
+        self.sim.step()
+        if not self.use_env_graph:
+            return self._post_physics()
+        if self._post_graph is None:
+            if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
+                self._eager_steps += 1
+                return self._post_physics()
+            self._capture_post_physics()
+        self._post_graph.replay()
+        return self._graph_outputs()
+
+    def _pre_physics(self, actions: Tensor) -> None:
+        """Actions -> PD targets and the external force (eager: a few kernels)."""
         cfg = self.cfg
         self.last_actions.copy_(self.actions)
         self.actions.copy_(actions.clamp(-cfg.control.clip_actions, cfg.control.clip_actions))
         self.last_dof_vel.copy_(self.dof_vel)
-        self.sim.ctrl.copy_(self.nominal + cfg.control.action_scale * self.actions)
+        self.last_dof_pos.copy_(self.dof_pos)
+        self.sim.ctrl.copy_(self.nominal + self.action_scale * self.actions)
         self.randomizer.apply_external_force(self.base_pos, self.base_rot)
-        self.sim.step()
+
+    def _capture_post_physics(self) -> None:
+        """Capture `_post_physics` as a torch CUDA graph. The physics of this step has been launched (it is
+        not executed by capturing); the caller replays the graph right after, which performs this step."""
+        graph = torch.cuda.CUDAGraph()
+        with torch.cuda.graph(graph, stream=torch.cuda.current_stream(self.device)):
+            out = self._post_physics()
+        self._post_graph = graph
+        obs, rewards, dones, extras = out
+        self._graph_out = (obs, rewards, dones, extras)
+
+    def _graph_outputs(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
+        """Copies of the graph's output buffers (they are overwritten by the next replay; rsl-rl keeps
+        references to observations across a step)."""
+        obs, rewards, dones, extras = self._graph_out
+        out_extras = {k: v.clone() for k, v in extras.items() if k != "log"}
+        log_buf = extras["log_buffer"].clone()
+        out_extras["log"] = {k: log_buf[i] for i, k in enumerate(self._log_keys)}
+        out_extras.pop("log_buffer")
+        return obs.clone(), rewards.clone(), dones.clone(), out_extras
+
+    def _post_physics(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
+        """State, terminations, rewards, resets, commands, pushes and observations of the step just simulated."""
+        cfg = self.cfg
         self.episode_length_buf += 1
         self.gait.step()
         self._refresh_state()
 
         # terminations
-        trunk_force = torch.linalg.norm(self.penalized_contact_forces[:, -1], dim=-1)
+        trunk_force = torch.linalg.norm(self.penalized_contact_forces[:, self._trunk_sensor], dim=-1)
         self.overflowed = self.sim.overflowed()
         nonfinite = ~torch.isfinite(self.sim.qpos).all(dim=1) | ~torch.isfinite(self.sim.qvel).all(dim=1)
         fell = self.base_height < cfg.termination.min_base_height
-        terminated = (trunk_force > cfg.termination.trunk_contact_force) | self.overflowed | nonfinite | fell
-        self.time_outs = self.episode_length_buf >= self.max_episode_length
+        trunk = trunk_force > cfg.termination.trunk_contact_force
+        terminated = trunk | self.overflowed | nonfinite | fell
+        self.time_outs = (self.episode_length_buf >= self.max_episode_length) & ~terminated
         dones = terminated | self.time_outs
+        self._term_cause.copy_(torch.stack([trunk, fell, self.overflowed | nonfinite, self.time_outs], dim=-1))
 
         # rewards (before reset: they score the transition that just happened)
         rewards = self.reward_manager.compute(self)
+        if cfg.rewards.total == "sum" and cfg.rewards.termination_penalty > 0.0:
+            rewards = rewards - cfg.rewards.termination_penalty * terminated.float()
         rewards = torch.where(nonfinite | self.overflowed, torch.zeros_like(rewards), rewards)
         raw = self.reward_manager.raw
         self.command_sampler.accumulate(raw["tracking_lin_vel"], raw["tracking_ang_vel"])
         self._lin_track_sum += raw["tracking_lin_vel"]
         self._cmd_speed_sum += torch.linalg.norm(self.commands[:, :2], dim=-1)
+        if "gait_contact" in raw:
+            self._contact_sum += raw["gait_contact"]
 
         camp_terminal = self._camp_state()
         self.extras = {"log": {}, "time_outs": self.time_outs.clone(), "overflowed": self.overflowed.clone()}
@@ -188,6 +267,10 @@ class GaitEnv(VecEnv):
         self._compute_observations(reset_mask=dones)
         self.extras["camp_terminal_state"] = torch.where(dones.unsqueeze(-1), camp_terminal, self.obs["camp_state"])
         rewards = torch.nan_to_num(rewards, nan=0.0, posinf=0.0, neginf=0.0)
+        if self.use_env_graph:  # one buffer for all logged scalars: one copy per step instead of one per scalar
+            log = self.extras["log"]
+            self._log_keys = list(log)
+            self.extras["log_buffer"] = torch.stack([log[k].float() for k in self._log_keys])
         return self.obs, rewards, dones, self.extras
 
     # ------------------------------------------------------------------ state
@@ -209,7 +292,9 @@ class GaitEnv(VecEnv):
         if reset_mask is not None:
             # worlds reset this step: their previous-step buffers restart from the new state; sensor readings
             # (contact forces, foot velocities) are refreshed by the next physics step
-            self.last_dof_vel.copy_(torch.where(reset_mask.unsqueeze(-1), self.dof_vel, self.last_dof_vel))
+            m = reset_mask.unsqueeze(-1)
+            self.last_dof_vel.copy_(torch.where(m, self.dof_vel, self.last_dof_vel))
+            self.last_dof_pos.copy_(torch.where(m, self.dof_pos, self.last_dof_pos))
             return
         self.torques.copy_(sim.actuator_force)
         sd = sim.sensordata
@@ -241,9 +326,10 @@ class GaitEnv(VecEnv):
         fresh = proprio.unsqueeze(1).expand(-1, HISTORY_LEN, -1)
         self.proprio_history.copy_(torch.where(reset_mask.view(-1, 1, 1), fresh, hist))
         d = self.randomizer
+        ext_force_b = rotate_inverse(self.base_rot, d.ext_force)  # the force is drawn in the world frame
         privileged = torch.cat(
-            [self.base_lin_vel, self.foot_forces.flatten(1), d.ext_force, d.ext_point], dim=-1
-        )  # (N, 21)
+            [self.base_lin_vel, self.foot_forces.flatten(1), ext_force_b, d.ext_point], dim=-1
+        )  # (N, 21): base lin vel, foot contact forces (world), external force and its point (base frame)
         scan = self.height_scan
         if self.cfg.noise.enabled:
             scan = scan + (2 * torch.rand_like(scan) - 1) * self.cfg.noise.height_scan * self.cfg.noise.level
@@ -271,23 +357,20 @@ class GaitEnv(VecEnv):
         n, dev, cfg = self.num_envs, self.device, self.cfg
         if log:
             self._log_episodes(mask)
-        # terrain curriculum from the episode that just ended (adaptive group)
+        # terrain curriculum from the episode that just ended (adaptive group): distance from the spawn point
         if self.has_terrain:
             steps = self.episode_length_buf.clamp(min=1).float()
             lin = self._lin_track_sum / steps
-            dist = torch.linalg.norm(self.base_pos[:, :2] - self.env_origins[:, :2], dim=-1)
+            dist = torch.linalg.norm(self.base_pos[:, :2] - self.spawn_xy, dim=-1)
             cmd_dist = self._cmd_speed_sum * self.dt
             up, down = self.terrain_curriculum.judge(lin, dist, cmd_dist)
             ran = self.episode_length_buf > 0
-            self.terrain_curriculum.update(
-                torch.arange(n, device=dev), up & mask & ran, down & mask & ran & ~self.time_outs
-            )
+            self.terrain_curriculum.update(self._all_ids, up & mask & ran, down & mask & ran)
 
         # origins: adaptive envs on their tile, common envs on the flat area
         if self.has_terrain:
             tile = self.tile_origins[self.terrain_curriculum.levels, self.terrain_curriculum.types]
-            slot = torch.arange(n, device=dev) % self.flat_origins.shape[0]
-            origin = torch.where(self.is_common.unsqueeze(-1), self.flat_origins[slot], tile)
+            origin = torch.where(self.is_common.unsqueeze(-1), self.flat_origins[self._flat_slot], tile)
         else:
             origin = torch.zeros(n, 3, device=dev)
         self.env_origins.copy_(torch.where(mask.unsqueeze(-1), origin, self.env_origins))
@@ -295,6 +378,7 @@ class GaitEnv(VecEnv):
         # new state
         ic = cfg.init
         xy = self.env_origins[:, :2] + uniform((n, 2), -ic.xy_noise, ic.xy_noise, dev)
+        self.spawn_xy.copy_(torch.where(mask.unsqueeze(-1), xy, self.spawn_xy))
         ground = self.height_map.query(xy)
         qpos = self.home_qpos.expand(n, -1).clone()
         qpos[:, :2] = xy
@@ -312,11 +396,11 @@ class GaitEnv(VecEnv):
         self._resample_commands(mask)
         self.randomizer.randomize(mask)
         m1 = mask.unsqueeze(-1)
-        self.actions.copy_(torch.where(m1, torch.zeros_like(self.actions), self.actions))
-        self.last_actions.copy_(torch.where(m1, torch.zeros_like(self.last_actions), self.last_actions))
+        self.actions.masked_fill_(m1, 0.0)
+        self.last_actions.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
-        self._lin_track_sum.masked_fill_(mask, 0.0)
-        self._cmd_speed_sum.masked_fill_(mask, 0.0)
+        for acc in (self._lin_track_sum, self._cmd_speed_sum, self._contact_sum):
+            acc.masked_fill_(mask, 0.0)
 
     def _resample_commands(self, mask: Tensor) -> None:
         cids = curriculum_ids(self.gait.gait_id, self.is_common, self.terrain_curriculum.agile)
@@ -330,6 +414,10 @@ class GaitEnv(VecEnv):
         The runner averages ``extras["log"]`` over the steps of an iteration, most of which end no episode;
         episode quantities are therefore logged as a running mean (EMA over finished episodes, updated only
         on steps where some env of the selection finished), curriculum quantities as they are.
+
+        Per gait (``walk`` .. ``bound``, ``standing``) and for the adaptive group: episode length [s],
+        tracking (mean unweighted r^g_lin), contact-schedule match (mean unweighted r^c, 0 = perfect, common
+        gaits only) and the fraction of episodes that ended by each cause (``TERMINATION_CAUSES``).
         """
         log = self.extras["log"]
         count = mask.float().sum()
@@ -337,27 +425,40 @@ class GaitEnv(VecEnv):
             log[key] = self._ema(key, value, count)
         steps = self.episode_length_buf.clamp(min=1).float()
         lin = self._lin_track_sum / steps
+        contact = self._contact_sum / steps
         groups = {name: self.is_common & (self.gait.gait_id == gid) for gid, name in enumerate(GAIT_NAMES)}
         groups["adaptive"] = ~self.is_common
+        causes = self._term_cause.float()
         for name, sel in groups.items():
             w = (mask & sel).float()
             c = w.sum()
-            log[f"Gait_Tracking/{name}"] = self._ema(f"Gait_Tracking/{name}", (lin * w).sum() / c.clamp(min=1.0), c)
+            cc = c.clamp(min=1.0)
+            log[f"Gait_Tracking/{name}"] = self._ema(f"Gait_Tracking/{name}", (lin * w).sum() / cc, c)
+            log[f"Gait_Length_s/{name}"] = self._ema(f"Gait_Length_s/{name}", (steps * w).sum() / cc * self.dt, c)
+            if name != "adaptive":
+                log[f"Gait_Contact/{name}"] = self._ema(f"Gait_Contact/{name}", (contact * w).sum() / cc, c)
+            ends = (causes * w.unsqueeze(-1)).sum(0) / cc
+            for i, cause in enumerate(TERMINATION_CAUSES):
+                log[f"Termination_{cause}/{name}"] = self._ema(f"Termination_{cause}/{name}", ends[i], c)
         log["Episode/length_s"] = self._ema(
             "Episode/length_s", (steps * mask).sum() / count.clamp(min=1.0) * self.dt, count
         )
+        ends = (causes * mask.float().unsqueeze(-1)).sum(0) / count.clamp(min=1.0)
+        for i, cause in enumerate(TERMINATION_CAUSES):
+            log[f"Episode/termination_{cause}"] = self._ema(f"Episode/termination_{cause}", ends[i], count)
         log.update(self.terrain_curriculum.stats())
         log.update(self.command_sampler.range_stats())
         log["Episode/overflowed_worlds"] = self.overflowed.float().sum()
 
     def _ema(self, key: str, value: Tensor, count: Tensor, rate: float = 0.05) -> Tensor:
-        """Running mean of ``value`` over steps with ``count > 0`` (first sample taken as is)."""
+        """Running mean of ``value`` over steps with ``count > 0`` (first sample taken as is). The state is
+        updated in place (it is read again by the next captured step)."""
         prev = self._ema_state.get(key)
         if prev is None:
-            prev = torch.full((), float("nan"), device=self.device)
+            prev = self._ema_state[key] = torch.full((), float("nan"), device=self.device)
         new = torch.where(torch.isnan(prev), value, prev + rate * (value - prev))
-        self._ema_state[key] = torch.where(count > 0, new, prev)
-        return torch.nan_to_num(self._ema_state[key], nan=0.0)
+        prev.copy_(torch.where(count > 0, new, prev))
+        return torch.nan_to_num(prev, nan=0.0)
 
     # ------------------------------------------------------------------ play / evaluation API
     def set_gait(
@@ -384,26 +485,36 @@ class GaitEnv(VecEnv):
         self.is_common.copy_(mask)
         self.gait.is_common.copy_(mask)
         self.num_common = int(mask.sum())  # a count from here on: common worlds need not be ids [0, num_common)
-        self.obs["group"] = (~self.is_common).float().unsqueeze(-1)
+        self.obs["group"].copy_((~self.is_common).float().unsqueeze(-1))
 
     def set_commands(self, commands: Tensor) -> None:
         """Overwrite the velocity commands (N, 3) (play/evaluation; resampling still happens every segment
         unless ``cfg.commands.resample_time_s`` is raised)."""
         self.commands.copy_(commands.to(self.device).expand_as(self.commands))
-        self.obs["command"] = self.commands.clone()
+        self.obs["command"].copy_(self.commands)
 
     # ------------------------------------------------------------------ checkpointing of curricula
+    #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
+    #: origins and spawn points they were scored against (``episode_length_buf`` included).
+    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_track_sum", "_cmd_speed_sum")
+
     def state_dict(self) -> dict:
         return {
             "terrain_curriculum": self.terrain_curriculum.state_dict(),
             "command_sampler": self.command_sampler.state_dict(),
             "gait": self.gait.state_dict(),
+            "episode": {name: getattr(self, name).clone() for name in self._EPISODE_STATE},
         }
 
     def load_state_dict(self, state: dict) -> None:
         self.terrain_curriculum.load_state_dict(state["terrain_curriculum"])
         self.command_sampler.load_state_dict(state["command_sampler"])
         self.gait.load_state_dict(state["gait"])
+        episode = state.get("episode", {})  # absent in checkpoints written before it existed
+        if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
+            for name, value in episode.items():
+                getattr(self, name).copy_(value.to(self.device))
+            self.obs["command"].copy_(self.commands)
 
 
 def terrain_summary(env: GaitEnv) -> dict[str, float | int]:

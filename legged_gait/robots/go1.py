@@ -48,8 +48,13 @@ TORQUE_LIMITS = np.array([TORQUE_LIMIT[j] for _ in LEG_NAMES for j in JOINT_TYPE
 
 # controller of the paper
 KP = 20.0
-KD = 0.5
-ACTION_SCALE = 0.25
+KD = 0.5  # the actuators' kv; the joints carry no extra damping (go1.xml), so the effective Kd is the paper's 0.5
+# PD target q* = q_nominal + ACTION_SCALE * a with a = tanh(.) + noise, per joint type (hip, thigh, calf) [rad].
+# Chosen so that |a| < 1 reaches every joint target the task needs (measured with MuJoCo, see docs/training.md):
+# the static stance at h_b^cmd = 0.1 m needs (-0.19, +0.61, -0.97) from nominal (front legs, PD sag included) and
+# at 0.4 m (-0.14, -0.53, +0.54) (rear thigh, calf at its limit); the CAMP clips up to (0.24, 0.44, 0.54).
+ACTION_SCALE_HIP_THIGH_CALF = (0.35, 0.75, 1.1)
+ACTION_SCALE = np.array([s for _ in LEG_NAMES for s in ACTION_SCALE_HIP_THIGH_CALF])
 POLICY_DT = 0.02  # 50 Hz
 PHYSICS_DT = 0.005  # 200 Hz, decimation 4
 

@@ -4,10 +4,11 @@
 and gives torch views (``wp.to_torch``, shared memory) of the state and outputs the env needs. Writes into
 these views are writes into the simulator: ``sim.ctrl[:] = targets`` is the whole actuation path.
 
-On CUDA, the ``decimation`` physics substeps are captured once as a CUDA graph and replayed by `step()`;
-the masked world reset is captured as a second graph. torch and warp share one CUDA stream, so no
-synchronisation is needed between the env's tensor code and the physics. On the CPU (tests, CI) the
-same calls run eagerly on Warp's CPU device.
+On CUDA, the ``decimation`` physics substeps are captured once as a CUDA graph and replayed by `step()`.
+The masked world reset is plain torch code on the views (a few ``torch.where`` writes of the state that the
+next step starts from), so it costs a handful of elementwise kernels and can itself be captured in the
+env's torch CUDA graph. torch and warp share one CUDA stream, so no synchronisation is needed between the
+env's tensor code and the physics. On the CPU (tests, CI) the same calls run eagerly on Warp's CPU device.
 """
 
 from __future__ import annotations
@@ -107,7 +108,6 @@ class BatchSim:
             self.model = mjw.put_model(mjm, batch_sizes={f: num_envs for f in randomized_fields})
             self.model.opt.warn_overflow = 0  # overflow is reported per world through `overflow`, not printed
             self.data = mjw.make_data(mjm, nworld=num_envs, nconmax=nconmax, njmax=njmax)
-            self._reset_mask_wp = wp.zeros(num_envs, dtype=bool)
         self.nconmax, self.njmax = nconmax, njmax
 
         d = self.data
@@ -115,6 +115,9 @@ class BatchSim:
         self.qvel = wp.to_torch(d.qvel)
         self.qacc = wp.to_torch(d.qacc)
         self.qacc_warmstart = wp.to_torch(d.qacc_warmstart)
+        self.qfrc_applied = wp.to_torch(d.qfrc_applied)
+        self.time = wp.to_torch(d.time)
+        self.act = wp.to_torch(d.act) if mjm.na > 0 else None
         self.ctrl = wp.to_torch(d.ctrl)
         self.actuator_force = wp.to_torch(d.actuator_force)
         self.xpos = wp.to_torch(d.xpos)
@@ -123,14 +126,12 @@ class BatchSim:
         self.sensordata = wp.to_torch(d.sensordata)
         self.xfrc_applied = wp.to_torch(d.xfrc_applied)
         self.overflow = wp.to_torch(d.overflow)
-        self._reset_mask = wp.to_torch(self._reset_mask_wp)
         self.model_fields = {f: wp.to_torch(getattr(self.model, f)) for f in randomized_fields}
 
         # defaults of per-world fields, to randomize around (kept on the device)
         self.default_fields = {f: v.clone() for f, v in self.model_fields.items()}
 
         self._step_graph = None
-        self._reset_graph = None
         self._compile()
 
     # ------------------------------------------------------------------ names -> indices
@@ -169,33 +170,16 @@ class BatchSim:
         for _ in range(self.decimation):
             mjw.step(self.model, self.data)
 
-    def _reset_worlds(self) -> None:
-        mjw.reset_data(self.model, self.data, self._reset_mask_wp)
-
     def _compile(self) -> None:
-        """Compile kernels (first call) and, on CUDA, capture the step and reset graphs."""
+        """Compile kernels (first call) and, on CUDA, capture the step graph."""
         with wp.ScopedDevice(self.wp_device):
-            self._reset_mask.zero_()
-            self._reset_worlds()
+            mjw.reset_data(self.model, self.data)  # every world at the model defaults (qpos0), once
             self._physics()
-            self._reset_mask.fill_(True)
-            self._reset_worlds()
-            self._reset_mask.zero_()
+            mjw.reset_data(self.model, self.data)
             if self.use_graph:
                 with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
                     self._physics()
                 self._step_graph = cap.graph
-                with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
-                    self._reset_worlds()
-                self._reset_graph = cap.graph
-
-    def _launch_reset(self) -> None:
-        """Masked reset_data of the worlds flagged in ``_reset_mask`` (captured graph on CUDA)."""
-        if self._reset_graph is not None:
-            wp.capture_launch(self._reset_graph, stream=self._stream)
-        else:
-            with wp.ScopedDevice(self.wp_device):
-                self._reset_worlds()
 
     def step(self) -> None:
         """Advance every world by ``decimation`` physics steps with the current ``ctrl``."""
@@ -211,32 +195,42 @@ class BatchSim:
             mjw.forward(self.model, self.data)
 
     def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None):
-        """Reset the worlds ``env_ids`` (long, (M,)) to the given state, leaving every other world untouched.
-
-        Clears the worlds' contacts, warm start, applied forces and overflow flags (mujoco-warp's masked
-        ``reset_data``), then writes ``qpos (M, nq)``, ``qvel (M, nv)`` and optionally ``ctrl (M, nu)``.
-        Derived quantities (xpos, sensors) of those worlds are refreshed by the next `step()`.
-        """
-        self._reset_mask.zero_()
-        self._reset_mask[env_ids] = True
-        self._launch_reset()
-        self.qpos[env_ids] = qpos
-        self.qvel[env_ids] = qvel
+        """`reset_where` for the worlds ``env_ids`` (long, (M,)) with states ``qpos (M, nq)``, ``qvel (M, nv)``,
+        ``ctrl (M, nu)`` given for those worlds only (tests, scripts; the env uses `reset_where`)."""
+        mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.torch_device)
+        mask[env_ids] = True
+        full_q = self.qpos.clone()
+        full_q[env_ids] = qpos.to(full_q)
+        full_v = self.qvel.clone()
+        full_v[env_ids] = qvel.to(full_v)
+        full_u = None
         if ctrl is not None:
-            self.ctrl[env_ids] = ctrl
+            full_u = self.ctrl.clone()
+            full_u[env_ids] = ctrl.to(full_u)
+        self.reset_where(mask, full_q, full_v, full_u)
 
     def reset_where(
         self, mask: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
     ) -> None:
-        """Masked `reset`: reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)``
-        (rows of other worlds are ignored). No index lists and no host sync: the per-step reset path."""
-        self._reset_mask.copy_(mask)
-        self._launch_reset()
+        """Reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)`` and ``ctrl (N, nu)``
+        (zero if None); rows of other worlds are ignored and those worlds are left untouched.
+
+        Writes everything the next step starts from: qpos, qvel, ctrl, activations, the solver's warm start,
+        applied forces, time and the overflow flags. Contacts, constraints and sensors are recomputed from
+        these by the next `step()` (until then the reset worlds' derived quantities are stale). Pure torch on
+        the views: no index lists, no host sync, no kernel over unrelated arrays (capturable in a CUDA graph).
+        """
         m = mask.unsqueeze(-1)
         self.qpos.copy_(torch.where(m, qpos, self.qpos))
         self.qvel.copy_(torch.where(m, qvel, self.qvel))
-        if ctrl is not None:
-            self.ctrl.copy_(torch.where(m, ctrl, self.ctrl))
+        self.ctrl.copy_(torch.where(m, torch.zeros_like(self.ctrl) if ctrl is None else ctrl, self.ctrl))
+        self.qacc_warmstart.masked_fill_(m, 0.0)
+        self.qfrc_applied.masked_fill_(m, 0.0)
+        self.xfrc_applied.masked_fill_(m.unsqueeze(-1), 0.0)
+        self.time.masked_fill_(mask, 0.0)
+        self.overflow.masked_fill_(mask, 0)
+        if self.act is not None:
+            self.act.masked_fill_(m, 0.0)
 
     def overflowed(self) -> torch.Tensor:
         """``(N,)`` bool: worlds that lost contacts or constraints (buffer overflow) since their last reset.

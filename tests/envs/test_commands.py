@@ -77,9 +77,10 @@ def test_good_tracking_enables_neighbours_of_that_grid_only():
     assert float(s.weights[0, new]) == 1.0
 
 
-@pytest.mark.parametrize("lin, ang", [(0.5, 0.9), (0.9, 0.6), (0.8, 0.9)])
+@pytest.mark.parametrize("lin, ang", [(0.3, 0.9), (0.9, 0.2), (0.34, 0.9)])
 def test_bad_tracking_changes_nothing(lin, ang):
     s = CommandSampler(1)
+    assert lin < s.cfg.lin_threshold or ang < s.cfg.ang_threshold
     before = s.weights.clone()
     c = cell_of(s, 0.75, 0.75)
     ok = s.update(torch.tensor([0]), torch.tensor([2]), torch.tensor([c]), torch.tensor([lin]), torch.tensor([ang]))
@@ -145,9 +146,9 @@ def test_accumulate_and_finish_segment():
     s.cells[:] = cell_of(s, 0.75, 0.75)
     for step in range(500):
         alive = torch.tensor([1.0, 1.0 if step < 250 else 0.0])  # env 1 falls half-way
-        s.accumulate(0.9 * alive, 0.9 * alive)
+        s.accumulate(0.6 * alive, 0.6 * alive)
     lin, ang, ok = s.finish_segment(torch.tensor([0, 1]))
-    torch.testing.assert_close(lin, torch.tensor([0.9, 0.45]))
+    torch.testing.assert_close(lin, torch.tensor([0.6, 0.3]))  # 0.3 is below the threshold 0.35
     assert ok.tolist() == [True, False]
     assert float(s.steps.abs().sum()) == 0.0 and float(s.lin_sum.abs().sum()) == 0.0
     assert float(s.weights[0, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
@@ -183,3 +184,15 @@ def test_empty_sample_and_config_validation():
         from_dict(CommandCfg, {"vx_limits": [-2.0, 4.3]})
     with pytest.raises(ConfigError, match="lin_threshold"):
         from_dict(CommandCfg, {"lin_threshold": 1.5})
+
+
+def test_cell_sampling_follows_weights_without_multinomial():
+    """Inverse-CDF sampling: zero-weight cells are never drawn, the others in proportion to their weight."""
+    from legged_gait.envs.mdp.commands import sample_cells
+
+    torch.manual_seed(0)
+    w = torch.tensor([[0.0, 1.0, 0.0, 3.0, 0.0]]).expand(40000, -1)
+    cells = sample_cells(w)
+    counts = torch.bincount(cells, minlength=5).float() / cells.numel()
+    assert counts[[0, 2, 4]].sum() == 0.0
+    assert abs(float(counts[1]) - 0.25) < 0.01 and abs(float(counts[3]) - 0.75) < 0.01

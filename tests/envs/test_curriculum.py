@@ -46,13 +46,28 @@ def test_up_when_tracked_well_down_otherwise_clamped_at_zero():
 
 
 def test_judge_thresholds():
-    tc = TerrainCurriculum(ROWS, COLS, 4)
-    lin = torch.tensor([0.85, 0.85, 0.6, 0.3])
-    dist = torch.tensor([6.0, 3.0, 6.0, 6.0])
-    cmd_dist = torch.full((4,), 10.0)
+    tc = TerrainCurriculum(ROWS, COLS, 5)
+    cfg = tc.cfg
+    hi, mid, lo = cfg.up_lin_track + 0.05, 0.5 * (cfg.up_lin_track + cfg.down_lin_track), cfg.down_lin_track - 0.05
+    lin = torch.tensor([hi, hi, mid, lo, hi])
+    dist = torch.tensor([9.0, 3.0, 9.0, 9.0, 9.0 * cfg.up_distance_frac * 0.99])
+    cmd_dist = torch.full((5,), 10.0)
     up, down = tc.judge(lin, dist, cmd_dist)
-    assert up.tolist() == [True, False, False, False]
-    assert down.tolist() == [False, True, False, True]  # short distance, -, middle band stays, bad tracking
+    assert up.tolist() == [True, False, False, False, False]
+    # short distance, tracked in between (stay), tracked badly, walked too little for up but enough to stay
+    assert down.tolist() == [False, True, False, True, False]
+
+
+def test_judge_measures_from_spawn_and_ignores_near_zero_commands():
+    """A near-zero command says nothing (no promotion for standing still); a robot that walked less than
+    required is demoted whether or not its episode timed out (the env passes time-outs too)."""
+    tc = TerrainCurriculum(ROWS, COLS, 3)
+    lin = torch.full((3,), 0.9)
+    cmd_dist = torch.tensor([0.5 * tc.cfg.min_command_distance, 20.0, 20.0])
+    dist = torch.tensor([0.0, 1.0, 19.0])
+    up, down = tc.judge(lin, dist, cmd_dist)
+    assert up.tolist() == [False, False, True]
+    assert down.tolist() == [False, True, False]
 
 
 def test_passing_hardest_level_goes_to_random_level_except_rough_flats():

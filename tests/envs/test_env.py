@@ -83,7 +83,9 @@ def test_observation_content_on_a_hand_made_state(flat_env):
     torch.testing.assert_close(obs["gait"], env.gait.gait_obs())
     torch.testing.assert_close(obs["camp_cond"], env.gait.camp_cond())
     # privileged external force and its point come from the randomizer
-    torch.testing.assert_close(obs["privileged"][:, 15:18], env.randomizer.ext_force)
+    # the force is drawn in the world frame and observed in the base frame: R^T f
+    f_b = torch.einsum("nji,nj->ni", env.base_rot, env.randomizer.ext_force)
+    torch.testing.assert_close(obs["privileged"][:, 15:18], f_b)
     torch.testing.assert_close(obs["privileged"][:, 18:21], env.randomizer.ext_point)
 
 

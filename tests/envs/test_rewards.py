@@ -28,6 +28,8 @@ def make_env(n: int = 2, k: int = 9) -> SimpleNamespace:
         base_ang_vel=torch.zeros(n, 3),
         base_height=torch.full((n,), 0.3),
         torques=torch.zeros(n, 12),
+        dof_pos=torch.zeros(n, 12),
+        last_dof_pos=torch.zeros(n, 12),
         dof_vel=torch.zeros(n, 12),
         last_dof_vel=torch.zeros(n, 12),
         actions=torch.zeros(n, 12),
@@ -45,12 +47,12 @@ def test_tracking_terms_by_hand():
     env.commands[:] = torch.tensor([1.0, 0.2, 0.5])
     env.base_lin_vel[0] = torch.tensor([1.0, 0.2, 0.7])  # z velocity is not tracked
     env.base_ang_vel[0] = torch.tensor([0.3, 0.1, 0.5])
-    env.base_lin_vel[1] = torch.tensor([0.7, 0.6, 0.0])  # error (0.3, -0.4): squared norm 0.25
+    env.base_lin_vel[1] = torch.tensor([0.7, 0.6, 0.0])  # error (0.3, -0.4): norm 0.5 (paper: ||.||_2, not squared)
     env.base_ang_vel[1] = torch.tensor([0.0, 0.0, 0.2])  # error 0.3
     lin, ang = R.tracking_lin_vel(env), R.tracking_ang_vel(env)
     assert float(lin[0]) == 1.0 and float(ang[0]) == 1.0
-    assert float(lin[1]) == pytest.approx(math.exp(-0.25 / 0.15), rel=1e-5)
-    assert float(ang[1]) == pytest.approx(math.exp(-0.09 / 0.15), rel=1e-5)
+    assert float(lin[1]) == pytest.approx(math.exp(-0.5 / 0.15), rel=1e-5)
+    assert float(ang[1]) == pytest.approx(math.exp(-0.3 / 0.15), rel=1e-5)
 
 
 def test_perfect_tracking_gives_exactly_scale_times_dt():
@@ -67,12 +69,17 @@ def test_regularisation_terms_by_hand():
     env.torques[:] = 2.0  # 12 * 4
     env.dof_vel[:] = 1.0  # (1 / 0.02)^2 * 12
     env.actions[:] = 0.5  # 12 * 0.25
+    env.dof_pos[0, :4] = 0.1  # ||q_{t-1} - q_t||_2 = sqrt(4 * 0.01) = 0.2
+    env.dof_pos[1, 0] = -0.3  # 0.3
     env.base_height[:] = torch.tensor([0.25, 0.3])
     env.gait.height_cmd[1] = 0.4
+    # squared on purpose (legged_gym / walk-these-ways weights of squared norms)
     assert torch.allclose(R.torques(env), torch.full((2,), 48.0))
     assert torch.allclose(R.dof_acc(env), torch.full((2,), 30000.0))
     assert torch.allclose(R.action_rate(env), torch.full((2,), 3.0))
-    assert torch.allclose(R.base_height(env), torch.tensor([0.0025, 0.01]))
+    # the paper's plain norms: a 10 cm height error costs 0.1, not 0.01
+    assert torch.allclose(R.dof_pos_change(env), torch.tensor([0.2, 0.3]))
+    assert torch.allclose(R.base_height(env), torch.tensor([0.05, 0.1]))
 
 
 def test_collision_counts_bodies_above_threshold():
@@ -99,10 +106,10 @@ def test_gait_contact_loaded_swing_foot_and_slipping_stance_foot():
     env.foot_forces[0, 0] = torch.tensor([0.0, 0.0, 100.0])  # swinging FL carries 100 N
     env.foot_vel[1, 1] = torch.tensor([1.0, 0.5, 0.7])  # standing FR slides; z ignored
     r = R.gait_contact(env)
-    expected0 = -(1 - float(c[0, 0])) * (1 - math.exp(-(100.0**2) / 50.0))
-    expected1 = -float(c[1, 1]) * (1 - math.exp(-1.25 / 1.25))
-    assert float(r[0]) == pytest.approx(expected0, rel=1e-5)
-    assert float(r[0]) == pytest.approx(-1.0, abs=1e-3)
+    expected0 = -(1 - float(c[0, 0])) * (1 - math.exp(-100.0 / 50.0))  # ||f|| / 50
+    expected1 = -float(c[1, 1]) * (1 - math.exp(-math.sqrt(1.25) / 1.25))  # ||v_xy|| / 1.25
+    assert float(r[0]) == pytest.approx(expected0, rel=1e-4)
+    assert float(r[0]) == pytest.approx(-(1 - math.exp(-2.0)), abs=1e-3)
     assert float(r[1]) == pytest.approx(expected1, rel=1e-4)
 
 
@@ -115,7 +122,7 @@ def test_gait_contact_is_zeroed_for_adaptive_group():
     total = mgr.compute(env)
     assert float(total[1]) == 0.0
     assert float(total[0]) == pytest.approx(float(R.gait_contact(env)[0]) * DT, rel=1e-6)
-    assert float(mgr.raw["gait_contact"][1]) < -0.9  # the raw term exists, only the weight is masked
+    assert float(mgr.raw["gait_contact"][1]) < -0.8  # the raw term exists, only the weight is masked
 
 
 def test_dt_scaling_and_total_is_sum_of_terms():
@@ -127,7 +134,7 @@ def test_dt_scaling_and_total_is_sum_of_terms():
     a = RewardManager(scales, 0.02, set()).compute(env)
     b = RewardManager(scales, 0.01, set()).compute(env)
     torch.testing.assert_close(a, 2 * b)
-    by_hand = (math.exp(-0.25 / 0.15) * 1.0 - 12 * 1e-4 - 0.1 * 12 * 0.01) * 0.02
+    by_hand = (math.exp(-0.5 / 0.15) * 1.0 - 12 * 1e-4 - 0.1 * 12 * 0.01) * 0.02
     torch.testing.assert_close(a, torch.full((2,), by_hand))
 
 
@@ -163,7 +170,8 @@ def test_default_cfg_has_paper_weights_and_runs():
         "tracking_ang_vel": 0.5,
         "torques": -1e-4,
         "dof_acc": -2.5e-7,
-        "action_rate": -0.1,
+        "dof_pos_change": -0.1,
+        "action_rate": 0.0,
         "base_height": -1.0,
         "collision": -0.1,
         "gait_contact": 1.0,
@@ -183,3 +191,21 @@ def test_cfg_overrides_merge_and_validate():
         apply_overrides(RewardCfg(), ["scales.jump=1.0"])
     with pytest.raises(ConfigError, match="common_only"):
         apply_overrides(RewardCfg(), ["common_only=[jump]"])
+
+
+def test_positive_exp_total_by_hand_and_never_negative():
+    """walk-these-ways' total: r = r_+ exp(r_- / 0.02); the paper's sum would be negative here."""
+    env = make_env()
+    env.commands[:, 0] = 0.5  # robot at rest: lin tracking exp(-0.5 / 0.15)
+    env.base_height[:] = torch.tensor([0.2, 0.3])  # 0.1 m error on env 0
+    scales = {"tracking_lin_vel": 1.0, "base_height": -1.0}
+    pos = math.exp(-0.5 / 0.15) * DT
+    neg = -0.1 * DT
+    r = RewardManager(scales, DT, set(), total="positive_exp", sigma_neg=0.02).compute(env)
+    torch.testing.assert_close(r, torch.tensor([pos * math.exp(neg / 0.02), pos]))
+    r_sum = RewardManager(scales, DT, set(), total="sum").compute(env)
+    assert float(r_sum[0]) < 0.0 < float(r[0])
+    r_clip = RewardManager(scales, DT, set(), total="clip_positive").compute(env)
+    assert float(r_clip[0]) == 0.0
+    with pytest.raises(ConfigError, match="total"):
+        RewardManager(scales, DT, set(), total="product")

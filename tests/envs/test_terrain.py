@@ -74,7 +74,10 @@ def box_edge_distance(terrain, xy: np.ndarray) -> np.ndarray:
 def test_config_defaults_validate_and_round_trip():
     cfg = TerrainCfg()
     cfg.validate()
-    assert cfg.num_cols == 7 and cfg.column_kinds[4] == "stairs_up"
+    assert cfg.num_cols == 10 and cfg.column_kinds[6] == "stairs_up"
+    # the paper's five types in equal fifths
+    types = [KIND_TO_TYPE[k] for k in cfg.column_kinds]
+    assert [types.count(t) for t in range(5)] == [2, 2, 2, 2, 2]
     again = from_dict(TerrainCfg, to_dict(cfg))
     assert again == cfg
     apply_overrides(cfg, ["num_rows=5", "col_kinds=[rough, stairs_up]", "cols_per_kind=2"])
@@ -103,14 +106,15 @@ def test_layout_shapes_types_and_geom_counts(terrain):
     np.testing.assert_allclose(terrain.tile_origins[..., 1], (np.arange(C)[None, :] + 0.5) * L * np.ones((R, 1)))
     # the flat area lies beyond the height map, on the ground plane
     assert np.all(terrain.flat_origins[:, 1] < terrain.height_map_origin[1]) and np.all(terrain.flat_origins[:, 2] == 0)
-    # one heightfield for the 4 adjacent heightfield columns, tight to them
+    # one heightfield for the adjacent heightfield columns, tight to them
+    n_hf = sum(k in ("rough", "slope_up", "slope_down", "wave") for k in cfg.column_kinds)
     assert len(terrain.hfields) == 1
     hf = terrain.hfields[0]
     np.testing.assert_allclose(hf.origin, [0.0, 0.0])
-    np.testing.assert_allclose(hf.extent, [R * L, 4 * L])
-    assert hf.shape == (801, 321)
+    np.testing.assert_allclose(hf.extent, [R * L, n_hf * L])
+    assert hf.shape == (round(R * L / cfg.hfield_resolution) + 1, round(n_hf * L / cfg.hfield_resolution) + 1)
     assert terrain.num_geoms == 1 + 1 + terrain.num_boxes
-    assert terrain.num_boxes < 600
+    assert terrain.num_boxes < 800
 
 
 def test_heights_nonnegative_and_boxes_on_ground(terrain):
@@ -195,7 +199,7 @@ def test_discrete_blocks_avoid_platform(terrain):
     j = terrain.col_kinds.index("discrete")
     sel = np.array([k == "discrete" for k in terrain.box_kind])
     pos, half = terrain.box_pos[sel], terrain.box_size[sel]
-    assert len(pos) == cfg.discrete_num_blocks * cfg.num_rows
+    assert len(pos) == cfg.discrete_num_blocks * cfg.num_rows * cfg.column_kinds.count("discrete")
     assert np.all(2 * half[:, :2] >= cfg.discrete_block_size[0] - cfg.height_map_resolution)
     for i in range(cfg.num_rows):
         cx, cy, cz = terrain.tile_origins[i, j]
@@ -237,7 +241,8 @@ def test_terrain_geoms_in_model(terrain, model_data):
     m, _ = model_data
     ids = terrain_geom_ids(m)
     assert len(ids) == m.ngeom == terrain.num_geoms
-    assert m.nhfield == 1 and m.hfield_ncol[0] == 801 and m.hfield_nrow[0] == 321
+    hf = terrain.hfields[0]
+    assert m.nhfield == 1 and m.hfield_ncol[0] == hf.shape[0] and m.hfield_nrow[0] == hf.shape[1]
     cfg = terrain.cfg
     assert np.all(m.geom_contype[ids] == cfg.contype) and np.all(m.geom_conaffinity[ids] == cfg.conaffinity)
     np.testing.assert_allclose(m.geom_friction[ids], np.tile(cfg.friction, (len(ids), 1)))
@@ -360,7 +365,7 @@ def test_determinism_for_a_seed():
 
 def test_plane_mode_and_cols_per_kind():
     plane = generate_terrain(TerrainCfg(mesh_type="plane", num_rows=4))
-    assert plane.num_geoms == 1 and plane.tile_origins.shape == (4, 7, 3)
+    assert plane.num_geoms == 1 and plane.tile_origins.shape == (4, 10, 3)
     assert np.all(plane.tile_origins[..., 2] == 0)
     hmap = HeightMap.from_terrain(plane)
     assert torch.all(hmap.query(torch.tensor([[3.0, 5.0], [-50.0, 700.0]])) == 0)

@@ -3,7 +3,7 @@
 Grid-adaptive curriculum ("Rapid Locomotion via Reinforcement Learning", RSS 2022, as implemented in
 walk-these-ways): the (v_x, omega_z) plane is cut into cells of ``vx_bin x wz_bin``; each curriculum id has
 its own weight per cell. A command is drawn by picking a cell with probability proportional to its weight
-(``torch.multinomial``) and a point uniformly inside it; v_y is uniform in its range. Weights start at 1 on
+(inverse-CDF sampling, `sample_cells`) and a point uniformly inside it; v_y is uniform in its range. Weights start at 1 on
 the cells around zero command (centres inside ``init_vx x init_wz``) and 0 elsewhere. When the
 episode-mean *unweighted* tracking rewards of an env exceed ``lin_threshold`` and ``ang_threshold`` (of
 their maximum 1), the weights of the cell it used and of its neighbours (+-``neighbor_cells`` cells in
@@ -82,8 +82,11 @@ class CommandCfg:
     adaptive_vy: tuple[float, float] = (-0.6, 0.6)
     adaptive_wz: tuple[float, float] = (-1.0, 1.0)
     curriculum: bool = True  # False: grids stay at their initial cells
-    lin_threshold: float = 0.8  # episode-mean exp tracking reward needed, of its max 1 (walk-these-ways)
-    ang_threshold: float = 0.7  # walk-these-ways' Go1 value
+    # segment-mean tracking reward needed, of its max 1. The paper's kernel exp(-|e| / 0.15) is steeper than
+    # walk-these-ways' exp(-e^2 / 0.25), for which their 0.8 / 0.7 meant |e| ~ 0.24 m/s / 0.3 rad/s; 0.35 and
+    # 0.25 ask for a mean error of about 0.16 m/s and 0.21 rad/s under the paper's kernel.
+    lin_threshold: float = 0.35
+    ang_threshold: float = 0.25
     neighbor_cells: int = 1  # cells enabled around a successful one, per direction
     weight_step: float = 0.2  # weight added per success (walk-these-ways), clipped to 1
     small_command_threshold: float = 0.2  # ||v_xy^cmd|| below this -> v_xy^cmd = 0 [m/s]
@@ -118,6 +121,16 @@ def curriculum_ids(gait_id: Tensor, is_common: Tensor, agile: Tensor) -> Tensor:
     """(N,) long curriculum id per env: gait_id (0..5) for the common group, 6 agile / 7 fixed otherwise."""
     adaptive = torch.where(agile, torch.full_like(gait_id, AGILE_CID), torch.full_like(gait_id, FIXED_CID))
     return torch.where(is_common, gait_id.clamp(0, STANDING_CID), adaptive)
+
+
+def sample_cells(weights: Tensor) -> Tensor:
+    """One cell index per row of ``weights (M, C)`` (>= 0, each row with a positive sum), drawn with probability
+    proportional to the weight: inverse-CDF sampling (cumsum + searchsorted). Unlike ``torch.multinomial`` it
+    makes no host-side checks, so it never synchronises with the device (and can be CUDA-graph captured)."""
+    cdf = torch.cumsum(weights, dim=-1)
+    u = torch.rand(weights.shape[0], 1, device=weights.device, dtype=cdf.dtype) * cdf[:, -1:]
+    idx = torch.searchsorted(cdf, u, right=True).squeeze(-1)
+    return idx.clamp(max=weights.shape[-1] - 1)
 
 
 class CommandSampler(TensorState):
@@ -177,7 +190,7 @@ class CommandSampler(TensorState):
         if m == 0:
             return torch.zeros(0, 3, device=self.device)
         cids = curriculum_ids.to(self.device, torch.long)
-        cells = torch.multinomial(self.weights[cids], 1).squeeze(-1)
+        cells = sample_cells(self.weights[cids])
         u = torch.rand(m, 3, device=self.device)
         vx = self.cell_vx[cells] + (u[:, 0] - 0.5) * self.cfg.vx_bin
         wz = self.cell_wz[cells] + (u[:, 2] - 0.5) * self.cfg.wz_bin

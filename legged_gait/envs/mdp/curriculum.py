@@ -29,19 +29,24 @@ TERRAIN_TYPES: tuple[str, ...] = ("rough_flat", "slope", "wave", "stairs", "step
 
 @dataclass
 class TerrainCurriculumCfg:
-    """When an adaptive env moves up or down a level (paper: up after tracking commands well).
+    """When an adaptive env moves up or down a level (paper: up after tracking commands well, "otherwise reset
+    to easier terrains").
 
-    ``judge``: up when the episode-mean unweighted lin tracking reward >= ``up_lin_track`` and the distance
-    walked >= ``up_distance_frac`` x the commanded distance; down when lin tracking < ``down_lin_track`` or
-    the distance < ``down_distance_frac`` x the commanded distance (legged_gym's rule); otherwise stay.
+    ``judge`` (distances from the episode's spawn point, commanded distance = sum ||v_xy^cmd|| dt): an episode
+    whose commanded distance is below ``min_command_distance`` says nothing about the terrain and keeps the
+    level. Otherwise up when the episode-mean unweighted lin tracking reward >= ``up_lin_track`` and the
+    distance walked >= ``up_distance_frac`` x the commanded distance; down when it walked less than
+    ``down_distance_frac`` x the commanded distance or tracked below ``down_lin_track`` (time-outs included:
+    a robot that stood still for 20 s on a terrain it should cross is demoted); else stay.
     """
 
     enabled: bool = True
     max_init_level: int = 0  # paper: all start at the lowest difficulty
-    up_lin_track: float = 0.8
-    up_distance_frac: float = 0.5
-    down_lin_track: float = 0.5
+    up_lin_track: float = 0.35  # mean |e| ~ 0.16 m/s under exp(-|e| / 0.15) (see commands.CommandCfg)
+    up_distance_frac: float = 0.8
+    down_lin_track: float = 0.1  # mean |e| ~ 0.35 m/s
     down_distance_frac: float = 0.5
+    min_command_distance: float = 2.0  # m; legged_gym promotes after half its 8 m tile, we need 2 m commanded
     agile_switch: bool = True  # rough-flat envs past the roughest level switch to agile commands
 
     def validate(self) -> None:
@@ -52,6 +57,8 @@ class TerrainCurriculumCfg:
                 raise ConfigError(f"{name}: must lie in [0, 1], got {getattr(self, name)}")
         if self.down_lin_track > self.up_lin_track:
             raise ConfigError(f"down_lin_track: {self.down_lin_track} must be <= up_lin_track {self.up_lin_track}")
+        if self.min_command_distance < 0.0:
+            raise ConfigError(f"min_command_distance: must be >= 0, got {self.min_command_distance}")
         for name in ("up_distance_frac", "down_distance_frac"):
             if getattr(self, name) < 0.0:
                 raise ConfigError(f"{name}: must be >= 0, got {getattr(self, name)}")
@@ -119,8 +126,9 @@ class TerrainCurriculum(TensorState):
         """(move_up, move_down) (M,) bool from episode-mean unweighted lin tracking (M,), the distance
         walked from the env origin (M,) [m] and the commanded distance ||v_xy^cmd|| x time (M,) [m]."""
         cfg = self.cfg
-        up = (lin_track >= cfg.up_lin_track) & (distance >= cfg.up_distance_frac * cmd_distance)
-        down = (lin_track < cfg.down_lin_track) | (distance < cfg.down_distance_frac * cmd_distance)
+        informative = cmd_distance >= cfg.min_command_distance
+        up = informative & (lin_track >= cfg.up_lin_track) & (distance >= cfg.up_distance_frac * cmd_distance)
+        down = informative & ((lin_track < cfg.down_lin_track) | (distance < cfg.down_distance_frac * cmd_distance))
         return up, down & ~up
 
     def update(self, env_ids: Tensor, tracked_well: Tensor, tracked_badly: Tensor | None = None) -> None:

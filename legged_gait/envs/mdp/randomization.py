@@ -35,7 +35,7 @@ class DynamicsRandomizer:
         self.added_mass = torch.zeros(n, device=self.device)
         self.com_offset = torch.zeros(n, 3, device=self.device)
         self.motor_strength = torch.ones(n, device=self.device)
-        self.ext_force = torch.zeros(n, 3, device=self.device)  # N, world frame
+        self.ext_force = torch.zeros(n, 3, device=self.device)  # N, world frame (the critic sees it in the base frame)
         self.ext_point = torch.zeros(n, 3, device=self.device)  # m, base frame, relative to the trunk origin
 
     def randomize(self, mask: Tensor) -> None:
@@ -44,16 +44,17 @@ class DynamicsRandomizer:
         if not cfg.enabled:
             return
         m1 = mask.unsqueeze(-1)
-        self.friction = torch.where(mask, uniform(n, *cfg.friction_range, dev), self.friction)
-        self.added_mass = torch.where(mask, uniform(n, *cfg.added_mass_range, dev), self.added_mass)
-        self.com_offset = torch.where(m1, uniform((n, 3), *cfg.com_offset_range, dev), self.com_offset)
-        self.motor_strength = torch.where(mask, uniform(n, *cfg.motor_strength_range, dev), self.motor_strength)
+        # in place: the env's captured step graph reads these buffers again at the next step
+        self.friction.copy_(torch.where(mask, uniform(n, *cfg.friction_range, dev), self.friction))
+        self.added_mass.copy_(torch.where(mask, uniform(n, *cfg.added_mass_range, dev), self.added_mass))
+        self.com_offset.copy_(torch.where(m1, uniform((n, 3), *cfg.com_offset_range, dev), self.com_offset))
+        self.motor_strength.copy_(torch.where(mask, uniform(n, *cfg.motor_strength_range, dev), self.motor_strength))
         has_force = torch.rand(n, device=dev) < cfg.ext_force_prob
         f = uniform((n, 3), -cfg.max_ext_force, cfg.max_ext_force, dev)
         f[:, 2] *= 0.5
         f = torch.where(has_force.unsqueeze(-1), f, torch.zeros_like(f))
-        self.ext_force = torch.where(m1, f, self.ext_force)
-        self.ext_point = torch.where(m1, uniform((n, 3), *cfg.ext_force_point_range, dev), self.ext_point)
+        self.ext_force.copy_(torch.where(m1, f, self.ext_force))
+        self.ext_point.copy_(torch.where(m1, uniform((n, 3), *cfg.ext_force_point_range, dev), self.ext_point))
         self._write()
 
     def _write(self) -> None:
@@ -94,5 +95,5 @@ class DynamicsRandomizer:
 
     def load_state_dict(self, state: dict[str, Tensor]) -> None:
         for k, v in state.items():
-            setattr(self, k, v.to(self.device))
+            getattr(self, k).copy_(v.to(self.device))
         self._write()

@@ -2,13 +2,13 @@
 
 One function per term, ``<name>(env, **params) -> Tensor (N,)``, *unweighted*; penalties return a
 non-negative cost and get a negative scale (legged_gym convention). ``RewardManager`` finds the
-functions by name, multiplies them by ``scale * dt`` and sums them. The style reward r^s (weight 0.5)
-is added by the algorithm (``algo/camp_ppo.py``), not here.
+functions by name, multiplies them by ``scale * dt`` and combines them (``RewardCfg.total``). The style
+reward r^s (weight 0.5) is added by the algorithm (``algo/camp_ppo.py``), not here.
 
-Norms: the paper writes ``||x||_2 / sigma`` and ``-||tau||_2``; its sigmas and weights (0.15, 50, 1.25,
-1e-4, 2.5e-7, 0.1) are those of legged_gym / walk-these-ways, where every such norm is *squared*
-(e.g. ``exp(-sum((v_cmd - v)^2) / 0.15)``, ``sum(tau^2)``). We follow those sources: all norms below
-are squared; no config flag switches this.
+Norms: the paper's, ``||x||_2`` (not squared), for the tracking kernels, the joint position change, the
+base height and the contact terms. Two terms keep the squared norm on purpose: the torque (1e-4) and joint
+acceleration (2.5e-7) weights are legged_gym's / walk-these-ways' weights of *squared* norms; with the
+plain norm they would weigh ~1e-3 of the other terms and do nothing (docs/training.md has the numbers).
 
 Env attributes read by the terms (all torch, on the env's device, N = num_envs; the env provides them):
 
@@ -22,6 +22,8 @@ attribute                   shape        meaning
 ``base_ang_vel``            (N, 3)       base angular velocity [rad/s], base frame
 ``base_height``             (N,)         trunk height above the terrain under it [m]
 ``torques``                 (N, 12)      joint torques applied this policy step [N m]
+``dof_pos``                 (N, 12)      joint positions [rad]
+``last_dof_pos``            (N, 12)      joint positions of the previous policy step [rad]
 ``dof_vel``                 (N, 12)      joint velocities [rad/s]
 ``last_dof_vel``            (N, 12)      joint velocities of the previous policy step [rad/s]
 ``actions``                 (N, 12)      current action a_t
@@ -40,7 +42,7 @@ import dataclasses
 import inspect
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import torch
 from torch import Tensor
@@ -69,15 +71,15 @@ def get_reward_fn(name: str) -> RewardFn:
 
 @reward_term
 def tracking_lin_vel(env: Any, sigma: float = 0.15) -> Tensor:
-    """exp(-||v_xy^cmd - v_xy||^2 / sigma), in (0, 1]; base frame, sigma [m^2/s^2]. Weight 1.0."""
-    err = torch.sum(torch.square(env.commands[:, :2] - env.base_lin_vel[:, :2]), dim=1)
+    """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0."""
+    err = torch.linalg.norm(env.commands[:, :2] - env.base_lin_vel[:, :2], dim=1)
     return torch.exp(-err / sigma)
 
 
 @reward_term
 def tracking_ang_vel(env: Any, sigma: float = 0.15) -> Tensor:
-    """exp(-(omega_z^cmd - omega_z)^2 / sigma), in (0, 1]; sigma [rad^2/s^2]. Weight 0.5."""
-    err = torch.square(env.commands[:, 2] - env.base_ang_vel[:, 2])
+    """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5."""
+    err = torch.abs(env.commands[:, 2] - env.base_ang_vel[:, 2])
     return torch.exp(-err / sigma)
 
 
@@ -86,26 +88,32 @@ def tracking_ang_vel(env: Any, sigma: float = 0.15) -> Tensor:
 
 @reward_term
 def torques(env: Any) -> Tensor:
-    """sum_j tau_j^2 [N^2 m^2]. Weight -1e-4."""
+    """sum_j tau_j^2 [N^2 m^2] (squared: the weight is walk-these-ways' for the square). Weight -1e-4."""
     return torch.sum(torch.square(env.torques), dim=1)
 
 
 @reward_term
 def dof_acc(env: Any) -> Tensor:
-    """sum_j qdd_j^2 with qdd = (qd_t - qd_{t-1}) / dt [rad^2/s^4]. Weight -2.5e-7."""
+    """sum_j qdd_j^2 with qdd = (qd_t - qd_{t-1}) / dt [rad^2/s^4] (squared: legged_gym's weight). Weight -2.5e-7."""
     return torch.sum(torch.square((env.dof_vel - env.last_dof_vel) / env.dt), dim=1)
 
 
 @reward_term
+def dof_pos_change(env: Any) -> Tensor:
+    """||q_{t-1} - q_t||_2 [rad], the joint position change over one policy step (paper). Weight -0.1."""
+    return torch.linalg.norm(env.last_dof_pos - env.dof_pos, dim=1)
+
+
+@reward_term
 def action_rate(env: Any) -> Tensor:
-    """sum_j (a_{t-1,j} - a_{t,j})^2. Weight -0.1."""
+    """sum_j (a_{t-1,j} - a_{t,j})^2 (legged_gym's action rate; not in the paper, weight 0 by default)."""
     return torch.sum(torch.square(env.last_actions - env.actions), dim=1)
 
 
 @reward_term
 def base_height(env: Any) -> Tensor:
-    """(h_b^cmd - h_b)^2 [m^2], h_b^cmd from the gait clock (0.3 m for the adaptive group). Weight -1.0."""
-    return torch.square(env.gait.height_cmd - env.base_height)
+    """|h_b^cmd - h_b| [m], h_b^cmd from the gait clock (0.3 m for the adaptive group). Weight -1.0."""
+    return torch.abs(env.gait.height_cmd - env.base_height)
 
 
 @reward_term
@@ -118,22 +126,22 @@ def collision(env: Any, threshold: float = 0.1) -> Tensor:
 
 
 def contact_force_cost(foot_forces: Tensor, contact_des: Tensor, sigma: float) -> Tensor:
-    """sum_i (1 - C_i^des)(1 - exp(-||f_i||^2 / sigma)): force on feet that should swing. (N, 4, 3), (N, 4) -> (N,)."""
-    f2 = torch.sum(torch.square(foot_forces), dim=-1)
-    return torch.sum((1.0 - contact_des) * (1.0 - torch.exp(-f2 / sigma)), dim=1)
+    """sum_i (1 - C_i^des)(1 - exp(-||f_i||_2 / sigma)): force on feet that should swing. (N, 4, 3), (N, 4) -> (N,)."""
+    f = torch.linalg.norm(foot_forces, dim=-1)
+    return torch.sum((1.0 - contact_des) * (1.0 - torch.exp(-f / sigma)), dim=1)
 
 
 def foot_slip_cost(foot_vel: Tensor, contact_des: Tensor, sigma: float) -> Tensor:
-    """sum_i C_i^des (1 - exp(-||v_foot,i^xy||^2 / sigma)): motion of feet that should stand. -> (N,)."""
-    v2 = torch.sum(torch.square(foot_vel[..., :2]), dim=-1)
-    return torch.sum(contact_des * (1.0 - torch.exp(-v2 / sigma)), dim=1)
+    """sum_i C_i^des (1 - exp(-||v_foot,i^xy||_2 / sigma)): motion of feet that should stand. -> (N,)."""
+    v = torch.linalg.norm(foot_vel[..., :2], dim=-1)
+    return torch.sum(contact_des * (1.0 - torch.exp(-v / sigma)), dim=1)
 
 
 @reward_term
 def gait_contact(env: Any, force_sigma: float = 50.0, vel_sigma: float = 1.25) -> Tensor:
     """The paper's r^c in [-4, 0] (walk-these-ways' shaped contact terms, summed over legs, not averaged).
 
-    r^c = -sum_i (1 - C_i^des)(1 - exp(-||f_i||^2 / 50)) - sum_i C_i^des (1 - exp(-||v_foot,i^xy||^2 / 1.25)),
+    r^c = -sum_i (1 - C_i^des)(1 - exp(-||f_i|| / 50)) - sum_i C_i^des (1 - exp(-||v_foot,i^xy|| / 1.25)),
     f_i [N] world frame, v [m/s] world frame. Weight +1.0; zeroed for the adaptive group by the manager.
     """
     c_des = env.gait.contact_des()
@@ -151,24 +159,49 @@ class RewardScales:
     tracking_ang_vel: float = 0.5
     torques: float = -1e-4
     dof_acc: float = -2.5e-7
-    action_rate: float = -0.1
+    dof_pos_change: float = -0.1
+    action_rate: float = 0.0
     base_height: float = -1.0
     collision: float = -0.1
     gait_contact: float = 1.0
 
 
+RewardTotal = Literal["positive_exp", "sum", "clip_positive"]
+REWARD_TOTALS: tuple[str, ...] = ("positive_exp", "sum", "clip_positive")
+
+
 @dataclass
 class RewardCfg:
-    """Reward weights and the parameters of the terms (paper values; squared norms, see module docstring)."""
+    """Reward weights and the parameters of the terms (paper values; the paper's norms, see module docstring).
+
+    ``total``: how the weighted terms combine into r_t (the paper's sum r^g + r^l + r^c is negative per step at
+    initialisation, so without a change ending an episode early would pay; docs/training.md has the numbers):
+
+    * ``"positive_exp"`` (default; walk-these-ways' Go1 setting, Ji et al. 2022): r = r_+ exp(r_- / sigma_neg),
+      r_+ the sum of the positive terms (tracking), r_- <= 0 of the penalties (regularisation, r^c), both already
+      x dt. Always >= 0, so staying alive is never worse than falling, and every penalty still scales the reward.
+    * ``"sum"``: the paper's plain sum, plus ``termination_penalty`` on terminations that are not time-outs.
+    * ``"clip_positive"``: legged_gym's ``only_positive_rewards``: max(sum, 0).
+    The style reward r^s (>= 0) is added after this by the algorithm.
+    """
 
     scales: RewardScales = field(default_factory=RewardScales)
-    tracking_sigma: float = 0.15  # lin [m^2/s^2] and yaw [rad^2/s^2]
-    gait_force_sigma: float = 50.0  # [N^2]
-    gait_vel_sigma: float = 1.25  # [m^2/s^2]
+    tracking_sigma: float = 0.15  # lin [m/s] and yaw [rad/s]
+    gait_force_sigma: float = 50.0  # [N]
+    gait_vel_sigma: float = 1.25  # [m/s]
     collision_threshold: float = 0.1  # [N]
     common_only: list[str] = field(default_factory=lambda: ["gait_contact"])  # zeroed for the adaptive group
+    total: RewardTotal = "positive_exp"
+    sigma_neg: float = 0.02  # positive_exp: per-step penalty sum (x dt) that scales the reward by 1/e
+    termination_penalty: float = 0.0  # "sum" only: subtracted once on a non-time-out termination
 
     def validate(self) -> None:
+        if self.total not in REWARD_TOTALS:
+            raise ConfigError(f"rewards.total: {self.total!r} is not one of {list(REWARD_TOTALS)}")
+        if self.sigma_neg <= 0.0:
+            raise ConfigError(f"rewards.sigma_neg: must be > 0, got {self.sigma_neg}")
+        if self.termination_penalty < 0.0:
+            raise ConfigError(f"rewards.termination_penalty: must be >= 0 (it is subtracted), got {self.termination_penalty}")
         for name in ("tracking_sigma", "gait_force_sigma", "gait_vel_sigma"):
             if getattr(self, name) <= 0.0:
                 raise ConfigError(f"{name}: must be > 0, got {getattr(self, name)}")
@@ -219,7 +252,12 @@ class RewardManager:
         params: dict[str, dict[str, float]] | None = None,
         num_envs: int | None = None,
         device: torch.device | str | None = None,
+        total: str = "sum",
+        sigma_neg: float = 0.02,
     ):
+        if total not in REWARD_TOTALS:
+            raise ConfigError(f"rewards.total: {total!r} is not one of {list(REWARD_TOTALS)}")
+        self.total_mode, self.sigma_neg = total, float(sigma_neg)
         if dt <= 0.0:
             raise ConfigError(f"dt: must be > 0, got {dt}")
         self.dt = float(dt)
@@ -237,7 +275,16 @@ class RewardManager:
     @classmethod
     def from_cfg(cls, cfg: RewardCfg, dt: float, num_envs: int | None = None, device=None) -> RewardManager:
         """Manager for a ``RewardCfg``."""
-        return cls(cfg.scale_dict(), dt, cfg.common_only, cfg.term_params(), num_envs=num_envs, device=device)
+        return cls(
+            cfg.scale_dict(),
+            dt,
+            cfg.common_only,
+            cfg.term_params(),
+            num_envs=num_envs,
+            device=device,
+            total=cfg.total,
+            sigma_neg=cfg.sigma_neg,
+        )
 
     @staticmethod
     def _bind(name: str, kwargs: dict[str, float]) -> Callable[[Any], Tensor]:
@@ -258,8 +305,11 @@ class RewardManager:
         return list(self.scales)
 
     def compute(self, env: Any) -> Tensor:
-        """Total reward (N,) of this step; updates ``raw`` and ``episode_sums``."""
-        total = None
+        """Total reward (N,) of this step (combined per ``total``); updates ``raw`` and ``episode_sums``.
+
+        ``episode_sums`` keep each weighted term as it entered (before the ``positive_exp`` combination)."""
+        pos = torch.zeros(env.num_envs, device=_env_device(env))
+        neg = torch.zeros_like(pos)
         for name, fn in self.functions.items():
             raw = fn(env)
             rew = raw * (self.scales[name] * self.dt)
@@ -269,10 +319,11 @@ class RewardManager:
                 self._allocate(raw.shape[0], raw.device)
             self.episode_sums[name] += rew
             self.raw[name] = raw
-            total = rew if total is None else total + rew
-        if total is None:
-            total = torch.zeros(env.num_envs, device=_env_device(env))
-        return total
+            if self.scales[name] > 0 and name not in SIGNED_TERMS:
+                pos = pos + rew
+            else:
+                neg = neg + rew
+        return combine_rewards(pos, neg, self.total_mode, self.sigma_neg)
 
     def reset(self, env_ids: Tensor) -> dict[str, Tensor]:
         """Zero the sums of ``env_ids`` and return {"Episode_Reward/<term>": mean episode sum over them}.
@@ -305,6 +356,24 @@ class RewardManager:
         """
         steps = torch.as_tensor(num_steps, device=self.episode_sums[name].device).clamp(min=1)
         return self.episode_sums[name][env_ids] / (self.scales[name] * self.dt * steps)
+
+
+#: Terms with a positive weight whose values are <= 0 (costs written as rewards): they go to the penalties.
+SIGNED_TERMS = frozenset({"gait_contact"})
+
+
+def combine_rewards(pos: Tensor, neg: Tensor, mode: str, sigma_neg: float = 0.02) -> Tensor:
+    """r_t from the per-step sums of the positive (``pos`` >= 0) and penalty (``neg`` <= 0) terms, (N,) each.
+
+    ``"positive_exp"``: pos exp(neg / sigma_neg); ``"sum"``: pos + neg; ``"clip_positive"``: max(pos + neg, 0).
+    """
+    if mode == "positive_exp":
+        return pos * torch.exp(neg / sigma_neg)
+    if mode == "sum":
+        return pos + neg
+    if mode == "clip_positive":
+        return (pos + neg).clamp(min=0.0)
+    raise ConfigError(f"rewards.total: {mode!r} is not one of {list(REWARD_TOTALS)}")
 
 
 def _env_device(env: Any) -> torch.device:

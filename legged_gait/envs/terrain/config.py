@@ -53,13 +53,18 @@ class TerrainCfg:
     seed: int = 0  # every random draw derives from (seed, row, col): same seed -> same terrain
     tile_size: float = 8.0  # m, square tiles
     num_rows: int = 10  # difficulty levels
+    # the paper's five types in equal fifths: two columns each (slopes and stairs one up, one down); the
+    # heightfield kinds stay adjacent so that they share one heightfield
     col_kinds: tuple[TerrainKind, ...] = (
+        "rough",
         "rough",
         "slope_up",
         "slope_down",
         "wave",
+        "wave",
         "stairs_up",
         "stairs_down",
+        "discrete",
         "discrete",
     )
     cols_per_kind: int = 1  # each kind fills this many adjacent columns
@@ -70,7 +75,7 @@ class TerrainCfg:
 
     rough_amplitude: tuple[float, float] = (0.01, 0.05)  # m, noise in [-a, a] (stored shifted by +a)
     rough_cell: float = 0.2  # m, spacing of the independent noise samples (linear in between)
-    slope: tuple[float, float] = (0.0, 0.4)  # rad, inclination of the pyramid faces
+    slope: tuple[float, float] = (0.0, 0.7)  # rad (0..40 deg): the robust test goes to 40 deg
     wave_amplitude: tuple[float, float] = (0.02, 0.12)  # m, h = A (1 + (sin kx + sin ky) / 2)
     wave_length: float = 2.0  # m, wavelength (tile_size should be a multiple)
     stair_height: tuple[float, float] = (0.05, 0.20)  # m, rise of one step
@@ -81,7 +86,9 @@ class TerrainCfg:
 
     num_flat_slots: int = 64  # spawn points of the flat area (common group)
     flat_spacing: float = 4.0  # m, spacing of the flat-area spawn points
-    flat_gap: float = 20.0  # m, from the height map's edge to the nearest flat-area spawn point
+    # m, from the height map's edge to the nearest flat-area spawn point: farther than a common robot can walk
+    # in one episode (4.5 m/s x 20 s = 90 m), so the common group stays on flat ground
+    flat_gap: float = 100.0
 
     friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)  # MuJoCo geom friction (slide, spin, roll)
     geom_group: int = 0  # MuJoCo visual group of the terrain geoms

@@ -6,8 +6,9 @@
   Frames: x forward, y left, z up. Units: SI, radians.
   Actuation: position actuators with the paper's PD gains (kp 20, kv 0.5) and the motor torque limits
   as force ranges, so PD runs inside every physics substep (200 Hz).
-  Joint damping 0.5 N m s/rad and reflected rotor armature (rotor inertia x gear^2); no friction loss
-  (it would add 12 constraint rows per world to every solve).
+  No joint damping: the actuators' kv 0.5 is the paper's Kd (joint damping on top would double it);
+  reflected rotor armature (rotor inertia x gear^2); no friction loss (it would add 12 constraint rows
+  per world to every solve).
   Collision: robot geoms collide only with the world (contype 1 / conaffinity 0 here; terrain geoms use
   contype 0 / conaffinity 1), so there is no self-collision work.
 -->
@@ -19,7 +20,7 @@
 
   <default>
     <default class="go1">
-      <joint damping="0.5" armature="0.004026"/>
+      <joint armature="0.004026"/>
       <geom contype="1" conaffinity="0" condim="3" friction="0.8 0.02 0.01"/>
       <position kp="20" kv="0.5"/>
       <default class="hip">
