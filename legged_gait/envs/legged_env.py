@@ -20,6 +20,7 @@ adaptive group (terrain curriculum, gait generator). Membership is fixed for the
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import torch
@@ -31,7 +32,7 @@ from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum
-from legged_gait.envs.mdp.gait import GAIT_NAMES, GaitClock
+from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager
 from legged_gait.envs.spec import HISTORY_LEN, NUM_ACTIONS, PROPRIO_DIM
@@ -189,7 +190,12 @@ class GaitEnv(VecEnv):
             if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
                 self._eager_steps += 1
                 return self._post_physics()
-            self._capture_post_physics()
+            try:
+                self._capture_post_physics()
+            except RuntimeError as e:  # a capture-unsafe op: say so and run eagerly from here on
+                print(f"[GaitEnv] CUDA graph capture of the env step failed, running eagerly: {e}", file=sys.stderr)
+                self.use_env_graph, self._post_graph = False, None
+                return self._post_physics()
         self._post_graph.replay()
         return self._graph_outputs()
 
@@ -427,6 +433,7 @@ class GaitEnv(VecEnv):
         lin = self._lin_track_sum / steps
         contact = self._contact_sum / steps
         groups = {name: self.is_common & (self.gait.gait_id == gid) for gid, name in enumerate(GAIT_NAMES)}
+        groups["standing"] = self.is_common & (self.gait.gait_id == STANDING_ID)
         groups["adaptive"] = ~self.is_common
         causes = self._term_cause.float()
         for name, sel in groups.items():
@@ -435,7 +442,7 @@ class GaitEnv(VecEnv):
             cc = c.clamp(min=1.0)
             log[f"Gait_Tracking/{name}"] = self._ema(f"Gait_Tracking/{name}", (lin * w).sum() / cc, c)
             log[f"Gait_Length_s/{name}"] = self._ema(f"Gait_Length_s/{name}", (steps * w).sum() / cc * self.dt, c)
-            if name != "adaptive":
+            if name not in ("adaptive", "standing"):
                 log[f"Gait_Contact/{name}"] = self._ema(f"Gait_Contact/{name}", (contact * w).sum() / cc, c)
             ends = (causes * w.unsqueeze(-1)).sum(0) / cc
             for i, cause in enumerate(TERMINATION_CAUSES):
