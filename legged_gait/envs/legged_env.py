@@ -292,9 +292,13 @@ class GaitEnv(VecEnv):
         self.projected_gravity.copy_(self.base_rot[:, 2, :].neg())  # R^T (0, 0, -1): minus the third row of R
         self.dof_pos.copy_(qpos[:, 7:])
         self.dof_vel.copy_(qvel[:, 6:])
-        yaw = yaw_from_quat(self.base_quat)
-        self.height_scan.copy_(self.base_pos[:, 2:3] - self.height_map.scan(self.base_pos, yaw))
-        self.base_height.copy_(self.base_pos[:, 2] - self.height_map.query(self.base_pos[:, :2]))
+        if self.has_terrain:
+            yaw = yaw_from_quat(self.base_quat)
+            self.height_scan.copy_(self.base_pos[:, 2:3] - self.height_map.scan(self.base_pos, yaw))
+            self.base_height.copy_(self.base_pos[:, 2] - self.height_map.query(self.base_pos[:, :2]))
+        else:  # the plane at z = 0: no lookups (they were ~45 % of the flat task's torch work)
+            self.height_scan.copy_(self.base_pos[:, 2:3].expand_as(self.height_scan))
+            self.base_height.copy_(self.base_pos[:, 2])
         if reset_mask is not None:
             # worlds reset this step: their previous-step buffers restart from the new state; sensor readings
             # (contact forces, foot velocities) are refreshed by the next physics step
@@ -385,7 +389,7 @@ class GaitEnv(VecEnv):
         ic = cfg.init
         xy = self.env_origins[:, :2] + uniform((n, 2), -ic.xy_noise, ic.xy_noise, dev)
         self.spawn_xy.copy_(torch.where(mask.unsqueeze(-1), xy, self.spawn_xy))
-        ground = self.height_map.query(xy)
+        ground = self.height_map.query(xy) if self.has_terrain else torch.zeros(n, device=dev)
         qpos = self.home_qpos.expand(n, -1).clone()
         qpos[:, :2] = xy
         qpos[:, 2] = ground + ic.base_height

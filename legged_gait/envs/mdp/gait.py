@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import torch
@@ -81,8 +81,11 @@ class GaitCfg:
     adaptive_gait: GaitName = "trot"
     adaptive_freq: float = 2.0  # [Hz]
     adaptive_stance: float = 0.5
+    common_gaits: list[str] = field(default_factory=lambda: list(GAITS))  # the common group's gaits (paper: all five)
 
     def validate(self) -> None:
+        if not self.common_gaits or any(g not in GAITS for g in self.common_gaits):
+            raise ConfigError(f"gait.common_gaits: {self.common_gaits!r} must be a non-empty list from {list(GAITS)}")
         _check_range("freq_range", self.freq_range, lo=0.0)
         if self.freq_range[0] <= 0.0:
             raise ConfigError(f"freq_range: low must be > 0 Hz (f = 0 is the standing gait), got {self.freq_range}")
@@ -177,6 +180,7 @@ class GaitClock(TensorState):
         self.num_envs = num_envs
         self.device = torch.device(device)
         self._table_offsets, self._table_stance = gait_table(self.device)
+        self._common_ids = torch.tensor([GAIT_NAMES.index(g) for g in self.cfg.common_gaits], device=self.device)
         n, dev = num_envs, self.device
         self.phi1 = torch.zeros(n, device=dev)
         self.gait_id = torch.full((n,), GAIT_NAMES.index(self.cfg.adaptive_gait), dtype=torch.long, device=dev)
@@ -223,7 +227,7 @@ class GaitClock(TensorState):
     def _sample(self, is_common: Tensor) -> dict[str, Tensor]:
         """New parameters for ``len(is_common)`` envs: common group per the paper, adaptive group fixed."""
         cfg, dev, m = self.cfg, self.device, is_common.shape[0]
-        common_id = torch.randint(NUM_GAITS, (m,), device=dev)
+        common_id = self._common_ids[torch.randint(len(self._common_ids), (m,), device=dev)]
         standing = is_common & (torch.rand(m, device=dev) < cfg.standing_prob)
         common_id = torch.where(standing, torch.full_like(common_id, STANDING_ID), common_id)
         adaptive_id = torch.full_like(common_id, GAIT_NAMES.index(cfg.adaptive_gait))
