@@ -16,6 +16,8 @@ from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
 
+SIM_BACKENDS = ("auto", "mujoco", "warp")  # = legged_gait.sim.native.BACKENDS (kept import-free of the simulator)
+
 
 @dataclass
 class SimCfg:
@@ -26,6 +28,8 @@ class SimCfg:
     nconmax: int = 32  # contacts per world (pool of nconmax * num_envs)
     njmax: int = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
+    # physics backend: "auto" (native MuJoCo on the CPU, mujoco-warp on CUDA), "mujoco" (CPU only) or "warp"
+    backend: str = "auto"
 
     def validate(self) -> None:
         if self.decimation < 1:
@@ -34,6 +38,8 @@ class SimCfg:
             raise ConfigError(f"sim.physics_dt: must be > 0, got {self.physics_dt}")
         if self.nconmax < 8 or self.njmax < 32:
             raise ConfigError(f"sim.nconmax/njmax: too small for a quadruped ({self.nconmax}, {self.njmax})")
+        if self.backend not in SIM_BACKENDS:
+            raise ConfigError(f"sim.backend: {self.backend!r} is not allowed; choose from {list(SIM_BACKENDS)}")
 
 
 @dataclass

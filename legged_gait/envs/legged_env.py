@@ -78,6 +78,7 @@ class GaitEnv(VecEnv):
             njmax=cfg.sim.njmax,
             randomized_fields=RANDOMIZED_FIELDS,
             use_graph=cfg.sim.use_graph,
+            backend=cfg.sim.backend,
         )
         self.height_map = HeightMap.from_terrain(self.terrain, device=dev)
         sim = self.sim

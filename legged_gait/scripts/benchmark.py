@@ -2,10 +2,13 @@
 
     python legged_gait/scripts/benchmark.py physics --device cuda:0            # BatchSim, Go1 on a plane
     python legged_gait/scripts/benchmark.py env --task go1_gaits --num_envs 4096 # env steps/s (obs + rewards)
+    python legged_gait/scripts/benchmark.py physics --device cpu --nworld 1024    # native MuJoCo vs Warp CPU
 
 `physics`: physics steps/s of `BatchSim` (torch ctrl write through the zero-copy view, the captured
 4-substep graph, and a masked reset of 1 % of the worlds every step: the wrapper's whole hot path) at each
 world count, graph on and off, plus native MuJoCo on one CPU thread in the same run as the baseline.
+``--backend`` lists the `BatchSim` backends to compare side by side (default: ``warp`` on CUDA, ``mujoco warp``
+on the CPU); ``x_native_threads`` is a native-backend result over ``threads x`` the single-thread baseline.
 `env`: policy steps/s of a registered task with random actions (observations, rewards, terminations,
 resets, curricula; no learning), and the number of worlds whose contact buffers overflowed.
 Time is measured after a warm-up (kernel compilation and graph capture excluded) with the device
@@ -57,15 +60,27 @@ def _wrapper_step(sim, q0: torch.Tensor, u0: torch.Tensor, n_reset: int, gen: to
     return one_step
 
 
-def physics_benchmark(nworlds: list[int], device: str, steps: int, graph_modes: list[bool], nconmax: int, njmax: int):
+def physics_benchmark(
+    nworlds: list[int],
+    device: str,
+    steps: int,
+    graph_modes: list[bool],
+    nconmax: int,
+    njmax: int,
+    backends: tuple[str, ...] = ("warp",),
+):
     from legged_gait.sim import BatchSim
     from legged_gait.sim.scene import go1_on_floor
 
     mjm = go1_on_floor()
     results = []
+    cuda = device.startswith("cuda")
+    runs = [(b, g) for b in backends for g in (graph_modes if b == "warp" and cuda else [False])]
     for n in nworlds:
-        for use_graph in graph_modes:
-            sim = BatchSim(mjm, n, device=device, decimation=4, nconmax=nconmax, njmax=njmax, use_graph=use_graph)
+        for backend, use_graph in runs:
+            sim = BatchSim(
+                mjm, n, device=device, decimation=4, nconmax=nconmax, njmax=njmax, use_graph=use_graph, backend=backend
+            )
             dev = sim.torch_device
             q0 = torch.tensor(mjm.key_qpos[0], dtype=torch.float32, device=dev)
             u0 = torch.tensor(mjm.key_ctrl[0], dtype=torch.float32, device=dev)
@@ -84,7 +99,9 @@ def physics_benchmark(nworlds: list[int], device: str, steps: int, graph_modes: 
             dt = time.perf_counter() - t0
             results.append(
                 {
+                    "backend": backend,
                     "nworld": n,
+                    "threads": getattr(sim, "nthread", 1),
                     "graph": bool(use_graph and sim.is_cuda),
                     "physics_steps_per_s": n * 4 * steps / dt,
                     "overflowed_worlds": int(sim.overflowed().sum()),
@@ -95,12 +112,12 @@ def physics_benchmark(nworlds: list[int], device: str, steps: int, graph_modes: 
     return mjm, results
 
 
-def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: list[str]):
+def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: list[str], backend: str = "auto"):
     from legged_gait.envs import make_env
     from legged_gait.envs.legged_env import terrain_summary
 
     t0 = time.perf_counter()
-    env = make_env(task, num_envs=num_envs, device=device, overrides=overrides)
+    env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     build_s = time.perf_counter() - t0
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
     for _ in range(20):
@@ -117,6 +134,7 @@ def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: 
     dt = time.perf_counter() - t0
     return {
         "task": task,
+        "backend": getattr(env.sim, "backend", "warp"),
         "num_envs": num_envs,
         "env_steps_per_s": num_envs * steps / dt,
         "physics_steps_per_s": num_envs * steps * env.cfg.sim.decimation / dt,
@@ -127,7 +145,9 @@ def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: 
     }
 
 
-def profile_env(task: str, num_envs: int, device: str, steps: int, overrides: list[str], top: int) -> dict:
+def profile_env(
+    task: str, num_envs: int, device: str, steps: int, overrides: list[str], top: int, backend: str = "auto"
+) -> dict:
     """torch.profiler over ``steps`` env steps after a warm-up; the top ops by device (or CPU) time go to stderr.
 
     Also counts host<->device synchronisations of one env step with ``torch.cuda.set_sync_debug_mode("warn")``.
@@ -139,7 +159,7 @@ def profile_env(task: str, num_envs: int, device: str, steps: int, overrides: li
 
     from legged_gait.envs import make_env
 
-    env = make_env(task, num_envs=num_envs, device=device, overrides=overrides)
+    env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
     for _ in range(20):
         actions.normal_(0.0, 0.3)
@@ -163,8 +183,17 @@ def profile_env(task: str, num_envs: int, device: str, steps: int, overrides: li
     print(prof.key_averages().table(sort_by=key, row_limit=top), file=sys.stderr)
     ev = prof.key_averages()
     n_kernels = sum(e.count for e in ev if getattr(e, "device_type", None) == torch.autograd.DeviceType.CUDA)
-    return {"task": task, "num_envs": num_envs, "steps": steps, "syncs_per_step": syncs,
-            "device_events_per_step": n_kernels / steps}
+    return {
+        "task": task,
+        "backend": getattr(env.sim, "backend", "warp"),
+        "num_envs": num_envs,
+        "steps": steps,
+        "syncs_per_step": syncs,
+        "device_events_per_step": n_kernels / steps,
+    }
+
+
+BACKEND_HELP = "BatchSim backends to run side by side (default: warp on CUDA, mujoco and warp on the CPU)"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -178,12 +207,14 @@ def main(argv: list[str] | None = None) -> None:
     ph.add_argument("--nconmax", type=int, default=32)
     ph.add_argument("--njmax", type=int, default=160)
     ph.add_argument("--native_seconds", type=float, default=3.0)
+    ph.add_argument("--backend", nargs="+", choices=["mujoco", "warp"], default=None, help=BACKEND_HELP)
     ev = sub.add_parser("env")
     ev.add_argument("--task", default="go1_gaits")
     ev.add_argument("--num_envs", type=int, nargs="+", default=[4096])
     ev.add_argument("--device", default="cuda:0")
     ev.add_argument("--steps", type=int, default=200)
     ev.add_argument("--set", dest="overrides", nargs="*", default=[])
+    ev.add_argument("--backend", nargs="+", choices=["mujoco", "warp"], default=None, help=BACKEND_HELP)
     pr = sub.add_parser("profile", help="torch.profiler table of env steps (stderr) and host syncs per step")
     pr.add_argument("--task", default="go1_gaits_flat")
     pr.add_argument("--num_envs", type=int, default=4096)
@@ -191,17 +222,24 @@ def main(argv: list[str] | None = None) -> None:
     pr.add_argument("--steps", type=int, default=20)
     pr.add_argument("--top", type=int, default=40)
     pr.add_argument("--set", dest="overrides", nargs="*", default=[])
+    pr.add_argument("--backend", choices=["auto", "mujoco", "warp"], default="auto")
     args = p.parse_args(argv)
+    if args.mode != "profile" and args.backend is None:
+        args.backend = ["warp"] if args.device.startswith("cuda") else ["mujoco", "warp"]
 
     info = {"device": args.device, "torch": torch.__version__}
     if args.device.startswith("cuda"):
         info["gpu"] = torch.cuda.get_device_name(torch.device(args.device))
     if args.mode == "physics":
         modes = {"on": [True], "off": [False], "both": [True, False]}[args.graph]
-        mjm, results = physics_benchmark(args.nworld, args.device, args.steps, modes, args.nconmax, args.njmax)
+        mjm, results = physics_benchmark(
+            args.nworld, args.device, args.steps, modes, args.nconmax, args.njmax, tuple(args.backend)
+        )
         native = native_steps_per_s(mjm, args.native_seconds)
         for r in results:
             r["x_native_1_thread"] = r["physics_steps_per_s"] / native
+            if r["backend"] == "mujoco":
+                r["x_native_threads"] = r["physics_steps_per_s"] / (native * r["threads"])
         out = {
             **info,
             "scene": "go1 on plane",
@@ -217,9 +255,14 @@ def main(argv: list[str] | None = None) -> None:
             "results": results,
         }
     elif args.mode == "profile":
-        out = {**info, "results": [profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top)]}
+        res = profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top, args.backend)
+        out = {**info, "results": [res]}
     else:
-        results = [env_benchmark(args.task, n, args.device, args.steps, args.overrides) for n in args.num_envs]
+        results = [
+            env_benchmark(args.task, n, args.device, args.steps, args.overrides, b)
+            for n in args.num_envs
+            for b in args.backend
+        ]
         out = {**info, "results": results}
     print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
 

@@ -69,7 +69,20 @@ class BatchSim:
     ``xfrc_applied (N, nbody, 6)`` (force, torque in world frame, applied at the body's COM),
     ``overflow (N,)`` int32 bitmask of `mujoco_warp.OverflowType` since the world's last reset
     (`overflowed()` tells which worlds lost contacts or constraints and must be reset).
+
+    ``backend``: ``"warp"`` (this class; the only one on CUDA), ``"mujoco"`` (native MuJoCo on a CPU thread
+    pool, `legged_gait.sim.native.NativeBatchSim`: same interface) or ``"auto"`` (mujoco on the CPU, warp
+    on CUDA).
     """
+
+    backend = "warp"
+
+    def __new__(cls, mjm: mujoco.MjModel, num_envs: int, device: str = "cuda:0", *args, backend: str = "auto", **kw):
+        from legged_gait.sim.native import NativeBatchSim, resolve_backend
+
+        if cls is BatchSim and resolve_backend(backend, device) == "mujoco":
+            return object.__new__(NativeBatchSim)  # a BatchSim subclass: Python then runs its __init__
+        return object.__new__(cls)
 
     def __init__(
         self,
@@ -81,6 +94,7 @@ class BatchSim:
         njmax: int = 160,
         randomized_fields: Sequence[str] = (),
         use_graph: bool = True,
+        backend: str = "auto",
     ) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs}")

@@ -43,7 +43,7 @@ def test_warp_matches_native_mujoco(step_scene):
         native.append(traj)
     native = np.asarray(native)
 
-    sim = BatchSim(m, 3, device="cpu", decimation=EVERY)
+    sim = BatchSim(m, 3, device="cpu", decimation=EVERY, backend="warp")
     sim.reset(
         torch.arange(3),
         torch.tensor(q0, dtype=torch.float32),
