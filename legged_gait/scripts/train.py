@@ -35,6 +35,9 @@ import torch
 from legged_gait.utils.config import ConfigError, apply_overrides, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = Path(__file__).resolve().parents[2] / "logs"
+# --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; the native
+# MuJoCo backend at 512 envs is ~4 k env steps/s on 2 cores (docs/benchmarks.md), one iteration in a few seconds
+CPU_DEFAULT_NUM_ENVS = 512
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -122,6 +125,9 @@ def resolve_configs(args: argparse.Namespace):
         raise ConfigError(f"--device: {args.device!r} requested but CUDA is not available; use --device cpu")
     if args.resume is not None and not Path(args.resume).is_file():
         raise ConfigError(f"--resume: no checkpoint file at {args.resume!r}")
+    if args.num_envs is None and args.resume is None and args.device == "cpu":
+        args.num_envs = CPU_DEFAULT_NUM_ENVS
+        print(f"[train] --device cpu and no --num_envs: using {args.num_envs} envs (CPU-sized default)", flush=True)
     run_dir = Path(args.resume).parent if args.resume else None
     if run_dir is not None and not args.fresh_config and (run_dir / "env.yaml").is_file():
         env_cfg = load_yaml(EnvCfg, run_dir / "env.yaml")

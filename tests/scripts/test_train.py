@@ -117,3 +117,12 @@ def test_bad_input_fails_before_any_simulation(argv, message, capsys):
         train.main(["--device", "cpu", *argv])
     assert e.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_cpu_run_without_num_envs_gets_the_cpu_default(capsys):
+    args = train.parse_args(["--task", "go1_gaits_flat", "--device", "cpu"])
+    env_cfg, _ = train.resolve_configs(args)
+    assert env_cfg.num_envs == train.CPU_DEFAULT_NUM_ENVS < 4096
+    assert f"using {train.CPU_DEFAULT_NUM_ENVS} envs" in capsys.readouterr().out
+    args = train.parse_args(["--task", "go1_gaits_flat", "--device", "cpu", "--num_envs", "16"])
+    assert train.resolve_configs(args)[0].num_envs == 16
