@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import mujoco
@@ -92,11 +93,12 @@ def physics_benchmark(
             for _ in range(10):
                 one_step()
             _sync(device)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for _ in range(steps):
                 one_step()
             _sync(device)
             dt = time.perf_counter() - t0
+            cpu_util = (time.process_time() - c0) / dt  # cores this process kept busy (all threads)
             results.append(
                 {
                     "backend": backend,
@@ -105,6 +107,7 @@ def physics_benchmark(
                     "graph": bool(use_graph and sim.is_cuda),
                     "physics_steps_per_s": n * 4 * steps / dt,
                     "overflowed_worlds": int(sim.overflowed().sum()),
+                    "cpu_util": cpu_util,
                 }
             )
             print(json.dumps(results[-1]), flush=True)
@@ -223,11 +226,17 @@ def main(argv: list[str] | None = None) -> None:
     pr.add_argument("--top", type=int, default=40)
     pr.add_argument("--set", dest="overrides", nargs="*", default=[])
     pr.add_argument("--backend", choices=["auto", "mujoco", "warp"], default="auto")
+    for sp in (ph, ev, pr):
+        sp.add_argument("--torch_threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
     args = p.parse_args(argv)
+    if args.torch_threads is not None:
+        torch.set_num_threads(args.torch_threads)
     if args.mode != "profile" and args.backend is None:
         args.backend = ["warp"] if args.device.startswith("cuda") else ["mujoco", "warp"]
 
-    info = {"device": args.device, "torch": torch.__version__}
+    info = {"device": args.device, "torch": torch.__version__, "torch_threads": torch.get_num_threads()}
+    if not args.device.startswith("cuda"):
+        info["cpu_cores"], info["load_avg_1min"] = os.cpu_count(), os.getloadavg()[0]
     if args.device.startswith("cuda"):
         info["gpu"] = torch.cuda.get_device_name(torch.device(args.device))
     if args.mode == "physics":

@@ -235,7 +235,8 @@ class NativeBatchSim(BatchSim):
         self._pool_fields = {
             f: np.tile(v[:1], (self.pool_size,) + (1,) * (v.ndim - 1)) for f, v in self._fields_np.items()
         }
-        self._chunks = [(s, min(s + self.pool_size, n)) for s in range(0, n, self.pool_size)]
+        chunk = self.pool_size if self.randomized_fields else n  # without per-world fields: one rollout
+        self._chunks = [(s, min(s + chunk, n)) for s in range(0, n, chunk)]
         if not self.randomized_fields:
             self._chunk_models = [[self._models[0]] * (e - s) for s, e in self._chunks]
         else:
