@@ -154,3 +154,17 @@ def test_bad_arguments_are_named(step_scene):
         resolve_backend("mujoco", "cuda:0")
     with pytest.raises(ValueError, match="nthread"):
         BatchSim(step_scene, 2, device="cpu", nthread=0)
+
+
+def test_forward_recomputes_sensors_of_a_written_state(sim, step_scene):
+    m = step_scene
+    q, v, u = _home(m, 4)
+    sim.reset(torch.arange(4), q, v, u)
+    sim.qpos[3, 2] = 0.2  # pressed into the floor: contact forces appear without stepping
+    sim.forward()
+    d = mujoco.MjData(m)
+    d.qpos[:], d.ctrl[:] = sim.qpos[3].double().numpy(), m.key("home").ctrl
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(sim.sensordata[3].numpy(), d.sensordata, rtol=1e-4, atol=1e-3)
+    np.testing.assert_allclose(sim.actuator_force[3].numpy(), d.actuator_force, atol=1e-4)
+    assert sim.sensor("FL_foot_force")[3].abs().sum() > 1.0
