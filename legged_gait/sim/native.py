@@ -15,12 +15,14 @@ Design:
 * **Threads**: one `Rollout` pool with one thread (and one scratch `mujoco.MjData`) per usable core
   (``os.sched_getaffinity``), created once and reused by every `step()`.
 * **Per-world model fields** (domain randomization): a pool of ``P`` `mujoco.MjModel` copies, ``P = min(N,
-  model_pool_bytes // model size)`` (Go1 on a plane: 44 kB a copy, so every world gets its own copy up to
-  ~12 k worlds; with a 321x801 height field ~1 MB, 512 copies). Worlds are stepped in chunks of ``P``; world
-  ``w`` uses pool copy ``w % P`` during its chunk. Before each chunk the rows of ``model_fields`` that differ
-  from what the copy holds are written into it (vectorised compare; a Python loop over the changed rows only).
-  With ``P >= N`` (the usual case) a copy is rewritten only when the env changes its world's values, i.e.
-  at that world's reset. Without randomized fields all worlds share one model.
+  model_pool_bytes // model size)``, default 512 MiB (``go1_gaits_flat``: 44 kB a copy, so every world has its
+  own copy up to ~12 k worlds; ``go1_gaits`` with its 321x801 height field: 1.4 MB a copy, 385 copies).
+  Worlds are stepped in chunks of ``P`` (one rollout each); world ``w`` uses pool copy ``w % P`` during its
+  chunk. Before each chunk the rows of ``model_fields`` that differ from what the copy holds are written into
+  it (vectorised compare; a Python loop over the changed rows only). With ``P >= N`` a copy is rewritten only
+  when the env changes its world's values, i.e. at that world's reset; with ``P < N`` (the terrain task at
+  1024 worlds: 3 chunks) every copy is rewritten per chunk, ~12 ms per step at 1024 worlds. Without
+  randomized fields all worlds share one model and one rollout.
 * **Warnings -> overflow**: `mujoco.rollout` clears a world's warning counters at the start of each rollout
   and freezes the world (time stops) at its first warning. A world whose time did not advance by
   ``decimation * timestep`` is replayed on a scratch `MjData` to read which `mjtWarning` fired; the
