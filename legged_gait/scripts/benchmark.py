@@ -8,7 +8,9 @@
 4-substep graph, and a masked reset of 1 % of the worlds every step: the wrapper's whole hot path) at each
 world count, graph on and off, plus native MuJoCo on one CPU thread in the same run as the baseline.
 ``--backend`` lists the `BatchSim` backends to compare side by side (default: ``warp`` on CUDA, ``mujoco warp``
-on the CPU); ``x_native_threads`` is a native-backend result over ``threads x`` the single-thread baseline.
+on the CPU); ``x_native_threads`` is a native-backend result over ``threads x`` the single-thread baseline,
+``cpu_util`` the cores the process kept busy and ``x_native_per_cpu_s`` the same ratio per CPU second (robust
+when other processes share the cores).
 `env`: policy steps/s of a registered task with random actions (observations, rewards, terminations,
 resets, curricula; no learning), and the number of worlds whose contact buffers overflowed.
 Time is measured after a warm-up (kernel compilation and graph capture excluded) with the device
@@ -32,17 +34,19 @@ def _sync(device: str) -> None:
         torch.cuda.synchronize()
 
 
-def native_steps_per_s(mjm: mujoco.MjModel, seconds: float = 3.0) -> float:
+def native_steps_per_s(mjm: mujoco.MjModel, seconds: float = 3.0, per_cpu_s: bool = False) -> float:
+    """mj_step rate of one MjData on the calling thread: per wall-clock second, or per CPU second of this
+    process (``per_cpu_s``: insensitive to other processes sharing the cores)."""
     d = mujoco.MjData(mjm)
     mujoco.mj_resetDataKeyframe(mjm, d, 0)
     for _ in range(200):
         mujoco.mj_step(mjm, d)
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         for _ in range(100):
             mujoco.mj_step(mjm, d)
         n += 100
-    return n / (time.perf_counter() - t0)
+    return n / ((time.process_time() - c0) if per_cpu_s else (time.perf_counter() - t0))
 
 
 def _wrapper_step(sim, q0: torch.Tensor, u0: torch.Tensor, n_reset: int, gen: torch.Generator):
@@ -108,6 +112,7 @@ def physics_benchmark(
                     "physics_steps_per_s": n * 4 * steps / dt,
                     "overflowed_worlds": int(sim.overflowed().sum()),
                     "cpu_util": cpu_util,
+                    "physics_steps_per_cpu_s": n * 4 * steps / (cpu_util * dt),
                 }
             )
             print(json.dumps(results[-1]), flush=True)
@@ -245,10 +250,14 @@ def main(argv: list[str] | None = None) -> None:
             args.nworld, args.device, args.steps, modes, args.nconmax, args.njmax, tuple(args.backend)
         )
         native = native_steps_per_s(mjm, args.native_seconds)
+        native_cpu = native_steps_per_s(mjm, args.native_seconds, per_cpu_s=True)
         for r in results:
             r["x_native_1_thread"] = r["physics_steps_per_s"] / native
             if r["backend"] == "mujoco":
                 r["x_native_threads"] = r["physics_steps_per_s"] / (native * r["threads"])
+                # the same ratio per CPU second (what the pool does with the cores it gets; = x_native_threads
+                # on an otherwise idle machine, where cpu_util reaches the thread count)
+                r["x_native_per_cpu_s"] = r["physics_steps_per_cpu_s"] / native_cpu
         out = {
             **info,
             "scene": "go1 on plane",
@@ -261,6 +270,7 @@ def main(argv: list[str] | None = None) -> None:
                 "njmax": args.njmax,
             },
             "native_mujoco_steps_per_s_1_thread": native,
+            "native_mujoco_steps_per_cpu_s_1_thread": native_cpu,
             "results": results,
         }
     elif args.mode == "profile":

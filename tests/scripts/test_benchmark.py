@@ -20,7 +20,7 @@ def test_physics_benchmark_prints_steps_per_second_and_native_baseline(capsys):
     for row in (native, warp):
         assert row["nworld"] == 2 and row["graph"] is False
         assert row["physics_steps_per_s"] > 0 and row["overflowed_worlds"] == 0
-    assert native["threads"] >= 1 and native["x_native_threads"] > 0
+    assert native["threads"] >= 1 and native["x_native_threads"] > 0 and native["x_native_per_cpu_s"] > 0
     assert out["solver"]["iterations"] == 4 and out["solver"]["cone"] == "mjCONE_PYRAMIDAL"
 
 
