@@ -35,8 +35,8 @@ import torch
 from legged_gait.utils.config import ConfigError, apply_overrides, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = Path(__file__).resolve().parents[2] / "logs"
-# --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; the native
-# MuJoCo backend at 512 envs is ~4 k env steps/s on 2 cores (docs/benchmarks.md), one iteration in a few seconds
+# --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; 512 envs
+# gave the most env steps/s on the 2-core dev machine (native MuJoCo backend, docs/benchmarks.md)
 CPU_DEFAULT_NUM_ENVS = 512
 
 
