@@ -168,3 +168,14 @@ def test_forward_recomputes_sensors_of_a_written_state(sim, step_scene):
     np.testing.assert_allclose(sim.sensordata[3].numpy(), d.sensordata, rtol=1e-4, atol=1e-3)
     np.testing.assert_allclose(sim.actuator_force[3].numpy(), d.actuator_force, atol=1e-4)
     assert sim.sensor("FL_foot_force")[3].abs().sum() > 1.0
+
+
+def test_sim_cfg_backend_is_validated_with_the_allowed_values():
+    from legged_gait.envs.config import SIM_BACKENDS, SimCfg
+    from legged_gait.sim import BACKENDS
+    from legged_gait.utils.config import ConfigError
+
+    assert SIM_BACKENDS == BACKENDS
+    SimCfg(backend="mujoco").validate()
+    with pytest.raises(ConfigError, match=r"sim.backend: 'gpu'.*\['auto', 'mujoco', 'warp'\]"):
+        SimCfg(backend="gpu").validate()
