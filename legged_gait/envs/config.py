@@ -16,6 +16,8 @@ from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
 
+SIM_BACKENDS = ("auto", "mujoco", "warp")  # = legged_gait.sim.native.BACKENDS (kept import-free of the simulator)
+
 
 @dataclass
 class SimCfg:
@@ -27,6 +29,8 @@ class SimCfg:
     njmax: int = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
     graph_env_step: bool = True  # CUDA-graph the env's post-physics tensor code too (GPU only; training)
+    # physics backend: "auto" (native MuJoCo on the CPU, mujoco-warp on CUDA), "mujoco" (CPU only) or "warp"
+    backend: str = "auto"
 
     def validate(self) -> None:
         if self.decimation < 1:
@@ -35,6 +39,8 @@ class SimCfg:
             raise ConfigError(f"sim.physics_dt: must be > 0, got {self.physics_dt}")
         if self.nconmax < 8 or self.njmax < 32:
             raise ConfigError(f"sim.nconmax/njmax: too small for a quadruped ({self.nconmax}, {self.njmax})")
+        if self.backend not in SIM_BACKENDS:
+            raise ConfigError(f"sim.backend: {self.backend!r} is not allowed; choose from {list(SIM_BACKENDS)}")
 
 
 @dataclass
