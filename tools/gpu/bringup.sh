@@ -19,6 +19,12 @@ if [[ "$BENCH" == 1 ]]; then
   python $B env --task go1_gaits_flat --num_envs 4096 --steps 50 --set sim.graph_env_step=false >>"$OUT/bench.jsonl" 2>>"$OUT/bench.err"
   python $B profile --task go1_gaits_flat --num_envs 4096 --steps 10 --top 30 >>"$OUT/bench.jsonl" 2>"$OUT/profile.txt"
   echo "bench done at $((SECONDS - T0)) s" | tee -a "$OUT/gpu.txt"
+elif [[ "$BENCH" == 2 ]]; then  # short: the figures that matter most when device time is scarce
+  python .gpu/bare_physics.py resources/robots/go1/go1.xml --nworld 4096 >>"$OUT/bench.jsonl" 2>>"$OUT/bench.err"
+  python $B physics --nworld 4096 --graph on --steps 200 --native_seconds 0.5 >>"$OUT/bench.jsonl" 2>>"$OUT/bench.err"
+  python $B env --task go1_gaits_flat --num_envs 4096 --steps 200 >>"$OUT/bench.jsonl" 2>>"$OUT/bench.err"
+  python $B env --task go1_gaits_flat --num_envs 4096 --steps 50 --set sim.graph_env_step=false >>"$OUT/bench.jsonl" 2>>"$OUT/bench.err"
+  echo "bench done at $((SECONDS - T0)) s" | tee -a "$OUT/gpu.txt"
 fi
 TRAIN_S=$((TOTAL - (SECONDS - T0) - 40))
 echo "training for $TRAIN_S s" | tee -a "$OUT/gpu.txt"
