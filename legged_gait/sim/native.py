@@ -22,7 +22,9 @@ Design:
   it (vectorised compare; a Python loop over the changed rows only). With ``P >= N`` a copy is rewritten only
   when the env changes its world's values, i.e. at that world's reset; with ``P < N`` (the terrain task at
   1024 worlds: 3 chunks) every copy is rewritten per chunk, ~12 ms per step at 1024 worlds. Without
-  randomized fields all worlds share one model and one rollout.
+  randomized fields all worlds share one model and one rollout. MuJoCo's collision bounding volumes
+  (``bvh_aabb``) are stored in each body's inertial frame, so a write of ``body_ipos`` also moves them
+  (mujoco-warp's collision does not use them): without that a shifted trunk COM would miss trunk contacts.
 * **Warnings -> overflow**: `mujoco.rollout` clears a world's warning counters at the start of each rollout
   and freezes the world (time stops) at its first warning. A world whose time did not advance by
   ``decimation * timestep`` is replayed on a scratch `MjData` to read which `mjtWarning` fired; the
@@ -232,7 +234,18 @@ class NativeBatchSim(BatchSim):
         else:
             self.pool_size = 1
         self._models = [copy.copy(mjm) for _ in range(self.pool_size)]
-        self._model_views = [{f: getattr(m, f) for f in self.randomized_fields} for m in self._models]
+        if "body_ipos" in self.randomized_fields:
+            # MuJoCo's collision bounding volumes (bvh_aabb) live in each body's inertial frame: moving body_ipos
+            # must move their centres by -R(body_iquat)^T (ipos - ipos0), or contacts of that body are missed
+            node_body = np.repeat(np.arange(mjm.nbody), mjm.body_bvhnum)  # (nbvh,) body of each BVH node
+            self._bvh_body = node_body
+            self._bvh_center0 = mjm.bvh_aabb[:, :3].copy()
+            rot = np.zeros((mjm.nbody, 9))
+            for b in range(mjm.nbody):  # model-constant, once
+                mujoco.mju_quat2Mat(rot[b], mjm.body_iquat[b])
+            self._bvh_rot_t = rot.reshape(-1, 3, 3).transpose(0, 2, 1)[node_body]  # (nbvh, 3, 3) R^T
+            self._ipos0 = mjm.body_ipos.copy()
+        self._model_views = [self._views_of(m) for m in self._models]
         # values each pool copy holds (float32, as compared with model_fields): starts as the defaults
         self._pool_fields = {
             f: np.tile(v[:1], (self.pool_size,) + (1,) * (v.ndim - 1)) for f, v in self._fields_np.items()
@@ -338,6 +351,21 @@ class NativeBatchSim(BatchSim):
                     f"(position, velocity, motor); actuator {name!r} is not one; use backend 'warp'"
                 )
 
+    def _views_of(self, model: mujoco.MjModel) -> dict[str, np.ndarray]:
+        """numpy views into ``model`` of the randomized fields (and of ``bvh_aabb`` when body_ipos is one)."""
+        views = {f: getattr(model, f) for f in self.randomized_fields}
+        if "body_ipos" in self.randomized_fields:
+            views["bvh_aabb"] = model.bvh_aabb
+        return views
+
+    def _write_world(self, views: dict[str, np.ndarray], w: int) -> None:
+        """Write world ``w``'s randomized field values into one model copy (through its ``views``)."""
+        for f, v in self._fields_np.items():
+            views[f][...] = v[w]
+        if "bvh_aabb" in views:
+            delta = (views["body_ipos"] - self._ipos0)[self._bvh_body]  # (nbvh, 3) in the body frame
+            views["bvh_aabb"][:, :3] = self._bvh_center0 - np.einsum("nij,nj->ni", self._bvh_rot_t, delta)
+
     def _sync_models(self, start: int, end: int) -> None:
         """Write the per-world field rows of worlds ``[start, end)`` that differ from their pool copies."""
         if not self.randomized_fields:
@@ -348,9 +376,7 @@ class NativeBatchSim(BatchSim):
             diff = v[start:end] != self._pool_fields[f][:k]
             changed |= diff.reshape(k, -1).any(axis=1)
         for i in np.flatnonzero(changed):  # only worlds whose dynamics changed (resets) or a new chunk
-            views = self._model_views[i]
-            for f, v in self._fields_np.items():
-                views[f][...] = v[start + i]
+            self._write_world(self._model_views[i], start + i)
         for f, v in self._fields_np.items():
             self._pool_fields[f][:k] = v[start:end]
 
@@ -419,9 +445,9 @@ class NativeBatchSim(BatchSim):
     def _classify_warnings(self, worlds: np.ndarray) -> None:
         """Replay the last step of the stalled ``worlds`` on a scratch mjData; OR the warnings into ``overflow``."""
         m, d, a = self._replay_model, self._replay_data, self._np
+        views = self._views_of(m)
         for w in worlds:  # rare: only worlds that raised a MuJoCo warning
-            for f, v in self._fields_np.items():
-                getattr(m, f)[...] = v[w]
+            self._write_world(views, w)
             mujoco.mj_setState(m, d, self._state0[w], _FULL)
             bits = 0
             for _ in range(self.decimation):
@@ -442,9 +468,9 @@ class NativeBatchSim(BatchSim):
         One ``mj_forward`` per world on the calling thread (a utility, not the per-step path).
         """
         m, d, a = self._replay_model, self._replay_data, self._np
+        views = self._views_of(m)
         for w in range(self.num_envs):
-            for f, v in self._fields_np.items():
-                getattr(m, f)[...] = v[w]
+            self._write_world(views, w)
             d.time = self._state64[w, 0]
             d.qpos[:], d.qvel[:], d.act[:] = a["qpos"][w], a["qvel"][w], a["act"][w]
             d.ctrl[:] = a["ctrl"][w]

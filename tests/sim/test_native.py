@@ -53,7 +53,7 @@ def test_one_world_matches_native_mj_step(sim, step_scene):
     sim.reset(torch.arange(4), q, v, u)
     d = mujoco.MjData(m)
     d.qpos[:], d.ctrl[:] = m.key("home").qpos, m.key("home").ctrl
-    for _ in range(30):
+    for _ in range(50):  # 1 s: the robot has settled on its feet
         sim.step()
         for _ in range(4):
             mujoco.mj_step(m, d)
@@ -179,3 +179,19 @@ def test_sim_cfg_backend_is_validated_with_the_allowed_values():
     SimCfg(backend="mujoco").validate()
     with pytest.raises(ConfigError, match=r"sim.backend: 'gpu'.*\['auto', 'mujoco', 'warp'\]"):
         SimCfg(backend="gpu").validate()
+
+
+def test_shifted_com_keeps_the_bodys_contacts(step_scene):
+    """A per-world body_ipos (COM) shift must not lose contacts: MuJoCo's bounding volumes follow the COM."""
+    m = step_scene
+    s = BatchSim(m, 2, device="cpu", randomized_fields=("body_ipos",))
+    trunk = s.body_id("trunk")
+    s.model_fields["body_ipos"][1, trunk] += torch.tensor([-0.03, 0.01, -0.02])
+    q, v, u = _home(m, 2)
+    q[:, 2] = 0.055  # upside down, trunk box pressed onto the floor
+    q[:, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])
+    s.reset(torch.arange(2), q, v, u)
+    s.step()
+    trunk_force = s.sensor("trunk_contact")[:, 2].abs()
+    assert torch.all(trunk_force > 10.0), trunk_force
+    assert torch.all(s.qpos[:, 2] > 0.05)  # held up by the floor, not sinking through it
