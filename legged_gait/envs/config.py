@@ -57,7 +57,9 @@ class ControlCfg:
 
     def validate(self) -> None:
         if len(self.action_scale) != 3 or any(s <= 0 for s in self.action_scale):
-            raise ConfigError(f"control.action_scale: need 3 positive values (hip, thigh, calf), got {self.action_scale}")
+            raise ConfigError(
+                f"control.action_scale: need 3 positive values (hip, thigh, calf), got {self.action_scale}"
+            )
         if self.clip_actions <= 0:
             raise ConfigError(f"control.clip_actions: must be > 0, got {self.clip_actions}")
 
@@ -144,7 +146,15 @@ class EnvCfg:
             raise ConfigError(f"num_envs: must be >= 2 (one env per group at least), got {self.num_envs}")
         if not 0.0 < self.common_fraction < 1.0:
             raise ConfigError(f"common_fraction: must lie in (0, 1), got {self.common_fraction}")
-        for part in (self.sim, self.control, self.terrain, self.terrain_curriculum, self.gait, self.commands, self.rewards):
+        for part in (
+            self.sim,
+            self.control,
+            self.terrain,
+            self.terrain_curriculum,
+            self.gait,
+            self.commands,
+            self.rewards,
+        ):
             part.validate()
         if abs(self.gait.dt - self.dt) > 1e-9:
             raise ConfigError(f"gait.dt: must equal sim.physics_dt * sim.decimation = {self.dt}, got {self.gait.dt}")

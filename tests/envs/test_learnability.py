@@ -25,7 +25,9 @@ def _stance_targets(height: float) -> tuple[np.ndarray, np.ndarray]:
     them statically under the robot's weight (target = q + tau / Kp, tau = -J^T f with f = m g / 4 per foot)."""
     q = np.concatenate(
         [
-            leg_ik(HIPS[leg] + np.array([0.0, go1.LEG_SIDE[leg] * go1.THIGH_OFFSET_Y, -(height - go1.FOOT_RADIUS)]), leg)[0]
+            leg_ik(
+                HIPS[leg] + np.array([0.0, go1.LEG_SIDE[leg] * go1.THIGH_OFFSET_Y, -(height - go1.FOOT_RADIUS)]), leg
+            )[0]
             for leg in range(4)
         ]
     )
@@ -147,8 +149,14 @@ def test_resume_restores_the_episodes_in_flight():
         torch.testing.assert_close(getattr(b, name), getattr(a, name))
     torch.testing.assert_close(b.get_observations()["command"], a.commands)
     c = make_env("go1_gaits_flat", num_envs=2, device="cpu")  # another env count: episodes start afresh
-    c.load_state_dict({**state, "terrain_curriculum": c.terrain_curriculum.state_dict(),
-                       "command_sampler": c.command_sampler.state_dict(), "gait": c.gait.state_dict()})
+    c.load_state_dict(
+        {
+            **state,
+            "terrain_curriculum": c.terrain_curriculum.state_dict(),
+            "command_sampler": c.command_sampler.state_dict(),
+            "gait": c.gait.state_dict(),
+        }
+    )
     assert not torch.equal(c.commands, a.commands[:2])
 
 

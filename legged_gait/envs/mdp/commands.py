@@ -3,8 +3,8 @@
 Grid-adaptive curriculum ("Rapid Locomotion via Reinforcement Learning", RSS 2022, as implemented in
 walk-these-ways): the (v_x, omega_z) plane is cut into cells of ``vx_bin x wz_bin``; each curriculum id has
 its own weight per cell. A command is drawn by picking a cell with probability proportional to its weight
-(inverse-CDF sampling, `sample_cells`) and a point uniformly inside it; v_y is uniform in its range. Weights start at 1 on
-the cells around zero command (centres inside ``init_vx x init_wz``) and 0 elsewhere. When the
+(inverse-CDF sampling, `sample_cells`) and a point uniformly inside it; v_y is uniform in its range. Weights
+start at 1 on the cells around zero command (centres inside ``init_vx x init_wz``) and 0 elsewhere. When the
 episode-mean *unweighted* tracking rewards of an env exceed ``lin_threshold`` and ``ang_threshold`` (of
 their maximum 1), the weights of the cell it used and of its neighbours (+-``neighbor_cells`` cells in
 each direction) grow by ``weight_step`` (clipped to 1): a zero-weight neighbour becomes enabled.

@@ -201,7 +201,9 @@ class RewardCfg:
         if self.sigma_neg <= 0.0:
             raise ConfigError(f"rewards.sigma_neg: must be > 0, got {self.sigma_neg}")
         if self.termination_penalty < 0.0:
-            raise ConfigError(f"rewards.termination_penalty: must be >= 0 (it is subtracted), got {self.termination_penalty}")
+            raise ConfigError(
+                f"rewards.termination_penalty: must be >= 0 (it is subtracted), got {self.termination_penalty}"
+            )
         for name in ("tracking_sigma", "gait_force_sigma", "gait_vel_sigma"):
             if getattr(self, name) <= 0.0:
                 raise ConfigError(f"{name}: must be > 0, got {getattr(self, name)}")
