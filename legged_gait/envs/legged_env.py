@@ -497,13 +497,22 @@ class GaitEnv(VecEnv):
         self.is_common.copy_(mask)
         self.gait.is_common.copy_(mask)
         self.num_common = int(mask.sum())  # a count from here on: common worlds need not be ids [0, num_common)
-        self.obs["group"].copy_((~self.is_common).float().unsqueeze(-1))
+        self._set_obs("group", (~self.is_common).float().unsqueeze(-1))
 
     def set_commands(self, commands: Tensor) -> None:
         """Overwrite the velocity commands (N, 3) (play/evaluation; resampling still happens every segment
         unless ``cfg.commands.resample_time_s`` is raised)."""
         self.commands.copy_(commands.to(self.device).expand_as(self.commands))
-        self.obs["command"].copy_(self.commands)
+        self._set_obs("command", self.commands.clone())
+
+    def _set_obs(self, key: str, value: Tensor) -> None:
+        """Overwrite one observation group now: in place once the step is graph-captured (the graph keeps writing
+        the captured buffer), else by rebinding (observations made under ``torch.inference_mode`` cannot be
+        written in place outside it)."""
+        if self._post_graph is not None:
+            self.obs[key].copy_(value)
+        else:
+            self.obs[key] = value
 
     # ------------------------------------------------------------------ checkpointing of curricula
     #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
@@ -526,7 +535,7 @@ class GaitEnv(VecEnv):
         if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
             for name, value in episode.items():
                 getattr(self, name).copy_(value.to(self.device))
-            self.obs["command"].copy_(self.commands)
+            self._set_obs("command", self.commands.clone())
 
 
 def terrain_summary(env: GaitEnv) -> dict[str, float | int]:

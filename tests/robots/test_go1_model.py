@@ -32,10 +32,10 @@ def test_actuators_are_pd_with_paper_gains_and_torque_limits(model):
     np.testing.assert_allclose(model.actuator_biasprm[:, 2], -go1.KD)
     np.testing.assert_allclose(model.actuator_forcerange[:, 1], go1.TORQUE_LIMITS)
     assert model.actuator_forcelimited.all()
-    # armature = rotor inertia x gear^2; damping on every leg joint
+    # armature = rotor inertia x gear^2; no joint damping: the actuators' kv is the paper's whole Kd
     np.testing.assert_allclose(model.dof_armature[6:].reshape(4, 3)[:, 2], 0.000111842 * 81, rtol=1e-3)
     np.testing.assert_allclose(model.dof_armature[6:].reshape(4, 3)[:, :2], 0.000111842 * 36, rtol=1e-3)
-    assert (model.dof_damping[6:] > 0).all()
+    assert (model.dof_damping[6:] == 0).all()
 
 
 def test_named_feet_imu_and_keyframe(model):
