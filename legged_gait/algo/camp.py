@@ -126,6 +126,96 @@ def discriminator_loss(
     )
 
 
+# plausibility bounds of the CAMP state beyond validate_camp_dataset (a scaled or unit-confused clip)
+MAX_JOINT_VEL = 100.0  # rad/s (Go1 limits 20-30 rad/s)
+MAX_BASE_LIN_VEL = 10.0  # m/s
+MAX_BASE_ANG_VEL = 50.0  # rad/s
+
+
+def _is_camp_file(path: Path) -> bool:
+    """Validate on load unless the file is a bare ``states`` + ``gait_params`` npz (the minimal loader format of unit
+    tests); the shipped dataset and anything holding other keys must be a valid CAMP dataset."""
+    from legged_gait.robots.go1 import CAMP_DATASET
+
+    try:
+        if path.resolve() == Path(CAMP_DATASET).resolve():
+            return True
+        with np.load(path, allow_pickle=False) as data:
+            return not set(data.files) <= {"states", "gait_params"}
+    except Exception:
+        return True  # unreadable: let the check say why
+
+
+def _clip_problems(data: dict[str, np.ndarray]) -> list[str]:
+    """One message per bad clip: ``clip <i> (<gait name>): <problems>``."""
+    from legged_gait.motion.dataset import validate_camp_dataset
+
+    states = data.get("states")
+    if not isinstance(states, np.ndarray) or states.ndim != 3:
+        return []
+    n = states.shape[0]
+    names = data.get("gait_names")
+    out = []
+    for c in range(n):
+        clip = {
+            k: (v[c : c + 1] if k != "joint_names" and isinstance(v, np.ndarray) and v.ndim >= 1 and len(v) == n else v)
+            for k, v in data.items()
+        }
+        problems = []
+        try:
+            validate_camp_dataset(clip)
+        except ValueError as e:
+            problems.append(str(e))
+        s = np.asarray(states[c], dtype=np.float64)
+        if np.isfinite(s).all() and s.shape[-1] >= 30:
+            for label, sl, bound in (
+                ("joint velocities", slice(12, 24), MAX_JOINT_VEL),
+                ("base linear velocities", slice(24, 27), MAX_BASE_LIN_VEL),
+                ("base angular velocities", slice(27, 30), MAX_BASE_ANG_VEL),
+            ):
+                peak = float(np.abs(s[:, sl]).max(initial=0.0))
+                if peak > bound:
+                    problems.append(f"{label} up to {peak:.4g} (> {bound:g}; wrong units or scale?)")
+        if problems:
+            name = f" ({names[c]})" if isinstance(names, np.ndarray) and names.shape == (n,) else ""
+            out.append(f"clip {c}{name}: {'; '.join(problems)}")
+    return out
+
+
+def check_camp_dataset_file(path: str | Path) -> None:
+    """Raise ``ValueError`` (one line naming the file and the first bad clip) unless ``path`` is a valid CAMP
+    dataset: :func:`legged_gait.motion.dataset.validate_camp_dataset` (keys, shapes, finite values, joint names,
+    fps, quaternions, gait parameters, joint limits) plus plausible velocity magnitudes, clip by clip."""
+    from legged_gait.motion.dataset import validate_camp_dataset
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"CAMP dataset not found: {path} (generate it with scripts/generate_camp_dataset)")
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            data = {k: f[k] for k in f.files}
+    except Exception as e:
+        raise ValueError(f"{path}: not a readable CAMP dataset .npz ({type(e).__name__}: {e})") from e
+    whole = None
+    try:
+        validate_camp_dataset(data)
+    except ValueError as e:
+        whole = str(e)
+        if "misses keys" in whole or "must be (clips" in whole:
+            raise ValueError(f"{path}: {whole}") from e
+    bad = _clip_problems(data)
+    n = data["states"].shape[0] if isinstance(data.get("states"), np.ndarray) and data["states"].ndim == 3 else 0
+    if bad and not (whole is not None and len(bad) == n):  # some clips bad (every clip bad: a file-wide problem)
+        more = (
+            f" (and {len(bad) - 1} more bad clip(s): {', '.join(b.split(':')[0] for b in bad[1:])})"
+            if len(bad) > 1
+            else ""
+        )
+        raise ValueError(f"{path}: {bad[0]}{more}")
+    if whole is not None:
+        raise ValueError(f"{path}: {whole}")
+
+
 class MotionDataset:
     """Expert CAMP transitions from the dataset npz, kept on ``device``.
 
@@ -133,12 +223,24 @@ class MotionDataset:
     ``gait_params`` [clips, C] as condition; transitions never cross clips and those with non-finite values are
     dropped. ``fps`` (if stored) must equal ``expected_fps`` (1 / policy dt), otherwise s_{t+1} would not be one
     policy step after s_t.
+
+    ``validate`` (default: unless the file is a bare ``states`` + ``gait_params`` npz; always for the shipped
+    dataset): :func:`check_camp_dataset_file` first, so a corrupt dataset (NaN/Inf clips,
+    scaled states, missing keys) fails on load with the file and the bad clip named instead of training silently.
     """
 
-    def __init__(self, path: str | Path, device: str | torch.device = "cpu", expected_fps: float | None = None) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        device: str | torch.device = "cpu",
+        expected_fps: float | None = None,
+        validate: bool | None = None,
+    ) -> None:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"CAMP dataset not found: {path} (generate it with scripts/generate_camp_dataset)")
+        if validate if validate is not None else _is_camp_file(path):
+            check_camp_dataset_file(path)  # the whole file format; names the file and the bad clip
         with np.load(path, allow_pickle=False) as data:
             for key in ("states", "gait_params"):
                 if key not in data:

@@ -1,13 +1,22 @@
 """GaitRunner: rsl-rl's OnPolicyRunner plus what it cannot do.
 
-* atomic checkpoints: write ``path.tmp``, then ``os.replace`` (a crash never leaves a half-written ``model_*.pt``);
-* ``save_on_interrupt`` (train cfg key, default True): Ctrl-C or an exception during :meth:`learn` writes
-  ``interrupted_model_<it>.pt`` to the log dir and re-raises;
+* atomic checkpoints: write ``<path>.<pid>.tmp`` (one temporary name per process), then ``os.replace`` (a crash
+  never leaves a half-written ``model_*.pt``); temporary files left by killed writers (dead pid, or the old
+  ``<path>.tmp`` name) are removed by the next save into that directory;
+* ``save_on_interrupt`` (train cfg key, default True): Ctrl-C (SIGINT), SIGTERM (what cluster schedulers send before
+  killing a job; raised as :class:`Terminated`, a ``KeyboardInterrupt``) or an exception during :meth:`learn` writes
+  ``interrupted_model_<it>.pt`` to the log dir and re-raises. ``<it>`` and the checkpoint's ``iter`` are the last
+  *completed* iteration, so a resume repeats the interrupted one; if no iteration of this :meth:`learn` completed
+  the file is ``interrupted_model_before_<start>.pt`` with ``iter = start - 1`` (a resume starts at ``start``);
 * env curriculum state: if the env has ``state_dict()`` / ``load_state_dict()`` it is saved with the checkpoint
   (``env_state_dict``) and restored by :meth:`load` (``load_cfg["env"]``; always when ``load_cfg`` is None);
 * resuming: :meth:`load` sets ``current_learning_iteration`` to the checkpoint's ``iter`` + 1 (``iter`` is the last
   completed iteration; the stock runner would repeat it);
 * the TensorBoard writer is flushed when :meth:`learn` returns or raises;
+* the total step count (rsl-rl's ``Total steps``) is saved (``tot_timesteps``) and restored, so it keeps counting
+  across resumes; ``task_name`` (set by the caller, e.g. ``train.py``) is saved as ``task``;
+* library chatter (rsl-rl's network summary, observation sets, git-repository notes) goes to stderr: stdout keeps
+  the per-iteration training log;
 * multi-GPU / multi-process (``WORLD_SIZE`` > 1, as torchrun sets it with ``RANK`` and ``LOCAL_RANK``): the stock
   setup with the NCCL backend on CUDA (device must be ``cuda:<LOCAL_RANK>``) and the gloo backend on the CPU (device
   ``"cpu"``, e.g. several processes on one machine or tests); an already initialized process group of the same
@@ -20,28 +29,79 @@ goes to ``Loss/<key>`` and the env's ``extras["log"]`` (per-gait tracking) to Te
 
 from __future__ import annotations
 
+import glob
 import os
+import signal
+import sys
+import threading
 
 import torch
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 
+from legged_gait.utils.cli import stdout_to_stderr
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread on SIGTERM during :meth:`GaitRunner.learn` (handled like Ctrl-C)."""
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, another user's
+        return True
+    return True
+
+
+def remove_stale_tmp(directory: str | os.PathLike) -> list[str]:
+    """Remove ``*.tmp`` checkpoint files of killed writers in ``directory``: ``<name>.<pid>.tmp`` whose process is
+    gone and the old single-name ``<name>.pt.tmp``. Returns the removed paths."""
+    removed = []
+    for tmp in glob.glob(os.path.join(glob.escape(os.fspath(directory)), "*.tmp")):
+        stem = tmp[: -len(".tmp")]
+        pid = stem.rsplit(".", 1)[-1]
+        stale = not _pid_alive(int(pid)) if pid.isdigit() else stem.endswith(".pt")
+        if stale:
+            try:
+                os.remove(tmp)
+                removed.append(tmp)
+            except FileNotFoundError:
+                pass
+    return removed
+
 
 def atomic_torch_save(obj: object, path: str | os.PathLike) -> None:
-    """``torch.save`` to ``path.tmp`` then rename over ``path`` (atomic on POSIX)."""
+    """``torch.save`` to ``<path>.<pid>.tmp`` then rename over ``path`` (atomic on POSIX). Stale temporary files of
+    killed writers in the same directory are removed first (:func:`remove_stale_tmp`)."""
     path = os.fspath(path)
-    tmp = path + ".tmp"
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    remove_stale_tmp(os.path.dirname(path) or ".")
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
 
 
 class GaitRunner(OnPolicyRunner):
     """On-policy runner with atomic checkpoints, save-on-interrupt and env curriculum state."""
 
     def __init__(self, env: VecEnv, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
-        super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        with stdout_to_stderr():  # rsl-rl prints the actor and critic (~70 lines) and the observation sets
+            super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.save_on_interrupt = bool(train_cfg.get("save_on_interrupt", True))
         self.last_interrupt_checkpoint: str | None = None
+        self.task_name: str | None = None
+        # rsl-rl stores the git diff of its own package, which is not a git checkout when pip-installed ("Could not
+        # find git repository ... Skipping." on every run): keep only repositories that are git checkouts
+        self.logger.git_status_repos = [p for p in self.logger.git_status_repos if _in_git_checkout(p)]
 
     def _configure_multi_gpu(self) -> None:
         """rsl-rl's multi-GPU setup, with the gloo backend (and no GPU) when ``device == "cpu"``."""
@@ -91,18 +151,54 @@ class GaitRunner(OnPolicyRunner):
         return callable(getattr(self.env, "state_dict", None)) and callable(getattr(self.env, "load_state_dict", None))
 
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
-        """OnPolicyRunner.learn; on KeyboardInterrupt / exception save a checkpoint (if logging) and re-raise."""
+        """OnPolicyRunner.learn; on KeyboardInterrupt, SIGTERM or an exception save a checkpoint (if logging) of the
+        last completed iteration and re-raise (see the module docstring)."""
+        start = self.current_learning_iteration
+        completed = [start - 1]  # last iteration whose policy update finished
+        alg_update = self.alg.update
+
+        def update(*args, **kwargs):
+            out = alg_update(*args, **kwargs)
+            completed[0] += 1
+            return out
+
+        init_writer = self.logger.init_logging_writer
+
+        def init_logging_writer() -> None:
+            with stdout_to_stderr():  # "Storing git diff ..."
+                init_writer()
+
+        self.alg.update = update  # type: ignore[method-assign]
+        self.logger.init_logging_writer = init_logging_writer  # type: ignore[method-assign]
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _raise_terminated)
         try:
             super().learn(num_learning_iterations, init_at_random_ep_len)
-        except BaseException:
+        except BaseException as e:
+            if previous is not None:  # a second SIGTERM during the save kills the process as usual
+                signal.signal(signal.SIGTERM, previous)
+                previous = None
             log_dir = self.logger.log_dir
             if self.save_on_interrupt and log_dir is not None and self.logger.writer is not None:
-                path = os.path.join(log_dir, f"interrupted_model_{self.current_learning_iteration}.pt")
+                last = completed[0]
+                name = f"interrupted_model_{last}.pt" if last >= start else f"interrupted_model_before_{start}.pt"
+                path = os.path.join(log_dir, name)
+                self.current_learning_iteration = last
                 self.save(path)
                 self.last_interrupt_checkpoint = path
-                print(f"[GaitRunner] training interrupted; checkpoint saved to {path}")
+                why = "SIGTERM" if isinstance(e, Terminated) else type(e).__name__
+                print(
+                    f"[GaitRunner] training interrupted ({why}); checkpoint of iteration {last} saved to {path}",
+                    file=sys.stderr,
+                    flush=True,
+                )
             raise
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+            del self.alg.update
+            del self.logger.init_logging_writer
             flush = getattr(self.logger.writer, "flush", None)
             if callable(flush):
                 flush()
@@ -112,6 +208,9 @@ class GaitRunner(OnPolicyRunner):
         saved = self.alg.save()
         saved["iter"] = self.current_learning_iteration
         saved["infos"] = infos
+        saved["tot_timesteps"] = int(self.logger.tot_timesteps)
+        if self.task_name is not None:
+            saved["task"] = self.task_name
         if self._env_has_state():
             saved["env_state_dict"] = self.env.state_dict()  # type: ignore[attr-defined]
         atomic_torch_save(saved, path)
@@ -125,6 +224,22 @@ class GaitRunner(OnPolicyRunner):
         if self.alg.load(loaded, load_cfg, strict):
             # "iter" is the last completed iteration: continue with the next one (rsl-rl would repeat it)
             self.current_learning_iteration = loaded["iter"] + 1
+            self.logger.tot_timesteps = int(loaded.get("tot_timesteps", 0))
         if (load_cfg is None or load_cfg.get("env")) and "env_state_dict" in loaded and self._env_has_state():
             self.env.load_state_dict(loaded["env_state_dict"])  # type: ignore[attr-defined]
         return loaded["infos"]
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated(f"signal {signal.Signals(signum).name}")
+
+
+def _in_git_checkout(path: str) -> bool:
+    d = os.path.dirname(os.path.abspath(path))
+    while True:
+        if os.path.exists(os.path.join(d, ".git")):
+            return True
+        parent = os.path.dirname(d)
+        if parent == d:
+            return False
+        d = parent

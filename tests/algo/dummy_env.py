@@ -206,6 +206,7 @@ def write_synthetic_camp_dataset(path: str | Path, clips: int = 4, frames: int =
         states=states.astype(np.float32),
         base_pos=base_pos.astype(np.float32),
         base_quat=base_quat.astype(np.float32),
+        grf=np.zeros((clips, frames, 4, 3), dtype=np.float32),
         gait_params=gait_params.astype(np.float32),
         gait_names=np.array(names),
         speed=np.full(clips, 0.5, dtype=np.float32),
