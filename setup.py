@@ -37,8 +37,8 @@ setup(
     },
     entry_points={
         "console_scripts": [
-            "legged-gait-train=legged_gait.scripts.train:main",
-            "legged-gait-play=legged_gait.scripts.play:main",
+            "legged-gait-train=legged_gait.scripts.train:cli",
+            "legged-gait-play=legged_gait.scripts.play:cli",
         ]
     },
 )

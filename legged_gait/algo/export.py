@@ -1,4 +1,14 @@
-"""Export the deployable actor: TorchScript, ONNX (opset 18) and a JSON of its interface.
+"""Export the deployable actor: TorchScript, a ``torch.export`` program, ONNX (opset 18) and a JSON of its interface.
+
+Files of :func:`export_policy` (``out_dir/<name>.*``), all the same function with a dynamic batch size:
+
+* ``<name>.onnx`` — **deploy this one on the robot**: runtime-independent (onnxruntime, TensorRT, ...), made by the
+  ``torch.export``-based ONNX exporter (``dynamo=True``), checked against the actor in the tests;
+* ``<name>.pt2`` — the ``torch.export`` ExportedProgram (``torch.export.load(path).module()``), the PyTorch-side
+  format that replaces TorchScript (AOTInductor / ExecuTorch start from it);
+* ``<name>.pt`` — TorchScript (``torch.jit.load``), kept for existing deployments and ``sim2sim.py``;
+  ``torch.jit.script`` / ``torch.jit.load`` are deprecated as of torch 2.13, so a failure here is recorded (like an
+  ONNX failure) instead of stopping the export of the other two formats.
 
 The deployable module (:class:`~legged_gait.algo.models.DeployableGaitPolicy`) takes
 ``(proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1))`` with mode 0 = gait encoder (commanded gait),
@@ -84,8 +94,7 @@ def policy_metadata(policy: DeployableGaitPolicy) -> dict[str, Any]:
 
 
 def _export_onnx(policy: DeployableGaitPolicy, path: Path) -> None:
-    batch = torch.export.Dim("batch", min=1)
-    dynamic = {name: {0: batch} for name in policy.input_names}
+    dynamic = _dynamic_batch(policy)
     torch.onnx.export(
         policy,
         policy.get_dummy_inputs(),
@@ -100,34 +109,78 @@ def _export_onnx(policy: DeployableGaitPolicy, path: Path) -> None:
     )
 
 
-def export_policy(actor: GaitActor, out_dir: str | os.PathLike, name: str = "policy") -> dict[str, str | None]:
-    """Write ``<name>.pt`` (TorchScript), ``<name>.onnx`` and ``<name>.json`` to ``out_dir``.
+def _dynamic_batch(policy: DeployableGaitPolicy) -> dict[str, dict[int, Any]]:
+    batch = torch.export.Dim("batch", min=1)
+    return {name: {0: batch} for name in policy.input_names}
 
-    Returns the written paths (``"onnx": None`` and ``"onnx_error"`` if the ONNX exporter failed; the reason is
-    also recorded in the JSON).
+
+def export_program(policy: DeployableGaitPolicy) -> torch.export.ExportedProgram:
+    """``torch.export`` of the deployable policy with a dynamic batch dimension."""
+    return torch.export.export(policy, policy.get_dummy_inputs(), dynamic_shapes=_dynamic_batch(policy))
+
+
+def load_program(path: str | os.PathLike) -> nn.Module:
+    """The callable module of a ``.pt2`` written by :func:`export_policy` (``(history, command, gait, mode)``)."""
+    return torch.export.load(os.fspath(path)).module()
+
+
+def _export_torchscript(policy: DeployableGaitPolicy, path: Path) -> None:
+    with warnings.catch_warnings():  # torch 2.13 deprecates TorchScript; the file is kept for existing users
+        warnings.simplefilter("ignore", (DeprecationWarning, FutureWarning))
+        scripted = torch.jit.script(policy)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    scripted.save(str(tmp))
+    os.replace(tmp, path)
+
+
+def _export_pt2(policy: DeployableGaitPolicy, path: Path) -> None:
+    program = export_program(policy)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    torch.export.save(program, str(tmp))
+    os.replace(tmp, path)
+
+
+def export_policy(actor: GaitActor, out_dir: str | os.PathLike, name: str = "policy") -> dict[str, str | None]:
+    """Write ``<name>.pt`` (TorchScript), ``<name>.pt2`` (``torch.export``), ``<name>.onnx`` and ``<name>.json``
+    (interface, normalization, which file to deploy) to ``out_dir``.
+
+    Returns the written paths (keys ``jit``, ``pt2``, ``onnx``, ``json``; a format whose exporter failed is None
+    with the reason under ``<key>_error``, also recorded in the JSON). At least one of the three must succeed.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     policy = actor.as_jit().to("cpu").eval()
     assert isinstance(policy, DeployableGaitPolicy)
 
-    jit_path = out / f"{name}.pt"
-    scripted = torch.jit.script(policy)
-    tmp = jit_path.with_name(jit_path.name + ".tmp")
-    scripted.save(str(tmp))
-    os.replace(tmp, jit_path)
-
-    paths: dict[str, str | None] = {"jit": str(jit_path), "onnx": None, "json": str(out / f"{name}.json")}
+    paths: dict[str, str | None] = {"jit": None, "pt2": None, "onnx": None, "json": str(out / f"{name}.json")}
     meta = policy_metadata(policy)
-    meta["files"] = {"torchscript": jit_path.name, "onnx": None, "onnx_opset": ONNX_OPSET}
-    onnx_path = out / f"{name}.onnx"
-    try:
-        _export_onnx(policy, onnx_path)
-        paths["onnx"] = str(onnx_path)
-        meta["files"]["onnx"] = onnx_path.name
-    except Exception as e:  # the exporter is optional for deployment; record why it failed
-        paths["onnx_error"] = f"{type(e).__name__}: {e}"
-        meta["files"]["onnx_error"] = paths["onnx_error"]
-        warnings.warn(f"ONNX export failed: {paths['onnx_error']}", stacklevel=2)
+    meta["files"] = {
+        "deploy": f"{name}.onnx",
+        "onnx": None,
+        "onnx_opset": ONNX_OPSET,
+        "exported_program": None,
+        "torchscript": None,
+        "note": "deploy the ONNX file; the .pt2 (torch.export.load(path).module()) is the PyTorch-side program; "
+        "the TorchScript .pt is kept for existing deployments (TorchScript is deprecated in torch >= 2.13)",
+    }
+    exporters = (
+        ("onnx", "onnx", f"{name}.onnx", _export_onnx),
+        ("pt2", "exported_program", f"{name}.pt2", _export_pt2),
+        ("jit", "torchscript", f"{name}.pt", _export_torchscript),
+    )
+    for key, meta_key, filename, exporter in exporters:
+        path = out / filename
+        try:
+            exporter(policy, path)
+            paths[key] = str(path)
+            meta["files"][meta_key] = filename
+        except Exception as e:  # record why a format failed; the others may still be deployed
+            paths[f"{key}_error"] = f"{type(e).__name__}: {e}"
+            meta["files"][f"{meta_key}_error"] = paths[f"{key}_error"]
+            warnings.warn(f"{meta_key} export failed: {paths[f'{key}_error']}", stacklevel=2)
+    if paths["onnx"] is None:
+        meta["files"]["deploy"] = Path(paths["pt2"] or paths["jit"] or "").name or None
+    if not any(paths[k] for k in ("jit", "pt2", "onnx")):
+        raise RuntimeError(f"export failed in every format: {paths}")
     Path(paths["json"]).write_text(json.dumps(meta, indent=2))  # type: ignore[arg-type]
     return paths

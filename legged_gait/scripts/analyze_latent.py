@@ -6,7 +6,8 @@ Skills (paper, Sec. "Latent Space Analysis"): walking, trotting, pacing, pronkin
 (h_b^cmd 0.1 -> 0.4 m, f = 0) through the gait encoder; the gait generator's adaptive gait sprinting at 4 m/s on flat
 ground and climbing 20 cm stairs (25 cm tread) at 0.4 m/s; 2 s each (``--duration_s``) after a ``--warmup_s`` start.
 Writes ``latents.npz``, ``tsne.png``, ``dtw.png`` (darker = closer) and ``dtw.csv`` to ``--out`` (default
-``<run dir>/latent``).
+``<run dir>/latent``). stdout holds the JSON of the written files; bad input (device, checkpoint, the run's YAML
+files) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -14,6 +15,17 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+
+from legged_gait.utils.cli import (
+    CLIError,
+    check_actor_weights,
+    check_checkpoint,
+    check_device,
+    fail,
+    quiet_warp,
+    stdout_to_stderr,
+)
+from legged_gait.utils.config import ConfigError
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -30,26 +42,37 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    import torch
+    try:
+        from legged_gait.algo.policy_io import run_train_cfg
+        from legged_gait.analysis.rollout import eval_env_cfg
 
+        device = check_device(args.device)
+        ckpt = check_checkpoint(args.checkpoint)
+        train_cfg = run_train_cfg(args.checkpoint)
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
+        eval_env_cfg(args.checkpoint)  # a malformed env.yaml beside it fails here, naming the file
+        if args.duration_s <= 0 or args.warmup_s < 0:
+            raise CLIError("--duration_s must be > 0 and --warmup_s >= 0")
+    except (CLIError, ConfigError, ValueError) as e:
+        fail("analyze_latent", e)
+    del ckpt
+    quiet_warp()
     from legged_gait.algo.policy_io import load_actor
     from legged_gait.analysis.latent_space import analyze, default_skills
 
-    device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
-    if not Path(args.checkpoint).is_file():
-        raise SystemExit(f"--checkpoint: no file at {args.checkpoint}")
-    actor, it = load_actor(args.checkpoint, device)
     out = Path(args.out) if args.out else Path(args.checkpoint).parent / "latent"
-    files = analyze(
-        actor,
-        out,
-        checkpoint=args.checkpoint,
-        skills=default_skills(common_speed=args.common_speed),
-        duration_s=args.duration_s,
-        warmup_s=args.warmup_s,
-        device=device,
-        seed=args.seed,
-    )
+    with stdout_to_stderr():
+        actor, it = load_actor(args.checkpoint, device, train_cfg=train_cfg)
+        files = analyze(
+            actor,
+            out,
+            checkpoint=args.checkpoint,
+            skills=default_skills(common_speed=args.common_speed),
+            duration_s=args.duration_s,
+            warmup_s=args.warmup_s,
+            device=device,
+            seed=args.seed,
+        )
     print(json.dumps({"iteration": it, **files}, indent=1))
     return files
 

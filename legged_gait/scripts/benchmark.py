@@ -1,4 +1,5 @@
-"""Throughput benchmarks; prints one JSON object.
+"""Throughput benchmarks; prints one JSON object (the only thing on stdout: progress and library messages go to
+stderr, so ``benchmark.py ... > out.json`` gives a file ``json.load`` reads).
 
     python legged_gait/scripts/benchmark.py physics --device cuda:0            # BatchSim, Go1 on a plane
     python legged_gait/scripts/benchmark.py env --task go1_gaits --num_envs 4096 # env steps/s (obs + rewards)
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 
 import mujoco
@@ -90,7 +92,7 @@ def physics_benchmark(nworlds: list[int], device: str, steps: int, graph_modes: 
                     "overflowed_worlds": int(sim.overflowed().sum()),
                 }
             )
-            print(json.dumps(results[-1]), flush=True)
+            print(json.dumps(results[-1]), file=sys.stderr, flush=True)  # progress; stdout: one JSON object
             del sim
     return mjm, results
 
@@ -192,7 +194,19 @@ def main(argv: list[str] | None = None) -> None:
     pr.add_argument("--top", type=int, default=40)
     pr.add_argument("--set", dest="overrides", nargs="*", default=[])
     args = p.parse_args(argv)
+    from legged_gait.utils.cli import CLIError, check_device, fail, quiet_warp, stdout_to_stderr
 
+    try:
+        check_device(args.device)
+    except CLIError as e:
+        fail("benchmark", e)
+    quiet_warp()
+    with stdout_to_stderr():
+        out = _run(args)
+    print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+
+
+def _run(args: argparse.Namespace) -> dict:
     info = {"device": args.device, "torch": torch.__version__}
     if args.device.startswith("cuda"):
         info["gpu"] = torch.cuda.get_device_name(torch.device(args.device))
@@ -221,7 +235,7 @@ def main(argv: list[str] | None = None) -> None:
     else:
         results = [env_benchmark(args.task, n, args.device, args.steps, args.overrides) for n in args.num_envs]
         out = {**info, "results": results}
-    print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+    return out
 
 
 if __name__ == "__main__":

@@ -9,14 +9,28 @@ Writes ``ablation.md`` / ``ablation.csv`` (the paper's table layout), ``ablation
 (terrain x parameter) is one batched env holding all its runs x seeds x gaits [x speeds]; domain randomization,
 pushes, external forces and observation noise are off (see ``legged_gait.analysis.protocol``).
 ``--quick``: 1 run, 2 seeds and sub-second rollouts (every row and column is still produced).
+stdout holds the result tables; progress and library messages go to stderr. Bad input (device, checkpoints, the
+run's YAML files, sizes) is one line on stderr and exit code 2, before anything is written.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+
+from legged_gait.utils.cli import (
+    CLIError,
+    check_actor_weights,
+    check_checkpoint,
+    check_device,
+    fail,
+    quiet_warp,
+    stdout_to_stderr,
+)
+from legged_gait.utils.config import ConfigError
 
 TESTS = ("agile", "robust", "fidelity")
 
@@ -53,26 +67,43 @@ def settings_from_args(args: argparse.Namespace):
     }
     s = replace(s, seed=args.seed, **{k: v for k, v in changes.items() if v is not None})
     if s.runs < 1 or s.seeds < 1:
-        raise SystemExit("--runs and --seeds must be >= 1")
+        raise CLIError("--runs and --seeds must be >= 1")
     return s
+
+
+def preflight(args: argparse.Namespace) -> str:
+    """Device, both checkpoints (readable, weights fit the run's train.yaml) and the run's env.yaml; the device."""
+    from legged_gait.algo.policy_io import run_train_cfg
+    from legged_gait.analysis.rollout import eval_env_cfg
+
+    device = check_device(args.device)
+    for flag, path in (("--checkpoint", args.checkpoint), ("--hrl_checkpoint", args.hrl_checkpoint)):
+        if path is None:
+            continue
+        ckpt = check_checkpoint(path, flag)
+        check_actor_weights(ckpt, run_train_cfg(path), path, flag)
+        eval_env_cfg(path)  # a malformed env.yaml beside it fails here, naming the file
+    return device
 
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    import torch
-
+    try:
+        device = preflight(args)
+        settings = settings_from_args(args)
+    except (CLIError, ConfigError, ValueError) as e:
+        fail("evaluate", e)
+    quiet_warp()
     from legged_gait.analysis.protocol import evaluate
 
-    device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
-    if not Path(args.checkpoint).is_file():
-        raise SystemExit(f"--checkpoint: no file at {args.checkpoint}")
-    if args.hrl_checkpoint is not None and not Path(args.hrl_checkpoint).is_file():
-        raise SystemExit(f"--hrl_checkpoint: no file at {args.hrl_checkpoint}")
-    settings = settings_from_args(args)
     out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
     t0 = time.time()
-    results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
-    print(f"[evaluate] done in {time.time() - t0:.1f} s; wrote {', '.join(sorted(results['files'].values()))}")
+    with stdout_to_stderr():
+        results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
+    print(
+        f"[evaluate] done in {time.time() - t0:.1f} s; wrote {', '.join(sorted(results['files'].values()))}",
+        file=sys.stderr,
+    )
     if "ablation_md" in results["files"]:
         print(Path(results["files"]["ablation_md"]).read_text())
     if "fidelity_md" in results["files"]:

@@ -1,36 +1,62 @@
-"""Export a trained actor for deployment: TorchScript (+ ONNX) and a JSON of its interface.
+"""Export a trained actor for deployment: ONNX, a torch.export program, TorchScript and a JSON of its interface.
 
     python legged_gait/scripts/export_policy.py --checkpoint logs/go1_gaits/<run>/model_1000.pt [--out DIR]
 
-The module takes (proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1): 0 gait encoder,
-1 gait generator) and returns deterministic actions (B, 12); joint targets = nominal + 0.25 * action.
-Default output: ``<run dir>/exported/``.
+Writes ``<name>.onnx`` (deploy this one: onnxruntime / TensorRT), ``<name>.pt2`` (``torch.export`` program,
+``torch.export.load(path).module()``), ``<name>.pt`` (TorchScript, kept for existing deployments and
+``sim2sim.py``; deprecated by torch) and ``<name>.json`` to ``--out`` (default ``<run dir>/exported/``). The module
+takes (proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1): 0 gait encoder, 1 gait generator) and
+returns deterministic actions (B, 12); joint targets = nominal + 0.25 * action. stdout holds the JSON of the written
+paths; bad input (checkpoint, ``--name``) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
+
+from legged_gait.utils.cli import (
+    CLIError,
+    check_actor_weights,
+    check_checkpoint,
+    check_plain_name,
+    fail,
+    stdout_to_stderr,
+)
+from legged_gait.utils.config import ConfigError
 
 
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--checkpoint", required=True)
-    p.add_argument("--out", default=None)
-    p.add_argument("--name", default="policy")
+    p.add_argument("--out", default=None, help="output directory (default <run dir>/exported)")
+    p.add_argument("--name", default="policy", help="file name stem (a plain name, no '/')")
     args = p.parse_args(argv)
 
+    try:
+        from legged_gait.algo.policy_io import run_train_cfg
+
+        check_plain_name(args.name, "--name")
+        ckpt = check_checkpoint(args.checkpoint)
+        train_cfg = run_train_cfg(args.checkpoint)
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
+    except (CLIError, ConfigError, ValueError) as e:
+        fail("export_policy", e)
+    del ckpt
     from legged_gait.algo.export import export_policy
     from legged_gait.algo.policy_io import load_actor
 
-    actor, it = load_actor(args.checkpoint, "cpu")
-    out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
-    paths = export_policy(actor, out, name=args.name)
+    with stdout_to_stderr():
+        actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
+        out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
+        paths = export_policy(actor, out, name=args.name)
     meta = json.loads(Path(paths["json"]).read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}
     Path(paths["json"]).write_text(json.dumps(meta, indent=2))
     print(json.dumps(paths, indent=1))
+    print(f"[export_policy] deploy {meta['files']['deploy']} (see {Path(paths['json']).name})", file=sys.stderr)
     return paths
 
 

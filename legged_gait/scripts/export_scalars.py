@@ -4,14 +4,19 @@
 
 Writes ``scalars.csv`` (columns: run, tag, step, wall_time, value) and ``curves.png`` with the tags a
 person checks first (tracking rewards, style reward, D accuracy, contact reward, estimator loss,
-terrain level, command range); runs given in order are concatenated (resumed training).
+terrain level, command range); runs given in order are concatenated (resumed training). A run directory without
+TensorBoard events is an error (one line, exit code 2) and nothing is written; ``curves.png`` is written only if
+one of the ``--tags`` was logged, and the final line says what was written.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import sys
 from pathlib import Path
+
+from legged_gait.utils.cli import CLIError, fail
 
 DEFAULT_TAGS = (
     "Episode_Reward/tracking_lin_vel",
@@ -54,15 +59,25 @@ def write_csv(runs: list[Path], out: Path) -> dict[str, list[tuple[int, float, f
     return merged
 
 
-def plot(merged: dict[str, list[tuple[int, float, float]]], tags: tuple[str, ...], path: Path) -> None:
+def check_runs(runs: list[Path]) -> None:
+    """Every run is a directory with TensorBoard event files, else :class:`CLIError` naming it."""
+    for run in runs:
+        if not run.is_dir():
+            raise CLIError(f"{run}: not a directory (give run directories, e.g. logs/go1_gaits/<run>)")
+        if not list(run.glob("events.out.tfevents.*")):
+            raise CLIError(f"{run}: no TensorBoard event files (events.out.tfevents.*) in this directory")
+
+
+def plot(merged: dict[str, list[tuple[int, float, float]]], tags: tuple[str, ...], path: Path) -> bool:
+    """Write the curves of ``tags`` that were logged; False (nothing written) if none was."""
+    tags = tuple(t for t in tags if t in merged)
+    if not tags:
+        return False
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tags = tuple(t for t in tags if t in merged)
-    if not tags:
-        return
     cols = 3
     rows = (len(tags) + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
@@ -78,6 +93,7 @@ def plot(merged: dict[str, list[tuple[int, float, float]]], tags: tuple[str, ...
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return True
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -87,9 +103,17 @@ def main(argv: list[str] | None = None) -> Path:
     p.add_argument("--tags", nargs="*", default=list(DEFAULT_TAGS))
     args = p.parse_args(argv)
     out = Path(args.out)
-    merged = write_csv([Path(r) for r in args.runs], out)
-    plot(merged, tuple(args.tags), out / "curves.png")
-    print(f"wrote {out / 'scalars.csv'} and {out / 'curves.png'} ({len(merged)} tags)")
+    runs = [Path(r) for r in args.runs]
+    try:
+        check_runs(runs)
+    except CLIError as e:
+        fail("export_scalars", e)
+    merged = write_csv(runs, out)
+    if plot(merged, tuple(args.tags), out / "curves.png"):
+        print(f"wrote {out / 'scalars.csv'} and {out / 'curves.png'} ({len(merged)} tags)")
+    else:
+        print(f"wrote {out / 'scalars.csv'} ({len(merged)} tags); no curves.png: none of --tags was logged")
+        print(f"export_scalars: none of the tags {list(args.tags)} is in the runs", file=sys.stderr)
     return out
 
 

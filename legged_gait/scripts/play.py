@@ -12,6 +12,11 @@ stdin after the schedule (empty line or q stops). The video tracks world 0 with 
 (``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA). Evaluation settings: no domain randomization, pushes or
 observation noise. ``--terrain`` puts the robot on a test track (flat, rough:A [m], stairs:H [m], slope:DEG)
 instead of the task's terrain.
+
+The env is the run's: ``env.yaml`` beside the checkpoint (as ``evaluate.py`` does), so a run trained with
+``--set env.*`` is played in its own env; ``--task`` only gives the configs of a checkpoint without ``env.yaml``.
+The JSON result is the only thing on stdout (progress and library messages go to stderr). Bad input (device,
+checkpoint, schedule, command, terrain, the run's YAML files) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -20,10 +25,21 @@ import argparse
 import json
 import sys
 
+from legged_gait.utils.cli import (
+    CLIError,
+    check_actor_weights,
+    check_checkpoint,
+    check_device,
+    fail,
+    quiet_warp,
+    stdout_to_stderr,
+)
+from legged_gait.utils.config import ConfigError
+
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", default="go1_gaits")
+    p.add_argument("--task", default="go1_gaits", help="task of a checkpoint without env.yaml beside it")
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--schedule", default="walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2")
     p.add_argument("--command", default="1,0,0", help="v_x [m/s], v_y [m/s], omega_z [rad/s] (base frame)")
@@ -46,38 +62,65 @@ def parse_terrain(spec: str):
     from legged_gait.envs.terrain.generator import make_test_terrain
 
     kind, _, param = spec.partition(":")
-    return make_test_terrain(kind.strip(), float(param) if param.strip() else 0.0)
+    try:
+        return make_test_terrain(kind.strip(), float(param) if param.strip() else 0.0)
+    except (ValueError, KeyError) as e:
+        raise CLIError(f"--terrain: {spec!r}: {e} (flat | rough:A | stairs:H | slope:DEG)") from e
+
+
+def resolve_env_cfg(args: argparse.Namespace, duration_s: float, test_track: bool):
+    """The env config of the played run: its ``env.yaml`` beside the checkpoint, else ``--task``'s defaults."""
+    from legged_gait.analysis.rollout import eval_env_cfg
+
+    return eval_env_cfg(
+        args.checkpoint, task=args.task, num_envs=args.num_envs, duration_s=duration_s, test_track=test_track
+    )
 
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    import torch
+    from pathlib import Path
 
     from legged_gait.analysis.render import default_gl_backend
 
-    device = args.device or ("cuda:0" if torch.cuda.is_available() else "cpu")
-    default_gl_backend(device)
-
-    from legged_gait.algo.policy_io import load_actor
-    from legged_gait.analysis.play import interactive_segments, parse_schedule, run_play, write_plots
-    from legged_gait.analysis.rollout import eval_env_cfg, make_eval_env
-
     try:
+        device = check_device(args.device)
+        ckpt = check_checkpoint(args.checkpoint)
+        from legged_gait.algo.policy_io import run_train_cfg
+        from legged_gait.analysis.play import interactive_segments, parse_schedule, run_play, write_plots
+
+        train_cfg = run_train_cfg(args.checkpoint)
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
         segments = parse_schedule(args.schedule)
-        command = tuple(float(x) for x in args.command.split(","))
+        try:
+            command = tuple(float(x) for x in args.command.split(","))
+        except ValueError:
+            command = ()
         if len(command) != 3:
-            raise ValueError(f"--command: expected vx,vy,wz, got {args.command!r}")
-    except ValueError as e:
-        raise SystemExit(f"play: {e}") from e
-    total = sum(s.duration_s for s in segments)
-    duration = 3600.0 if args.interactive else total
-    terrain = parse_terrain(args.terrain) if args.terrain else None
-    cfg = eval_env_cfg(
-        None, task=args.task, num_envs=args.num_envs, duration_s=duration, test_track=terrain is not None
+            raise CLIError(f"--command: expected vx,vy,wz (three numbers), got {args.command!r}")
+        if args.video_fps <= 0 or args.num_envs < 1:
+            raise CLIError("--video_fps must be > 0 and --num_envs >= 1")
+        total = sum(s.duration_s for s in segments)
+        duration = 3600.0 if args.interactive else total
+        terrain = parse_terrain(args.terrain) if args.terrain else None
+        cfg = resolve_env_cfg(args, duration, test_track=terrain is not None)
+    except (CLIError, ConfigError, ValueError) as e:
+        fail("play", e)
+    has_run_env = (Path(args.checkpoint).parent / "env.yaml").is_file()
+    source = "the run's env.yaml" if has_run_env else f"task {args.task}'s defaults (no env.yaml beside it)"
+    del ckpt
+    default_gl_backend(device)
+    quiet_warp()
+    from legged_gait.algo.policy_io import load_actor
+    from legged_gait.analysis.rollout import make_eval_env
+
+    with stdout_to_stderr():
+        env = make_eval_env(cfg, terrain, device=device)
+        actor, it = load_actor(args.checkpoint, device, train_cfg=train_cfg)
+    print(
+        f"[play] {args.checkpoint} (iteration {it}), env of {source}, {env.num_envs} worlds, {device}",
+        file=sys.stderr,
     )
-    env = make_eval_env(cfg, terrain, device=device)
-    actor, it = load_actor(args.checkpoint, device)
-    print(f"[play] {args.checkpoint} (iteration {it}) on {args.task}, {env.num_envs} worlds, {device}")
 
     video = None
     if args.video:
@@ -115,5 +158,11 @@ def main(argv: list[str] | None = None) -> dict:
     return out
 
 
+def cli(argv: list[str] | None = None) -> int:
+    """Console-script entry point (``legged-gait-play``): exit status 0 on success."""
+    main(argv)
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(cli())

@@ -7,19 +7,24 @@
 Gaits: walk trot pace pronk bound standing adaptive (gait generator). The policy runs at 50 Hz, physics at 200 Hz, PD
 in the model's position actuators; its inputs are the IMU orientation (-> projected gravity), gyro, joint encoders,
 previous action and the controller's own gait clock (see ``legged_gait.analysis.sim2sim``). Prints (and with ``--out``
-writes) whether the robot stayed up and the velocity-tracking RMSE (true base velocity, scoring only).
+writes) whether the robot stayed up and the velocity-tracking RMSE (true base velocity, scoring only). ``--policy``
+takes the TorchScript ``policy.pt`` or the ``torch.export`` program ``policy.pt2`` of ``export_policy.py``. stdout
+holds the JSON result; bad input is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
+
+from legged_gait.utils.cli import fail
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", required=True, help="exported TorchScript policy (policy.pt)")
+    p.add_argument("--policy", required=True, help="exported policy: TorchScript policy.pt or torch.export policy.pt2")
     p.add_argument("--gait", default="trot", help="walk trot pace pronk bound standing adaptive")
     p.add_argument("--freq", type=float, default=2.0, help="stepping frequency [Hz]")
     p.add_argument("--stance", type=float, default=None, help="phi_stance (default: the CAMP ratio of the gait)")
@@ -32,18 +37,38 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
+def load_any_policy(path: str):
+    """TorchScript (``.pt``) or ``torch.export`` program (``.pt2``) of ``export_policy.py``, on the CPU."""
+    from legged_gait.analysis.sim2sim import load_policy
+
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"--policy: no file at {path}")
+    try:
+        if str(path).endswith(".pt2"):
+            from legged_gait.algo.export import load_program
+
+            return load_program(path)
+        return load_policy(path)
+    except Exception as e:
+        first = (str(e).strip().splitlines() or [""])[0][:200]
+        raise ValueError(f"--policy: {path} is not an exported policy ({type(e).__name__}: {first})") from e
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from legged_gait.analysis.render import default_gl_backend
 
     default_gl_backend("cpu")
-    from legged_gait.analysis.sim2sim import load_policy, run_sim2sim
+    from legged_gait.analysis.sim2sim import run_sim2sim
 
     try:
-        command = tuple(float(x) for x in args.command.split(","))
+        try:
+            command = tuple(float(x) for x in args.command.split(","))
+        except ValueError:
+            command = ()
         if len(command) != 3:
-            raise ValueError(f"--command: expected vx,vy,wz, got {args.command!r}")
-        policy = load_policy(args.policy)
+            raise ValueError(f"--command: expected vx,vy,wz (three numbers), got {args.command!r}")
+        policy = load_any_policy(args.policy)
         res = run_sim2sim(
             policy,
             gait=args.gait,
@@ -54,9 +79,10 @@ def main(argv: list[str] | None = None) -> dict:
             height=args.height,
             transient_s=args.transient,
             video_path=args.video,
+            log=lambda msg: print(msg, file=sys.stderr),
         )
     except (ValueError, FileNotFoundError) as e:
-        raise SystemExit(f"sim2sim: {e}") from e
+        fail("sim2sim", e)
     out = res.to_dict()
     text = json.dumps(out, indent=1)
     print(text)

@@ -5,10 +5,25 @@
     python legged_gait/scripts/train.py --task go1_gaits --resume logs/go1_gaits/<run>/model_500.pt
     python legged_gait/scripts/train.py --task go1_gaits --set env.terrain.num_rows=5 algorithm.camp.batch_size=2048
 
-Every run writes ``logs/<task>/<date_time>_<run_name>/`` with ``env.yaml`` and ``train.yaml`` (the resolved
-configs), TensorBoard events and atomically written checkpoints. Ctrl-C (SIGINT) saves a checkpoint.
-``--resume`` takes the configs of the checkpoint's run unless ``--fresh_config``; ``--set`` applies on top.
-All configuration is validated before the simulator or the GPU is touched.
+Every run writes a new directory ``<log_root>/<task>/<date_time>_<run_name>/`` (``--log_root`` defaults to
+``./logs`` under the working directory; a run started in the same second gets a ``_2``, ``_3``, ... suffix) with
+``env.yaml`` and ``train.yaml`` (the resolved configs), TensorBoard events and atomically written checkpoints.
+Ctrl-C (SIGINT) and SIGTERM (cluster schedulers) save ``interrupted_model_<it>.pt`` (``<it>``: the last completed
+iteration) and exit with 130 / 143.
+
+Resuming (``--resume <run>/model_<it>.pt``):
+  * the resumed run is a NEW run directory (the old one is left untouched); the iteration numbers, checkpoint names,
+    TensorBoard steps and the total step count continue from the checkpoint (it + 1, it + 2, ...);
+  * ``--max_iterations N`` counts ADDITIONAL iterations: the run stops after iteration it + N;
+  * the configs are the checkpoint run's ``env.yaml`` / ``train.yaml`` unless ``--fresh_config`` (the task's);
+    ``--set`` and ``--num_envs`` apply on top;
+  * the task is the checkpoint's: ``--task`` may be left out; another ``--task`` is refused, unless
+    ``--fresh_config`` (start the other task's configs from these weights);
+  * another ``--num_envs`` works: per-env curriculum state (terrain levels, gait clocks, command-tracking
+    accumulators) is re-initialised for the new env count, the command-curriculum grids are kept.
+
+Checkpoint, dataset, configs, device and names are checked before the run directory is created; a problem is one
+line on stderr and exit code 2. All configuration is validated before the simulator or the GPU is touched.
 
 Several GPUs (one process per GPU, see docs/training.md):
 
@@ -24,6 +39,7 @@ from __future__ import annotations
 import argparse
 import os
 import random
+import shutil
 import sys
 import time
 from datetime import datetime
@@ -32,27 +48,47 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_gait.utils.cli import CLIError, check_actor_weights, check_checkpoint, check_plain_name, quiet_warp
 from legged_gait.utils.config import ConfigError, apply_overrides, dump_yaml, load_yaml
 
-DEFAULT_LOG_ROOT = Path(__file__).resolve().parents[2] / "logs"
+DEFAULT_LOG_ROOT = "logs"
+"""Relative to the working directory (not inside the installed package)."""
+DEFAULT_TASK = "go1_gaits"
+CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", default="go1_gaits")
-    p.add_argument("--num_envs", type=int, default=None, help="number of envs (per process with --distributed)")
+    p.add_argument(
+        "--task", default=None, help=f"registered task (default {DEFAULT_TASK}; with --resume: the checkpoint's)"
+    )
+    p.add_argument(
+        "--num_envs",
+        type=int,
+        default=None,
+        help="number of envs (per process with --distributed); same as --set env.num_envs=N",
+    )
     p.add_argument(
         "--device",
         default="cuda:0" if torch.cuda.is_available() else "cpu",
         help="cpu or cuda[:N]; with --distributed any cuda device becomes cuda:<LOCAL_RANK>",
     )
-    p.add_argument("--max_iterations", type=int, default=None)
+    p.add_argument(
+        "--max_iterations",
+        type=int,
+        default=None,
+        help="iterations to run; with --resume ADDITIONAL iterations after the checkpoint's",
+    )
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--run_name", default="")
-    p.add_argument("--resume", default=None, help="checkpoint to continue from (optimizer, D, curricula, iteration)")
+    p.add_argument("--run_name", default="", help="suffix of the run directory name (a plain name, no '/')")
+    p.add_argument(
+        "--resume",
+        default=None,
+        help="checkpoint to continue from (optimizer, D, curricula, iteration, total steps) in a NEW run directory",
+    )
     p.add_argument("--fresh_config", action="store_true", help="with --resume: use the task's configs, not the run's")
     p.add_argument("--set", dest="overrides", nargs="*", default=[], help="key=value overrides (env.* for the env)")
-    p.add_argument("--log_root", default=str(DEFAULT_LOG_ROOT))
+    p.add_argument("--log_root", default=DEFAULT_LOG_ROOT, help="root of the run directories (default ./logs)")
     p.add_argument(
         "--distributed",
         action="store_true",
@@ -109,23 +145,79 @@ def seed_everything(seed: int) -> None:
         torch.cuda.manual_seed_all(seed)
 
 
-def resolve_configs(args: argparse.Namespace):
-    """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; validated."""
+def _num_envs_override(overrides: list[str]) -> int | None:
+    """The value of the last ``env.num_envs=N`` override, if any (as YAML)."""
+    import yaml
+
+    value = None
+    for o in overrides:
+        key, sep, raw = o.partition("=")
+        if sep and key.strip() == "env.num_envs":
+            value = yaml.safe_load(raw)
+    return value
+
+
+def _load_run_configs(run_dir: Path):
+    """(env_cfg, train_cfg) of a run directory, or None if it has neither file; ConfigError names a bad file."""
     from legged_gait.algo.config import TrainCfg
-    from legged_gait.envs import split_overrides, task_configs
     from legged_gait.envs.config import EnvCfg
+
+    env_yaml, train_yaml = run_dir / "env.yaml", run_dir / "train.yaml"
+    if not env_yaml.is_file() and not train_yaml.is_file():
+        return None
+    for f in (env_yaml, train_yaml):
+        if not f.is_file():
+            raise ConfigError(f"--resume: {f} is missing (the run directory has only one of env.yaml / train.yaml)")
+    return load_yaml(EnvCfg, env_yaml), load_yaml(TrainCfg, train_yaml)
+
+
+def resolve_configs(args: argparse.Namespace):
+    """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; validated.
+
+    Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
+    """
+    from legged_gait.envs import get_task, split_overrides, task_configs
 
     resolve_distributed(args)
     if args.device != "cpu" and not args.device.startswith("cuda"):
         raise ConfigError(f"--device: {args.device!r} is not allowed; use 'cpu' or 'cuda[:N]'")
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"--device: {args.device!r} requested but CUDA is not available; use --device cpu")
-    if args.resume is not None and not Path(args.resume).is_file():
-        raise ConfigError(f"--resume: no checkpoint file at {args.resume!r}")
-    run_dir = Path(args.resume).parent if args.resume else None
-    if run_dir is not None and not args.fresh_config and (run_dir / "env.yaml").is_file():
-        env_cfg = load_yaml(EnvCfg, run_dir / "env.yaml")
-        train_cfg = load_yaml(TrainCfg, run_dir / "train.yaml")
+    if args.run_name:
+        check_plain_name(args.run_name, "--run_name")
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise ConfigError(f"--max_iterations: {args.max_iterations} must be >= 1")
+    set_n = _num_envs_override(args.overrides)
+    if args.num_envs is not None and set_n is not None and set_n != args.num_envs:
+        raise ConfigError(f"--num_envs {args.num_envs} disagrees with --set env.num_envs={set_n}; give one of them")
+    if args.num_envs is None and isinstance(set_n, int) and not isinstance(set_n, bool):
+        args.num_envs = set_n
+    args.checkpoint = None
+    if args.resume is not None:
+        args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
+        ckpt_task = args.checkpoint.get("task")
+        if args.task is None:
+            args.task = ckpt_task or DEFAULT_TASK
+            if ckpt_task:
+                print(f"[train] --resume: task {ckpt_task} (from the checkpoint)", file=sys.stderr)
+        elif ckpt_task is not None and ckpt_task != args.task:
+            if not args.fresh_config:
+                raise ConfigError(
+                    f"--resume: {args.resume} was trained on task {ckpt_task!r}, not --task {args.task!r}; "
+                    f"leave --task out (or pass --task {ckpt_task}), or add --fresh_config to train {args.task}'s "
+                    "configs from these weights"
+                )
+            print(
+                f"[train] --resume: weights of task {ckpt_task}, configs of --task {args.task} (--fresh_config)",
+                file=sys.stderr,
+            )
+    args.task = args.task or DEFAULT_TASK
+    get_task(args.task)  # unknown task: ConfigError naming it
+    run_cfgs = None
+    if args.resume is not None and not args.fresh_config:
+        run_cfgs = _load_run_configs(Path(args.resume).parent)
+    if run_cfgs is not None:
+        env_cfg, train_cfg = run_cfgs
         env_o, train_o = split_overrides(args.overrides)
         apply_overrides(env_cfg, env_o)
         apply_overrides(train_cfg, train_o)
@@ -149,23 +241,52 @@ def resolve_configs(args: argparse.Namespace):
     return env_cfg, train_cfg
 
 
+def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
+    """Checks that need the resolved configs: the CAMP dataset and the resumed actor's weights."""
+    from legged_gait.algo.camp import check_camp_dataset_file
+
+    path = train_cfg.algorithm.camp.resolved_dataset_path()
+    try:
+        check_camp_dataset_file(path)
+    except (ValueError, FileNotFoundError) as e:
+        raise CLIError(f"algorithm.camp.dataset_path: {e}") from e
+    if args.checkpoint is not None:
+        check_actor_weights(args.checkpoint, train_cfg, args.resume, "--resume")
+
+
 def make_log_dir(log_root: str, task: str, run_name: str) -> Path:
+    """A new run directory ``<log_root>/<task>/<date_time>[_<run_name>]``; ``_2``, ``_3``, ... if that exists
+    (e.g. two runs started in the same second). Created with ``exist_ok=False``: never shared by two processes."""
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    d = Path(log_root) / task / (f"{stamp}_{run_name}" if run_name else stamp)
-    d.mkdir(parents=True, exist_ok=True)
-    return d
+    base = f"{stamp}_{run_name}" if run_name else stamp
+    parent = Path(log_root) / task
+    parent.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 10_000):
+        d = parent / (base if k == 1 else f"{base}_{k}")
+        try:
+            d.mkdir(exist_ok=False)
+            return d
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"could not create a new run directory under {parent}")
 
 
 def main(argv: list[str] | None = None) -> Path | None:
-    """Train; returns the run directory (None on the ranks > 0 of a distributed run, which write nothing)."""
+    """Train; returns the run directory (None on the ranks > 0 of a distributed run, which write nothing).
+
+    Bad input exits with code 2 before anything is created; Ctrl-C / SIGTERM save a checkpoint and exit with
+    130 / 143 (``SystemExit``). Console scripts call :func:`cli` (exit status 0 on success).
+    """
     args = parse_args(argv)
     try:
         env_cfg, train_cfg = resolve_configs(args)
-    except ConfigError as e:
+        preflight(args, env_cfg, train_cfg)
+    except (ConfigError, CLIError) as e:
         print(f"configuration error: {e}", file=sys.stderr)
         raise SystemExit(2) from e
 
-    from legged_gait.algo.runner import GaitRunner
+    quiet_warp()
+    from legged_gait.algo.runner import GaitRunner, Terminated
     from legged_gait.envs import get_task
 
     seed_everything(train_cfg.seed)
@@ -178,23 +299,65 @@ def main(argv: list[str] | None = None) -> Path | None:
     where = f"logging to {log_dir}" if log_dir is not None else "rank 0 logs"
     print(f"{tag} task {args.task}, {env_cfg.num_envs} envs on {args.device}; {where}", flush=True)
 
-    t0 = time.time()
-    env = get_task(args.task).env_cls(env_cfg, device=args.device)
-    print(f"{tag} env ready in {time.time() - t0:.1f} s (includes kernel compilation)", flush=True)
+    started = False
     try:
-        runner = GaitRunner(
-            env, train_cfg.to_rsl_rl_dict(), log_dir=None if log_dir is None else str(log_dir), device=args.device
-        )
-        if args.resume:
-            # distributed: every rank loads the same checkpoint onto its own device
-            runner.load(args.resume, map_location=args.device if args.distributed else None)
-            print(f"{tag} resumed from {args.resume} at iteration {runner.current_learning_iteration}", flush=True)
+        try:
+            t0 = time.time()
+            env = get_task(args.task).env_cls(env_cfg, device=args.device)
+            print(f"{tag} env ready in {time.time() - t0:.1f} s (includes kernel compilation)", flush=True)
+            runner = GaitRunner(
+                env, train_cfg.to_rsl_rl_dict(), log_dir=None if log_dir is None else str(log_dir), device=args.device
+            )
+            runner.task_name = args.task
+            if args.resume:
+                # distributed: every rank loads the same checkpoint onto its own device
+                try:
+                    runner.load(args.resume, map_location=args.device if args.distributed else None)
+                except (RuntimeError, KeyError, ValueError) as e:
+                    raise CLIError(f"--resume: {args.resume} does not fit this run's networks: {e}") from e
+                end = runner.current_learning_iteration + train_cfg.runner.max_iterations - 1
+                print(
+                    f"{tag} resumed from {args.resume} at iteration {runner.current_learning_iteration} "
+                    f"({train_cfg.runner.max_iterations} more, up to {end}; total steps so far "
+                    f"{runner.logger.tot_timesteps})",
+                    flush=True,
+                )
+        except BaseException as e:
+            _remove_unstarted(log_dir)
+            if isinstance(e, CLIError):
+                print(f"configuration error: {e}".splitlines()[0], file=sys.stderr)
+                raise SystemExit(2) from e
+            raise
+        started = True
         runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=not args.resume)
+    except KeyboardInterrupt as e:
+        if not started:
+            raise
+        code = 143 if isinstance(e, Terminated) else 130
+        saved = runner.last_interrupt_checkpoint
+        print(
+            f"{tag} interrupted ({e or 'SIGINT'}); " + (f"resume with --resume {saved}" if saved else ""),
+            file=sys.stderr,
+        )
+        raise SystemExit(code) from e
     finally:
         if args.distributed and torch.distributed.is_initialized():
             torch.distributed.destroy_process_group()
     return log_dir
 
 
+def _remove_unstarted(log_dir: Path | None) -> None:
+    """Remove a run directory whose training never started (env, runner or checkpoint load failed)."""
+    if log_dir is not None and log_dir.is_dir() and not list(log_dir.glob("*.pt")):
+        shutil.rmtree(log_dir, ignore_errors=True)
+        print(f"[train] removed the unstarted run directory {log_dir}", file=sys.stderr)
+
+
+def cli(argv: list[str] | None = None) -> int:
+    """Console-script entry point (``legged-gait-train``): exit status 0 on success."""
+    main(argv)
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(cli())

@@ -175,6 +175,29 @@ def dump_yaml(cfg: Any, path: str | Path | None = None) -> str:
 
 
 def load_yaml(cls: type[T], path_or_text: str | Path) -> T:
+    """``cls`` from a YAML file (or YAML text). A file that is empty, not YAML or not a mapping raises
+    :class:`ConfigError` naming the file (an empty ``env.yaml`` must not silently mean the defaults); errors of
+    its keys and values are prefixed with the file name."""
     p = Path(path_or_text)
-    text = p.read_text() if (len(str(path_or_text)) < 4096 and p.exists()) else str(path_or_text)
-    return from_dict(cls, yaml.safe_load(text))
+    is_file = len(str(path_or_text)) < 4096 and p.is_file()
+    if not is_file:
+        return from_dict(cls, yaml.safe_load(str(path_or_text)))
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{p}: cannot read ({type(e).__name__}: {e})") from e
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        where = getattr(e, "problem_mark", None)
+        at = f" at line {where.line + 1}, column {where.column + 1}" if where is not None else ""
+        problem = getattr(e, "problem", None) or type(e).__name__
+        raise ConfigError(f"{p}: malformed YAML{at}: {problem}") from e
+    if data is None:
+        raise ConfigError(f"{p}: the file is empty; expected the {cls.__name__} mapping (delete it to use defaults)")
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p}: expected a mapping of {cls.__name__} keys, got {type(data).__name__}")
+    try:
+        return from_dict(cls, data)
+    except ConfigError as e:
+        raise ConfigError(f"{p}: {e}") from e
