@@ -7,7 +7,11 @@ setup(
     version="0.1.0",
     description="Multiple gaits within a latent space for quadruped robots (CAMP) on mujoco-warp and rsl-rl",
     python_requires=">=3.11",
-    packages=find_packages(include=["legged_gait", "legged_gait.*"]),
+    # resources/ (Go1 model, CAMP dataset, shipped policies) stays at the repository root and is installed as the
+    # package data legged_gait/resources/ (legged_gait.robots.go1.resource_path finds either)
+    packages=[*find_packages(include=["legged_gait", "legged_gait.*"]), "legged_gait.resources"],
+    package_dir={"legged_gait.resources": "resources"},
+    package_data={"legged_gait.resources": ["**/*.xml", "**/*.npz", "**/*.md", "**/*.pt", "**/*.onnx", "**/*.json"]},
     include_package_data=True,
     install_requires=[
         # torch 2.13.0 is the CPU build on the CI/dev machines; the range keeps pip from pulling CUDA wheels.

@@ -116,7 +116,8 @@ def _dynamic_batch(policy: DeployableGaitPolicy) -> dict[str, dict[int, Any]]:
 
 def export_program(policy: DeployableGaitPolicy) -> torch.export.ExportedProgram:
     """``torch.export`` of the deployable policy with a dynamic batch dimension."""
-    return torch.export.export(policy, policy.get_dummy_inputs(), dynamic_shapes=_dynamic_batch(policy))
+    example = tuple(torch.zeros(2, *x.shape[1:], dtype=x.dtype) for x in policy.get_dummy_inputs())  # batch 1
+    return torch.export.export(policy, example, dynamic_shapes=_dynamic_batch(policy))  # would specialize to 1
 
 
 def load_program(path: str | os.PathLike) -> nn.Module:
@@ -135,7 +136,7 @@ def _export_torchscript(policy: DeployableGaitPolicy, path: Path) -> None:
 
 def _export_pt2(policy: DeployableGaitPolicy, path: Path) -> None:
     program = export_program(policy)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp{path.suffix}")  # torch.export.save wants a .pt2 name
     torch.export.save(program, str(tmp))
     os.replace(tmp, path)
 

@@ -11,8 +11,24 @@ from pathlib import Path
 import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-GO1_XML = REPO_ROOT / "resources" / "robots" / "go1" / "go1.xml"
-CAMP_DATASET = REPO_ROOT / "resources" / "robots" / "go1" / "camp_dataset.npz"
+
+
+def resource_path(*parts: str) -> Path:
+    """A shipped resource (model, CAMP dataset, policies) under ``resources/``.
+
+    A plain ``pip install .`` ships the repository's ``resources/`` folder as the package data
+    ``legged_gait/resources/`` (see ``setup.py``); a checkout or an editable install reads ``<repo>/resources/``.
+    """
+    package = Path(__file__).resolve().parents[1]  # .../legged_gait
+    installed = package / "resources"
+    root = installed if installed.is_dir() else package.parent / "resources"
+    return root.joinpath(*parts)
+
+
+RESOURCES = resource_path()
+GO1_XML = resource_path("robots", "go1", "go1.xml")
+CAMP_DATASET = resource_path("robots", "go1", "camp_dataset.npz")
+POLICIES_DIR = resource_path("policies")
 
 LEG_NAMES = ("FL", "FR", "RL", "RR")  # paper order; leg i <-> phase phi_{i+1}
 JOINT_TYPES = ("hip", "thigh", "calf")

@@ -192,14 +192,14 @@ def resolve_configs(args: argparse.Namespace):
         raise ConfigError(f"--num_envs {args.num_envs} disagrees with --set env.num_envs={set_n}; give one of them")
     if args.num_envs is None and isinstance(set_n, int) and not isinstance(set_n, bool):
         args.num_envs = set_n
-    args.checkpoint = None
+    args.checkpoint, args.notes = None, []
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
         ckpt_task = args.checkpoint.get("task")
         if args.task is None:
             args.task = ckpt_task or DEFAULT_TASK
             if ckpt_task:
-                print(f"[train] --resume: task {ckpt_task} (from the checkpoint)", file=sys.stderr)
+                args.notes.append(f"--resume: task {ckpt_task} (from the checkpoint)")
         elif ckpt_task is not None and ckpt_task != args.task:
             if not args.fresh_config:
                 raise ConfigError(
@@ -207,10 +207,7 @@ def resolve_configs(args: argparse.Namespace):
                     f"leave --task out (or pass --task {ckpt_task}), or add --fresh_config to train {args.task}'s "
                     "configs from these weights"
                 )
-            print(
-                f"[train] --resume: weights of task {ckpt_task}, configs of --task {args.task} (--fresh_config)",
-                file=sys.stderr,
-            )
+            args.notes.append(f"--resume: weights of task {ckpt_task}, configs of --task {args.task} (--fresh_config)")
     args.task = args.task or DEFAULT_TASK
     get_task(args.task)  # unknown task: ConfigError naming it
     run_cfgs = None
@@ -285,6 +282,9 @@ def main(argv: list[str] | None = None) -> Path | None:
         print(f"configuration error: {e}", file=sys.stderr)
         raise SystemExit(2) from e
 
+    for note in args.notes:
+        print(f"[train] {note}", file=sys.stderr)
+    args.checkpoint = None  # loaded again by the runner, onto the device
     quiet_warp()
     from legged_gait.algo.runner import GaitRunner, Terminated
     from legged_gait.envs import get_task

@@ -1,12 +1,15 @@
 """train.py end to end on the CPU: 16 envs, 3 iterations, checkpoint, --resume, export; bad input fails early."""
 
 import json
+import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 import yaml
 
+from legged_gait.robots import go1
 from legged_gait.scripts import export_policy, train
 
 FAST = ["runner.num_steps_per_env=4", "algorithm.camp.batch_size=64", "runner.save_interval=1"]
@@ -15,7 +18,8 @@ FAST = ["runner.num_steps_per_env=4", "algorithm.camp.batch_size=64", "runner.sa
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("logs")
-    log_dir = train.main(
+    # the console-script entry point (legged-gait-train): exit status 0 on success
+    status = train.cli(
         [
             "--task",
             "go1_gaits_flat",
@@ -33,7 +37,9 @@ def first_run(tmp_path_factory):
             *FAST,
         ]
     )
-    return root, Path(log_dir)
+    assert status == 0
+    (log_dir,) = (root / "go1_gaits_flat").glob("*_first")
+    return root, log_dir
 
 
 def test_run_dir_has_resolved_configs_events_and_checkpoints(first_run):
@@ -50,6 +56,7 @@ def test_run_dir_has_resolved_configs_events_and_checkpoints(first_run):
 
 
 def test_export_scalars_writes_csv_and_curves(first_run, tmp_path):
+    pytest.importorskip("matplotlib")
     from legged_gait.scripts import export_scalars
 
     _, log_dir = first_run
@@ -60,36 +67,57 @@ def test_export_scalars_writes_csv_and_curves(first_run, tmp_path):
     assert (out / "curves.png").stat().st_size > 10_000
 
 
-def test_resume_continues_iteration_and_export_matches_actor(first_run):
+def test_resume_continues_iteration_and_export_matches_actor(first_run, capfd):
     root, log_dir = first_run
-    resumed = train.main(
-        [
-            "--task",
-            "go1_gaits_flat",
-            "--device",
-            "cpu",
-            "--max_iterations",
-            "1",
-            "--log_root",
-            str(root),
-            "--run_name",
-            "resumed",
-            "--resume",
-            str(log_dir / "model_2.pt"),
-        ]
-    )
+    first = torch.load(log_dir / "model_2.pt", weights_only=False)
+    assert first["task"] == "go1_gaits_flat" and first["tot_timesteps"] == 3 * 4 * 16
+    capfd.readouterr()
+    # no --task (the checkpoint's is used) and another env count (per-env curriculum state re-initialised)
+    with pytest.warns(UserWarning, match="re-initialised"):
+        resumed = train.main(
+            [
+                "--num_envs",
+                "8",
+                "--device",
+                "cpu",
+                "--max_iterations",
+                "1",
+                "--log_root",
+                str(root),
+                "--run_name",
+                "resumed",
+                "--resume",
+                str(log_dir / "model_2.pt"),
+            ]
+        )
+    stdout = capfd.readouterr().out
+    for noise in ("Actor Model", "Critic Model", "Resolved observation sets", "Could not find git repository"):
+        assert noise not in stdout
+    assert "Learning iteration 3/4" in stdout  # rsl-rl's training log stays on stdout
+    assert Path(resumed).parent == log_dir.parent and Path(resumed) != log_dir  # a new run directory
     ckpt = torch.load(Path(resumed) / "model_3.pt", weights_only=False)
-    assert ckpt["iter"] == 3
-    # the resumed run took the configs of the first run
+    assert ckpt["iter"] == 3 and ckpt["task"] == "go1_gaits_flat"
+    assert ckpt["tot_timesteps"] == first["tot_timesteps"] + 4 * 8  # the step count continues
+    assert ckpt["env_state_dict"]["terrain_curriculum"]["levels"].shape == (8,)
+    torch.testing.assert_close(  # the command grids are kept across the env-count change
+        ckpt["env_state_dict"]["command_sampler"]["weights"].shape,
+        first["env_state_dict"]["command_sampler"]["weights"].shape,
+    )
+    # the resumed run took the configs of the first run, with the new env count
     assert yaml.safe_load((Path(resumed) / "train.yaml").read_text())["runner"]["num_steps_per_env"] == 4
+    assert yaml.safe_load((Path(resumed) / "env.yaml").read_text())["num_envs"] == 8
 
     paths = export_policy.main(["--checkpoint", str(Path(resumed) / "model_3.pt"), "--out", str(root / "exp")])
     meta = json.loads(Path(paths["json"]).read_text())
     assert meta["source_checkpoint"]["iteration"] == 3
+    assert meta["files"]["deploy"] == "policy.onnx" and meta["files"]["exported_program"] == "policy.pt2"
+    assert json.loads(capfd.readouterr().out) == paths  # stdout: only the JSON of the written paths
     policy = torch.jit.load(paths["jit"])
+    from legged_gait.algo.export import load_program
     from legged_gait.algo.policy_io import load_actor
     from legged_gait.envs.spec import zero_observations
 
+    program = load_program(paths["pt2"])
     actor, _ = load_actor(Path(resumed) / "model_3.pt")
     obs = zero_observations(8)
     for k in obs.keys():
@@ -98,8 +126,110 @@ def test_resume_continues_iteration_and_export_matches_actor(first_run):
     for mode in (0.0, 1.0):
         obs["group"].fill_(mode)
         expected = actor(obs)
-        got = policy(obs["proprio_history"], obs["command"], obs["gait"], torch.full((8, 1), mode))
-        torch.testing.assert_close(got, expected, atol=1e-5, rtol=1e-5)
+        args = (obs["proprio_history"], obs["command"], obs["gait"], torch.full((8, 1), mode))
+        torch.testing.assert_close(policy(*args), expected, atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(program(*args), expected, atol=1e-5, rtol=1e-5)
+
+
+def _fails_before_run_dir(argv, message, capsys, root):
+    before = sorted(p for p in root.rglob("*"))
+    with pytest.raises(SystemExit) as e:
+        train.main(["--device", "cpu", "--log_root", str(root), *argv])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) <= 2, err
+    assert sorted(p for p in root.rglob("*")) == before  # nothing created
+    return err
+
+
+def test_resume_of_another_task_is_refused(first_run, capsys, tmp_path):
+    _, log_dir = first_run
+    argv = ["--task", "go1_gaits", "--resume", str(log_dir / "model_2.pt")]
+    _fails_before_run_dir(argv, "trained on task 'go1_gaits_flat'", capsys, tmp_path)
+
+
+def test_broken_checkpoints_and_run_configs_fail_before_the_run_dir(first_run, capsys, tmp_path):
+    _, log_dir = first_run
+    root = tmp_path / "logs"
+    root.mkdir()
+    truncated = tmp_path / "trunc" / "model_2.pt"
+    truncated.parent.mkdir()
+    truncated.write_bytes((log_dir / "model_2.pt").read_bytes()[:5000])
+    _fails_before_run_dir(["--resume", str(truncated)], "is not a readable checkpoint", capsys, root)
+    foreign = tmp_path / "foreign" / "model.pt"
+    foreign.parent.mkdir()
+    torch.save({"model": {"w": torch.zeros(3)}, "epoch": 3}, foreign)
+    _fails_before_run_dir(["--resume", str(foreign)], "is not a legged_gait checkpoint", capsys, root)
+    wrong_net = tmp_path / "wrong_net"
+    shutil.copytree(log_dir, wrong_net, ignore=shutil.ignore_patterns("events*", "git"))
+    ckpt = torch.load(wrong_net / "model_2.pt", weights_only=False)
+    ckpt["actor_state_dict"] = {k: (v[..., :1] if v.ndim else v) for k, v in ckpt["actor_state_dict"].items()}
+    torch.save(ckpt, wrong_net / "model_2.pt")
+    _fails_before_run_dir(["--resume", str(wrong_net / "model_2.pt")], "do not fit", capsys, root)
+    for text, message in (("", "env.yaml: the file is empty"), ("num_envs: [1,\n", "env.yaml: malformed YAML")):
+        run = tmp_path / f"run_{len(text)}"
+        shutil.copytree(log_dir, run, ignore=shutil.ignore_patterns("events*", "git"))
+        (run / "env.yaml").write_text(text)
+        _fails_before_run_dir(["--resume", str(run / "model_2.pt")], message, capsys, root)
+
+
+def _corrupt(tmp_path, name, change):
+    data = dict(np.load(go1.CAMP_DATASET))
+    change(data)
+    path = tmp_path / f"{name}.npz"
+    np.savez(path, **data)
+    return path
+
+
+def _nan_clips(d):
+    d["states"] = d["states"].copy()
+    d["states"][[1, 3, 5, 7, 9], 10] = np.nan
+
+
+def _inf(d):
+    d["states"] = d["states"].copy()
+    d["states"][4, 50, 14] = np.inf
+
+
+def _scaled(d):
+    d["states"] = d["states"].copy()
+    d["states"][2] *= 1000.0
+
+
+@pytest.mark.parametrize(
+    "name, change, message",
+    [
+        ("nan", _nan_clips, "clip 1 (walking): states has non-finite values (and 4 more bad clip(s)"),
+        ("inf", _inf, "clip 4 (pacing): states has non-finite values"),
+        ("scaled", _scaled, "clip 2 (trotting): "),
+        ("no_fps_grf", lambda d: (d.pop("fps"), d.pop("grf")), "misses keys ['grf', 'fps']"),
+    ],
+)
+def test_corrupt_camp_dataset_fails_before_the_run_dir(tmp_path, capsys, name, change, message):
+    path = _corrupt(tmp_path, name, change)
+    root = tmp_path / "logs"
+    root.mkdir()
+    argv = ["--task", "go1_gaits_flat", "--set", f"algorithm.camp.dataset_path={path}"]
+    err = _fails_before_run_dir(argv, message, capsys, root)
+    assert str(path) in err  # names the file
+
+
+def test_run_directories_are_unique(tmp_path, monkeypatch):
+    class Frozen:
+        @staticmethod
+        def now():
+            from datetime import datetime
+
+            return datetime(2026, 1, 2, 3, 4, 5)
+
+    monkeypatch.setattr(train, "datetime", Frozen)
+    dirs = [train.make_log_dir(str(tmp_path), "go1_gaits", "x") for _ in range(3)]
+    assert [d.name for d in dirs] == ["2026-01-02_03-04-05_x", "2026-01-02_03-04-05_x_2", "2026-01-02_03-04-05_x_3"]
+    assert all(d.is_dir() for d in dirs)
+
+
+def test_default_log_root_is_the_working_directory():
+    assert train.parse_args([]).log_root == "logs"
 
 
 @pytest.mark.parametrize(
@@ -110,10 +240,11 @@ def test_resume_continues_iteration_and_export_matches_actor(first_run):
         (["--set", "algorithm.framework=hierarchical"], "framework"),
         (["--set", "env.terrain.mesh_type=trimesh"], "mesh_type"),
         (["--resume", "/nonexistent/model_1.pt"], "--resume"),
+        (["--num_envs", "8", "--set", "env.num_envs=16"], "--num_envs 8 disagrees with --set env.num_envs=16"),
+        (["--run_name", "../../x"], "--run_name"),
+        (["--run_name", "a/b"], "--run_name"),
+        (["--max_iterations", "0"], "--max_iterations"),
     ],
 )
-def test_bad_input_fails_before_any_simulation(argv, message, capsys):
-    with pytest.raises(SystemExit) as e:
-        train.main(["--device", "cpu", *argv])
-    assert e.value.code == 2
-    assert message in capsys.readouterr().err
+def test_bad_input_fails_before_any_simulation(argv, message, capsys, tmp_path):
+    _fails_before_run_dir(argv, message, capsys, tmp_path)
