@@ -1,0 +1,98 @@
+"""GaitRunner operations: SIGTERM and SIGINT save the last completed iteration, stale temporary files are removed,
+per-process temporary names, the total step count survives a resume."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+import torch
+from dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
+
+from legged_gait.algo.runner import GaitRunner, Terminated, atomic_torch_save, remove_stale_tmp
+
+NUM_ENVS = 8
+STEPS = 24  # num_steps_per_env of small_train_cfg
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return write_synthetic_camp_dataset(tmp_path_factory.mktemp("camp") / "camp_dataset.npz")
+
+
+class SignalEnv(DummyEnv):
+    """Sends ``signum`` to this process at step ``at`` (counted over the runner's life)."""
+
+    def __init__(self, signum: int, at: int, **kw) -> None:
+        super().__init__(num_envs=NUM_ENVS, seed=0, **kw)
+        self.signum, self.at, self.count = signum, at, 0
+
+    def step(self, actions):
+        self.count += 1
+        if self.count == self.at:
+            os.kill(os.getpid(), self.signum)
+        return super().step(actions)
+
+
+def _runner(dataset, env, log_dir) -> GaitRunner:
+    return GaitRunner(env, small_train_cfg(dataset), log_dir=str(log_dir))
+
+
+def test_sigterm_saves_the_last_completed_iteration_and_restores_the_handler(dataset, tmp_path):
+    before = signal.getsignal(signal.SIGTERM)
+    runner = _runner(dataset, SignalEnv(signal.SIGTERM, at=2 * STEPS + 5), tmp_path)  # in iteration 2
+    with pytest.raises(Terminated):
+        runner.learn(5)
+    assert signal.getsignal(signal.SIGTERM) is before
+    path = runner.last_interrupt_checkpoint
+    assert os.path.basename(path) == "interrupted_model_1.pt"
+    ckpt = torch.load(path, weights_only=False)
+    assert ckpt["iter"] == 1 and ckpt["tot_timesteps"] == 2 * STEPS * NUM_ENVS
+    resumed = _runner(dataset, DummyEnv(num_envs=NUM_ENVS), tmp_path / "resumed")
+    resumed.load(path)
+    assert resumed.current_learning_iteration == 2  # repeats the interrupted iteration
+    assert resumed.logger.tot_timesteps == 2 * STEPS * NUM_ENVS
+
+
+def test_sigint_during_iteration_0_resumes_at_iteration_0(dataset, tmp_path):
+    runner = _runner(dataset, SignalEnv(signal.SIGINT, at=5), tmp_path)
+    with pytest.raises(KeyboardInterrupt):
+        runner.learn(3)
+    path = runner.last_interrupt_checkpoint
+    assert os.path.basename(path) == "interrupted_model_before_0.pt"
+    assert torch.load(path, weights_only=False)["iter"] == -1
+    resumed = _runner(dataset, DummyEnv(num_envs=NUM_ENVS), tmp_path / "resumed")
+    resumed.load(path)
+    assert resumed.current_learning_iteration == 0
+    resumed.learn(1)
+    assert torch.load(tmp_path / "resumed" / "model_0.pt", weights_only=False)["iter"] == 0
+
+
+def test_stale_tmp_files_are_removed_on_the_next_save(tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = [tmp_path / "model_0.pt.tmp", tmp_path / f"model_1.pt.{dead.pid}.tmp"]
+    alive = tmp_path / f"model_1.pt.{os.getppid()}.tmp"  # a live writer's file is left alone
+    for p in [*stale, alive]:
+        p.write_bytes(b"half a checkpoint")
+    atomic_torch_save({"x": 1}, tmp_path / "model_2.pt")
+    assert torch.load(tmp_path / "model_2.pt") == {"x": 1}
+    assert not any(p.exists() for p in stale) and alive.exists()
+    assert remove_stale_tmp(tmp_path) == []
+
+
+def test_temporary_names_are_per_process(tmp_path, monkeypatch):
+    seen = []
+    real_save = torch.save
+
+    def spy(obj, f, *a, **k):
+        seen.append(os.path.basename(f))
+        return real_save(obj, f, *a, **k)
+
+    monkeypatch.setattr(torch, "save", spy)
+    atomic_torch_save({"x": 1}, tmp_path / "model_0.pt")
+    assert seen == [f"model_0.pt.{os.getpid()}.tmp"]
+    assert sorted(os.listdir(tmp_path)) == ["model_0.pt"]
