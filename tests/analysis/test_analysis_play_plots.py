@@ -1,13 +1,16 @@
 """Play schedules (parsing, stdin items, a short rollout with latent transitions) and the figure writers."""
 
-import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from legged_gait.algo.policy_io import load_actor
-from legged_gait.analysis.latent_space import tsne_embedding
-from legged_gait.analysis.play import Segment, interactive_segments, parse_schedule, run_play, write_plots
-from legged_gait.analysis.plots import plot_embedding, plot_heatmap
+imageio = pytest.importorskip("imageio.v2")  # the viz extra (.[viz] / .[dev]); skipped on a core install
+pytest.importorskip("matplotlib")
+pytest.importorskip("sklearn")
+
+from legged_gait.algo.policy_io import load_actor  # noqa: E402
+from legged_gait.analysis.latent_space import tsne_embedding  # noqa: E402
+from legged_gait.analysis.play import Segment, interactive_segments, parse_schedule, run_play, write_plots  # noqa: E402
+from legged_gait.analysis.plots import plot_embedding, plot_heatmap  # noqa: E402
 
 
 def test_parse_schedule_items_and_errors():

@@ -2,12 +2,16 @@
 
 import csv
 
-import imageio.v2 as imageio
 import numpy as np
 import pytest
 
 from legged_gait.analysis.smoke import write_random_checkpoint
 from legged_gait.scripts import analyze_latent
+
+imageio = pytest.importorskip("imageio.v2")  # the viz extra (.[viz] / .[dev]); skipped on a core install
+pytest.importorskip("matplotlib")
+pytest.importorskip("sklearn")
+
 
 GAITS = ("Walking", "Trotting", "Pacing", "Pronking", "Bounding")
 SKILLS = [f"{g} {f}Hz" for g in GAITS for f in (2, 3, 4)] + ["Standing", "AG (sprinting)", "AG (climbing stairs)"]

@@ -6,14 +6,17 @@ from legged_gait.scripts import benchmark
 
 
 def _last_json(text: str) -> dict:
-    return json.loads(text[text.index("{\n") :])
+    """stdout is exactly one JSON object (``benchmark.py ... > out.json`` then ``json.load``)."""
+    return json.loads(text)
 
 
 def test_physics_benchmark_prints_steps_per_second_and_native_baseline(capsys):
     benchmark.main(
         ["physics", "--device", "cpu", "--nworld", "2", "--steps", "3", "--graph", "off", "--native_seconds", "0.2"]
     )
-    out = _last_json(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    out = _last_json(captured.out)
+    assert '"nworld": 2' in captured.err  # per-result progress goes to stderr
     assert out["native_mujoco_steps_per_s_1_thread"] > 0
     (row,) = out["results"]
     assert row["nworld"] == 2 and row["graph"] is False

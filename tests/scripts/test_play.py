@@ -3,11 +3,13 @@
 import io
 import json
 
-import imageio.v2 as imageio
 import pytest
 
 from legged_gait.analysis.smoke import write_random_checkpoint
 from legged_gait.scripts import play
+
+imageio = pytest.importorskip("imageio.v2")  # the viz extra (.[viz] / .[dev]); skipped on a core install
+pytest.importorskip("matplotlib")
 
 
 @pytest.fixture(scope="session")

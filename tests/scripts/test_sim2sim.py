@@ -1,5 +1,6 @@
 """sim2sim.py end to end: a freshly exported random policy runs 1 s in native MuJoCo with finite results."""
 
+import importlib.util
 import json
 import math
 
@@ -7,6 +8,8 @@ import pytest
 
 from legged_gait.analysis.smoke import write_random_checkpoint
 from legged_gait.scripts import export_policy, sim2sim
+
+HAVE_IMAGEIO = importlib.util.find_spec("imageio") is not None  # video needs the viz extra
 
 
 @pytest.fixture(scope="session")
@@ -23,7 +26,7 @@ def exported(random_checkpoint, tmp_path_factory):
 def test_sim2sim_runs_and_reports_finite_numbers(exported, tmp_path, gait, extra):
     out_json = tmp_path / "res.json"
     args = ["--policy", exported["jit"], "--gait", gait, *extra, "--out", str(out_json), "--duration", "1"]
-    if gait == "trot":
+    if gait == "trot" and HAVE_IMAGEIO:
         args += ["--video", str(tmp_path / "s2s.mp4")]
     res = sim2sim.main(args)
     assert json.loads(out_json.read_text()) == json.loads(json.dumps(res))
@@ -34,7 +37,7 @@ def test_sim2sim_runs_and_reports_finite_numbers(exported, tmp_path, gait, extra
         assert res[key] is not None and math.isfinite(res[key])
     if gait == "standing":
         assert list(res["command"]) == [0.0, 0.0, 0.0]
-    if gait == "trot":
+    if gait == "trot" and HAVE_IMAGEIO:
         assert (tmp_path / "s2s.mp4").stat().st_size > 2000
 
 
