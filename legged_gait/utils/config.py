@@ -194,7 +194,9 @@ def load_yaml(cls: type[T], path_or_text: str | Path) -> T:
         problem = getattr(e, "problem", None) or type(e).__name__
         raise ConfigError(f"{p}: malformed YAML{at}: {problem}") from e
     if data is None:
-        raise ConfigError(f"{p}: the file is empty; expected the {cls.__name__} mapping (delete it to use defaults)")
+        raise ConfigError(
+            f"{p}: the file is empty; expected the {cls.__name__} mapping (an empty file does not mean the defaults)"
+        )
     if not isinstance(data, dict):
         raise ConfigError(f"{p}: expected a mapping of {cls.__name__} keys, got {type(data).__name__}")
     try:

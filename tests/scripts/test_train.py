@@ -248,3 +248,35 @@ def test_default_log_root_is_the_working_directory():
 )
 def test_bad_input_fails_before_any_simulation(argv, message, capsys, tmp_path):
     _fails_before_run_dir(argv, message, capsys, tmp_path)
+
+
+@pytest.mark.slow
+def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
+    """What a cluster scheduler does before killing a job: SIGTERM -> interrupted_model_<it>.pt, exit status 143."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    repo = Path(__file__).resolve().parents[2]
+    argv = [sys.executable, "-m", "legged_gait.scripts.train", "--task", "go1_gaits_flat", "--num_envs", "4"]
+    argv += ["--device", "cpu", "--max_iterations", "1000", "--log_root", str(tmp_path), "--set", *FAST]
+    env = {**os.environ, "PYTHONPATH": str(repo)}
+    proc = subprocess.Popen(argv, cwd=repo, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 300
+        while not list(tmp_path.glob("go1_gaits_flat/*/model_1.pt")):
+            assert proc.poll() is None and time.time() < deadline, proc.communicate()[1][-2000:]
+            time.sleep(0.5)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err[-2000:]
+    (saved,) = tmp_path.glob("go1_gaits_flat/*/interrupted_model_*.pt")
+    ckpt = torch.load(saved, weights_only=False)
+    assert saved.name == f"interrupted_model_{ckpt['iter']}.pt" and ckpt["iter"] >= 1
+    assert f"resume with --resume {saved}" in err
+    assert not list(tmp_path.rglob("*.tmp"))
