@@ -279,4 +279,9 @@ def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
     ckpt = torch.load(saved, weights_only=False)
     assert saved.name == f"interrupted_model_{ckpt['iter']}.pt" and ckpt["iter"] >= 1
     assert f"resume with --resume {saved}" in err
+    # a fresh process: stdout has the training log, not the library chatter
+    assert "Learning iteration 1/1000" in out
+    for noise in ("Warp 1.19", "Actor Model", "Resolved observation sets", "Could not find git repository"):
+        assert noise not in out
+    assert "Could not find git repository" not in err
     assert not list(tmp_path.rglob("*.tmp"))

@@ -60,3 +60,21 @@ def test_yaml_round_trip(tmp_path):
     dump_yaml(cfg, tmp_path / "c.yaml")
     back = load_yaml(Outer, tmp_path / "c.yaml")
     assert to_dict(back) == to_dict(cfg) and back.rng == (0.5, 2.0)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("", "the file is empty"),
+        ("   \n# only a comment\n", "the file is empty"),
+        ("steps: [1,\n", "malformed YAML at line"),
+        ("- 1\n- 2\n", "expected a mapping of Outer keys, got list"),
+        ("stepz: 3\n", "stepz: unknown key"),
+    ],
+)
+def test_load_yaml_file_errors_name_the_file(tmp_path, text, message):
+    path = tmp_path / "env.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message) as e:
+        load_yaml(Outer, path)
+    assert str(e.value).startswith(f"{path}: ") and "\n" not in str(e.value)
