@@ -331,8 +331,9 @@ def main(argv: list[str] | None = None) -> Path | None:
         started = True
         runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=not args.resume)
     except KeyboardInterrupt as e:
-        if not started:
-            raise
+        if not started:  # nothing to save yet; the run directory was removed
+            print(f"{tag} interrupted before training started", file=sys.stderr)
+            raise SystemExit(130) from e
         code = 143 if isinstance(e, Terminated) else 130
         saved = runner.last_interrupt_checkpoint
         print(

@@ -281,7 +281,16 @@ def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
     assert f"resume with --resume {saved}" in err
     # a fresh process: stdout has the training log, not the library chatter
     assert "Learning iteration 1/1000" in out
-    for noise in ("Warp 1.19", "Actor Model", "Resolved observation sets", "Could not find git repository"):
+    for noise in ("initialized:", "Actor Model", "Resolved observation sets", "Could not find git repository"):
         assert noise not in out
     assert "Could not find git repository" not in err
     assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_help_states_the_resume_semantics(capsys):
+    with pytest.raises(SystemExit) as e:
+        train.parse_args(["--help"])
+    assert e.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "NEW run directory" in text and "ADDITIONAL iterations" in text
+    assert "re-initialised for the new env count" in text and "another ``--task`` is refused" in text
