@@ -30,6 +30,7 @@ from legged_gait.utils.cli import (
     check_actor_weights,
     check_checkpoint,
     check_device,
+    check_extra,
     fail,
     quiet_warp,
     stdout_to_stderr,
@@ -85,6 +86,10 @@ def main(argv: list[str] | None = None) -> dict:
 
     try:
         device = check_device(args.device)
+        if args.video:
+            check_extra("--video", "imageio")
+        if args.plots:
+            check_extra("--plots", "matplotlib")
         ckpt = check_checkpoint(args.checkpoint)
         from legged_gait.algo.policy_io import run_train_cfg
         from legged_gait.analysis.play import interactive_segments, parse_schedule, run_play, write_plots

@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from legged_gait.utils.cli import fail
+from legged_gait.utils.cli import CLIError, check_extra, fail
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -68,6 +68,8 @@ def main(argv: list[str] | None = None) -> dict:
             command = ()
         if len(command) != 3:
             raise ValueError(f"--command: expected vx,vy,wz (three numbers), got {args.command!r}")
+        if args.video:
+            check_extra("--video", "imageio")
         policy = load_any_policy(args.policy)
         res = run_sim2sim(
             policy,
@@ -81,7 +83,7 @@ def main(argv: list[str] | None = None) -> dict:
             video_path=args.video,
             log=lambda msg: print(msg, file=sys.stderr),
         )
-    except (ValueError, FileNotFoundError) as e:
+    except (CLIError, ValueError, FileNotFoundError) as e:
         fail("sim2sim", e)
     out = res.to_dict()
     text = json.dumps(out, indent=1)

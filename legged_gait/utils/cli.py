@@ -100,6 +100,17 @@ def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.Pat
         ) from e
 
 
+def check_extra(flag: str, *modules: str) -> None:
+    """Raise :class:`CLIError` if an optional package that ``flag`` needs (the ``viz`` extra) is missing."""
+    import importlib
+
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as e:
+            raise CLIError(f"{flag} needs the Python package {name!r}: pip install 'legged_gait[viz]'") from e
+
+
 def check_plain_name(name: str, flag: str) -> str:
     """``name`` if it is a plain file or directory name (no path separators, not ``.``/``..``, not absolute)."""
     bad = not name or name in (".", "..") or "/" in name or "\\" in name or os.sep in name or "\0" in name

@@ -174,3 +174,12 @@ def test_quiet_warp_keeps_warnings_only():
 
     quiet_warp()
     assert warp.config.log_level >= warp.LOG_WARNING
+
+
+def test_video_and_plots_without_the_viz_extra_are_one_line(monkeypatch, random_checkpoint, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "imageio", None)  # import raises ImportError, as when not installed
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    base = ["--checkpoint", str(random_checkpoint), "--device", "cpu"]
+    _exit_2(play.main, [*base, "--video", str(tmp_path / "v.mp4")], "--video needs", capsys, tmp_path)
+    _exit_2(play.main, [*base, "--plots", str(tmp_path / "p")], "--plots needs", capsys, tmp_path)
+    _exit_2(sim2sim.main, ["--policy", "p.pt", "--video", str(tmp_path / "v.mp4")], "--video needs", capsys)

@@ -1,6 +1,5 @@
 """sim2sim.py end to end: a freshly exported random policy runs 1 s in native MuJoCo with finite results."""
 
-import importlib.util
 import json
 import math
 
@@ -9,7 +8,12 @@ import pytest
 from legged_gait.analysis.smoke import write_random_checkpoint
 from legged_gait.scripts import export_policy, sim2sim
 
-HAVE_IMAGEIO = importlib.util.find_spec("imageio") is not None  # video needs the viz extra
+try:  # video needs the viz extra
+    import imageio  # noqa: F401
+
+    HAVE_IMAGEIO = True
+except ImportError:
+    HAVE_IMAGEIO = False
 
 
 @pytest.fixture(scope="session")
