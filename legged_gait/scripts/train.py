@@ -171,6 +171,14 @@ def _load_run_configs(run_dir: Path):
     return load_yaml(EnvCfg, env_yaml), load_yaml(TrainCfg, train_yaml)
 
 
+def _task_of_run_dir(checkpoint: Path) -> str | None:
+    """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
+    from legged_gait.envs import list_tasks
+
+    name = checkpoint.resolve().parent.parent.name
+    return name if name in list_tasks() else None
+
+
 def resolve_configs(args: argparse.Namespace):
     """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; validated.
 
@@ -195,7 +203,7 @@ def resolve_configs(args: argparse.Namespace):
     args.checkpoint, args.notes = None, []
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
-        ckpt_task = args.checkpoint.get("task")
+        ckpt_task = args.checkpoint.get("task") or _task_of_run_dir(Path(args.resume))
         if args.task is None:
             args.task = ckpt_task or DEFAULT_TASK
             if ckpt_task:

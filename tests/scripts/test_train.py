@@ -294,3 +294,16 @@ def test_help_states_the_resume_semantics(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "NEW run directory" in text and "ADDITIONAL iterations" in text
     assert "re-initialised for the new env count" in text and "another ``--task`` is refused" in text
+
+
+def test_task_of_an_old_checkpoint_comes_from_its_run_directory(first_run, tmp_path, capsys):
+    """Checkpoints written before they recorded their task: ``logs/<task>/<run>/model_<it>.pt`` names it."""
+    _, log_dir = first_run
+    old = tmp_path / "logs" / "go1_gaits_flat" / "old_run"
+    shutil.copytree(log_dir, old, ignore=shutil.ignore_patterns("events*", "git"))
+    ckpt = torch.load(old / "model_2.pt", weights_only=False)
+    del ckpt["task"]
+    torch.save(ckpt, old / "model_2.pt")
+    _fails_before_run_dir(
+        ["--task", "go1_gaits", "--resume", str(old / "model_2.pt")], "'go1_gaits_flat'", capsys, tmp_path
+    )
