@@ -401,9 +401,11 @@ class GaitEnv(VecEnv):
         }
 
     def load_state_dict(self, state: dict) -> None:
-        self.terrain_curriculum.load_state_dict(state["terrain_curriculum"])
-        self.command_sampler.load_state_dict(state["command_sampler"])
-        self.gait.load_state_dict(state["gait"])
+        """Restore the curricula and gait clock. A state saved with another ``num_envs`` (resume CPU -> GPU,
+        1 -> N GPUs) loads too: per-env tensors are re-initialised, the command grids kept (``TensorState``)."""
+        self.terrain_curriculum.load_state_dict(state["terrain_curriculum"], per_env="reinit")
+        self.command_sampler.load_state_dict(state["command_sampler"], per_env="reinit")
+        self.gait.load_state_dict(state["gait"], per_env="reinit")
 
 
 def terrain_summary(env: GaitEnv) -> dict[str, float | int]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import Literal
 
 from torch import Tensor
 
@@ -14,13 +15,14 @@ class TensorState:
     tensors to that device and dtype, copies in place (so views and references stay valid) and rejects shape
     mismatches by name.
 
-    **Another env count** (resuming with another ``num_envs``: CPU -> GPU, 1 -> N GPUs): a *per-env* tensor, one
-    whose leading dimension is ``num_envs`` now and was another count in the saved state (other dimensions equal),
-    is **re-initialised**: it keeps the value the owner's constructor gave it for the new env count (e.g. fresh
-    terrain levels, gait clocks, tracking accumulators), with a ``UserWarning`` naming the tensors. Remapping old
-    envs onto new ones is not attempted: which env belongs to which group, terrain column or gait is laid out from
-    the env count, so an old env's row need not fit the new env of the same index. State that is not per env (the
-    command grid weights per curriculum, levels per type) is restored as usual.
+    **Another env count** (resuming with another ``num_envs``: CPU -> GPU, 1 -> N GPUs; ``per_env="reinit"``, as
+    ``GaitEnv.load_state_dict`` passes; the default ``"error"`` rejects it like any shape mismatch): a *per-env*
+    tensor, one whose leading dimension is ``num_envs`` now and was another count in the saved state (other
+    dimensions equal), is **re-initialised**: it keeps the value the owner's constructor gave it for the new env
+    count (e.g. fresh terrain levels, gait clocks, tracking accumulators), with a ``UserWarning`` naming the
+    tensors. Remapping old envs onto new ones is not attempted: which env belongs to which group, terrain column or
+    gait is laid out from the env count, so an old env's row need not fit the new env of the same index. State that
+    is not per env (the command grid weights per curriculum, levels per type) is restored as usual.
     """
 
     _STATE: tuple[str, ...] = ()
@@ -40,15 +42,18 @@ class TensorState:
             and tuple(saved.shape[1:]) == tuple(cur.shape[1:])
         )
 
-    def load_state_dict(self, state: dict[str, Tensor]) -> list[str]:
-        """Restore from ``state_dict()``; returns the names of per-env tensors re-initialised because the saved
-        state has another env count (see the class docstring); other shape mismatches raise ``ValueError``."""
+    def load_state_dict(self, state: dict[str, Tensor], per_env: Literal["error", "reinit"] = "error") -> list[str]:
+        """Restore from ``state_dict()``. With ``per_env="reinit"``, per-env tensors of a saved state with another
+        env count are re-initialised (see the class docstring) and their names returned; every other shape mismatch
+        raises ``ValueError`` naming the tensor."""
+        if per_env not in ("error", "reinit"):
+            raise ValueError(f"per_env: {per_env!r} is not allowed; choose 'error' or 'reinit'")
         reinit, old_n = [], None
         for name in self._STATE:
             cur = getattr(self, name)
             value = state[name].to(device=self.device, dtype=cur.dtype)
             if value.shape != cur.shape:
-                if self._is_per_env_resize(cur, value):
+                if per_env == "reinit" and self._is_per_env_resize(cur, value):
                     reinit.append(name)
                     old_n = value.shape[0]
                     continue

@@ -25,19 +25,19 @@ def test_another_env_count_reinitialises_per_env_state_and_keeps_the_grids(old_n
     new = CommandSampler(new_n)
     fresh_steps = new.steps.clone()
     with pytest.warns(UserWarning, match=rf"saved state has {old_n} envs, this one {new_n}"):
-        names = new.load_state_dict(old.state_dict())
+        names = new.load_state_dict(old.state_dict(), per_env="reinit")
     assert set(names) == {"cells", "curriculum_ids", "lin_sum", "ang_sum", "steps"}
     assert torch.equal(new.weights, old.weights)  # kept
     assert torch.equal(new.steps, fresh_steps) and new.steps.shape == (new_n,)  # re-initialised
 
     terrain_old, terrain_new = TerrainCurriculum(5, 5, old_n), TerrainCurriculum(5, 5, new_n)
     with pytest.warns(UserWarning, match="levels, types, agile, active re-initialised"):
-        terrain_new.load_state_dict(terrain_old.state_dict())
+        terrain_new.load_state_dict(terrain_old.state_dict(), per_env="reinit")
     assert terrain_new.levels.shape == (new_n,)
 
     clock_old, clock_new = GaitClock(old_n), GaitClock(new_n)
     with pytest.warns(UserWarning):
-        clock_new.load_state_dict(clock_old.state_dict())
+        clock_new.load_state_dict(clock_old.state_dict(), per_env="reinit")
     assert clock_new.offsets.shape == (new_n, 3)
 
 
@@ -46,9 +46,14 @@ def test_other_shape_mismatches_still_fail_by_name():
     state = a.state_dict()
     state["levels"] = torch.zeros(16, 2, dtype=torch.long)  # not a different env count: a different layout
     with pytest.raises(ValueError, match="levels has shape"):
-        b.load_state_dict(state)
+        b.load_state_dict(state, per_env="reinit")
     s1, s2 = CommandSampler(8), CommandSampler(8)
     state = s1.state_dict()
     state["weights"] = state["weights"][:, :-1]  # another command grid
     with pytest.raises(ValueError, match="weights has shape"):
-        s2.load_state_dict(state)
+        s2.load_state_dict(state, per_env="reinit")
+
+
+def test_another_env_count_is_an_error_by_default():
+    with pytest.raises(ValueError, match="levels has shape"):
+        TerrainCurriculum(5, 5, 8).load_state_dict(TerrainCurriculum(5, 5, 16).state_dict())
