@@ -149,7 +149,8 @@ class DummyEnv(VecEnv):
         if self.fail_after_steps is not None and self.steps_taken > self.fail_after_steps:
             raise RuntimeError("DummyEnv: simulated failure")
         a = actions.clamp(-3.0, 3.0)
-        q_new = self.q + 0.5 * (self.nominal + go1.ACTION_SCALE * a - self.q)
+        scale = torch.as_tensor(go1.ACTION_SCALE, dtype=a.dtype, device=a.device)  # per joint (numpy array)
+        q_new = self.q + 0.5 * (self.nominal + scale * a - self.q)
         self.qd = (q_new - self.q) / self.dt
         self.q = q_new
         self.phase = (self.phase + self.freq * self.dt) % 1.0

@@ -109,7 +109,7 @@ def test_json_describes_inputs_normalization_and_robot(exported):
     assert [i["shape"][1] for i in meta["inputs"]] == [210, 3, 8, 1]
     assert meta["joint_names"] == list(go1.JOINT_NAMES)
     assert meta["nominal_joint_pos"] == pytest.approx(list(go1.NOMINAL_JOINT_POS))
-    assert meta["action_scale"] == 0.25 and meta["pd_gains"] == {"kp": 20.0, "kd": 0.5}
+    assert meta["action_scale"] == [float(x) for x in go1.ACTION_SCALE] and meta["pd_gains"] == {"kp": 20.0, "kd": 0.5}
     norm = meta["normalization"]["command"]
     assert norm["mean"] == pytest.approx(actor.input_normalizers["command"].mean.tolist())
     assert norm["std"] == pytest.approx(actor.input_normalizers["command"].std.tolist())
