@@ -16,6 +16,8 @@ from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
 
+SIM_BACKENDS = ("auto", "mujoco", "warp")  # = legged_gait.sim.native.BACKENDS (kept import-free of the simulator)
+
 
 @dataclass
 class SimCfg:
@@ -27,6 +29,8 @@ class SimCfg:
     njmax: int = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
     graph_env_step: bool = True  # CUDA-graph the env's post-physics tensor code too (GPU only; training)
+    # physics backend: "auto" (native MuJoCo on the CPU, mujoco-warp on CUDA), "mujoco" (CPU only) or "warp"
+    backend: str = "auto"
 
     def validate(self) -> None:
         if self.decimation < 1:
@@ -35,6 +39,8 @@ class SimCfg:
             raise ConfigError(f"sim.physics_dt: must be > 0, got {self.physics_dt}")
         if self.nconmax < 8 or self.njmax < 32:
             raise ConfigError(f"sim.nconmax/njmax: too small for a quadruped ({self.nconmax}, {self.njmax})")
+        if self.backend not in SIM_BACKENDS:
+            raise ConfigError(f"sim.backend: {self.backend!r} is not allowed; choose from {list(SIM_BACKENDS)}")
 
 
 @dataclass
@@ -51,7 +57,9 @@ class ControlCfg:
 
     def validate(self) -> None:
         if len(self.action_scale) != 3 or any(s <= 0 for s in self.action_scale):
-            raise ConfigError(f"control.action_scale: need 3 positive values (hip, thigh, calf), got {self.action_scale}")
+            raise ConfigError(
+                f"control.action_scale: need 3 positive values (hip, thigh, calf), got {self.action_scale}"
+            )
         if self.clip_actions <= 0:
             raise ConfigError(f"control.clip_actions: must be > 0, got {self.clip_actions}")
 
@@ -138,7 +146,15 @@ class EnvCfg:
             raise ConfigError(f"num_envs: must be >= 2 (one env per group at least), got {self.num_envs}")
         if not 0.0 < self.common_fraction < 1.0:
             raise ConfigError(f"common_fraction: must lie in (0, 1), got {self.common_fraction}")
-        for part in (self.sim, self.control, self.terrain, self.terrain_curriculum, self.gait, self.commands, self.rewards):
+        for part in (
+            self.sim,
+            self.control,
+            self.terrain,
+            self.terrain_curriculum,
+            self.gait,
+            self.commands,
+            self.rewards,
+        ):
             part.validate()
         if abs(self.gait.dt - self.dt) > 1e-9:
             raise ConfigError(f"gait.dt: must equal sim.physics_dt * sim.decimation = {self.dt}, got {self.gait.dt}")

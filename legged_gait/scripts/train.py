@@ -55,6 +55,9 @@ DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
 DEFAULT_TASK = "go1_gaits"
 CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
+# --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; 512 envs
+# gave the most env steps/s on the 2-core dev machine (native MuJoCo backend, docs/benchmarks.md)
+CPU_DEFAULT_NUM_ENVS = 512
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -200,6 +203,9 @@ def resolve_configs(args: argparse.Namespace):
         raise ConfigError(f"--num_envs {args.num_envs} disagrees with --set env.num_envs={set_n}; give one of them")
     if args.num_envs is None and isinstance(set_n, int) and not isinstance(set_n, bool):
         args.num_envs = set_n
+    if args.num_envs is None and args.resume is None and args.device == "cpu":
+        args.num_envs = CPU_DEFAULT_NUM_ENVS
+        print(f"[train] --device cpu and no --num_envs: using {args.num_envs} envs (CPU-sized default)", flush=True)
     args.checkpoint, args.notes = None, []
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)

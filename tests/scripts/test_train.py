@@ -307,3 +307,12 @@ def test_task_of_an_old_checkpoint_comes_from_its_run_directory(first_run, tmp_p
     _fails_before_run_dir(
         ["--task", "go1_gaits", "--resume", str(old / "model_2.pt")], "'go1_gaits_flat'", capsys, tmp_path
     )
+
+
+def test_cpu_run_without_num_envs_gets_the_cpu_default(capsys):
+    args = train.parse_args(["--task", "go1_gaits_flat", "--device", "cpu"])
+    env_cfg, _ = train.resolve_configs(args)
+    assert env_cfg.num_envs == train.CPU_DEFAULT_NUM_ENVS < 4096
+    assert f"using {train.CPU_DEFAULT_NUM_ENVS} envs" in capsys.readouterr().out
+    args = train.parse_args(["--task", "go1_gaits_flat", "--device", "cpu", "--num_envs", "16"])
+    assert train.resolve_configs(args)[0].num_envs == 16
