@@ -528,9 +528,12 @@ class GaitEnv(VecEnv):
         }
 
     def load_state_dict(self, state: dict) -> None:
-        self.terrain_curriculum.load_state_dict(state["terrain_curriculum"])
-        self.command_sampler.load_state_dict(state["command_sampler"])
-        self.gait.load_state_dict(state["gait"])
+        """Restore the curricula, gait clock and episode state. A state saved with another ``num_envs`` (resume
+        CPU -> GPU, 1 -> N GPUs) loads too: per-env tensors are re-initialised, the command grids kept
+        (``TensorState``), episodes start afresh."""
+        self.terrain_curriculum.load_state_dict(state["terrain_curriculum"], per_env="reinit")
+        self.command_sampler.load_state_dict(state["command_sampler"], per_env="reinit")
+        self.gait.load_state_dict(state["gait"], per_env="reinit")
         episode = state.get("episode", {})  # absent in checkpoints written before it existed
         if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
             for name, value in episode.items():

@@ -1,4 +1,5 @@
-"""Throughput benchmarks; prints one JSON object.
+"""Throughput benchmarks; prints one JSON object (the only thing on stdout: progress and library messages go to
+stderr, so ``benchmark.py ... > out.json`` gives a file ``json.load`` reads).
 
     python legged_gait/scripts/benchmark.py physics --device cuda:0            # BatchSim, Go1 on a plane
     python legged_gait/scripts/benchmark.py env --task go1_gaits --num_envs 4096 # env steps/s (obs + rewards)
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 
 import mujoco
@@ -115,7 +117,7 @@ def physics_benchmark(
                     "physics_steps_per_cpu_s": n * 4 * steps / (cpu_util * dt),
                 }
             )
-            print(json.dumps(results[-1]), flush=True)
+            print(json.dumps(results[-1]), file=sys.stderr, flush=True)  # progress; stdout: one JSON object
             del sim
     return mjm, results
 
@@ -234,6 +236,19 @@ def main(argv: list[str] | None = None) -> None:
     for sp in (ph, ev, pr):
         sp.add_argument("--torch_threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
     args = p.parse_args(argv)
+    from legged_gait.utils.cli import CLIError, check_device, fail, quiet_warp, stdout_to_stderr
+
+    try:
+        check_device(args.device)
+    except CLIError as e:
+        fail("benchmark", e)
+    quiet_warp()
+    with stdout_to_stderr():
+        out = _run(args)
+    print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+
+
+def _run(args: argparse.Namespace) -> dict:
     if args.torch_threads is not None:
         torch.set_num_threads(args.torch_threads)
     if args.mode != "profile" and args.backend is None:
@@ -283,7 +298,7 @@ def main(argv: list[str] | None = None) -> None:
             for b in args.backend
         ]
         out = {**info, "results": results}
-    print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+    return out
 
 
 if __name__ == "__main__":

@@ -8,6 +8,13 @@ import pytest
 from legged_gait.analysis.smoke import write_random_checkpoint
 from legged_gait.scripts import export_policy, sim2sim
 
+try:  # video needs the viz extra
+    import imageio  # noqa: F401
+
+    HAVE_IMAGEIO = True
+except ImportError:
+    HAVE_IMAGEIO = False
+
 
 @pytest.fixture(scope="session")
 def random_checkpoint(tmp_path_factory):
@@ -23,7 +30,7 @@ def exported(random_checkpoint, tmp_path_factory):
 def test_sim2sim_runs_and_reports_finite_numbers(exported, tmp_path, gait, extra):
     out_json = tmp_path / "res.json"
     args = ["--policy", exported["jit"], "--gait", gait, *extra, "--out", str(out_json), "--duration", "1"]
-    if gait == "trot":
+    if gait == "trot" and HAVE_IMAGEIO:
         args += ["--video", str(tmp_path / "s2s.mp4")]
     res = sim2sim.main(args)
     assert json.loads(out_json.read_text()) == json.loads(json.dumps(res))
@@ -34,7 +41,7 @@ def test_sim2sim_runs_and_reports_finite_numbers(exported, tmp_path, gait, extra
         assert res[key] is not None and math.isfinite(res[key])
     if gait == "standing":
         assert list(res["command"]) == [0.0, 0.0, 0.0]
-    if gait == "trot":
+    if gait == "trot" and HAVE_IMAGEIO:
         assert (tmp_path / "s2s.mp4").stat().st_size > 2000
 
 
