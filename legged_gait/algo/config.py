@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
 
-from legged_gait.robots.go1 import CAMP_DATASET, POLICY_DT, REPO_ROOT
+from legged_gait.robots.go1 import CAMP_DATASET, POLICY_DT, REPO_ROOT, resource_path
 from legged_gait.utils.config import ConfigError, to_dict
 
 ACTOR_OBS_GROUPS = ["proprio_history", "command", "gait", "proprio", "group"]
@@ -124,9 +124,16 @@ class CAMPCfg:
         )
 
     def resolved_dataset_path(self) -> str:
-        """Absolute dataset path (relative paths are taken from the repository root)."""
+        """Absolute dataset path. A relative path is taken from the repository root; the shipped default
+        (``resources/...``) resolves through `go1.resource_path`, so it is found in a plain install too."""
         p = Path(self.dataset_path)
-        return str(p if p.is_absolute() else REPO_ROOT / p)
+        if p.is_absolute():
+            return str(p)
+        if p.parts and p.parts[0] == "resources":
+            shipped = resource_path(*p.parts[1:])
+            if shipped.exists():
+                return str(shipped)
+        return str(REPO_ROOT / p)
 
 
 @dataclass

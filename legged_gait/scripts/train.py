@@ -206,6 +206,11 @@ def resolve_configs(args: argparse.Namespace):
     if args.num_envs is None and args.resume is None and args.device == "cpu":
         args.num_envs = CPU_DEFAULT_NUM_ENVS
         print(f"[train] --device cpu and no --num_envs: using {args.num_envs} envs (CPU-sized default)", flush=True)
+    if args.device == "cpu" and "OMP_NUM_THREADS" not in os.environ:
+        # the env's tensors are small: torch's intra-op threads only add overhead, and on a shared or small CPU
+        # every op then waits for a busy core (measured: 80 s vs 7 s per iteration of tools/cpu_trot.sh)
+        torch.set_num_threads(1)
+        print("[train] --device cpu: one torch thread (set OMP_NUM_THREADS to choose)", flush=True)
     args.checkpoint, args.notes = None, []
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
