@@ -466,8 +466,9 @@ class GaitEnv(VecEnv):
         """Running mean of ``value`` over steps with ``count > 0`` (first sample taken as is). The state is
         updated in place (it is read again by the next captured step)."""
         prev = self._ema_state.get(key)
-        if prev is None:
-            prev = self._ema_state[key] = torch.full((), float("nan"), device=self.device)
+        if prev is None:  # a normal tensor even when first made under inference mode: later steps update it in place
+            with torch.inference_mode(False):
+                prev = self._ema_state[key] = torch.full((), float("nan"), device=self.device)
         new = torch.where(torch.isnan(prev), value, prev + rate * (value - prev))
         prev.copy_(torch.where(count > 0, new, prev))
         return torch.nan_to_num(prev, nan=0.0)
