@@ -209,3 +209,12 @@ def test_positive_exp_total_by_hand_and_never_negative():
     assert float(r_clip[0]) == 0.0
     with pytest.raises(ConfigError, match="total"):
         RewardManager(scales, DT, set(), total="product")
+
+
+def test_tracking_kernel_can_be_squared():
+    env = make_env()
+    env.commands[:, 0] = 0.5  # at rest: error 0.5 m/s
+    assert float(R.tracking_lin_vel(env, squared=True)[0]) == pytest.approx(math.exp(-0.25 / 0.15), rel=1e-5)
+    assert float(R.tracking_lin_vel(env)[0]) == pytest.approx(math.exp(-0.5 / 0.15), rel=1e-5)
+    cfg = apply_overrides(RewardCfg(), ["tracking_squared=true"])
+    assert cfg.term_params()["tracking_lin_vel"] == {"sigma": 0.15, "squared": True}

@@ -70,17 +70,18 @@ def get_reward_fn(name: str) -> RewardFn:
 
 
 @reward_term
-def tracking_lin_vel(env: Any, sigma: float = 0.15) -> Tensor:
-    """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0."""
+def tracking_lin_vel(env: Any, sigma: float = 0.15, squared: bool = False) -> Tensor:
+    """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0.
+    ``squared``: legged_gym's exp(-||.||^2 / sigma) (sigma then in m^2/s^2), a wider kernel."""
     err = torch.linalg.norm(env.commands[:, :2] - env.base_lin_vel[:, :2], dim=1)
-    return torch.exp(-err / sigma)
+    return torch.exp(-(err.square() if squared else err) / sigma)
 
 
 @reward_term
-def tracking_ang_vel(env: Any, sigma: float = 0.15) -> Tensor:
-    """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5."""
+def tracking_ang_vel(env: Any, sigma: float = 0.15, squared: bool = False) -> Tensor:
+    """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5. ``squared`` as above."""
     err = torch.abs(env.commands[:, 2] - env.base_ang_vel[:, 2])
-    return torch.exp(-err / sigma)
+    return torch.exp(-(err.square() if squared else err) / sigma)
 
 
 # ---------------------------------------------------------------- r^l: regularisation (costs >= 0)
@@ -187,6 +188,9 @@ class RewardCfg:
 
     scales: RewardScales = field(default_factory=RewardScales)
     tracking_sigma: float = 0.15  # lin [m/s] and yaw [rad/s]
+    # False: the paper's exp(-||e|| / sigma). True: legged_gym's exp(-||e||^2 / sigma), whose reward still grows
+    # for large errors (e = 0.75 m/s: 0.023 vs 0.007), see docs/results/cpu_trot
+    tracking_squared: bool = False
     gait_force_sigma: float = 50.0  # [N]
     gait_vel_sigma: float = 1.25  # [m/s]
     collision_threshold: float = 0.1  # [N]
@@ -221,8 +225,8 @@ class RewardCfg:
     def term_params(self) -> dict[str, dict[str, float]]:
         """Keyword arguments for the reward functions, per term."""
         return {
-            "tracking_lin_vel": {"sigma": self.tracking_sigma},
-            "tracking_ang_vel": {"sigma": self.tracking_sigma},
+            "tracking_lin_vel": {"sigma": self.tracking_sigma, "squared": self.tracking_squared},
+            "tracking_ang_vel": {"sigma": self.tracking_sigma, "squared": self.tracking_squared},
             "collision": {"threshold": self.collision_threshold},
             "gait_contact": {"force_sigma": self.gait_force_sigma, "vel_sigma": self.gait_vel_sigma},
         }
