@@ -132,10 +132,17 @@ class MotionDataset:
     Every clip of ``states`` [clips, frames, S] gives frames - 1 transitions (s_t, s_{t+1}) with the clip's
     ``gait_params`` [clips, C] as condition; transitions never cross clips and those with non-finite values are
     dropped. ``fps`` (if stored) must equal ``expected_fps`` (1 / policy dt), otherwise s_{t+1} would not be one
-    policy step after s_t.
+    policy step after s_t. ``subset``: ``"all"`` clips or ``"paper"``, the paper's ten table clips
+    (``legged_gait.motion.dataset.select_subset``; ``CAMPCfg.dataset_subset``).
     """
 
-    def __init__(self, path: str | Path, device: str | torch.device = "cpu", expected_fps: float | None = None) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        device: str | torch.device = "cpu",
+        expected_fps: float | None = None,
+        subset: str = "all",
+    ) -> None:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"CAMP dataset not found: {path} (generate it with scripts/generate_camp_dataset)")
@@ -143,9 +150,13 @@ class MotionDataset:
             for key in ("states", "gait_params"):
                 if key not in data:
                     raise ValueError(f"{path}: missing array {key!r}; found {sorted(data.keys())}")
+            if subset != "all":
+                keep = _subset_mask(data, subset, path)
             states = np.asarray(data["states"], dtype=np.float32)
             cond = np.asarray(data["gait_params"], dtype=np.float32)
             fps = float(data["fps"]) if "fps" in data else None
+        if subset != "all":
+            states, cond = states[keep], cond[keep]
         if states.ndim != 3 or states.shape[1] < 2:
             raise ValueError(f"{path}: states must be [clips, frames >= 2, state_dim], got {states.shape}")
         if cond.ndim != 2 or cond.shape[0] != states.shape[0]:
@@ -159,7 +170,7 @@ class MotionDataset:
         finite = np.isfinite(s).all(1) & np.isfinite(s_next).all(1) & np.isfinite(c).all(1)
         if not finite.any():
             raise ValueError(f"{path}: no finite transitions")
-        self.path, self.fps, self.device = path, fps, device
+        self.path, self.fps, self.device, self.subset = path, fps, device, subset
         self.state_dim, self.cond_dim, self.num_clips = state_dim, cond.shape[1], clips
         self.transitions = Transitions(
             torch.as_tensor(s[finite], device=device),
@@ -174,6 +185,22 @@ class MotionDataset:
         """Uniformly sampled (with replacement) batch of ``batch_size`` expert transitions."""
         idx = torch.randint(0, len(self), (batch_size,), device=self.device)
         return Transitions(*(t[idx] for t in self.transitions))
+
+
+def _subset_mask(data, subset: str, path: Path) -> np.ndarray:
+    """(clips,) bool mask of ``subset`` of an opened npz (see ``legged_gait.motion.dataset.paper_mask``)."""
+    from legged_gait.motion.dataset import DATASET_SUBSETS, paper_mask
+
+    if subset not in DATASET_SUBSETS:
+        raise ValueError(f"CAMP dataset subset {subset!r} is not one of {list(DATASET_SUBSETS)}")
+    keys = ("paper",) if "paper" in data else ("gait_names", "gait_params", "speed")
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ValueError(f"{path}: subset {subset!r} needs the arrays {missing}")
+    mask = paper_mask({k: np.asarray(data[k]) for k in keys})
+    if not mask.any():
+        raise ValueError(f"{path}: subset {subset!r} selects no clip")
+    return mask
 
 
 class ReplayBuffer:

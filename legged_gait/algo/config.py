@@ -91,6 +91,8 @@ class CAMPCfg:
     """Conditional discriminator, its data and the style reward (paper Sec. II-D)."""
 
     dataset_path: str = DEFAULT_CAMP_DATASET
+    # clips of the dataset the discriminator trains on: "all", or "paper" = the paper's ten table clips (ablation)
+    dataset_subset: Literal["all", "paper"] = "all"
     hidden_dims: list[int] = field(default_factory=lambda: [1024, 512])  # paper table (D_theta)
     activation: Activation = "relu"  # paper silent for D; ReLU as in AMP (Peng et al. 2021, Escontrela et al. 2022)
     learning_rate: float = 1e-4
@@ -105,6 +107,7 @@ class CAMPCfg:
 
     def validate(self, prefix: str = "algorithm.camp") -> None:
         _require(len(self.dataset_path) > 0, f"{prefix}.dataset_path", self.dataset_path, "expected a path to an npz")
+        _check_literal(f"{prefix}.dataset_subset", self.dataset_subset, ("all", "paper"))
         _check_dims(f"{prefix}.hidden_dims", self.hidden_dims)
         _check_literal(f"{prefix}.activation", self.activation, ACTIVATIONS)
         _require(self.learning_rate > 0, f"{prefix}.learning_rate", self.learning_rate, "must be > 0")

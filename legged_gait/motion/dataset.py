@@ -16,13 +16,20 @@ key             shape / dtype      content
 ``grf``         (C, F, 4, 3) f32   ground reaction force on each foot (world frame, N) from the optimization
 ``gait_params`` (C, 5) f32         (phi_2, phi_3, phi_4, phi_stance, f [Hz]), layout of the ``camp_cond`` obs
 ``gait_names``  (C,) str           gait name per clip
-``speed``       (C,) f32           commanded (= average) forward speed, m/s
+``speed``       (C,) f32           commanded (= average) forward speed, m/s (= ``command[:, 0]``)
+``command``     (C, 3) f32         (optional) body twist command (v_x, v_y [m/s], omega_z [rad/s]) of the
+                                   trunk origin in the base frame (= its average over the clip)
+``base_height`` (C,) f32           (optional) target trunk height of the optimization, m
+``paper``       (C,) bool          (optional) the clip is one of the paper's table clips (``--subset paper``)
 ``fps``         () int64           50
 ``joint_names`` (12,) str          ``legged_gait.robots.go1.JOINT_NAMES``
 ==============  =================  ========================================================================
 
 Leg phase (paper eq. "leg phase"): phi_1(t) = f t mod 1, phi_i = (phi_1 + varphi_i) mod 1 for the legs
 FR, RL, RR; a leg is in stance while its phase is below phi_stance.
+
+Subsets (:func:`select_subset`): ``"all"`` every clip, ``"paper"`` the ten clips of the paper's table (five
+gaits x 2 / 4 Hz at 0.5 m/s straight ahead, trunk height 0.30 m; flagged by ``paper``).
 """
 
 from __future__ import annotations
@@ -55,6 +62,11 @@ BASE_LIN_VEL = slice(24, 27)
 BASE_ANG_VEL = slice(27, 30)
 
 REQUIRED_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", "fps", "joint_names")
+OPTIONAL_KEYS = ("command", "base_height", "paper")
+PER_CLIP_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", *OPTIONAL_KEYS)
+DATASET_SUBSETS = ("all", "paper")
+PAPER_SPEED = 0.5  # m/s, forward speed of the paper's table clips
+PAPER_HEIGHT = 0.30  # m, trunk height of the paper's table clips
 
 
 def gait_params(name: str, freq: float) -> np.ndarray:
@@ -80,7 +92,13 @@ def stance_mask(t: np.ndarray, params: np.ndarray) -> np.ndarray:
 
 
 def make_clip(
-    name: str, params: np.ndarray, speed: float, samples: dict[str, np.ndarray]
+    name: str,
+    params: np.ndarray,
+    speed: float,
+    samples: dict[str, np.ndarray],
+    command: tuple[float, float, float] | None = None,
+    base_height: float = PAPER_HEIGHT,
+    paper: bool = False,
 ) -> dict[str, np.ndarray | str | float]:
     """Assemble one clip from a sampled base/foot trajectory by inverse kinematics.
 
@@ -88,7 +106,8 @@ def make_clip(
     frame, ``base_ang_vel`` (F, 3) rad/s base frame, ``feet`` (F, 4, 3) m and ``feet_vel`` (F, 4, 3) m/s world
     frame, ``grf`` (F, 4, 3) N (e.g. ``TOSolution.sample``). Joint velocities are the analytic time derivative of
     the IK (:func:`legged_gait.motion.kinematics.joint_velocities`). Returns the per-clip arrays of the file
-    format plus ``ik_error`` (F, 4) m (FK residual of the IK).
+    format plus ``ik_error`` (F, 4) m (FK residual of the IK). ``command`` (v_x, v_y, omega_z) defaults to
+    (``speed``, 0, 0).
     """
     joint_pos, ik_error = inverse_kinematics(samples["base_pos"], samples["base_quat"], samples["feet"])
     joint_vel = joint_velocities(
@@ -107,6 +126,9 @@ def make_clip(
         "name": name,
         "gait_params": np.asarray(params, dtype=np.float64),
         "speed": float(speed),
+        "command": np.asarray((speed, 0.0, 0.0) if command is None else command, dtype=np.float64),
+        "base_height": float(base_height),
+        "paper": bool(paper),
         "states": states,
         "base_pos": samples["base_pos"],
         "base_quat": samples["base_quat"],
@@ -125,6 +147,9 @@ def stack_clips(clips: list[dict], fps: int = FPS) -> dict[str, np.ndarray]:
         "gait_params": np.stack([c["gait_params"] for c in clips]).astype(np.float32),
         "gait_names": np.array([c["name"] for c in clips]),
         "speed": np.array([c["speed"] for c in clips], dtype=np.float32),
+        "command": np.stack([c["command"] for c in clips]).astype(np.float32),
+        "base_height": np.array([c["base_height"] for c in clips], dtype=np.float32),
+        "paper": np.array([c["paper"] for c in clips], dtype=bool),
         "fps": np.array(fps, dtype=np.int64),
         "joint_names": np.array(JOINT_NAMES),
     }
@@ -133,7 +158,8 @@ def stack_clips(clips: list[dict], fps: int = FPS) -> dict[str, np.ndarray]:
 def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) -> None:
     """Raise ``ValueError`` listing every problem: missing keys, inconsistent shapes, non-finite values, wrong
     joint names, non-unit quaternions, gait parameters out of range, joint positions outside the limits
-    (by more than ``limit_tol`` rad)."""
+    (by more than ``limit_tol`` rad); of the optional keys (:data:`OPTIONAL_KEYS`, checked when present): shapes,
+    finite values, ``command[:, 0]`` equal to ``speed``, ``base_height`` in (0, 0.5) m, ``paper`` boolean."""
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:
         raise ValueError(f"CAMP dataset misses keys {missing}")
@@ -152,6 +178,8 @@ def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) 
         "fps": (),
         "joint_names": (len(JOINT_NAMES),),
     }
+    optional = {"command": (clips, 3), "base_height": (clips,), "paper": (clips,)}
+    expected.update({k: s for k, s in optional.items() if k in data})
     problems += [f"{k} has shape {data[k].shape}, expected {s}" for k, s in expected.items() if data[k].shape != s]
     if problems:
         raise ValueError("; ".join(problems))
@@ -168,11 +196,63 @@ def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) 
     gp = data["gait_params"]
     if np.any((gp[:, :3] < 0) | (gp[:, :3] >= 1)) or np.any((gp[:, 3] <= 0) | (gp[:, 3] >= 1)) or np.any(gp[:, 4] <= 0):
         problems.append("gait_params out of range (offsets in [0, 1), phi_stance in (0, 1), f > 0)")
+    if "command" in data:
+        if not np.all(np.isfinite(data["command"])):
+            problems.append("command has non-finite values")
+        elif np.abs(data["command"][:, 0] - data["speed"]).max(initial=0.0) > 1e-5:
+            problems.append("command[:, 0] (v_x) differs from speed")
+    if "base_height" in data and not np.all((data["base_height"] > 0.0) & (data["base_height"] < 0.5)):
+        problems.append("base_height outside (0, 0.5) m")
+    if "paper" in data and data["paper"].dtype != np.bool_:
+        problems.append(f"paper must be bool, got {data['paper'].dtype}")
     margin = joint_limit_margin(states[..., JOINT_POS]).min(initial=np.inf)
     if margin < -limit_tol:
         problems.append(f"joint positions outside the limits by {-margin:.4f} rad")
     if problems:
         raise ValueError("; ".join(problems))
+
+
+def paper_mask(data: dict[str, np.ndarray]) -> np.ndarray:
+    """(C,) bool: the paper's table clips. From ``paper`` if stored, else (older files) every clip at a table
+    point: table offsets and stance of its gait name, f in :data:`CAMP_FREQS`, speed :data:`PAPER_SPEED`."""
+    if "paper" in data:
+        return np.asarray(data["paper"], dtype=bool)
+    mask = []
+    for name, params, speed in zip(data["gait_names"], data["gait_params"], data["speed"]):
+        table = CAMP_GAITS.get(str(name))
+        mask.append(
+            table is not None
+            and np.allclose(params[:4], table, atol=1e-6)
+            and any(abs(float(params[4]) - f) < 1e-6 for f in CAMP_FREQS)
+            and abs(float(speed) - PAPER_SPEED) < 1e-6
+        )
+    return np.array(mask, dtype=bool)
+
+
+def select_subset(data: dict[str, np.ndarray], subset: str) -> dict[str, np.ndarray]:
+    """The clips of ``subset`` (one of :data:`DATASET_SUBSETS`: ``"all"``, ``"paper"``) of a dataset dict."""
+    if subset not in DATASET_SUBSETS:
+        raise ValueError(f"dataset subset {subset!r} is not one of {list(DATASET_SUBSETS)}")
+    if subset == "all":
+        return data
+    keep = paper_mask(data)
+    if not keep.any():
+        raise ValueError("dataset subset 'paper': the file holds none of the paper's table clips")
+    return {k: (v[keep] if k in PER_CLIP_KEYS else v) for k, v in data.items()}
+
+
+# dataset gait names -> legged_gait.envs.mdp.gait names
+ENV_GAIT_NAMES = {"walking": "walk", "trotting": "trot", "pacing": "pace", "pronking": "pronk", "bounding": "bound"}
+
+
+def condition_grid(data: dict[str, np.ndarray]) -> dict[str, list[tuple[float, float]]]:
+    """Sorted distinct (phi_stance, f [Hz]) conditions per gait (env names, ``ENV_GAIT_NAMES``) of the clips of a
+    dataset dict, rounded to 1e-4 (the ``GaitCfg.condition_grid`` that matches the dataset)."""
+    grid: dict[str, set] = {}
+    for name, params in zip(data["gait_names"], data["gait_params"]):
+        key = ENV_GAIT_NAMES.get(str(name), str(name))
+        grid.setdefault(key, set()).add((round(float(params[3]), 4), round(float(params[4]), 4)))
+    return {k: sorted(v) for k, v in grid.items()}
 
 
 def save_camp_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:

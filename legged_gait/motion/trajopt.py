@@ -14,16 +14,25 @@ trapezoidal collocation, forces piecewise linear between nodes. A force is a dec
 whose two adjacent intervals lie inside the foot's stance, so forces are exactly zero in swing (and flight
 phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z, 0 <= f_z <= ``max_normal_force``.
 
+Command: a constant planar body twist (v_x, v_y [m/s] of the trunk origin in the base frame, yaw rate omega_z
+[rad/s]). Its nominal base frame B(t) = (heading omega_z t, origin o(t) = int_0^t Rz(omega_z s) (v_x, v_y) ds)
+gives the cycle map G(p) = Rz(omega_z T) p + o(T) (:func:`planar_pose`), a rigid motion of the ground plane
+that takes the robot from one cycle to the next (SRB dynamics are invariant under it).
+
 Feet: a stance foot stays at its foothold on the ground (foot-sphere centre at z = ``FOOT_RADIUS``); the
-foothold (x, y) of each leg is a decision variable, successive footholds are one stride (speed x T) apart; a
-swing foot follows a fixed smooth profile between footholds (minimum-jerk in x, a 16 s^2 (1-s)^2 bump of
+foothold (x, y) of each leg is a decision variable, the n-th later foothold is G^n of it; a swing foot follows a
+fixed smooth profile between footholds (minimum-jerk along the straight line in xy, a 16 s^2 (1-s)^2 bump of
 ``min(swing_height, swing_height_rate x swing duration)`` in z, zero velocity at lift-off and touch-down).
 Kinematic reach at every node: the foot, in the base frame, within a box around its nominal position and within
 the knee's reach of the thigh joint.
-Periodicity: x(T) = x(0) shifted by speed x T in world x, which also fixes the average forward speed.
+Periodicity: x(T) = G x(0) (COM position mapped by G, velocity rotated, yaw + omega_z T, roll, pitch and body
+angular velocity equal), which also fixes the average twist; for omega_z = 0 (G a translation) the gauge
+COM x(0) = 0, mean COM y = 0 removes the free translation; for omega_z != 0 the trunk origin starts at the origin
+(on the commanded circle about G's centre).
 
-Cost (per-node means of squared, scaled terms): forces, force changes, base height error, roll/pitch/yaw,
-angular velocity, velocity error to the command, foot offset from nominal. The initial guess is fixed (constant
+Cost (per-node means of squared, scaled terms): forces, force changes, base height error, roll/pitch and yaw
+error to omega_z t, angular velocity error to (0, 0, omega_z), base-frame trunk velocity error to (v_x, v_y, 0),
+foot offset from nominal. The initial guess is fixed (constant
 speed, nominal height, weight shared among the loaded feet), perturbed by seeded noise, so a solve is
 deterministic for a given seed. casadi is imported lazily (optional extra "motion").
 """
@@ -142,13 +151,39 @@ def nominal_feet(base_height: float) -> np.ndarray:
     return feet
 
 
+def planar_pose(t: np.ndarray, command: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Nominal base frame at times ``t`` (...) s under the constant body twist ``command`` = (v_x, v_y, omega_z)
+    (m/s, m/s, rad/s), starting at the origin with heading 0: returns origin (..., 2) m and heading (...) rad."""
+    vx, vy, wz = (float(c) for c in command)
+    t = np.asarray(t, dtype=np.float64)
+    psi = wz * t
+    if abs(wz) < 1e-12:
+        return np.stack([vx * t, vy * t], axis=-1), psi
+    sin, one_minus_cos = np.sin(psi), 1.0 - np.cos(psi)
+    return np.stack([(sin * vx - one_minus_cos * vy) / wz, (one_minus_cos * vx + sin * vy) / wz], axis=-1), psi
+
+
+def _rot2(psi: np.ndarray) -> np.ndarray:
+    """(..., 2, 2) planar rotations by ``psi`` (...) rad."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def foothold_maps(n: np.ndarray, period: float, command: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """G^n of the cycle map (see module docstring) for integer arrays ``n`` (...): rotation (..., 2, 2) and
+    translation (..., 2), so the n-th foothold after F is rot @ F + shift."""
+    origin, psi = planar_pose(np.asarray(n, dtype=np.float64) * period, command)
+    return _rot2(psi), origin
+
+
 def swing_offsets(t: np.ndarray, params: np.ndarray, stride: float, swing_height: float) -> dict[str, np.ndarray]:
     """Foot motion relative to the leg's foothold at times ``t`` (...) s, per leg (..., 4).
 
     The foot of leg i is at (F_ix + ``dx``, F_iy, ``z``) with F_i the foothold of the stance during which the
     unwrapped leg phase f t + varphi_i lies in [0, phi_stance); the n-th later stance is n ``stride`` m further
-    in x. Returns ``dx`` m,
-    ``z`` m (world height of the foot centre), ``vx``, ``vz`` m/s and ``stance`` (bool).
+    in x (straight-ahead motion; :func:`feet_positions` applies the general cycle map). Returns ``dx`` m,
+    ``z`` m (world height of the foot centre), ``vx``, ``vz`` m/s, ``stance`` (bool), the stance index ``n``,
+    the swing progress ``sigma`` in [0, 1] (0 in stance) and its time derivative ``dsigma`` 1/s.
     """
     params = np.asarray(params, dtype=np.float64)
     offsets = np.concatenate([[0.0], params[:3]])
@@ -168,7 +203,27 @@ def swing_offsets(t: np.ndarray, params: np.ndarray, stride: float, swing_height
         "vx": stride * dsigma * rate,
         "vz": swing_height * dbump * rate,
         "stance": stance,
+        "n": n.astype(np.int64),
+        "sigma": sigma,
+        "dsigma": dsigma * rate,
     }
+
+
+def feet_positions(
+    footholds: np.ndarray, off: dict[str, np.ndarray], period: float, command: tuple[float, float, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """World foot positions and velocities (..., 4, 3) from the stance-0 ``footholds`` (4, 2) and
+    :func:`swing_offsets` ``off``: a foot of stance index n sits on G^n F, and swings from G^n F to G^{n+1} F."""
+    rot0, shift0 = foothold_maps(off["n"], period, command)
+    rot1, shift1 = foothold_maps(off["n"] + 1, period, command)
+    start = np.einsum("...ij,...j->...i", rot0, np.broadcast_to(footholds, rot0.shape[:-1])) + shift0
+    end = np.einsum("...ij,...j->...i", rot1, np.broadcast_to(footholds, rot1.shape[:-1])) + shift1
+    sigma = off["sigma"][..., None]
+    xy = (1.0 - sigma) * start + sigma * end
+    vxy = off["dsigma"][..., None] * (end - start)
+    feet = np.concatenate([xy, off["z"][..., None]], axis=-1)
+    feet_vel = np.concatenate([vxy, off["vz"][..., None]], axis=-1)
+    return feet, feet_vel
 
 
 def force_nodes(params: np.ndarray, nodes: int) -> np.ndarray:
@@ -216,6 +271,25 @@ def _hermite5(p0, v0, a0, p1, v1, a1, s, h):
     return value, deriv
 
 
+def _rot3(rot2: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotations about z from planar rotations (..., 2, 2)."""
+    out = np.zeros(rot2.shape[:-2] + (3, 3))
+    out[..., :2, :2] = rot2
+    out[..., 2, 2] = 1.0
+    return out
+
+
+def _map_state(x: np.ndarray, rot2: np.ndarray, shift2: np.ndarray, dyaw: float) -> np.ndarray:
+    """Apply the planar rigid motion (rot2 (2, 2), shift2 (2,), yaw increment ``dyaw``) to SRB states (or their
+    time derivatives, with zero shift and yaw increment) (K, 12): position and velocity rotated (+ shift), yaw
+    shifted, roll, pitch and body angular velocity unchanged."""
+    out = np.array(x, dtype=np.float64, copy=True)
+    out[:, 0:2] = x[:, 0:2] @ rot2.T + shift2
+    out[:, 3:5] = x[:, 3:5] @ rot2.T
+    out[:, 8] = x[:, 8] + dyaw
+    return out
+
+
 @dataclass
 class TOSolution:
     """Solved periodic cycle. Node arrays cover one cycle, node k at t = k T / N (k = 0..N-1)."""
@@ -236,6 +310,13 @@ class TOSolution:
     cost: float
     max_violation: float
     solve_time: float  # s
+    lateral: float = 0.0  # v_y command, m/s (base frame)
+    yaw_rate: float = 0.0  # omega_z command, rad/s
+
+    @property
+    def command(self) -> tuple[float, float, float]:
+        """(v_x, v_y, omega_z) body twist command (m/s, m/s, rad/s)."""
+        return (float(self.speed), float(self.lateral), float(self.yaw_rate))
 
     @property
     def period(self) -> float:
@@ -244,7 +325,7 @@ class TOSolution:
 
     @property
     def stride(self) -> float:
-        """Forward displacement per cycle, m."""
+        """Forward displacement per cycle, m (v_x T; the cycle map is :func:`foothold_maps`)."""
         return self.speed * self.period
 
     def sample(self, times: np.ndarray) -> dict[str, np.ndarray]:
@@ -260,11 +341,10 @@ class TOSolution:
         t = np.asarray(times, dtype=np.float64)
         nodes = self.state.shape[0]
         h = self.period / nodes
-        shift = np.zeros(12)
-        shift[0] = self.stride
-        state = np.concatenate([self.state, self.state[:1] + shift])
-        state_dot = np.concatenate([self.state_dot, self.state_dot[:1]])
-        forces = np.concatenate([self.forces, self.forces[:1]])
+        rot1, shift1 = foothold_maps(np.array(1), self.period, self.command)
+        state = np.concatenate([self.state, _map_state(self.state[:1], rot1, shift1, self.yaw_rate * self.period)])
+        state_dot = np.concatenate([self.state_dot, _map_state(self.state_dot[:1], rot1, 0.0 * shift1, 0.0)])
+        forces = np.concatenate([self.forces, self.forces[:1] @ _rot3(rot1).T])
         cycle = np.floor(t / self.period + 1e-9)
         u = (t - cycle * self.period) / h
         k = np.clip(np.floor(u).astype(int), 0, nodes - 1)
@@ -273,19 +353,22 @@ class TOSolution:
         com, com_vel = _hermite5(
             state[i, 0:3], state[i, 3:6], state_dot[i, 3:6], state[j, 0:3], state[j, 3:6], state_dot[j, 3:6], s, h
         )
-        com = com + (cycle * self.stride)[:, None] * np.array([1.0, 0.0, 0.0])
         rpy, rpy_rate = _hermite(state[i, 6:9], state_dot[i, 6:9], state[j, 6:9], state_dot[j, 6:9], s, h)
+        grf = (1.0 - s)[:, :, None] * forces[k] + s[:, :, None] * forces[k + 1]
+        # map the in-cycle values to cycle c by G^c
+        rot_c, shift_c = foothold_maps(cycle.astype(np.int64), self.period, self.command)
+        rot_c3 = _rot3(rot_c)
+        com = np.einsum("fij,fj->fi", rot_c3, com) + np.concatenate([shift_c, np.zeros((len(t), 1))], axis=-1)
+        com_vel = np.einsum("fij,fj->fi", rot_c3, com_vel)
+        rpy = rpy + (cycle * self.yaw_rate * self.period)[:, None] * np.array([0.0, 0.0, 1.0])
+        grf = np.einsum("fij,flj->fli", rot_c3, grf)
         omega = rpy_rates_to_body_omega(rpy, rpy_rate)
         quat = rpy_to_quat(rpy)
         rot = quat_to_rotmat(quat)
         base_pos = com - rot @ self.com_offset
         base_vel = com_vel - np.einsum("fij,fj->fi", rot, np.cross(omega, self.com_offset))
         off = swing_offsets(t, self.params, self.stride, swing_apex(self.params, self.config))
-        feet = np.stack(
-            [self.footholds[:, 0] + off["dx"], np.broadcast_to(self.footholds[:, 1], off["dx"].shape), off["z"]], -1
-        )
-        feet_vel = np.stack([off["vx"], np.zeros_like(off["vx"]), off["vz"]], axis=-1)
-        grf = (1.0 - s)[:, :, None] * forces[k] + s[:, :, None] * forces[k + 1]
+        feet, feet_vel = feet_positions(self.footholds, off, self.period, self.command)
         return {
             "base_pos": base_pos,
             "base_quat": quat,
@@ -346,9 +429,18 @@ def _dynamics_function(ca, mass: float, inertia: np.ndarray):
     return ca.Function("srb", [x, forces, feet], [ca.vertcat(vel, acc, rpy_rate, domega)])
 
 
-def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None, seed: int = 0) -> TOSolution:
-    """Optimize one periodic cycle of the gait ``params`` (5,) = (phi_2, phi_3, phi_4, phi_stance, f [Hz]) at the
-    average forward speed ``speed`` m/s. Deterministic for a given ``seed`` (perturbation of the initial guess)."""
+def solve_gait(
+    params: np.ndarray,
+    speed: float,
+    config: TOConfig | None = None,
+    seed: int = 0,
+    lateral: float = 0.0,
+    yaw_rate: float = 0.0,
+) -> TOSolution:
+    """Optimize one periodic cycle of the gait ``params`` (5,) = (phi_2, phi_3, phi_4, phi_stance, f [Hz]) under
+    the body twist command (``speed`` = v_x, ``lateral`` = v_y m/s, ``yaw_rate`` = omega_z rad/s; trunk origin,
+    base frame) at the base height ``config.base_height``. Deterministic for a given ``seed`` (perturbation of the
+    initial guess)."""
     ca = _casadi()
     config = config or TOConfig()
     params = np.asarray(params, dtype=np.float64)
@@ -356,6 +448,7 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     period = 1.0 / params[4]
     h = period / nodes
     stride = speed * period
+    command = (float(speed), float(lateral), float(yaw_rate))
     mass, com_offset, inertia = composite_rigid_body()
     weight = mass * GRAVITY
     dynamics = _dynamics_function(ca, mass, inertia)
@@ -364,6 +457,14 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     off = swing_offsets(t_nodes, params, stride, swing_apex(params, config))  # (N, 4)
     loaded = force_nodes(params, nodes)  # (N, 4)
     feet_nom = nominal_feet(config.base_height)
+    # swing foot xy = A F + b (F the stance-0 foothold): A, b from G^n, G^(n+1) of the cycle map
+    rot_n, shift_n = foothold_maps(off["n"], period, command)
+    rot_n1, shift_n1 = foothold_maps(off["n"] + 1, period, command)
+    sig = off["sigma"][..., None]
+    lin_a = (1.0 - sig[..., None]) * rot_n + sig[..., None] * rot_n1  # (N, 4, 2, 2)
+    lin_b = (1.0 - sig) * shift_n + sig * shift_n1  # (N, 4, 2)
+    rot_cycle, shift_cycle = foothold_maps(np.array(1), period, command)
+    turning = abs(command[2]) > 1e-12
 
     opti = ca.Opti()
     state = opti.variable(12, nodes)
@@ -377,9 +478,14 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
         return force_var[:, index[k, i]] * weight if index[k, i] >= 0 else ca.DM.zeros(3)
 
     def feet_at(k: int):
-        return [ca.vertcat(footholds[0, i] + off["dx"][k, i], footholds[1, i], off["z"][k, i]) for i in range(4)]
+        return [ca.vertcat(ca.DM(lin_a[k, i]) @ footholds[:, i] + ca.DM(lin_b[k, i]), off["z"][k, i]) for i in range(4)]
 
-    shift = ca.DM([stride, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+    def mapped(x):  # G applied to a symbolic state (12,)
+        rot = ca.DM(rot_cycle)
+        return ca.vertcat(
+            rot @ x[0:2] + ca.DM(shift_cycle), x[2], rot @ x[3:5], x[5], x[6:8], x[8] + command[2] * period, x[9:12]
+        )
+
     xdot = [
         dynamics(state[:, k], ca.vertcat(*[force(k, i) for i in range(4)]), ca.vertcat(*feet_at(k)))
         for k in range(nodes)
@@ -387,7 +493,7 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     cost = 0
     for k in range(nodes):
         k1 = (k + 1) % nodes
-        x_next = state[:, k1] + (shift if k1 == 0 else 0)
+        x_next = mapped(state[:, 0]) if k1 == 0 else state[:, k1]
         opti.subject_to(x_next - state[:, k] == 0.5 * h * (xdot[k] + xdot[k1]))
         pos, vel, rpy, omega = state[0:3, k], state[3:6, k], state[6:9, k], state[9:12, k]
         rot = _rpy_rotation(ca, rpy)
@@ -408,26 +514,37 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
             df = force(k1, i) - force(k, i)
             cost += config.w_force_rate * ca.sumsqr(df / weight)
         cost += config.w_height * ((base_z - config.base_height) / 0.02) ** 2
-        cost += config.w_attitude * ca.sumsqr(rpy / 0.1)
-        cost += config.w_omega * ca.sumsqr(omega)
-        cost += config.w_velocity * ca.sumsqr((vel - ca.DM([speed, 0.0, 0.0])) / 0.1)
-    opti.subject_to(state[0, 0] == 0)  # gauge: x(0) = 0
-    opti.subject_to(ca.sum2(state[1, :]) == 0)  # gauge: mean lateral position 0
+        cost += config.w_attitude * ca.sumsqr((rpy - ca.DM([0.0, 0.0, command[2] * t_nodes[k]])) / 0.1)
+        cost += config.w_omega * ca.sumsqr(omega - ca.DM([0.0, 0.0, command[2]]))
+        base_vel = rot.T @ vel - ca.cross(omega, ca.DM(com_offset))  # trunk-origin velocity, base frame
+        cost += config.w_velocity * ca.sumsqr((base_vel - ca.DM([command[0], command[1], 0.0])) / 0.1)
+    if not turning:  # G is a translation: fix the free one
+        opti.subject_to(state[0, 0] == 0)  # gauge: x(0) = 0
+        opti.subject_to(ca.sum2(state[1, :]) == 0)  # gauge: mean lateral position 0
+    else:  # G is a rotation about a point: put the trunk origin on the commanded circle (exact average twist)
+        opti.subject_to(state[0:2, 0] - (_rpy_rotation(ca, state[6:9, 0]) @ ca.DM(com_offset))[0:2] == 0)
     opti.minimize(cost / nodes)
 
     # fixed initial guess + seeded perturbation
     rng = np.random.default_rng(seed)
     x0 = np.zeros((12, nodes))
-    x0[0] = speed * t_nodes
+    origin, heading = planar_pose(t_nodes, command)
+    rot_t = _rot2(heading)  # (N, 2, 2)
+    base0 = origin - (0.0 if turning else com_offset[:2])  # nominal trunk origin (COM at the origin if straight)
+    x0[0:2] = (base0 + rot_t @ com_offset[:2]).T
     x0[2] = config.base_height + com_offset[2]
-    x0[3] = speed
+    x0[3:5] = (rot_t @ np.array(command[:2])).T
+    x0[8] = heading
+    x0[11] = command[2]
     x0 += config.init_noise * rng.standard_normal(x0.shape)
     share = loaded / np.maximum(loaded.sum(axis=1, keepdims=True), 1)  # (N, 4) fraction of the weight
     f0 = np.zeros((3, max(n_loaded, 1)))
     f0[2, :n_loaded] = share[loaded]
     f0[2, :n_loaded] += config.init_noise * rng.standard_normal(n_loaded)
     mid_stance = (params[3] / 2 - np.concatenate([[0.0], params[:3]])) * period  # (4,) s, stance 0 mid time
-    fh0 = np.stack([speed * mid_stance + feet_nom[:, 0] - com_offset[0], feet_nom[:, 1]])
+    origin_m, heading_m = planar_pose(mid_stance, command)
+    base_m = origin_m - (0.0 if turning else com_offset[:2])
+    fh0 = (base_m + np.einsum("lij,lj->li", _rot2(heading_m), feet_nom[:, :2])).T  # (2, 4)
     opti.set_initial(state, x0)
     opti.set_initial(force_var, f0)
     opti.set_initial(footholds, fh0 + config.init_noise * rng.standard_normal(fh0.shape))
@@ -437,9 +554,12 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
         {"print_level": 0, "sb": "yes", "max_iter": config.max_iter, "tol": config.tol},
     )
     start = time.perf_counter()
-    sol = opti.solve()
+    try:
+        sol = opti.solve()
+    except RuntimeError:  # IPOPT gave up (e.g. infeasible): keep the last iterate, success = False
+        sol = opti.debug
     solve_time = time.perf_counter() - start
-    stats = sol.stats()
+    stats = opti.stats()
 
     g = np.atleast_1d(sol.value(opti.g))
     lbg, ubg = np.atleast_1d(sol.value(opti.lbg)), np.atleast_1d(sol.value(opti.ubg))
@@ -449,7 +569,7 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
     fv_val = np.asarray(sol.value(force_var)).reshape(3, -1)
     forces = np.zeros((nodes, 4, 3))
     forces[loaded] = fv_val[:, :n_loaded].T * weight
-    feet_val = np.stack([fh_val[0] + off["dx"], np.broadcast_to(fh_val[1], (nodes, 4)), off["z"]], axis=-1)
+    feet_val, _ = feet_positions(fh_val.T, off, period, command)
     state_dot = np.stack(
         [
             np.asarray(dynamics(x_val[:, k], forces[k].reshape(12), feet_val[k].reshape(12))).ravel()
@@ -473,4 +593,6 @@ def solve_gait(params: np.ndarray, speed: float, config: TOConfig | None = None,
         cost=float(sol.value(opti.f)),
         max_violation=violation,
         solve_time=solve_time,
+        lateral=float(lateral),
+        yaw_rate=float(yaw_rate),
     )

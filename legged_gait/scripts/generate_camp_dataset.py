@@ -1,24 +1,41 @@
-"""Generate the CAMP motion dataset by trajectory optimization (paper Table "Motion dataset of CAMP").
+"""Generate the CAMP motion dataset by trajectory optimization (paper Table "Motion dataset of CAMP", extended).
 
-For every gait x frequency: solve one periodic cycle (``legged_gait.motion.trajopt``), tile it to 2 s, sample
-at 50 Hz, retarget to joint positions/velocities by inverse kinematics, validate, then write the ``.npz``
-(``legged_gait.motion.dataset``), a summary table (stdout and ``summary.md``) and one gait-diagram PNG per clip.
+For every clip: solve one periodic cycle (``legged_gait.motion.trajopt``) under its gait parameters, body twist
+command (v_x, v_y, omega_z) and trunk height, tile it to 2 s, sample at 50 Hz, retarget to joint positions /
+velocities by inverse kinematics, check it (:func:`clip_problems`: solver convergence and constraint violation,
+IK residual, joint-limit margin, joint speed and quasi-static torque within the Go1 limits, no geom but the feet
+below the ground), then write the ``.npz`` (``legged_gait.motion.dataset``), the summary (stdout and
+``summary.md``) and gait diagrams.
 
-Examples::
+Subsets (``--subset``):
 
-    python -m legged_gait.scripts.generate_camp_dataset                      # the paper's ten clips
-    python -m legged_gait.scripts.generate_camp_dataset --gaits trotting gallop:0.1,0.6,0.5,0.4 --freqs 3 \\
-        --speed 0.8 --out /tmp/my_dataset.npz --plots /tmp/my_plots
+* ``paper``: the paper's ten table clips (five gaits x 2 / 4 Hz, 0.5 m/s straight ahead, trunk 0.30 m);
+* ``grid``: for each gait of the table x f in ``GRID_FREQS`` x phi_stance in ``GRID_STANCE`` (a *condition*
+  g^p), the clips of :func:`condition_specs`: stepping in place, the fastest forward and backward speeds that
+  pass the checks (:func:`search_speed`), half speed turning left / right, sideways left / right, and trunk
+  heights 0.15 ... 0.35 m; commands the gait cannot do (checks fail even after backing off) are left out;
+* ``full`` (default): ``paper`` + ``grid``, the committed dataset;
+* ``small``: the grid of trotting at 4 Hz, phi_stance 0.5 only (tests).
+
+``--gaits`` / ``--freqs`` / ``--stances`` filter any subset. Examples::
+
+    python -m legged_gait.scripts.generate_camp_dataset                       # the committed dataset
+    python -m legged_gait.scripts.generate_camp_dataset --subset paper        # the paper's ten clips
+    python -m legged_gait.scripts.generate_camp_dataset --subset grid --gaits trotting --freqs 3 \\
+        --out /tmp/my_dataset.npz --plots /tmp/my_plots
 
 A gait is a name of the paper's table (walking, trotting, pacing, pronking, bounding) or
-``NAME:phi_2,phi_3,phi_4,phi_stance``.
+``NAME:phi_2,phi_3,phi_4,phi_stance`` (the stance ratio is used by the paper subset; the grid uses its own).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import pickle
 import sys
-from dataclasses import replace
+import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +45,8 @@ from legged_gait.motion.dataset import (
     CAMP_GAITS,
     JOINT_POS,
     JOINT_VEL,
+    PAPER_HEIGHT,
+    PAPER_SPEED,
     clip_times,
     make_clip,
     save_camp_dataset,
@@ -36,11 +55,38 @@ from legged_gait.motion.dataset import (
 )
 from legged_gait.motion.kinematics import forward_kinematics, joint_limit_margin, static_joint_torques
 from legged_gait.motion.trajopt import TOConfig, solve_gait
-from legged_gait.robots.go1 import CAMP_DATASET, FOOT_RADIUS, LEG_NAMES, REPO_ROOT, TORQUE_LIMITS, VELOCITY_LIMIT
+from legged_gait.robots.go1 import (
+    CAMP_DATASET,
+    FOOT_NAMES,
+    FOOT_RADIUS,
+    GO1_XML,
+    JOINT_NAMES,
+    LEG_NAMES,
+    REPO_ROOT,
+    TORQUE_LIMITS,
+    VELOCITY_LIMIT,
+)
 
 DOCS_MOTION = REPO_ROOT / "docs" / "motion"
 VELOCITY_LIMITS = np.array([VELOCITY_LIMIT[j] for j in ("hip", "thigh", "calf")] * 4)
 CONTACT_HEIGHT = 0.005  # m above the stance height: the gait diagram counts a foot as in contact below this
+SUBSETS = ("full", "paper", "grid", "small")
+GRID_FREQS = (1.0, 2.0, 3.0, 4.0)  # Hz; every one puts a whole number of cycles in the 2 s clip
+GRID_STANCE = (0.25, 0.375, 0.5, 0.625, 0.75)  # phi_stance
+# acceptance thresholds of clip_problems
+MAX_VIOLATION = 1e-6
+MAX_IK_ERROR = 1e-6  # m
+MIN_LIMIT_MARGIN = 0.02  # rad
+MAX_QD_RATIO = 0.95  # joint speed / Go1 limit
+MAX_TAU_RATIO = 1.0  # quasi-static torque / Go1 limit
+MIN_CLEARANCE = 0.0  # m, lowest point of any non-foot geom above the ground
+MIN_TRUNK_CLEARANCE = 0.03  # m, lowest point of the trunk geoms above the ground
+# command limits of the speed search (m/s, rad/s); the env commands v_x in [-2, 4.5], v_y in [-0.6, 0.6]
+MAX_SEARCH_SPEED = 4.5
+MAX_LATERAL = 0.5
+MAX_YAW_RATE = 1.5
+SEARCH_BACKOFF = 0.75  # command scale per failed try
+SEARCH_TRIES = 3
 
 COLUMNS = (
     ("gait", "{}"),
@@ -74,18 +120,21 @@ def parse_gait(text: str) -> tuple[str, tuple[float, float, float, float]]:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Command-line options (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--subset", choices=SUBSETS, default="full", help="which clips (default: full)")
     parser.add_argument(
         "--gaits",
         nargs="+",
         type=parse_gait,
-        default=[(g, CAMP_GAITS[g]) for g in CAMP_GAITS],
+        default=None,
         help="table names or NAME:phi_2,phi_3,phi_4,phi_stance (default: the paper's five gaits)",
     )
-    parser.add_argument("--freqs", nargs="+", type=float, default=list(CAMP_FREQS), help="step frequencies, Hz")
-    parser.add_argument("--speed", type=float, default=0.5, help="commanded average forward speed, m/s")
+    parser.add_argument("--freqs", nargs="+", type=float, default=None, help="step frequencies, Hz (filter)")
+    parser.add_argument("--stances", nargs="+", type=float, default=None, help="grid stance ratios (filter)")
+    parser.add_argument("--speed", type=float, default=PAPER_SPEED, help="forward speed of the paper clips, m/s")
     parser.add_argument("--swing-height", type=float, default=TOConfig.swing_height, help="swing apex, m")
-    parser.add_argument("--base-height", type=float, default=TOConfig.base_height, help="target trunk height, m")
     parser.add_argument("--seed", type=int, default=0, help="seed of the initial-guess perturbation")
+    parser.add_argument("--max-iter", type=int, default=150, help="IPOPT iterations per solve")
+    parser.add_argument("--cache", type=Path, default=None, help="folder caching solved clips (resumable runs)")
     parser.add_argument("--out", type=Path, default=CAMP_DATASET, help="output .npz")
     parser.add_argument("--plots", type=Path, default=DOCS_MOTION, help="folder for gait diagrams and summary.md")
     return parser.parse_args(argv)
@@ -97,13 +146,170 @@ def display_path(path: Path) -> str:
     return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
 
 
+@dataclass(frozen=True)
+class ClipSpec:
+    """One clip to optimize: gait name, parameters (phi_2, phi_3, phi_4, phi_stance, f), command, trunk height."""
+
+    name: str
+    params: tuple[float, float, float, float, float]
+    vx: float = 0.0  # m/s
+    vy: float = 0.0  # m/s
+    wz: float = 0.0  # rad/s
+    height: float = PAPER_HEIGHT  # m
+    paper: bool = False
+    role: str = ""  # which clip of the condition (summary only)
+
+    def scaled(self, factor: float) -> ClipSpec:
+        """The same clip with the command scaled by ``factor``."""
+        return replace(self, vx=self.vx * factor, vy=self.vy * factor, wz=self.wz * factor)
+
+
+def kinematic_speed_limits(stance: float, freq: float, config: TOConfig) -> tuple[float, float, float]:
+    """First guesses (v_x, v_y, omega_z) of the largest commands: a stance foot travels v phi_stance / f relative to
+    the trunk, which the reach box allows twice its half size (80 % used); the swing foot's peak speed grows like
+    v / (1 - phi_stance) (joint speeds ~ 0.27 v / (1 - phi_stance) of the Go1 limits, fitted on solved clips); a
+    turning foot at ~0.23 m from the centre moves laterally."""
+    box_x, box_y, _ = config.reach_box
+    travel = freq / stance  # 1/s
+    vx = min(0.8 * 2 * box_x * travel, 0.9 * (1.0 - stance) / 0.27, MAX_SEARCH_SPEED)
+    vy = min(0.8 * 2 * box_y * travel, MAX_LATERAL)
+    wz = min(0.8 * 2 * box_y * travel / 0.23, MAX_YAW_RATE)
+    return vx, vy, wz
+
+
+def condition_specs(
+    name: str,
+    offsets: tuple[float, float, float],
+    stance: float,
+    freq: float,
+    vmax: float,
+    vback: float,
+    config: TOConfig,
+) -> list[ClipSpec]:
+    """The clips of one condition given the fastest forward / backward speeds ``vmax`` / ``vback`` (>= 0, m/s)
+    found by :func:`search_speed` (those two and stepping in place are added by the caller)."""
+    params = (*offsets, stance, freq)
+    _, vy, wz = kinematic_speed_limits(stance, freq, config)
+    spec = ClipSpec(name, params)
+    return [
+        replace(spec, vx=0.5 * vmax, role="half speed"),
+        replace(spec, vx=0.5 * vmax, wz=wz, height=0.25, role="turn left"),
+        replace(spec, vx=0.5 * vmax, wz=-wz, height=0.35, role="turn right"),
+        replace(spec, vx=0.25 * vmax, vy=vy, role="sideways left"),
+        replace(spec, vx=-0.25 * vback, vy=-vy, height=0.20, role="sideways right"),
+        replace(spec, vx=0.3 * vmax, height=0.15, role="low"),
+    ]
+
+
+def paper_specs(gaits: list[tuple[str, tuple[float, ...]]], freqs: list[float], speed: float) -> list[ClipSpec]:
+    """The paper's table clips (or the ``--gaits`` x ``--freqs`` given) at ``speed`` m/s, trunk 0.30 m."""
+    return [
+        ClipSpec(name, (*table, freq), vx=speed, paper=True, role="paper") for name, table in gaits for freq in freqs
+    ]
+
+
+_MUJOCO: dict = {}
+_CACHE_DIR: Path | None = None  # --cache: solved clips by spec hash (resumes an interrupted run)
+
+
+def ground_clearance(clip: dict) -> tuple[float, float]:
+    """(lowest point of any non-foot geom, lowest point of the trunk geoms) above the ground over the clip, m,
+    from a MuJoCo kinematic replay of its base pose and joint positions (geom bounding boxes)."""
+    import mujoco
+
+    if not _MUJOCO:
+        model = mujoco.MjModel.from_xml_path(str(GO1_XML))
+        feet = np.array([model.geom(n).id for n in FOOT_NAMES])
+        _MUJOCO.update(
+            model=model,
+            data=mujoco.MjData(model),
+            adr=np.array([model.jnt_qposadr[model.joint(n).id] for n in JOINT_NAMES]),
+            others=np.setdiff1d(np.arange(model.ngeom), feet),
+            trunk=np.flatnonzero(model.geom_bodyid == model.body("trunk").id),
+        )
+    m, d = _MUJOCO["model"], _MUJOCO["data"]
+    lowest = np.empty((clip["states"].shape[0], m.ngeom))
+    for f in range(clip["states"].shape[0]):
+        d.qpos[:3], d.qpos[3:7] = clip["base_pos"][f], clip["base_quat"][f]
+        d.qpos[_MUJOCO["adr"]] = clip["states"][f, JOINT_POS]
+        mujoco.mj_kinematics(m, d)
+        rot_z = d.geom_xmat.reshape(-1, 3, 3)[:, 2, :]
+        center, half = m.geom_aabb[:, :3], m.geom_aabb[:, 3:]
+        lowest[f] = d.geom_xpos[:, 2] + np.sum(rot_z * center, 1) - np.sum(np.abs(rot_z) * half, 1)
+    return float(lowest[:, _MUJOCO["others"]].min()), float(lowest[:, _MUJOCO["trunk"]].min())
+
+
+def clip_problems(row: dict) -> list[str]:
+    """Why a clip (its :func:`clip_metrics` row) is rejected; empty = accepted."""
+    checks = [
+        (row["status"] == "Solve_Succeeded", f"IPOPT {row['status']}"),
+        (row["max viol."] <= MAX_VIOLATION, f"constraint violation {row['max viol.']:.1e}"),
+        (row["IK err [mm]"] <= 1e3 * MAX_IK_ERROR, f"IK error {row['IK err [mm]']:.1e} mm"),
+        (row["limit margin [rad]"] >= MIN_LIMIT_MARGIN, f"joint-limit margin {row['limit margin [rad]']:.3f} rad"),
+        (row["max qd/limit"] <= MAX_QD_RATIO, f"joint speed {row['max qd/limit']:.2f} x limit"),
+        (row["max tau/limit"] <= MAX_TAU_RATIO, f"torque {row['max tau/limit']:.2f} x limit"),
+        (row["clearance [m]"] >= MIN_CLEARANCE, f"geom {row['clearance [m]']:.3f} m below the ground"),
+        (row["trunk clearance [m]"] >= MIN_TRUNK_CLEARANCE, f"trunk {row['trunk clearance [m]']:.3f} m high"),
+    ]
+    return [msg for ok, msg in checks if not ok]
+
+
+def solve_clip(spec: ClipSpec, config: TOConfig, seed: int) -> tuple[dict, dict]:
+    """Optimize, sample and retarget one clip; returns (clip, summary row with ``problems``)."""
+    params = np.array(spec.params, dtype=np.float64)
+    cfg = replace(config, base_height=spec.height)
+    key = hashlib.sha1(repr((spec, cfg, seed)).encode()).hexdigest()[:16]
+    cached = _CACHE_DIR / f"{key}.pkl" if _CACHE_DIR is not None else None
+    if cached is not None and cached.is_file():
+        return pickle.loads(cached.read_bytes())
+    solution = solve_gait(params, spec.vx, cfg, seed=seed, lateral=spec.vy, yaw_rate=spec.wz)
+    command = (spec.vx, spec.vy, spec.wz)
+    try:
+        samples = solution.sample(clip_times())
+        clip = make_clip(spec.name, params, spec.vx, samples, command, spec.height, spec.paper)
+        clip["role"] = spec.role
+        row = clip_metrics(solution, clip)
+        row["problems"] = clip_problems(row)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError) as err:  # a diverged solve: IK/Jacobian fail
+        clip = None
+        row = {"status": solution.status, "vx": spec.vx, "problems": [f"retargeting failed ({solution.status}: {err})"]}
+    if cached is not None:
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        cached.write_bytes(pickle.dumps((clip, row)))
+    return clip, row
+
+
+def search_speed(spec: ClipSpec, direction: float, v_start: float, config: TOConfig, seed: int):
+    """Fastest straight clip in ``direction`` (+1 forward, -1 backward): try ``v_start``, back off by
+    ``SEARCH_BACKOFF`` until the checks pass (at most ``SEARCH_TRIES`` tries). Returns (clip, row, tries) with
+    clip None if none passed; ``tries`` lists the (speed, problems) of every try."""
+    tries = []
+    v = v_start
+    for _ in range(SEARCH_TRIES):
+        clip, row = solve_clip(replace(spec, vx=direction * v), config, seed)
+        tries.append((direction * v, row["problems"]))
+        if not row["problems"]:
+            return clip, row, tries
+        v *= SEARCH_BACKOFF
+    return None, None, tries
+
+
 def clip_metrics(solution, clip: dict) -> dict:
     """Summary row of one clip: solver figures, IK residual, joint-limit margin, velocity/torque use, peak GRF."""
     q = clip["states"][:, JOINT_POS]
     tau = static_joint_torques(q, clip["base_quat"], clip["grf"])
+    clearance, trunk_clearance = ground_clearance(clip)
+    cmd = clip["command"]
     return {
         "gait": clip["name"],
         "f [Hz]": float(clip["gait_params"][4]),
+        "stance": float(clip["gait_params"][3]),
+        "vx": float(cmd[0]),
+        "vy": float(cmd[1]),
+        "wz": float(cmd[2]),
+        "height": float(clip["base_height"]),
+        "clearance [m]": clearance,
+        "trunk clearance [m]": trunk_clearance,
         "status": solution.status,
         "iter": solution.iterations,
         "cost": solution.cost,
@@ -165,49 +371,237 @@ def plot_gait_diagram(clip: dict, fps: int, path: Path) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Generate, validate and write the dataset, the summary and the gait diagrams; returns the exit code."""
-    args = parse_args(argv)
-    config = replace(TOConfig(), swing_height=args.swing_height, base_height=args.base_height)
-    times = clip_times()
-    clips, rows = [], []
-    for name, table_params in args.gaits:
-        for freq in args.freqs:
-            params = np.array([*table_params, freq])
-            solution = solve_gait(params, args.speed, config, seed=args.seed)
-            clip = make_clip(name, params, args.speed, solution.sample(times))
+def grid_conditions(args: argparse.Namespace) -> list[tuple[str, tuple[float, float, float], float, float]]:
+    """(name, offsets, phi_stance, f) of the grid conditions of ``args.subset`` after the filters."""
+    if args.subset == "small":
+        return [("trotting", CAMP_GAITS["trotting"][:3], 0.5, 4.0)]
+    gaits = args.gaits or [(g, CAMP_GAITS[g]) for g in CAMP_GAITS]
+    freqs = args.freqs or GRID_FREQS
+    stances = args.stances or GRID_STANCE
+    return [(name, tuple(table[:3]), st, f) for name, table in gaits for f in freqs for st in stances]
+
+
+def run_condition(name, offsets, stance, freq, config: TOConfig, seed: int, log) -> tuple[list, list, list]:
+    """Clips of one grid condition: speed searches, then :func:`condition_specs` (each retried once at 60 % of
+    its command if rejected). Returns (clips, rows, rejected) with rejected = [(role, command, problems)]."""
+    base = ClipSpec(name, (*offsets, stance, freq))
+    vx0, _, _ = kinematic_speed_limits(stance, freq, config)
+    clips, rows, rejected = [], [], []
+    found = {}
+    # stepping in place first: the easiest clip; if it fails, the gait cannot hold this condition at all
+    clip, row = solve_clip(replace(base, role="in place"), config, seed)
+    if row["problems"]:
+        log(f"{name} f={freq:g} stance={stance:g}: infeasible in place ({row['problems'][0]})")
+        return [], [], [("in place", (0.0, 0.0, 0.0), row["problems"])]
+    clips.append(clip)
+    rows.append(row)
+    for direction, start, role in ((1.0, vx0, "fastest forward"), (-1.0, 0.7 * vx0, "fastest backward")):
+        clip, row, tries = search_speed(replace(base, role=role), direction, start, config, seed)
+        found[role] = abs(row["vx"]) if row else 0.0
+        if clip is None:
+            rejected.append((role, (tries[-1][0], 0.0, 0.0), tries[-1][1]))
+        else:
+            clip["role"] = role
             clips.append(clip)
-            rows.append(clip_metrics(solution, clip))
-            print(f"solved {name} {freq:g} Hz: {solution.status} in {solution.solve_time:.2f} s", file=sys.stderr)
+            rows.append(row)
+    for spec in condition_specs(
+        name, offsets, stance, freq, found["fastest forward"], found["fastest backward"], config
+    ):
+        for attempt in (spec, spec.scaled(0.6)):
+            clip, row = solve_clip(attempt, config, seed)
+            if not row["problems"]:
+                clips.append(clip)
+                rows.append(row)
+                break
+            if attempt.vx == attempt.vy == attempt.wz == 0.0:
+                break
+        else:
+            attempt = spec.scaled(0.6)
+        if row["problems"]:
+            rejected.append((spec.role, (attempt.vx, attempt.vy, attempt.wz), row["problems"]))
+    log(
+        f"{name} f={freq:g} stance={stance:g}: {len(clips)} clips, v_x in [{-found['fastest backward']:.2f}, "
+        f"{found['fastest forward']:.2f}], {len(rejected)} rejected"
+    )
+    return clips, rows, rejected
+
+
+CONDITION_COLUMNS = (
+    "gait",
+    "f [Hz]",
+    "stance",
+    "clips",
+    "v_x [m/s]",
+    "max abs v_y",
+    "max abs w_z",
+    "heights [m]",
+    "max qd/limit",
+    "max tau/limit",
+    "min margin [rad]",
+    "rejected",
+)
+
+
+def condition_table(conditions: list[dict]) -> str:
+    """Markdown table, one row per grid condition."""
+    lines = ["| " + " | ".join(CONDITION_COLUMNS) + " |", "|" + "---|" * len(CONDITION_COLUMNS)]
+    for c in conditions:
+        rows = c["rows"]
+        if rows:
+            vx = [r["vx"] for r in rows]
+            heights = sorted({round(r["height"], 2) for r in rows})
+            cells = [
+                f"{len(rows)}",
+                f"{min(vx):+.2f} .. {max(vx):+.2f}",
+                f"{max(abs(r['vy']) for r in rows):.2f}",
+                f"{max(abs(r['wz']) for r in rows):.2f}",
+                ", ".join(f"{h:g}" for h in heights),
+                f"{max(r['max qd/limit'] for r in rows):.2f}",
+                f"{max(r['max tau/limit'] for r in rows):.2f}",
+                f"{min(r['limit margin [rad]'] for r in rows):.2f}",
+            ]
+        else:
+            cells = ["0", "-", "-", "-", "-", "-", "-", "-"]
+        rejected = "; ".join(f"{role}: {problems[0]}" for role, _, problems in c["rejected"]) or "-"
+        lines.append(f"| {c['name']} | {c['freq']:g} | {c['stance']:g} | " + " | ".join(cells) + f" | {rejected} |")
+    return "\n".join(lines)
+
+
+def plot_coverage(conditions: list[dict], path: Path) -> None:
+    """One panel per gait: the grid conditions (phi_stance, f), coloured by the fastest forward speed found,
+    annotated with the number of clips (x: no clip)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(c["name"] for c in conditions))
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
+    vmax_all = max([max([r["vx"] for r in c["rows"]], default=0.0) for c in conditions] + [0.1])
+    for ax, name in zip(axes[0], names):
+        for c in (c for c in conditions if c["name"] == name):
+            vmax = max([r["vx"] for r in c["rows"]], default=0.0)
+            if c["rows"]:
+                sc = ax.scatter(c["stance"], c["freq"], c=[vmax], vmin=0, vmax=vmax_all, s=260, cmap="viridis")
+                ax.annotate(str(len(c["rows"])), (c["stance"], c["freq"]), ha="center", va="center", color="w")
+            else:
+                ax.scatter(c["stance"], c["freq"], marker="x", color="tab:red", s=80)
+        ax.set_title(name)
+        ax.set_xlabel("phi_stance")
+        ax.set_xlim(0.18, 0.82)
+        ax.set_ylim(0.5, 4.5)
+    axes[0][0].set_ylabel("f [Hz]")
+    if any(c["rows"] for c in conditions):
+        fig.colorbar(sc, ax=axes[0].tolist(), label="fastest forward v_x [m/s]", shrink=0.8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80, metadata={"Software": None})
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Generate, check and write the dataset, the summary and the gait diagrams; returns the exit code (1 if a
+    paper clip is rejected or no clip passed)."""
+    global _CACHE_DIR
+    args = parse_args(argv)
+    _CACHE_DIR = args.cache
+    config = replace(TOConfig(), swing_height=args.swing_height, max_iter=args.max_iter)
+    start = time.perf_counter()
+
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - start:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    clips, paper_rows, conditions, paper_failed = [], [], [], []
+    if args.subset in ("full", "paper"):
+        gaits = args.gaits or [(g, CAMP_GAITS[g]) for g in CAMP_GAITS]
+        for spec in paper_specs(gaits, args.freqs or list(CAMP_FREQS), args.speed):
+            clip, row = solve_clip(spec, config, args.seed)
+            if clip is None:
+                paper_failed.append(f"{spec.name} {spec.params[4]:g} Hz: {row['problems'][0]}")
+                continue
+            clips.append(clip)
+            paper_rows.append(row)
+            log(f"paper {spec.name} {spec.params[4]:g} Hz: {row['status']}; problems: {row['problems'] or 'none'}")
+    if args.subset in ("full", "grid", "small"):
+        for name, offsets, stance, freq in grid_conditions(args):
+            c_clips, c_rows, rejected = run_condition(name, offsets, stance, freq, config, args.seed, log)
+            clips += c_clips
+            conditions.append(
+                {"name": name, "freq": freq, "stance": stance, "rows": c_rows, "rejected": rejected, "clips": c_clips}
+            )
+    elapsed = time.perf_counter() - start
+    if not clips:
+        print("no clip passed the checks", file=sys.stderr)
+        return 1
     data = stack_clips(clips)
     save_camp_dataset(args.out, data)
-    for clip in clips:
-        plot_gait_diagram(clip, int(data["fps"]), args.plots / f"{clip['name']}_{clip['gait_params'][4]:g}hz.png")
-    table = format_table(rows, with_time=True)
-    print(table)
-    command = " ".join(["python -m legged_gait.scripts.generate_camp_dataset", *(argv or sys.argv[1:])]).strip()
+    fps = int(data["fps"])
+    diagrams = []
+    for clip in clips[: len(paper_rows)]:
+        diagrams.append(f"{clip['name']}_{clip['gait_params'][4]:g}hz.png")
+        plot_gait_diagram(clip, fps, args.plots / diagrams[-1])
+    for c in conditions:  # one grid example per gait: its fastest clip at 2 Hz, stance 0.5 (else the first)
+        pick = [k for k in c["clips"] if k["role"] == "fastest forward"]
+        if pick and c["freq"] == 2.0 and c["stance"] == 0.5 or (args.subset == "small" and pick):
+            diagrams.append(f"{c['name']}_{c['freq']:g}hz_stance{c['stance']:g}_fast.png")
+            plot_gait_diagram(pick[0], fps, args.plots / diagrams[-1])
+    if conditions:
+        plot_coverage(conditions, args.plots / "grid_coverage.png")
+    argv_shown = list(argv or sys.argv[1:])
+    if "--cache" in argv_shown:  # where the cache lives does not change the output
+        i = argv_shown.index("--cache")
+        del argv_shown[i : i + 2]
+    command = " ".join(["python -m legged_gait.scripts.generate_camp_dataset", *argv_shown]).strip()
+    print(format_table(paper_rows, with_time=True) if paper_rows else "")
+    print(condition_table(conditions) if conditions else "")
+    names = list(dict.fromkeys(str(n) for n in data["gait_names"]))
+    counts = ", ".join(f"{n} {int(np.sum(data['gait_names'] == n))}" for n in names)
     summary = [
         "# CAMP dataset: trajectory-optimization summary",
         "",
-        f"Generated by `{command}` -> `{display_path(args.out)}`"
-        f" ({len(clips)} clips x {data['states'].shape[1]} frames at {int(data['fps'])} Hz, speed {args.speed:g} m/s,"
-        f" seed {args.seed}).",
-        "",
-        format_table(rows, with_time=False),
-        "",
-        "Columns: IPOPT status and iterations; cost = optimal objective; max viol. = largest constraint violation"
-        " (dynamics defects, friction, reach, periodicity); IK err = largest FK(IK) foot residual over all frames;"
-        " limit margin = smallest distance of a joint to its limit; qd/limit and tau/limit = largest joint speed and"
-        " quasi-static torque (-J^T f through massless legs) relative to the Go1 limits; GRF = largest foot force.",
-        "",
-        "Gait diagrams: " + ", ".join(f"`{c['name']}_{c['gait_params'][4]:g}hz.png`" for c in clips) + ".",
+        f"Generated by `{command}` -> `{display_path(args.out)}` ({len(clips)} clips x {data['states'].shape[1]}"
+        f" frames at {fps} Hz, seed {args.seed}; {counts}). Generation took {elapsed / 60:.1f} min on the"
+        " machine that wrote this file (one process).",
         "",
     ]
+    if paper_rows:
+        summary += [
+            f"## Paper table clips (`--subset paper`, {args.speed:g} m/s straight ahead, trunk 0.30 m)",
+            "",
+            format_table(paper_rows, with_time=False),
+            "",
+            "Columns: IPOPT status and iterations; cost = optimal objective; max viol. = largest constraint violation"
+            " (dynamics defects, friction, reach, periodicity); IK err = largest FK(IK) foot residual over all"
+            " frames; limit margin = smallest distance of a joint to its limit; qd/limit and tau/limit = largest"
+            " joint speed and quasi-static torque (-J^T f through massless legs) relative to the Go1 limits;"
+            " GRF = largest foot force.",
+            "",
+        ]
+    if conditions:
+        summary += [
+            "## Grid conditions (`--subset grid`)",
+            "",
+            "Per condition g^p = (gait offsets, phi_stance, f): stepping in place (if that fails, the gait cannot hold"
+            " the condition and it is left out), the fastest forward and backward"
+            " straight clips that pass every check (start at the reach / joint-speed estimate of"
+            " `kinematic_speed_limits`, back off x0.75 up to 3 tries), half speed, half speed turning left (trunk"
+            " 0.25 m) and right (0.35 m), sideways left and right (0.20 m), 0.3 x top speed at 0.15 m; a rejected"
+            " clip is retried once at 0.6 x its command. Checks: IPOPT converged, violation <= 1e-6, IK residual"
+            " <= 1e-6 m, joint-limit margin >= 0.02 rad, joint speed <= 0.95 x limit, quasi-static torque <= limit,"
+            " no geom but the feet below the ground and the trunk >= 3 cm above it (MuJoCo kinematic replay)."
+            " `rejected` names each clip left out and its first failed check.",
+            "",
+            condition_table(conditions),
+            "",
+            "Coverage: `grid_coverage.png` (colour: fastest forward speed, number: clips, x: none).",
+            "",
+        ]
+    summary += ["Gait diagrams: " + ", ".join(f"`{d}`" for d in diagrams) + ".", ""]
     args.plots.mkdir(parents=True, exist_ok=True)
     (args.plots / "summary.md").write_text("\n".join(summary))
-    failed = [f"{r['gait']} {r['f [Hz]']:g} Hz" for r in rows if r["status"] != "Solve_Succeeded"]
+    log(f"wrote {display_path(args.out)}: {len(clips)} clips ({counts}) in {elapsed / 60:.1f} min")
+    failed = paper_failed + [f"{r['gait']} {r['f [Hz]']:g} Hz" for r in paper_rows if r["problems"]]
     if failed:
-        print(f"not converged: {', '.join(failed)}", file=sys.stderr)
+        print(f"paper clips rejected: {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
 

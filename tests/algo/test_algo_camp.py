@@ -112,6 +112,51 @@ def test_motion_dataset_rejects_bad_files(tmp_path):
     assert len(MotionDataset(tmp_path / "nan.npz")) == 4 + 1
 
 
+def test_motion_dataset_paper_subset_keeps_exactly_the_table_clips():
+    from legged_gait.motion.dataset import CAMP_FREQS, CAMP_GAITS, load_camp_dataset
+    from legged_gait.robots.go1 import CAMP_DATASET
+
+    full = MotionDataset(CAMP_DATASET, expected_fps=50.0)
+    paper = MotionDataset(CAMP_DATASET, expected_fps=50.0, subset="paper")
+    data = load_camp_dataset(CAMP_DATASET)
+    frames = data["states"].shape[1]
+    assert paper.num_clips == len(CAMP_GAITS) * len(CAMP_FREQS) == 10
+    assert len(paper) == 10 * (frames - 1) and full.num_clips > paper.num_clips
+    table = {(*np.round(v, 6), round(f, 6)) for v in CAMP_GAITS.values() for f in CAMP_FREQS}
+    conds = {tuple(np.round(c, 6)) for c in paper.transitions.cond.numpy()}
+    assert conds == table
+    keep = np.flatnonzero(data["paper"])
+    torch.testing.assert_close(paper.transitions.state[: frames - 1], torch.as_tensor(data["states"][keep[0], :-1]))
+    with pytest.raises(ValueError, match="subset 'some'"):
+        MotionDataset(CAMP_DATASET, subset="some")
+
+
+def test_motion_dataset_paper_subset_of_a_file_without_flags(tmp_path):
+    """Older files (no ``paper`` array): the table clips are found by gait name, parameters and speed."""
+    path = write_synthetic_camp_dataset(tmp_path / "camp.npz", clips=3, frames=10)
+    with pytest.raises(ValueError, match="subset 'paper' selects no clip"):
+        MotionDataset(path, subset="paper")
+    data = dict(np.load(path))
+    data["gait_names"] = np.array(["trotting", "trotting", "gallop"])
+    data["gait_params"] = np.array([[0.5, 0.5, 0.0, 0.5, 2.0], [0.5, 0.5, 0.0, 0.5, 3.0], [0.5, 0.5, 0, 0.5, 2.0]])
+    data["speed"] = np.array([0.5, 0.5, 0.5])
+    np.savez(tmp_path / "old.npz", **data)
+    ds = MotionDataset(tmp_path / "old.npz", subset="paper")
+    assert ds.num_clips == 1
+    torch.testing.assert_close(ds.transitions.state, torch.as_tensor(data["states"][0, :-1]))
+
+
+def test_camp_cfg_dataset_subset_is_validated():
+    from legged_gait.algo.config import AlgorithmCfg, CAMPCfg
+    from legged_gait.utils.config import ConfigError, from_dict
+
+    assert CAMPCfg().dataset_subset == "all"
+    assert from_dict(CAMPCfg, {"dataset_subset": "paper"}).dataset_subset == "paper"
+    with pytest.raises(ConfigError, match="dataset_subset"):
+        from_dict(AlgorithmCfg, {"camp": {"dataset_subset": "table"}})
+    assert AlgorithmCfg().to_rsl_rl_dict()["camp_cfg"]["dataset_subset"] == "all"
+
+
 def test_replay_buffer_is_a_ring():
     buf = ReplayBuffer(capacity=5, state_dim=30, cond_dim=5)
     with pytest.raises(RuntimeError, match="empty"):

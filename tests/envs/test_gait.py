@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from legged_gait.envs.mdp.gait import (
+    CAMP_CONDITION_GRID,
     CAMP_STANCE,
     CUSTOM_ID,
     GAIT_NAMES,
@@ -160,7 +161,7 @@ def test_gait_obs_and_camp_cond_layout():
 def test_resample_common_group_ranges_and_standing_share():
     torch.manual_seed(0)
     n = 4000
-    clock = GaitClock(n, GaitCfg(standing_prob=0.1))
+    clock = GaitClock(n, GaitCfg(standing_prob=0.1, condition_sampling="uniform"))
     clock.resample(torch.arange(n), torch.ones(n, dtype=torch.bool))
     stepping = clock.gait_id < STANDING_ID
     standing = ~stepping
@@ -201,7 +202,7 @@ def test_resample_subset_leaves_others_untouched():
 
 def test_periodic_resample_keeps_phase_and_adaptive_params():
     torch.manual_seed(1)
-    cfg = GaitCfg(resample_time_s=0.1, standing_prob=0.0)
+    cfg = GaitCfg(resample_time_s=0.1, standing_prob=0.0, condition_sampling="uniform")  # continuous f
     clock = GaitClock(64, cfg)
     is_common = torch.arange(64) < 32
     clock.resample(torch.arange(64), is_common)
@@ -253,3 +254,63 @@ def test_config_validation_names_field():
         from_dict(GaitCfg, {"sigmaa": 0.1})
     cfg = apply_overrides(GaitCfg(), ["stance_range=[0.3, 0.7]", "resample_time_s=5.0"])
     assert cfg.stance_range == (0.3, 0.7) and cfg.resample_time_s == 5.0
+
+
+def test_grid_sampling_draws_only_dataset_conditions_of_the_gait():
+    torch.manual_seed(3)
+    n = 20000
+    clock = GaitClock(n, GaitCfg(standing_prob=0.1))
+    assert clock.cfg.condition_sampling == "grid"
+    clock.resample(torch.arange(n), torch.ones(n, dtype=torch.bool))
+    stepping = clock.gait_id < STANDING_ID
+    assert 0.08 < float((~stepping).float().mean()) < 0.12
+    torch.testing.assert_close(clock.freq[~stepping], torch.zeros(int((~stepping).sum())))
+    for gid, gait in enumerate(GAIT_NAMES):
+        mine = clock.gait_id == gid
+        pairs = torch.stack([clock.stance[mine], clock.freq[mine]], -1)
+        grid = torch.tensor(CAMP_CONDITION_GRID[gait], dtype=torch.float32)
+        # every draw is one of the gait's pairs, and every pair is drawn about equally often
+        hits = (pairs[:, None, :] - grid[None]).abs().amax(-1) < 1e-6  # (draws, pairs)
+        assert bool(hits.any(1).all()), gait
+        counts = hits.sum(0).float()
+        assert float(counts.min()) > 0.6 * float(mine.sum()) / len(grid), gait
+    # the adaptive group keeps its fixed gait
+    clock.resample(torch.arange(4), torch.zeros(4, dtype=torch.bool))
+    torch.testing.assert_close(clock.freq[:4], torch.full((4,), 2.0))
+
+
+def test_grid_sampling_in_the_masked_reset_path_has_no_host_sync():
+    clock = GaitClock(64, GaitCfg())
+    mask = torch.arange(64) % 2 == 0
+    with torch.autograd.profiler.profile() as prof:
+        clock.resample_where(mask, torch.ones(64, dtype=torch.bool))
+    names = {e.name for e in prof.function_events}
+    assert not names & {"aten::item", "aten::_local_scalar_dense", "aten::nonzero", "aten::multinomial"}
+
+
+def test_default_condition_grid_is_the_committed_dataset_grid():
+    from legged_gait.motion.dataset import condition_grid, load_camp_dataset
+
+    grid = condition_grid(load_camp_dataset())
+    assert {g: [tuple(p) for p in pairs] for g, pairs in GaitCfg().condition_grid.items()} == grid
+
+
+def test_condition_grid_validation_names_field():
+    with pytest.raises(ConfigError, match="condition_sampling"):
+        from_dict(GaitCfg, {"condition_sampling": "random"})
+    with pytest.raises(ConfigError, match="condition_grid"):
+        from_dict(GaitCfg, {"condition_grid": {"trot": [[0.5, 2.0]]}})
+    grid = {g: [[0.5, 2.0]] for g in GAITS}
+    grid["walk"] = [[1.5, 2.0]]
+    with pytest.raises(ConfigError, match="condition_grid.walk"):
+        from_dict(GaitCfg, {"condition_grid": grid})
+    grid["walk"] = []
+    with pytest.raises(ConfigError, match="condition_grid.walk"):
+        from_dict(GaitCfg, {"condition_grid": grid})
+    cfg = from_dict(GaitCfg, {"condition_grid": {g: [[0.4, 3.0], [0.6, 1.0]] for g in GAITS}})
+    clock = GaitClock(200, cfg)
+    clock.resample(torch.arange(200), torch.ones(200, dtype=torch.bool))
+    stepping = clock.gait_id < STANDING_ID
+    assert set(clock.freq[stepping].tolist()) == {3.0, 1.0}
+    uniform = from_dict(GaitCfg, {"condition_sampling": "uniform", "condition_grid": {}})
+    assert uniform.condition_sampling == "uniform"

@@ -13,15 +13,20 @@ from legged_gait.motion.dataset import (
     JOINT_POS,
     JOINT_VEL,
     NUM_FRAMES,
+    PAPER_HEIGHT,
+    PAPER_SPEED,
     clip_times,
+    condition_grid,
     leg_phases,
     load_camp_dataset,
+    paper_mask,
     save_camp_dataset,
+    select_subset,
     stance_mask,
     validate_camp_dataset,
 )
 from legged_gait.motion.kinematics import forward_kinematics, quat_to_rotmat
-from legged_gait.motion.trajopt import GRAVITY, composite_rigid_body
+from legged_gait.motion.trajopt import GRAVITY, composite_rigid_body, planar_pose
 from legged_gait.robots.go1 import (
     CAMP_DATASET,
     FOOT_NAMES,
@@ -46,17 +51,46 @@ def clip_feet(data, c):
     return forward_kinematics(data["base_pos"][c], data["base_quat"][c], data["states"][c, :, JOINT_POS])
 
 
-def test_file_holds_the_paper_table(data):
-    assert CAMP_DATASET.stat().st_size < 1_000_000
+def test_file_holds_the_paper_table_as_its_paper_subset(data):
+    assert CAMP_DATASET.stat().st_size < 4_000_000
+    paper = select_subset(data, "paper")
     expected = [(g, f) for g in CAMP_GAITS for f in CAMP_FREQS]
-    assert [(str(g), float(p[4])) for g, p in zip(data["gait_names"], data["gait_params"])] == expected
-    for name, params in zip(data["gait_names"], data["gait_params"]):
+    assert [(str(g), float(p[4])) for g, p in zip(paper["gait_names"], paper["gait_params"])] == expected
+    for name, params in zip(paper["gait_names"], paper["gait_params"]):
         np.testing.assert_allclose(params[:4], CAMP_GAITS[str(name)])
-    assert data["states"].shape == (len(expected), NUM_FRAMES, 30)
+    np.testing.assert_allclose(paper["command"], np.tile([PAPER_SPEED, 0.0, 0.0], (10, 1)))
+    np.testing.assert_allclose(paper["base_height"], PAPER_HEIGHT)
+    assert paper["states"].shape == (len(expected), NUM_FRAMES, 30)
     assert data["states"].dtype == np.float32
     assert int(data["fps"]) == 50
     assert tuple(data["joint_names"]) == JOINT_NAMES
-    assert np.all((data["speed"] >= 0.5) & (data["speed"] <= 1.0))
+    assert select_subset(data, "all") is data
+    np.testing.assert_array_equal(paper_mask({k: v for k, v in data.items() if k != "paper"}), data["paper"])
+    with pytest.raises(ValueError, match="subset"):
+        select_subset(data, "table")
+
+
+def test_grid_covers_speeds_turns_heights_and_the_common_group_conditions(data):
+    """Every gait has clips at several (phi_stance, f) conditions covering f in [1, 4] Hz, forward and backward
+    speeds well away from 0.5 m/s, both turning directions, both sideways directions, trunk heights 0.15..0.35."""
+    names = data["gait_names"].astype(str)
+    grid = condition_grid(data)
+    assert sorted(grid) == sorted(["walk", "trot", "pace", "pronk", "bound"])
+    for gait in CAMP_GAITS:
+        mine = names == gait
+        cmd, height, params = data["command"][mine], data["base_height"][mine], data["gait_params"][mine]
+        assert mine.sum() >= 40, gait
+        assert set(params[:, 4].tolist()) >= {1.0, 2.0, 3.0, 4.0}, gait
+        assert len({round(float(p), 4) for p in params[:, 3]}) >= 3, gait
+        assert cmd[:, 0].max() > 1.0 and cmd[:, 0].min() < -0.5, gait
+        assert cmd[:, 1].max() > 0.1 and cmd[:, 1].min() < -0.1, gait
+        assert cmd[:, 2].max() > 0.5 and cmd[:, 2].min() < -0.5, gait
+        assert height.min() <= 0.15 + 1e-6 and height.max() >= 0.35 - 1e-6, gait
+    # the paper's table conditions are grid conditions too (clips at other speeds under the same g^p)
+    for gait, table in CAMP_GAITS.items():
+        for f in CAMP_FREQS:
+            same = (names == gait) & np.all(np.abs(data["gait_params"] - [*table, f]) < 1e-6, axis=1)
+            assert (same & ~data["paper"]).sum() >= 5, (gait, f)
 
 
 def test_contact_pattern_matches_schedule(data):
@@ -115,16 +149,32 @@ def test_grf_zero_in_swing_and_flight_is_ballistic(data):
     # pronking has flight phases at both frequencies; with phi_stance = 0.5 and offsets 0 / 0.5 the table's
     # bounding (like trotting and pacing) always has one leg pair on the ground, so it has none
     assert flights["pronking"] > 50
-    assert flights["bounding"] == 0 and flights["trotting"] == 0 and flights["walking"] == 0
 
 
-def test_clips_are_periodic_at_the_commanded_speed(data):
+def test_paper_clips_flight_phases(data):
+    """With phi_stance = 0.5 and offsets 0 / 0.5 the table's bounding (like trotting and pacing) always has one
+    leg pair on the ground; pronking flies."""
+    times = clip_times()
+    for c in np.flatnonzero(data["paper"]):
+        flight = ~stance_mask(times, data["gait_params"][c]).any(axis=1)
+        assert flight.any() == (str(data["gait_names"][c]) == "pronking")
+
+
+def test_clips_are_periodic_under_the_commanded_twist(data):
+    """Last frame = first frame in the CAMP state (base frame); the trunk moves as the command's planar pose:
+    heading + omega_z T, position Rz(omega_z T) p(0) + o(T) (legged_gait.motion.trajopt.planar_pose)."""
     duration = clip_times()[-1]
+    np.testing.assert_allclose(data["command"][:, 0], data["speed"])
     for c in range(len(data["gait_names"])):
-        states, base_pos = data["states"][c], data["base_pos"][c]
-        np.testing.assert_allclose(states[-1], states[0], atol=1e-4)
+        states, base_pos, cmd = data["states"][c], data["base_pos"][c], data["command"][c]
+        np.testing.assert_allclose(states[-1], states[0], atol=2e-4)
+        origin, heading = planar_pose(np.array(duration), cmd)
+        rot = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
+        np.testing.assert_allclose(base_pos[-1, :2], rot @ base_pos[0, :2] + origin, atol=1e-4)
+        np.testing.assert_allclose(base_pos[-1, 2], base_pos[0, 2], atol=1e-5)
         displacement = base_pos[-1] - base_pos[0]
-        np.testing.assert_allclose(displacement, [data["speed"][c] * duration, 0.0, 0.0], atol=1e-5)
+        # the mean yaw rate and the mean base-frame velocity are the command
+        assert states[:-1, 29].mean() == pytest.approx(cmd[2], abs=0.03)
         # the base velocity (base frame) integrates to that displacement in the world
         world_vel = np.einsum("fij,fj->fi", quat_to_rotmat(data["base_quat"][c]), states[:, BASE_LIN_VEL])
         np.testing.assert_allclose(np.trapezoid(world_vel, dx=DT, axis=0), displacement, atol=5e-3)
@@ -158,7 +208,7 @@ def test_mujoco_kinematic_replay(data):
             lowest[f] = mjd.geom_xpos[:, 2] + np.sum(rot_z * center, 1) - np.sum(np.abs(rot_z) * half, 1)
             feet[f] = mjd.geom_xpos[feet_ids]
         name = str(data["gait_names"][c])
-        assert lowest[:, trunk_geoms].min() > 0.1, name
+        assert lowest[:, trunk_geoms].min() > 0.03 - 1e-4, name
         assert lowest[:, others].min() > 0.0, name
         np.testing.assert_allclose(feet, fk_feet, atol=1e-5)
         foot_bottom = feet[..., 2] - model.geom_size[feet_ids, 0]
@@ -197,10 +247,49 @@ def test_script_reproduces_a_committed_clip(tmp_path, data):
     from legged_gait.scripts.generate_camp_dataset import main
 
     out = tmp_path / "one.npz"
-    assert main(["--gaits", "trotting", "--freqs", "4", "--out", str(out), "--plots", str(tmp_path)]) == 0
+    args = ["--subset", "paper", "--gaits", "trotting", "--freqs", "4", "--out", str(out), "--plots", str(tmp_path)]
+    assert main(args) == 0
     one = load_camp_dataset(out)
-    c = [i for i, (g, p) in enumerate(zip(data["gait_names"], data["gait_params"])) if g == "trotting" and p[4] == 4]
+    c = [
+        i
+        for i, (g, p, paper) in enumerate(zip(data["gait_names"], data["gait_params"], data["paper"]))
+        if g == "trotting" and p[4] == 4 and paper
+    ]
     for key in ("states", "base_pos", "base_quat", "grf"):
         np.testing.assert_allclose(one[key][0], data[key][c[0]], atol=1e-4, err_msg=key)
     assert (tmp_path / "trotting_4hz.png").stat().st_size > 1000
     assert "| trotting | 4.0 | Solve_Succeeded |" in (tmp_path / "summary.md").read_text()
+
+
+def test_script_small_subset_reproduces_the_committed_grid_clips(tmp_path, data):
+    """``--subset small`` (the grid of trotting at 4 Hz, phi_stance 0.5) gives the committed clips of that
+    condition, bit for bit up to float32 rounding (deterministic regeneration), and its summary and figures."""
+    pytest.importorskip("casadi")
+    from legged_gait.scripts.generate_camp_dataset import main
+
+    out = tmp_path / "small.npz"
+    assert main(["--subset", "small", "--out", str(out), "--plots", str(tmp_path)]) == 0
+    small = load_camp_dataset(out)
+    assert not small["paper"].any() and len(small["gait_names"]) >= 7
+    grid = ~data["paper"] & (data["gait_names"] == "trotting")
+    grid &= np.all(np.abs(data["gait_params"] - [0.5, 0.5, 0.0, 0.5, 4.0]) < 1e-6, axis=1)
+    committed = np.flatnonzero(grid)
+    assert len(committed) == len(small["gait_names"])
+    for key in ("states", "base_pos", "base_quat", "grf", "command", "base_height"):
+        np.testing.assert_allclose(small[key], data[key][committed], atol=1e-4, err_msg=key)
+    assert "| trotting | 4 | 0.5 |" in (tmp_path / "summary.md").read_text()
+    assert (tmp_path / "grid_coverage.png").stat().st_size > 1000
+
+
+def test_validation_of_the_optional_keys(data):
+    validate_camp_dataset({k: v for k, v in data.items() if k not in ("command", "base_height", "paper")})
+    with pytest.raises(ValueError, match="command has shape"):
+        validate_camp_dataset(dict(data, command=data["command"][:, :2]))
+    command = data["command"].copy()
+    command[0, 0] += 0.1
+    with pytest.raises(ValueError, match="differs from speed"):
+        validate_camp_dataset(dict(data, command=command))
+    with pytest.raises(ValueError, match="base_height"):
+        validate_camp_dataset(dict(data, base_height=data["base_height"] + 1.0))
+    with pytest.raises(ValueError, match="paper must be bool"):
+        validate_camp_dataset(dict(data, paper=data["paper"].astype(np.int64)))

@@ -1,5 +1,7 @@
 """Trajectory optimization: composite rigid body vs MuJoCo, a small re-solve, schedule/physics of its solution."""
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 import pytest
@@ -7,12 +9,15 @@ import pytest
 pytest.importorskip("casadi")
 
 from legged_gait.motion.dataset import gait_params, make_clip, stance_mask
+from legged_gait.motion.kinematics import quat_to_rotmat
 from legged_gait.motion.trajopt import (
     GRAVITY,
     TOConfig,
     composite_rigid_body,
     cycle_nodes,
+    foothold_maps,
     force_nodes,
+    planar_pose,
     solve_gait,
 )
 from legged_gait.robots.go1 import FOOT_RADIUS, GO1_XML, NOMINAL_JOINT_POS
@@ -149,3 +154,77 @@ def test_pronk_flight_is_ballistic(pronk):
     # and the node dynamics themselves: gravity only on flight nodes
     loaded = force_nodes(pronk.params, pronk.state.shape[0]).any(axis=1)
     np.testing.assert_allclose(pronk.state_dot[~loaded, 3:6], np.tile([0, 0, -GRAVITY], ((~loaded).sum(), 1)))
+
+
+TURN = (0.4, 0.15, 0.8)  # v_x, v_y [m/s], omega_z [rad/s]
+
+
+@pytest.fixture(scope="module")
+def turn():
+    return solve_gait(gait_params("trotting", 4.0), TURN[0], SMALL, seed=0, lateral=TURN[1], yaw_rate=TURN[2])
+
+
+def test_planar_pose_integrates_the_body_twist():
+    t = np.linspace(0.0, 2.0, 2001)
+    origin, heading = planar_pose(t, TURN)
+    # d origin / dt = Rz(heading) (v_x, v_y)
+    vel = np.gradient(origin, t, axis=0)
+    expected = np.stack(
+        [np.cos(heading) * TURN[0] - np.sin(heading) * TURN[1], np.sin(heading) * TURN[0] + np.cos(heading) * TURN[1]],
+        -1,
+    )
+    np.testing.assert_allclose(vel[1:-1], expected[1:-1], atol=1e-5)
+    np.testing.assert_allclose(heading, TURN[2] * t)
+    straight, _ = planar_pose(t, (0.5, -0.2, 0.0))
+    np.testing.assert_allclose(straight, np.stack([0.5 * t, -0.2 * t], -1))
+
+
+def test_turning_solve_is_periodic_under_the_cycle_map(turn):
+    assert turn.success and turn.max_violation < 1e-6
+    period = turn.period
+    times = np.linspace(0.0, 3 * period, 241)
+    sample = turn.sample(times)
+    rot, shift = foothold_maps(np.array(1), period, TURN)
+    a, b = turn.sample(times[:80]), turn.sample(times[:80] + period)
+    np.testing.assert_allclose(b["com_pos"][:, :2], a["com_pos"][:, :2] @ rot.T + shift, atol=1e-9)
+    np.testing.assert_allclose(b["com_pos"][:, 2], a["com_pos"][:, 2], atol=1e-9)
+    np.testing.assert_allclose(b["rpy"][:, 2] - a["rpy"][:, 2], TURN[2] * period, atol=1e-9)
+    for key in ("base_ang_vel",):
+        np.testing.assert_allclose(b[key], a[key], atol=1e-9)
+    # body-frame trunk velocity averages to the command; yaw rate too
+    rot_b = np.einsum("fji,fj->fi", quat_to_rotmat(sample["base_quat"]), sample["base_lin_vel"])
+    np.testing.assert_allclose(rot_b[:-1].mean(0)[:2], TURN[:2], atol=0.02)
+    assert sample["base_ang_vel"][:-1, 2].mean() == pytest.approx(TURN[2], abs=0.02)
+    # trunk origin follows the commanded circle once per cycle
+    nominal, _ = planar_pose(np.arange(4) * period, TURN)
+    np.testing.assert_allclose(turn.sample(np.arange(4) * period)["base_pos"][:, :2], nominal, atol=1e-6)
+
+
+def test_turning_feet_stand_on_mapped_footholds_and_forces_stay_in_the_cone(turn):
+    times = np.linspace(0.0, 2 * turn.period, 400, endpoint=False)
+    sample = turn.sample(times)
+    stance = sample["stance"]
+    offsets = np.concatenate([[0.0], turn.params[:3]])
+    n = np.floor(times[:, None] * turn.params[4] + offsets).astype(int)
+    rot, shift = foothold_maps(n, turn.period, TURN)
+    expected = np.einsum("flij,lj->fli", rot, turn.footholds) + shift
+    np.testing.assert_allclose(sample["feet"][..., :2][stance], expected[stance], atol=1e-12)
+    np.testing.assert_allclose(sample["feet"][..., 2][stance], FOOT_RADIUS, atol=1e-12)
+    grf = sample["grf"]
+    assert np.all(grf[~stance] == 0.0)
+    fz = grf[..., 2]
+    assert fz.min() >= -1e-9 and fz.max() <= SMALL.max_normal_force + 1e-6
+    # the friction pyramid holds in the world axes the optimization used for cycle 0
+    first = times < turn.period
+    assert np.all(np.abs(grf[first][..., :2]) <= SMALL.mu * fz[first][..., None] + 1e-6)
+    # swing feet velocities are the time derivative of the feet positions
+    eps = 1e-6
+    fd = (turn.sample(times + eps)["feet"] - turn.sample(times - eps)["feet"]) / (2 * eps)
+    np.testing.assert_allclose(sample["feet_vel"], fd, atol=1e-4)
+
+
+def test_base_height_target_is_tracked():
+    low = solve_gait(gait_params("trotting", 4.0), 0.3, replace(SMALL, base_height=0.2), seed=0)
+    assert low.success
+    z = low.sample(np.linspace(0.0, low.period, 50))["base_pos"][:, 2]
+    assert z.mean() == pytest.approx(0.2, abs=0.01)

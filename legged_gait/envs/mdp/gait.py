@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import torch
@@ -43,6 +43,18 @@ CUSTOM_ID = -1  # gait_id after ``GaitClock.set`` with explicit offsets
 STANDING_STANCE = 0.5  # phi_stance shown in the observation of a standing env (not used by C_des)
 
 GaitName = Literal["walk", "trot", "pace", "pronk", "bound"]
+ConditionSampling = Literal["grid", "uniform"]
+CONDITION_SAMPLING: tuple[str, ...] = ("grid", "uniform")
+
+# (phi_stance, f [Hz]) conditions of the committed CAMP dataset per gait (resources/robots/go1/camp_dataset.npz,
+# legged_gait.motion.dataset.condition_grid; tests/envs/test_gait.py checks that the two agree)
+CAMP_CONDITION_GRID: dict[str, tuple[tuple[float, float], ...]] = {
+    "walk": ((0.5, 2.0),),
+    "trot": ((0.5, 2.0),),
+    "pace": ((0.5, 2.0),),
+    "pronk": ((0.5, 2.0),),
+    "bound": ((0.5, 2.0),),
+}
 
 
 def _check_range(name: str, rng: Sequence[float], lo: float | None = None, hi: float | None = None) -> None:
@@ -57,8 +69,10 @@ def _check_range(name: str, rng: Sequence[float], lo: float | None = None, hi: f
 class GaitCfg:
     """Gait sampling for the two groups (paper, Sec. "Training Curriculum"); defaults = paper values.
 
-    Common group: one of the five gaits, a random phi_1, and f [Hz], phi_stance, h_b^cmd [m] sampled
-    independently and uniformly from ``freq_range``, ``stance_range``, ``height_range`` at the start of
+    Common group: one of the five gaits, a random phi_1, h_b^cmd [m] uniform in ``height_range`` and
+    (f [Hz], phi_stance): with ``condition_sampling = "grid"`` (default) one of the gait's pairs of
+    ``condition_grid`` (the CAMP dataset's conditions, see docs/training.md "CAMP conditions"), with
+    ``"uniform"`` (the paper) independently and uniformly from ``freq_range``, ``stance_range``; at the start of
     every episode (and every ``resample_time_s`` seconds if set; phi_1 then stays continuous).
     With probability ``standing_prob`` a common env gets the standing gait instead (f = 0, offsets 0,
     phi_stance 0.5 in the observation, C_des = 1 on all legs, h_b^cmd still sampled). The paper is silent
@@ -81,6 +95,13 @@ class GaitCfg:
     adaptive_gait: GaitName = "trot"
     adaptive_freq: float = 2.0  # [Hz]
     adaptive_stance: float = 0.5
+    # common group's (phi_stance, f): "grid" draws a gait uniformly, then one of its (phi_stance, f) pairs of
+    # ``condition_grid`` uniformly (the CAMP dataset's conditions, so the discriminator has seen every condition
+    # the policy is asked for); "uniform" draws f and phi_stance independently from freq_range / stance_range
+    condition_sampling: ConditionSampling = "grid"
+    condition_grid: dict[str, list[tuple[float, float]]] = field(
+        default_factory=lambda: {g: list(pairs) for g, pairs in CAMP_CONDITION_GRID.items()}
+    )
 
     def validate(self) -> None:
         _check_range("freq_range", self.freq_range, lo=0.0)
@@ -101,6 +122,21 @@ class GaitCfg:
             raise ConfigError(f"resample_time_s: must be > 0 or null, got {self.resample_time_s}")
         if self.adaptive_gait not in GAITS:
             raise ConfigError(f"adaptive_gait: {self.adaptive_gait!r} is not one of {list(GAITS)}")
+        if self.condition_sampling not in CONDITION_SAMPLING:
+            raise ConfigError(
+                f"condition_sampling: {self.condition_sampling!r} is not one of {list(CONDITION_SAMPLING)}"
+            )
+        if self.condition_sampling == "grid":
+            if sorted(self.condition_grid) != sorted(GAITS):
+                raise ConfigError(
+                    f"condition_grid: needs exactly the gaits {list(GAITS)} as keys, got {list(self.condition_grid)}"
+                )
+            for gait, pairs in self.condition_grid.items():
+                if len(pairs) == 0:
+                    raise ConfigError(f"condition_grid.{gait}: needs at least one (phi_stance, f) pair")
+                for pair in pairs:
+                    if len(pair) != 2 or not (0.0 < pair[0] < 1.0 and pair[1] > 0.0):
+                        raise ConfigError(f"condition_grid.{gait}: {pair!r} must be (phi_stance in (0, 1), f > 0 Hz)")
 
 
 # ---------------------------------------------------------------- equations of the paper
@@ -153,6 +189,21 @@ def gait_table(device: torch.device | str = "cpu") -> tuple[Tensor, Tensor]:
     return offsets, stance
 
 
+def condition_table(cfg: GaitCfg, device: torch.device | str = "cpu") -> tuple[Tensor, Tensor, Tensor]:
+    """``cfg.condition_grid`` as padded tensors: stance (5, K), f (5, K) [Hz] (rows in ``GAIT_NAMES`` order,
+    padded by repeating the last pair) and the number of pairs per gait (5,) long. Uniform sampling: one row of
+    f = ``freq_range`` low, stance 0.5 (unused)."""
+    if cfg.condition_sampling != "grid":
+        pairs = [[(0.5, cfg.freq_range[0])] for _ in GAIT_NAMES]
+    else:
+        pairs = [[tuple(p) for p in cfg.condition_grid[g]] for g in GAIT_NAMES]
+    width = max(len(p) for p in pairs)
+    padded = [p + [p[-1]] * (width - len(p)) for p in pairs]
+    table = torch.tensor(padded, dtype=torch.float32, device=device)  # (5, K, 2)
+    count = torch.tensor([len(p) for p in pairs], dtype=torch.long, device=device)
+    return table[..., 0].contiguous(), table[..., 1].contiguous(), count
+
+
 # ---------------------------------------------------------------- the clock
 
 
@@ -177,6 +228,7 @@ class GaitClock(TensorState):
         self.num_envs = num_envs
         self.device = torch.device(device)
         self._table_offsets, self._table_stance = gait_table(self.device)
+        self._grid_stance, self._grid_freq, self._grid_count = condition_table(self.cfg, self.device)
         n, dev = num_envs, self.device
         self.phi1 = torch.zeros(n, device=dev)
         self.gait_id = torch.full((n,), GAIT_NAMES.index(self.cfg.adaptive_gait), dtype=torch.long, device=dev)
@@ -224,15 +276,19 @@ class GaitClock(TensorState):
         """New parameters for ``len(is_common)`` envs: common group per the paper, adaptive group fixed."""
         cfg, dev, m = self.cfg, self.device, is_common.shape[0]
         common_id = torch.randint(NUM_GAITS, (m,), device=dev)
+        if cfg.condition_sampling == "grid":  # one of the gait's dataset conditions, uniformly
+            pick = (torch.rand(m, device=dev) * self._grid_count[common_id]).long()
+            pick = torch.minimum(pick, self._grid_count[common_id] - 1)
+            common_freq, common_stance = self._grid_freq[common_id, pick], self._grid_stance[common_id, pick]
+        else:
+            common_freq, common_stance = _uniform(m, cfg.freq_range, dev), _uniform(m, cfg.stance_range, dev)
         standing = is_common & (torch.rand(m, device=dev) < cfg.standing_prob)
         common_id = torch.where(standing, torch.full_like(common_id, STANDING_ID), common_id)
         adaptive_id = torch.full_like(common_id, GAIT_NAMES.index(cfg.adaptive_gait))
         gait_id = torch.where(is_common, common_id, adaptive_id)
 
-        freq = torch.where(is_common, _uniform(m, cfg.freq_range, dev), torch.full((m,), cfg.adaptive_freq, device=dev))
-        stance = torch.where(
-            is_common, _uniform(m, cfg.stance_range, dev), torch.full((m,), cfg.adaptive_stance, device=dev)
-        )
+        freq = torch.where(is_common, common_freq, torch.full((m,), cfg.adaptive_freq, device=dev))
+        stance = torch.where(is_common, common_stance, torch.full((m,), cfg.adaptive_stance, device=dev))
         height = torch.where(
             is_common, _uniform(m, cfg.height_range, dev), torch.full((m,), cfg.adaptive_height, device=dev)
         )

@@ -1,0 +1,355 @@
+"""Measure the signal of the CAMP style reward: train the conditional discriminator on the dataset against
+policy-like negatives, then score held-out expert transitions and the negatives.
+
+Setup (all with :mod:`legged_gait.algo.camp`'s real classes: ``ConditionalDiscriminator``,
+``DiscriminatorTrainer`` with its input-gradient penalty, ``style_reward``):
+
+* expert: the dataset's transitions (s_t, s_{t+1} | g^p of its clip); every ``holdout_every``-th clip (in file
+  order) is held out of training and only scored;
+* negatives ("policy-like", one third each): (a) *noisy* expert transitions, s_t and s_{t+1} each perturbed by
+  Gaussian noise of ``noise`` x the per-dimension std of the expert states; (b) *time-shifted*: s_{t+1} replaced
+  by s_{t+k}, k in {-2, -1, 0, 2, 3, 4} (wrong dynamics, same poses); (c) *other gait*: an expert transition of
+  one gait under the condition g^p of a clip of another gait;
+* conditions: every training transition carries its clip's g^p, i.e. the dataset's grid, which is what the
+  common group is sampled from with ``GaitCfg.condition_sampling = "grid"`` (docs/training.md "CAMP
+  conditions"); the held-out score is weighted as the env samples (gait uniform, then its (phi_stance, f)
+  pairs uniform, then clips of the pair uniform).
+
+Reported (printed, and ``docs/motion/camp_signal.png``): mean r^s of the held-out expert transitions under the
+training condition distribution and of each negative kind; held-out r^s against the command (v_x, |v_y|,
+|omega_z|, trunk height); and the same for a *baseline* discriminator trained on the paper's ten clips only
+(``--subset paper``), also scored on expert transitions under conditions drawn uniformly from the common
+group's ranges (f in [1, 4] Hz, phi_stance in [0.25, 0.75]; what issue 13 measured as 0.26).
+
+    python -m legged_gait.scripts.camp_signal                  # ~10 min on 2 CPU cores (two discriminators)
+    python -m legged_gait.scripts.camp_signal --steps 300 --hidden 128 64 --no-baseline --no-figure
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from legged_gait.algo.camp import ConditionalDiscriminator, DiscriminatorTrainer, Transitions, style_reward
+from legged_gait.motion.dataset import BASE_LIN_VEL, load_camp_dataset, paper_mask
+from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
+
+DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "camp_signal.png"
+SHIFTS = (-2, -1, 0, 2, 3, 4)  # frame offsets of the time-shifted negatives (1 would be the expert)
+NEGATIVE_KINDS = ("noisy", "time-shifted", "other gait")
+
+
+@dataclass
+class SignalCfg:
+    """Discriminator training of the measurement (defaults: CAMPCfg's optimizer and gradient penalty)."""
+
+    steps: int = 3000
+    batch_size: int = 1024
+    hidden_dims: tuple[int, ...] = (1024, 512)
+    learning_rate: float = 1e-4
+    grad_penalty_coef: float = 10.0
+    noise: float = 0.3  # std of the noisy negatives, in units of the expert state std per dimension
+    holdout_every: int = 5  # every n-th clip is held out
+    seed: int = 0
+
+    def validate(self) -> None:
+        for name in ("steps", "batch_size", "holdout_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}: must be >= 1, got {getattr(self, name)}")
+        if self.holdout_every < 2:
+            raise ValueError(f"holdout_every: must be >= 2 (1 would hold out every clip), got {self.holdout_every}")
+        if self.noise <= 0 or self.learning_rate <= 0 or self.grad_penalty_coef < 0:
+            raise ValueError("noise and learning_rate must be > 0, grad_penalty_coef >= 0")
+
+
+class ClipSet:
+    """The dataset's clips as tensors: ``states`` (C, F, S), ``cond`` (C, 5), ``gait`` (C,) long,
+    ``command`` (C, 3), ``height`` (C,); transitions (c, t) for t in 0..F-2; the clips are periodic
+    (frame F-1 = frame 0 in the CAMP state), so frame indices wrap modulo F-1."""
+
+    def __init__(self, data: dict[str, np.ndarray], clips: np.ndarray) -> None:
+        self.states = torch.as_tensor(data["states"][clips], dtype=torch.float32)
+        self.cond = torch.as_tensor(data["gait_params"][clips], dtype=torch.float32)
+        names = [str(n) for n in data["gait_names"]]
+        gaits = sorted(set(names))
+        self.gait = torch.tensor([gaits.index(names[c]) for c in clips], dtype=torch.long)
+        if "command" in data:
+            command = data["command"][clips]
+        else:
+            command = np.stack([data["speed"][clips], 0 * data["speed"][clips], 0 * data["speed"][clips]], -1)
+        self.command = torch.as_tensor(command, dtype=torch.float32)
+        self.height = torch.as_tensor(data.get("base_height", np.full(len(data["speed"]), 0.3))[clips])
+        self.num_clips, self.frames = self.states.shape[:2]
+        self.period = self.frames - 1
+
+    def transitions(self, c: torch.Tensor, t: torch.Tensor, shift: torch.Tensor | int = 1) -> Transitions:
+        """(s_t, s_{t+shift} | g^p) of clips ``c`` (B,) at frames ``t`` (B,)."""
+        return Transitions(
+            self.states[c, t % self.period], self.states[c, (t + shift) % self.period], self.cond[c].clone()
+        )
+
+    def all_transitions(self) -> tuple[Transitions, torch.Tensor]:
+        """Every transition, and the clip index of each (B,)."""
+        c = torch.arange(self.num_clips).repeat_interleave(self.period)
+        t = torch.arange(self.period).repeat(self.num_clips)
+        return self.transitions(c, t), c
+
+    def sample(self, n: int, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+        """Uniform (clip, frame) indices (n,), (n,)."""
+        c = torch.randint(self.num_clips, (n,), generator=gen)
+        t = torch.randint(self.period, (n,), generator=gen)
+        return c, t
+
+
+def negatives(clips: ClipSet, n: int, std: torch.Tensor, noise: float, gen: torch.Generator) -> list[Transitions]:
+    """Policy-like negatives, one batch of ``n`` per kind of :data:`NEGATIVE_KINDS` (see the module docstring)."""
+    c, t = clips.sample(n, gen)
+    noisy = clips.transitions(c, t)
+    noisy = Transitions(
+        noisy.state + noise * std * torch.randn(noisy.state.shape, generator=gen),
+        noisy.next_state + noise * std * torch.randn(noisy.state.shape, generator=gen),
+        noisy.cond,
+    )
+    c, t = clips.sample(n, gen)
+    shift = torch.tensor(SHIFTS)[torch.randint(len(SHIFTS), (n,), generator=gen)]
+    shifted = clips.transitions(c, t, shift)
+    c, t = clips.sample(n, gen)
+    other = clips.transitions(c, t)
+    # a clip of another gait: draw until every row differs (at most a few rounds; 2+ gaits needed)
+    donor = torch.randint(clips.num_clips, (n,), generator=gen)
+    for _ in range(50):
+        same = clips.gait[donor] == clips.gait[c]
+        donor = torch.where(same, torch.randint(clips.num_clips, (n,), generator=gen), donor)
+    other = Transitions(other.state, other.next_state, clips.cond[donor])
+    return [noisy, shifted, other]
+
+
+def train_discriminator(clips: ClipSet, cfg: SignalCfg, log=None) -> tuple[ConditionalDiscriminator, torch.Tensor]:
+    """Train a ``ConditionalDiscriminator`` with ``DiscriminatorTrainer`` (gradient penalty) on the expert
+    transitions of ``clips`` against the negatives; returns it (eval mode) and the expert state std (S,)."""
+    cfg.validate()
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    std = clips.states.reshape(-1, clips.states.shape[-1]).std(dim=0).clamp_min(1e-3)
+    disc = ConditionalDiscriminator(hidden_dims=cfg.hidden_dims)
+    trainer = DiscriminatorTrainer(disc, learning_rate=cfg.learning_rate, grad_penalty_coef=cfg.grad_penalty_coef)
+    per_kind = max(cfg.batch_size // len(NEGATIVE_KINDS), 1)
+    for step in range(cfg.steps):
+        expert = clips.transitions(*clips.sample(cfg.batch_size, gen))
+        neg = negatives(clips, per_kind, std, cfg.noise, gen)
+        policy = Transitions(*(torch.cat(parts) for parts in zip(*neg)))
+        loss = trainer.step(expert, policy)
+        if log is not None and (step + 1) % max(cfg.steps // 10, 1) == 0:
+            log(
+                f"step {step + 1}: loss {loss.total:.3f} (gp {loss.grad_penalty:.3f}), D expert "
+                f"{loss.expert_score:.2f}, D policy {loss.policy_score:.2f}, accuracy {loss.accuracy:.2f}"
+            )
+    disc.eval()
+    return disc, std
+
+
+@torch.no_grad()
+def style_rewards(disc: ConditionalDiscriminator, batch: Transitions) -> torch.Tensor:
+    """r^s (B,) of a batch."""
+    return style_reward(disc(batch.state, batch.next_state, batch.cond))
+
+
+def condition_weights(clips: ClipSet) -> torch.Tensor:
+    """(C,) weight of each clip under the env's grid sampling: gait uniform, (phi_stance, f) pair of that gait
+    uniform, clips of the pair uniform; sums to 1."""
+    weights = torch.zeros(clips.num_clips)
+    gaits = clips.gait.unique()
+    for g in gaits:
+        members = torch.nonzero(clips.gait == g).squeeze(-1)
+        pairs = {tuple(np.round(clips.cond[c, 3:5].numpy(), 4)) for c in members.tolist()}
+        for pair in pairs:
+            in_pair = [c for c in members.tolist() if tuple(np.round(clips.cond[c, 3:5].numpy(), 4)) == pair]
+            weights[in_pair] = 1.0 / (len(gaits) * len(pairs) * len(in_pair))
+    return weights
+
+
+def uniform_conditions(batch: Transitions, gen: torch.Generator) -> Transitions:
+    """The same transitions under (phi_stance, f) uniform in the common group's ranges ([0.25, 0.75], [1, 4] Hz),
+    offsets kept (issue 13's measurement of the paper dataset)."""
+    n = batch.cond.shape[0]
+    cond = batch.cond.clone()
+    cond[:, 3] = 0.25 + 0.5 * torch.rand(n, generator=gen)
+    cond[:, 4] = 1.0 + 3.0 * torch.rand(n, generator=gen)
+    return Transitions(batch.state, batch.next_state, cond)
+
+
+def measure(disc, std, train: ClipSet, held: ClipSet, cfg: SignalCfg) -> dict:
+    """Numbers of the module docstring for one trained discriminator."""
+    gen = torch.Generator().manual_seed(cfg.seed + 1)
+    batch, clip_of = held.all_transitions()
+    reward = style_rewards(disc, batch)
+    per_clip = torch.zeros(held.num_clips).index_add_(0, clip_of, reward) / held.period
+    weights = condition_weights(held)
+    neg = negatives(held, 4096, std, cfg.noise, gen)
+    result = {
+        "held_out_expert": float((weights * per_clip).sum()),
+        "held_out_expert_unweighted": float(per_clip.mean()),
+        "held_out_clips": held.num_clips,
+        "train_clips": train.num_clips,
+        "negatives": {k: float(style_rewards(disc, b).mean()) for k, b in zip(NEGATIVE_KINDS, neg)},
+        "held_out_uniform_conditions": float(style_rewards(disc, uniform_conditions(batch, gen)).mean()),
+        "per_clip": {
+            "r_s": per_clip.tolist(),
+            "vx": held.command[:, 0].tolist(),
+            "vy": held.command[:, 1].tolist(),
+            "wz": held.command[:, 2].tolist(),
+            "height": held.height.tolist(),
+            "mean_vx": batch.state[:, BASE_LIN_VEL][:, 0].reshape(held.num_clips, -1).mean(1).tolist(),
+        },
+    }
+    return result
+
+
+def split(data: dict[str, np.ndarray], holdout_every: int) -> tuple[np.ndarray, np.ndarray]:
+    """Clip indices (train, held out): every ``holdout_every``-th clip (from index 1) is held out."""
+    idx = np.arange(len(data["gait_names"]))
+    held = (idx % holdout_every) == 1
+    return idx[~held], idx[held]
+
+
+def speed_bins(result: dict, edges: np.ndarray) -> list[tuple[float, float, int]]:
+    """(bin centre, mean r^s, clips) of held-out clips binned by commanded v_x."""
+    vx, rs = np.array(result["per_clip"]["vx"]), np.array(result["per_clip"]["r_s"])
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        m = (vx >= lo) & (vx < hi)
+        if m.any():
+            out.append((0.5 * (lo + hi), float(rs[m].mean()), int(m.sum())))
+    return out
+
+
+def plot(result: dict, baseline: dict | None, path: Path) -> None:
+    """Three panels: r^s of held-out expert vs negatives; r^s vs v_x; r^s vs |omega_z|, |v_y| and height."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    labels = ["held-out expert", *NEGATIVE_KINDS, "expert, uniform (f, stance)"]
+    values = [result["held_out_expert"], *result["negatives"].values(), result["held_out_uniform_conditions"]]
+    x = np.arange(len(labels))
+    axes[0].bar(x - 0.2, values, 0.4, label="full dataset")
+    if baseline is not None:
+        bvals = [baseline["held_out_expert"], *baseline["negatives"].values(), baseline["uniform_on_full"]]
+        axes[0].bar(x + 0.2, bvals, 0.4, label="paper's 10 clips (baseline)")
+    axes[0].set_xticks(x, labels, rotation=20, ha="right", fontsize=8)
+    axes[0].axhline(0.8, color="k", ls=":", lw=1)
+    axes[0].set_ylabel("mean r^s")
+    axes[0].set_ylim(0, 1.05)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("style reward: expert vs policy-like negatives", fontsize=9)
+    pc = result["per_clip"]
+    axes[1].scatter(pc["vx"], pc["r_s"], s=12, label="held-out clips, full-dataset D")
+    if baseline is not None:
+        bp = baseline["full_clips_at_paper_conditions"]
+        axes[1].scatter(bp["vx"], bp["r_s"], s=12, marker="x", label="same gaits' clips, paper-only D")
+    axes[1].set_xlabel("commanded v_x [m/s]")
+    axes[1].set_ylabel("r^s (clip mean)")
+    axes[1].set_ylim(-0.05, 1.05)
+    axes[1].legend(fontsize=8)
+    axes[1].set_title("held-out expert r^s vs forward speed", fontsize=9)
+    axes[2].scatter(np.abs(pc["wz"]), pc["r_s"], s=12, label="|omega_z| [rad/s]")
+    axes[2].scatter(np.abs(pc["vy"]), pc["r_s"], s=12, marker="^", label="|v_y| [m/s]")
+    axes[2].scatter(pc["height"], pc["r_s"], s=12, marker="s", label="trunk height [m]")
+    axes[2].set_ylim(-0.05, 1.05)
+    axes[2].legend(fontsize=8)
+    axes[2].set_title("held-out expert r^s vs turn, sideways speed, height", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80, metadata={"Software": None})
+    plt.close(fig)
+
+
+def run(data: dict[str, np.ndarray], cfg: SignalCfg, baseline: bool = True, log=None) -> tuple[dict, dict | None]:
+    """Train on the dataset's training clips, measure on its held-out clips; with ``baseline``, also a
+    discriminator trained on the paper clips only, scored on the held-out clips of the paper's conditions."""
+    train_idx, held_idx = split(data, cfg.holdout_every)
+    train, held = ClipSet(data, train_idx), ClipSet(data, held_idx)
+    disc, std = train_discriminator(train, cfg, log)
+    result = measure(disc, std, train, held, cfg)
+    base = None
+    if baseline:
+        paper = np.flatnonzero(paper_mask(data))
+        paper_set = ClipSet(data, paper)
+        bdisc, bstd = train_discriminator(paper_set, cfg, log)
+        base = measure(bdisc, bstd, paper_set, paper_set, cfg)  # its own clips (nothing to hold out of 10)
+        gen = torch.Generator().manual_seed(cfg.seed + 2)
+        batch, _ = paper_set.all_transitions()
+        base["uniform_on_full"] = float(style_rewards(bdisc, uniform_conditions(batch, gen)).mean())
+        # held-out clips of the full dataset whose condition is one of the paper's table conditions
+        table = {tuple(np.round(c, 4)) for c in data["gait_params"][paper]}
+        at_table = [i for i in held_idx if tuple(np.round(data["gait_params"][i], 4)) in table]
+        base["full_clips_at_paper_conditions"] = {"vx": [], "r_s": []}
+        if at_table:
+            sub = ClipSet(data, np.array(at_table))
+            b, c = sub.all_transitions()
+            r = torch.zeros(sub.num_clips).index_add_(0, c, style_rewards(bdisc, b)) / sub.period
+            base["full_clips_at_paper_conditions"] = {"vx": sub.command[:, 0].tolist(), "r_s": r.tolist()}
+            new = torch.zeros(sub.num_clips).index_add_(0, c, style_rewards(disc, b)) / sub.period
+            result["paper_conditions_r_s"] = new.tolist()
+    return result, base
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--dataset", type=Path, default=CAMP_DATASET)
+    parser.add_argument("--steps", type=int, default=SignalCfg.steps)
+    parser.add_argument("--batch-size", type=int, default=SignalCfg.batch_size)
+    parser.add_argument("--hidden", type=int, nargs="+", default=list(SignalCfg.hidden_dims))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the paper-only discriminator")
+    parser.add_argument("--figure", type=Path, default=DOCS_FIGURE)
+    parser.add_argument("--no-figure", action="store_true")
+    parser.add_argument("--json", type=Path, default=None, help="also write the numbers here")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    cfg = SignalCfg(steps=args.steps, batch_size=args.batch_size, hidden_dims=tuple(args.hidden), seed=args.seed)
+    start = time.perf_counter()
+
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - start:6.0f} s] {msg}", flush=True)
+
+    data = load_camp_dataset(args.dataset)
+    result, base = run(data, cfg, baseline=not args.no_baseline, log=log)
+    print(f"held-out expert r^s under the training condition distribution: {result['held_out_expert']:.3f}")
+    print("negatives r^s: " + ", ".join(f"{k} {v:.3f}" for k, v in result["negatives"].items()))
+    print(
+        f"held-out expert r^s under uniform (f, stance) (not what the env samples): "
+        f"{result['held_out_uniform_conditions']:.3f}"
+    )
+    edges = np.array([-2.5, -1.0, -0.25, 0.25, 0.75, 1.5, 3.0])
+    for centre, rs, n in speed_bins(result, edges):
+        print(f"  v_x bin ~{centre:+.2f} m/s: held-out expert r^s {rs:.3f} ({n} clips)")
+    if base is not None:
+        print(
+            f"baseline (paper's 10 clips): own clips {base['held_out_expert']:.3f}, under uniform (f, stance) "
+            f"{base['uniform_on_full']:.3f}, negatives "
+            + ", ".join(f"{k} {v:.3f}" for k, v in base["negatives"].items())
+        )
+        bp = base["full_clips_at_paper_conditions"]
+        if bp["vx"]:
+            for v, r, rn in sorted(zip(bp["vx"], bp["r_s"], result.get("paper_conditions_r_s", []))):
+                print(f"  table-condition clip at v_x {v:+.2f} m/s: paper-only D r^s {r:.3f}, full D {rn:.3f}")
+    if not args.no_figure:
+        plot(result, base, args.figure)
+        print(f"figure: {args.figure}")
+    if args.json is not None:
+        args.json.write_text(json.dumps({"result": result, "baseline": base}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
