@@ -41,7 +41,7 @@ from legged_gait.motion.dataset import BASE_LIN_VEL, load_camp_dataset, paper_ma
 from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "camp_signal.png"
-SHIFTS = (-2, -1, 0, 2, 3, 4)  # frame offsets of the time-shifted negatives (1 would be the expert)
+SHIFTS = (-3, -2, -1, 3, 4, 5)  # frame offsets of the time-shifted negatives (1 would be the expert)
 NEGATIVE_KINDS = ("noisy", "time-shifted", "other gait")
 
 
@@ -54,7 +54,7 @@ class SignalCfg:
     hidden_dims: tuple[int, ...] = (1024, 512)
     learning_rate: float = 1e-4
     grad_penalty_coef: float = 10.0
-    noise: float = 0.3  # std of the noisy negatives, in units of the expert state std per dimension
+    noise: float = 0.5  # std of the noisy negatives, in units of the expert state std per dimension
     holdout_every: int = 5  # every n-th clip is held out
     seed: int = 0
 

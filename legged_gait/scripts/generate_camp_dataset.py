@@ -43,6 +43,7 @@ import numpy as np
 from legged_gait.motion.dataset import (
     CAMP_FREQS,
     CAMP_GAITS,
+    FPS,
     JOINT_POS,
     JOINT_VEL,
     PAPER_HEIGHT,
@@ -239,6 +240,26 @@ def ground_clearance(clip: dict) -> tuple[float, float]:
     return float(lowest[:, _MUJOCO["others"]].min()), float(lowest[:, _MUJOCO["trunk"]].min())
 
 
+def tile_cycles(clip: dict, fps: int) -> dict:
+    """Make the clip's repetition bit-exact (the file then compresses about 2x): the CAMP state (base frame) is
+    invariant under the cycle map, so frame i + k equals frame i for the smallest k frames spanning whole cycles;
+    copy them block by block. For straight clips (omega_z = 0) the cycle map is a translation, so the world-frame
+    ``grf`` and ``base_quat`` repeat too. The copied values equal the sampled ones up to float rounding."""
+    frames = clip["states"].shape[0]
+    cycles = np.arange(1, frames) * float(clip["gait_params"][4]) / fps
+    whole = np.flatnonzero((np.abs(cycles - np.round(cycles)) < 1e-9) & (np.round(cycles) >= 1))
+    if whole.size == 0:
+        return clip
+    k = int(whole[0]) + 1
+    keys = ["states"] + (["grf", "base_quat"] if float(clip["command"][2]) == 0.0 else [])
+    for key in keys:
+        arr = clip[key]
+        for start in range(k, frames, k):
+            stop = min(start + k, frames)
+            arr[start:stop] = arr[start - k : stop - k]
+    return clip
+
+
 def clip_problems(row: dict) -> list[str]:
     """Why a clip (its :func:`clip_metrics` row) is rejected; empty = accepted."""
     checks = [
@@ -356,9 +377,12 @@ def plot_gait_diagram(clip: dict, fps: int, path: Path) -> None:
         ax_h.plot(times, 100 * height[:, row], label=leg)
     ax_bar.set_yticks(range(len(LEG_NAMES)), LEG_NAMES[::-1])
     gp = clip["gait_params"]
+    cmd = clip.get("command", (clip["speed"], 0.0, 0.0))
+    height = clip.get("base_height", PAPER_HEIGHT)
     ax_bar.set_title(
-        f"{clip['name']}  f = {gp[4]:g} Hz  offsets ({gp[0]:g}, {gp[1]:g}, {gp[2]:g})  stance {gp[3]:g}  "
-        f"v = {clip['speed']:g} m/s   (blue: FK foot height < {1e3 * CONTACT_HEIGHT:g} mm, grey: schedule)",
+        f"{clip['name']}  f = {gp[4]:g} Hz  offsets ({gp[0]:g}, {gp[1]:g}, {gp[2]:g})  stance {gp[3]:g}"
+        f"\ncommand (v_x, v_y, w_z) = ({cmd[0]:.2f} m/s, {cmd[1]:.2f} m/s, {cmd[2]:.2f} rad/s), trunk {height:.2f} m"
+        f"   (blue: FK foot height < {1e3 * CONTACT_HEIGHT:g} mm, grey: schedule)",
         fontsize=9,
     )
     ax_h.set_ylabel("foot height [cm]")
@@ -532,6 +556,7 @@ def main(argv: list[str] | None = None) -> int:
     if not clips:
         print("no clip passed the checks", file=sys.stderr)
         return 1
+    clips = [tile_cycles(clip, FPS) for clip in clips]
     data = stack_clips(clips)
     save_camp_dataset(args.out, data)
     fps = int(data["fps"])
@@ -539,11 +564,14 @@ def main(argv: list[str] | None = None) -> int:
     for clip in clips[: len(paper_rows)]:
         diagrams.append(f"{clip['name']}_{clip['gait_params'][4]:g}hz.png")
         plot_gait_diagram(clip, fps, args.plots / diagrams[-1])
-    for c in conditions:  # one grid example per gait: its fastest clip at 2 Hz, stance 0.5 (else the first)
-        pick = [k for k in c["clips"] if k["role"] == "fastest forward"]
-        if pick and c["freq"] == 2.0 and c["stance"] == 0.5 or (args.subset == "small" and pick):
-            diagrams.append(f"{c['name']}_{c['freq']:g}hz_stance{c['stance']:g}_fast.png")
-            plot_gait_diagram(pick[0], fps, args.plots / diagrams[-1])
+    for c in conditions:  # grid examples per gait: fastest forward and turning left at 2 Hz, stance 0.5
+        if not ((c["freq"] == 2.0 and c["stance"] == 0.5) or args.subset == "small"):
+            continue
+        for role, tag in (("fastest forward", "fast"), ("turn left", "turn")):
+            pick = [k for k in c["clips"] if k["role"] == role]
+            if pick:
+                diagrams.append(f"{c['name']}_{c['freq']:g}hz_stance{c['stance']:g}_{tag}.png")
+                plot_gait_diagram(pick[0], fps, args.plots / diagrams[-1])
     if conditions:
         plot_coverage(conditions, args.plots / "grid_coverage.png")
     argv_shown = list(argv or sys.argv[1:])

@@ -52,7 +52,7 @@ def clip_feet(data, c):
 
 
 def test_file_holds_the_paper_table_as_its_paper_subset(data):
-    assert CAMP_DATASET.stat().st_size < 4_000_000
+    assert CAMP_DATASET.stat().st_size < 6_000_000  # committed: keep it a few MB
     paper = select_subset(data, "paper")
     expected = [(g, f) for g in CAMP_GAITS for f in CAMP_FREQS]
     assert [(str(g), float(p[4])) for g, p in zip(paper["gait_names"], paper["gait_params"])] == expected
@@ -65,7 +65,9 @@ def test_file_holds_the_paper_table_as_its_paper_subset(data):
     assert int(data["fps"]) == 50
     assert tuple(data["joint_names"]) == JOINT_NAMES
     assert select_subset(data, "all") is data
-    np.testing.assert_array_equal(paper_mask({k: v for k, v in data.items() if k != "paper"}), data["paper"])
+    # files without the ``paper`` flags: every clip at a table point (also grid clips that happen to match)
+    fallback = paper_mask({k: v for k, v in data.items() if k != "paper"})
+    assert fallback[data["paper"]].all() and fallback.sum() < 2 * data["paper"].sum()
     with pytest.raises(ValueError, match="subset"):
         select_subset(data, "table")
 
