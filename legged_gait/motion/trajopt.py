@@ -480,6 +480,10 @@ def solve_gait(
     def feet_at(k: int):
         return [ca.vertcat(ca.DM(lin_a[k, i]) @ footholds[:, i] + ca.DM(lin_b[k, i]), off["z"][k, i]) for i in range(4)]
 
+    def mapped_rate(xd):  # G applied to a symbolic state derivative (12,): velocity and acceleration rotated
+        rot = ca.DM(rot_cycle)
+        return ca.vertcat(rot @ xd[0:2], xd[2], rot @ xd[3:5], xd[5:12])
+
     def mapped(x):  # G applied to a symbolic state (12,)
         rot = ca.DM(rot_cycle)
         return ca.vertcat(
@@ -494,7 +498,8 @@ def solve_gait(
     for k in range(nodes):
         k1 = (k + 1) % nodes
         x_next = mapped(state[:, 0]) if k1 == 0 else state[:, k1]
-        opti.subject_to(x_next - state[:, k] == 0.5 * h * (xdot[k] + xdot[k1]))
+        xdot_next = mapped_rate(xdot[0]) if k1 == 0 else xdot[k1]
+        opti.subject_to(x_next - state[:, k] == 0.5 * h * (xdot[k] + xdot_next))
         pos, vel, rpy, omega = state[0:3, k], state[3:6, k], state[6:9, k], state[9:12, k]
         rot = _rpy_rotation(ca, rpy)
         base_z = pos[2] - (rot @ ca.DM(com_offset))[2]

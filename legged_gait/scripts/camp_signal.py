@@ -21,7 +21,7 @@ training condition distribution and of each negative kind; held-out r^s against 
 (``--subset paper``), also scored on expert transitions under conditions drawn uniformly from the common
 group's ranges (f in [1, 4] Hz, phi_stance in [0.25, 0.75]; what issue 13 measured as 0.26).
 
-    python -m legged_gait.scripts.camp_signal                  # ~13 min on one busy CPU core (two discriminators)
+    python -m legged_gait.scripts.camp_signal                  # ~5 min on one CPU core (two discriminators)
     python -m legged_gait.scripts.camp_signal --steps 300 --hidden 128 64 --no-baseline --no-figure
 """
 
@@ -50,7 +50,7 @@ class SignalCfg:
     """Discriminator training of the measurement (defaults: CAMPCfg's optimizer and gradient penalty)."""
 
     steps: int = 2000
-    batch_size: int = 512
+    batch_size: int = 256
     hidden_dims: tuple[int, ...] = (1024, 512)
     learning_rate: float = 1e-4
     grad_penalty_coef: float = 10.0

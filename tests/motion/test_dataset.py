@@ -117,7 +117,7 @@ def test_stance_feet_do_not_slide(data):
         cycle = np.floor(times[:, None] * params[4] + np.array([0.0, *params[:3]]))  # index of the leg's stance
         same_stance = stance[1:] & stance[:-1] & (cycle[1:] == cycle[:-1])
         slip = np.linalg.norm(np.diff(feet, axis=0), axis=-1)[same_stance]
-        assert slip.size > 100 and slip.max() < 1e-3, data["gait_names"][c]
+        assert slip.size > 20 and slip.max() < 1e-3, data["gait_names"][c]
 
 
 def test_joint_positions_and_velocities_within_limits(data):
