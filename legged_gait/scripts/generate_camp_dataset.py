@@ -518,7 +518,7 @@ def plot_coverage(conditions: list[dict], path: Path) -> None:
     if any(c["rows"] for c in conditions):
         fig.colorbar(sc, ax=axes[0].tolist(), label="fastest forward v_x [m/s]", shrink=0.8)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80, metadata={"Software": None})
+    fig.savefig(path, dpi=80, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
 
 
