@@ -125,7 +125,9 @@ class CAMPPPO(PPO):
         self.estimator_loss_coef = estimator_loss_coef
         self.camp_cfg: CAMPCfg = from_dict(CAMPCfg, dict(camp_cfg or {}))
         cfg = self.camp_cfg
-        self.motion_data = MotionDataset(cfg.resolved_dataset_path(), self.device, expected_fps=1.0 / cfg.dt)
+        self.motion_data = MotionDataset(
+            cfg.resolved_dataset_path(), self.device, expected_fps=1.0 / cfg.dt, subset=cfg.dataset_subset
+        )
         self.discriminator = ConditionalDiscriminator(
             state_dim=self.motion_data.state_dim,
             cond_dim=self.motion_data.cond_dim,
