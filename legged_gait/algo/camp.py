@@ -102,6 +102,10 @@ class DiscriminatorLoss(NamedTuple):
     """Mean D on policy samples."""
     accuracy: torch.Tensor
     """Mean of P(D(expert) > 0) and P(D(policy) < 0)."""
+    expert_accuracy: torch.Tensor
+    """P(D(expert) > 0): expert samples recognised as expert."""
+    policy_accuracy: torch.Tensor
+    """P(D(policy) < 0): policy samples recognised as policy."""
 
 
 def discriminator_loss(
@@ -115,7 +119,8 @@ def discriminator_loss(
     (grad,) = torch.autograd.grad(d_expert.sum(), expert_in, create_graph=True)
     grad_penalty = 0.5 * grad_penalty_coef * grad.square().sum(dim=-1).mean()
     with torch.no_grad():
-        accuracy = 0.5 * ((d_expert > 0).float().mean() + (d_policy < 0).float().mean())
+        expert_acc, policy_acc = (d_expert > 0).float().mean(), (d_policy < 0).float().mean()
+        accuracy = 0.5 * (expert_acc + policy_acc)
     return DiscriminatorLoss(
         total=lsgan + grad_penalty,
         lsgan=lsgan,
@@ -123,6 +128,8 @@ def discriminator_loss(
         expert_score=d_expert.detach().mean(),
         policy_score=d_policy.detach().mean(),
         accuracy=accuracy,
+        expert_accuracy=expert_acc,
+        policy_accuracy=policy_acc,
     )
 
 

@@ -263,6 +263,8 @@ class CAMPPPO(PPO):
             "expert_score": "disc_expert",
             "policy_score": "disc_policy",
             "accuracy": "disc_accuracy",
+            "expert_accuracy": "disc_accuracy_expert",
+            "policy_accuracy": "disc_accuracy_policy",
         }
         for key, value in disc_sums.items():
             loss_dict[names[key]] = float(value / num_disc_steps)

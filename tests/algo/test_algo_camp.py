@@ -51,6 +51,7 @@ def test_lsgan_loss_of_a_constant_discriminator():
     torch.testing.assert_close(loss.lsgan, torch.tensor((0.5 - 1.0) ** 2 + (0.5 + 1.0) ** 2))
     assert loss.grad_penalty == 0.0  # D is flat
     assert loss.accuracy == 0.5  # expert all > 0, policy none < 0
+    assert loss.expert_accuracy == 1.0 and loss.policy_accuracy == 0.0
     torch.testing.assert_close(loss.total, loss.lsgan)
 
 

@@ -120,7 +120,14 @@ def test_training_lowers_discriminator_and_estimator_losses_and_logs_them(traine
     assert len(disc) == len(est) == ITERATIONS
     assert sum(disc[-3:]) / 3 < 0.5 * sum(disc[:3]) / 3
     assert sum(est[-3:]) / 3 < 0.5 * sum(est[:3]) / 3
-    for tag in ("Loss/disc_accuracy", "Loss/disc_grad_penalty", "Loss/style_reward", "Loss/disc_expert"):
+    for tag in (
+        "Loss/disc_accuracy",
+        "Loss/disc_accuracy_expert",
+        "Loss/disc_accuracy_policy",
+        "Loss/disc_grad_penalty",
+        "Loss/style_reward",
+        "Loss/disc_expert",
+    ):
         assert len(scalars(log_dir, tag)) == ITERATIONS
     assert scalars(log_dir, "Loss/disc_accuracy")[-1] > 0.9
     assert len(scalars(log_dir, "/dummy/tracking")) == ITERATIONS  # env extras["log"] reach TensorBoard
