@@ -214,7 +214,8 @@ def check_camp_dataset_file(path: str | Path) -> None:
     n = data["states"].shape[0] if isinstance(data.get("states"), np.ndarray) and data["states"].ndim == 3 else 0
     if bad and not (whole is not None and len(bad) == n):  # some clips bad (every clip bad: a file-wide problem)
         more = (
-            f" (and {len(bad) - 1} more bad clip(s): {', '.join(b.split(':')[0] for b in bad[1:])})"
+            f" (and {len(bad) - 1} more bad clip(s): {', '.join(b.split(':')[0] for b in bad[1:6])}"
+            f"{', ...' if len(bad) > 6 else ''})"
             if len(bad) > 1
             else ""
         )

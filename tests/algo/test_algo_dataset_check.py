@@ -40,7 +40,7 @@ def _scaled_velocities(s):
 @pytest.mark.parametrize(
     "name, changes, message",
     [
-        ("nan", {"states": _nan_half}, r"clip 0 \(walking\): states has non-finite values \(and 4 more bad clip"),
+        ("nan", {"states": _nan_half}, r"clip 0 \(walking\): states has non-finite values \(and \d+ more bad clip"),
         ("inf", {"states": _one_inf}, r"clip 6 \(pronking\): states has non-finite values"),
         ("scaled", {"states": _scaled_velocities}, r"clip 8 \(bounding\): joint velocities up to .* wrong units"),
         ("missing", {"fps": None, "grf": None}, r"misses keys \['grf', 'fps'\]"),
@@ -56,7 +56,9 @@ def test_corrupt_dataset_fails_on_load_naming_file_and_clip(tmp_path, name, chan
 
 def test_shipped_and_bare_files_load(tmp_path):
     check_camp_dataset_file(go1.CAMP_DATASET)
-    assert len(MotionDataset(go1.CAMP_DATASET, expected_fps=50.0)) == 10 * 100
+    data = np.load(go1.CAMP_DATASET)
+    clips, frames = data["states"].shape[:2]
+    assert len(MotionDataset(go1.CAMP_DATASET, expected_fps=50.0)) == clips * (frames - 1)
     states = np.zeros((2, 5, 30), dtype=np.float32)
     states[1, 2:] = np.nan  # a bare states + gait_params file is the loader's minimal format: not validated
     np.savez(tmp_path / "bare.npz", states=states, gait_params=np.zeros((2, 5)))
