@@ -212,9 +212,9 @@ class ActorCfg:
     activation: Activation = "elu"
     obs_normalization: bool = True
     detach_velocity_estimate: bool = True  # v_hat trained only by the supervised loss (Ji et al. 2022)
-    # in action units; x action scale (0.35 / 0.75 / 1.1 rad) = 0.09 / 0.19 / 0.28 rad of PD-target noise, close to
+    # in action units; x action scale (0.6 / 1.2 / 1.4 rad) = 0.12 / 0.24 / 0.28 rad of PD-target noise, close to
     # legged_gym's 1.0 x 0.25 rad (1.0 here would be as wide as the whole reachable range)
-    init_noise_std: float = 0.25
+    init_noise_std: float = 0.2
     std_type: Literal["scalar", "log"] = "scalar"
 
     def validate(self, prefix: str = "actor") -> None:

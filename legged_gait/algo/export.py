@@ -18,6 +18,8 @@ normalization is inside. Joint targets are ``nominal_joint_pos + action_scale * 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import json
 import os
 import warnings
@@ -45,7 +47,7 @@ def _normalizer_stats(module: nn.Module) -> dict[str, Any] | None:
     }
 
 
-def policy_metadata(policy: DeployableGaitPolicy) -> dict[str, Any]:
+def policy_metadata(policy: DeployableGaitPolicy, action_scale: Sequence[float] | None = None) -> dict[str, Any]:
     """Input layout, normalization, joint order, nominal pose, action scale and PD gains of an exported policy."""
     inputs = [
         {
@@ -86,7 +88,7 @@ def policy_metadata(policy: DeployableGaitPolicy) -> dict[str, Any]:
         },
         "joint_names": list(go1.JOINT_NAMES),
         "nominal_joint_pos": [float(x) for x in go1.NOMINAL_JOINT_POS],
-        "action_scale": [float(x) for x in go1.ACTION_SCALE],
+        "action_scale": [float(x) for x in (go1.ACTION_SCALE if action_scale is None else action_scale)],
         "joint_target": "nominal_joint_pos + action_scale * action",
         "pd_gains": {"kp": go1.KP, "kd": go1.KD},
         "control_dt": go1.POLICY_DT,
@@ -141,9 +143,12 @@ def _export_pt2(policy: DeployableGaitPolicy, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def export_policy(actor: GaitActor, out_dir: str | os.PathLike, name: str = "policy") -> dict[str, str | None]:
+def export_policy(
+    actor: GaitActor, out_dir: str | os.PathLike, name: str = "policy", action_scale: Sequence[float] | None = None
+) -> dict[str, str | None]:
     """Write ``<name>.pt`` (TorchScript), ``<name>.pt2`` (``torch.export``), ``<name>.onnx`` and ``<name>.json``
-    (interface, normalization, which file to deploy) to ``out_dir``.
+    (interface, normalization, which file to deploy) to ``out_dir``. ``action_scale`` (12 values, the trained
+    env's ``control.joint_scale()``; default ``go1.ACTION_SCALE``) goes into the JSON's joint-target contract.
 
     Returns the written paths (keys ``jit``, ``pt2``, ``onnx``, ``json``; a format whose exporter failed is None
     with the reason under ``<key>_error``, also recorded in the JSON). At least one of the three must succeed.
@@ -154,7 +159,7 @@ def export_policy(actor: GaitActor, out_dir: str | os.PathLike, name: str = "pol
     assert isinstance(policy, DeployableGaitPolicy)
 
     paths: dict[str, str | None] = {"jit": None, "pt2": None, "onnx": None, "json": str(out / f"{name}.json")}
-    meta = policy_metadata(policy)
+    meta = policy_metadata(policy, action_scale)
     meta["files"] = {
         "deploy": f"{name}.onnx",
         "onnx": None,

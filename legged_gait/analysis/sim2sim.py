@@ -187,15 +187,18 @@ def run_sim2sim(
     trunk_contact_force: float = 1.0,
     min_base_height: float = 0.05,
     log: Callable[[str], None] | None = None,
+    action_scale=None,
 ) -> Sim2SimResult:
     """Run ``policy`` (TorchScript, ``(proprio_history, command, gait, mode) -> action``) in native MuJoCo.
 
     ``model``: default Go1 on an infinite floor (`legged_gait.sim.scene.go1_on_floor`), started from its ``home``
     keyframe. A fall is trunk contact above ``trunk_contact_force`` [N], the base below ``min_base_height`` [m] or a
     non-finite state; the run stops there. ``transient_s`` (default min(1 s, duration / 2)) is skipped by the RMSE.
+    ``action_scale`` (12,): the policy's joint-target scale (its ``policy.json``); default ``go1.ACTION_SCALE``.
     """
     import mujoco
 
+    scale = np.asarray(go1.ACTION_SCALE if action_scale is None else action_scale, dtype=np.float64)
     from legged_gait.sim.scene import go1_on_floor
 
     model = model if model is not None else go1_on_floor()
@@ -235,7 +238,7 @@ def run_sim2sim(
                     mode_t,
                 )
             action = np.clip(out[0].numpy().astype(np.float64), -10.0, 10.0)
-            data.ctrl[:] = obs_pipe.nominal + go1.ACTION_SCALE * action
+            data.ctrl[:] = obs_pipe.nominal + scale * action
             for _ in range(decimation):
                 mujoco.mj_step(model, data)
             clock.step()

@@ -68,8 +68,9 @@ KD = 0.5  # the actuators' kv; the joints carry no extra damping (go1.xml), so t
 # PD target q* = q_nominal + ACTION_SCALE * a with a = tanh(.) + noise, per joint type (hip, thigh, calf) [rad].
 # Chosen so that |a| < 1 reaches every joint target the task needs (measured with MuJoCo, see docs/training.md):
 # the static stance at h_b^cmd = 0.1 m needs (-0.19, +0.61, -0.97) from nominal (front legs, PD sag included) and
-# at 0.4 m (-0.14, -0.53, +0.54) (rear thigh, calf at its limit); the CAMP clips up to (0.24, 0.44, 0.54).
-ACTION_SCALE_HIP_THIGH_CALF = (0.35, 0.75, 1.1)
+# at 0.4 m (-0.14, -0.53, +0.54) (rear thigh, calf at its limit); the CAMP clips (777, sideways, turning and
+# 0.15 m clips included) up to (0.53, 1.12, 1.29) rad. The calf's band covers its whole joint range.
+ACTION_SCALE_HIP_THIGH_CALF = (0.6, 1.2, 1.4)
 ACTION_SCALE = np.array([s for _ in LEG_NAMES for s in ACTION_SCALE_HIP_THIGH_CALF])
 POLICY_DT = 0.02  # 50 Hz
 PHYSICS_DT = 0.005  # 200 Hz, decimation 4

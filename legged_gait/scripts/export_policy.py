@@ -28,6 +28,15 @@ from legged_gait.utils.cli import (
 from legged_gait.utils.config import ConfigError
 
 
+def _run_action_scale(checkpoint: str) -> list[float] | None:
+    """The 12 joint scales of the run's ``env.yaml`` (the env the policy was trained in), None without one."""
+    from legged_gait.envs.config import EnvCfg
+    from legged_gait.utils.config import load_yaml
+
+    env_yaml = Path(checkpoint).parent / "env.yaml"
+    return load_yaml(EnvCfg, env_yaml).control.joint_scale() if env_yaml.is_file() else None
+
+
 def main(argv: list[str] | None = None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--checkpoint", required=True)
@@ -51,7 +60,7 @@ def main(argv: list[str] | None = None) -> dict:
     with stdout_to_stderr():
         actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
         out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
-        paths = export_policy(actor, out, name=args.name)
+        paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
     meta = json.loads(Path(paths["json"]).read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}
     Path(paths["json"]).write_text(json.dumps(meta, indent=2))

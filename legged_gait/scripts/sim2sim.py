@@ -54,6 +54,12 @@ def load_any_policy(path: str):
         raise ValueError(f"--policy: {path} is not an exported policy ({type(e).__name__}: {first})") from e
 
 
+def _policy_action_scale(policy_path: str) -> list[float] | None:
+    """``action_scale`` of the ``policy.json`` exported next to the policy (None without one: Go1's default)."""
+    meta = Path(policy_path).with_suffix(".json")
+    return json.loads(meta.read_text()).get("action_scale") if meta.is_file() else None
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from legged_gait.analysis.render import default_gl_backend
@@ -82,6 +88,7 @@ def main(argv: list[str] | None = None) -> dict:
             transient_s=args.transient,
             video_path=args.video,
             log=lambda msg: print(msg, file=sys.stderr),
+            action_scale=_policy_action_scale(args.policy),
         )
     except (CLIError, ValueError, FileNotFoundError) as e:
         fail("sim2sim", e)

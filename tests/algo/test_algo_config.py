@@ -43,7 +43,7 @@ def test_rsl_rl_dict_layout_and_class_names():
     assert set(d["algorithm"]["camp_cfg"]) == {f.name for f in dataclasses.fields(CAMPCfg)}
     assert "camp" not in d["algorithm"]
     dist = d["actor"]["distribution_cfg"]
-    assert resolve_callable(dist["class_name"]).__name__ == "GaussianDistribution" and dist["init_std"] == 0.25
+    assert resolve_callable(dist["class_name"]).__name__ == "GaussianDistribution" and dist["init_std"] == 0.2
     assert "init_noise_std" not in d["actor"] and d["critic"]["latent_dim"] == 16
 
 
