@@ -341,13 +341,15 @@ class GaitEnv(VecEnv):
         privileged = torch.cat(
             [self.base_lin_vel, self.foot_forces.flatten(1), ext_force_b, d.ext_point], dim=-1
         )  # (N, 21): base lin vel, foot contact forces (world), external force and its point (base frame)
-        scan = self.height_scan
+        scan = self.height_scan.clone()
         if self.cfg.noise.enabled:
             scan = scan + (2 * torch.rand_like(scan) - 1) * self.cfg.noise.height_scan * self.cfg.noise.level
         self.obs = TensorDict(
             {
                 "proprio": proprio,
-                "proprio_history": self.proprio_history.flatten(1),
+                # copies: rsl-rl keeps a reference to these observations until after the next step, which updates
+                # the history buffer in place (a view would hand PPO the next step's history for this action)
+                "proprio_history": self.proprio_history.flatten(1).clone(),
                 "command": self.commands.clone(),
                 "gait": self.gait.gait_obs(),
                 "privileged": privileged,

@@ -173,3 +173,15 @@ def test_learning_diagnostics_are_logged_per_gait():
         assert f"Episode/termination_{cause}" in log
     assert "Gait_Contact/trot" in log and "Curriculum/trot/max_vx" in log
     assert float(log["Episode/termination_time_out"]) > 0.5  # every episode hit the 0.1 s limit
+
+
+def test_observations_are_not_overwritten_by_the_next_step():
+    """rsl-rl stores the observations of step t (with the action and its log-prob) only after step t+1 has run;
+    no observation group may alias a buffer that the next step updates in place (the history used to be a view
+    of the history buffer, so PPO recomputed log-probs on the next step's history and its KL never settled)."""
+    env = make_env("go1_gaits_flat", num_envs=4, device="cpu", overrides=["noise.enabled=false"])
+    obs = env.step(torch.zeros(4, 12))[0]
+    kept = {k: v.clone() for k, v in obs.items()}
+    env.step(0.5 * torch.ones(4, 12))
+    for k, v in kept.items():
+        torch.testing.assert_close(obs[k], v, msg=f"observation group {k!r} changed under the next step")
