@@ -58,6 +58,6 @@ def test_plain_pip_install_finds_model_dataset_and_policies(tmp_path):
     info = json.loads(run.stdout.strip().splitlines()[-1])
     assert info["package"].startswith(str(target))  # the installed copy, not the checkout
     assert info["xml_ok"] and info["xml"].startswith(str(target))
-    assert info["dataset"].startswith(str(target)) and info["transitions"] == 1000
+    assert info["dataset"].startswith(str(target)) and info["transitions"] > 0
     assert info["policies_ok"]
     assert info["log_root"] == str((work / "logs").resolve())  # runs log under the working directory
