@@ -18,11 +18,10 @@ normalization is inside. Joint targets are ``nominal_joint_pos + action_scale * 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import json
 import os
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
