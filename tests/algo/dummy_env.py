@@ -149,7 +149,7 @@ class DummyEnv(VecEnv):
         if self.fail_after_steps is not None and self.steps_taken > self.fail_after_steps:
             raise RuntimeError("DummyEnv: simulated failure")
         a = actions.clamp(-3.0, 3.0)
-        scale = torch.as_tensor(go1.ACTION_SCALE, dtype=a.dtype, device=a.device)  # per joint (numpy array)
+        scale = 0.25  # the dummy joint-target scale (its dynamics are made up; go1.ACTION_SCALE is the real one)
         q_new = self.q + 0.5 * (self.nominal + scale * a - self.q)
         self.qd = (q_new - self.q) / self.dt
         self.q = q_new
