@@ -19,3 +19,5 @@ for v in 0.5 1.0; do
 done
 python legged_gait/scripts/evaluate.py --checkpoint "$POL/model.pt" --device cpu --tests fidelity --runs 1 \
   --seeds 1 --fidelity_duration_s 5 --out "$OUTD/eval"
+python legged_gait/scripts/play.py --checkpoint "$POL/model.pt" --device cpu --schedule "trot:6" --freq 2.5 \
+  --command 0.75,0,0 --plots "$OUTD/play"
