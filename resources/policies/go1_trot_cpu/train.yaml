@@ -41,6 +41,7 @@ algorithm:
   hrl_phase1_iterations: 25000
   camp:
     dataset_path: resources/robots/go1/camp_dataset.npz
+    dataset_subset: all
     hidden_dims:
     - 1024
     - 512
@@ -78,7 +79,7 @@ actor:
   activation: elu
   obs_normalization: true
   detach_velocity_estimate: true
-  init_noise_std: 0.25
+  init_noise_std: 0.2
   std_type: scalar
 critic:
   class_name: legged_gait.algo.models:GaitCritic
