@@ -125,7 +125,7 @@ def record_latents(
                     frac = (k - warm) / max(steps - 1, 1)
                     h = standing_heights[0] + frac * (standing_heights[1] - standing_heights[0])
                     env.set_gait("standing", height=h, env_ids=stand_ids)
-                    obs["gait"] = env.gait.gait_obs()
+                    obs = env.get_observations()  # set_gait refreshed the gait observation
                 zs.append(policy.latent(obs))
             obs, _, _, _ = env.step(policy(obs))
         z = torch.stack(zs, dim=1).cpu().numpy()  # (N, T, D)

@@ -172,10 +172,10 @@ def run_play(
         name, f, stance, h = _gait_params(seg, default_freq, height, env.cfg)
         env.set_groups(torch.full((n,), not seg.adaptive, dtype=torch.bool, device=dev))
         env.set_gait(name, freq=None if name == "standing" else f, stance=stance, height=h)
-        obs["gait"] = env.gait.gait_obs()  # the clock changed after the observation was made
         cmd = torch.zeros(3) if seg.gait == "standing" else torch.tensor(command, dtype=torch.float32)
         cmd = cmd.to(dev).expand(n, 3)
         env.set_commands(cmd)
+        obs = env.get_observations()  # the setters refreshed the current observation's group, gait and command
         steps = max(1, int(round(seg.duration_s / dt)))
         t0 = step * dt
         log(f"[play] t = {t0:5.2f} s: {seg.label(default_freq)} for {steps * dt:g} s")

@@ -157,9 +157,6 @@ def configure_worlds(env, specs: Sequence[WorldSpec]) -> None:
         idx = torch.tensor(ids, dtype=torch.long, device=dev)
         env.set_gait(gait, freq=None if gait == "standing" else freq, stance=stance, height=height, env_ids=idx)
     env.set_commands(torch.tensor([s.command for s in specs], dtype=torch.float32, device=dev))
-    obs = env.get_observations()
-    obs["gait"] = env.gait.gait_obs()  # the observation was computed before the gaits were set
-    obs["camp_cond"] = env.gait.camp_cond()
 
 
 def command_tensor(specs: Sequence[WorldSpec], device) -> Tensor:

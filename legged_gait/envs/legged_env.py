@@ -487,6 +487,8 @@ class GaitEnv(VecEnv):
         """Fix the gait of ``env_ids`` (all if None) for play/evaluation; resets no longer resample it."""
         self.forced_gait = True
         self.gait.set(env_ids, gait, freq=freq, stance=stance, height=height)
+        self._set_obs("gait", self.gait.gait_obs())  # the current observation shows the new gait at once
+        self._set_obs("camp_cond", self.gait.camp_cond())
 
     def set_groups(self, is_common: Tensor) -> None:
         """Reassign worlds to the common (gait encoder) or adaptive (gait generator) group (play/evaluation).
