@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # GPU bring-up experiment (issue 11), one device call: run from the repo root on the GPU machine after
 # `bash .gpu/p2/install-on-device && export PYTHONPATH=/tmp/gpusite:$PWD`.
-#   bash tools/gpu/bringup.sh BENCH(0|1) TOTAL_SECONDS [RESUME_CKPT]
+#   [TASK=go1_gaits] [TRAIN_SET="k=v ..."] bash tools/gpu/bringup.sh BENCH(0|1|2) TOTAL_SECONDS [RESUME_CKPT|auto]
 # BENCH=1 runs the benchmarks first; training gets whatever is left of TOTAL_SECONDS (minus 40 s to pack up).
 # Writes everything under $OUT: bench.jsonl (benchmark JSON lines), profile.txt, train.log, run.tgz.
 set -uo pipefail
@@ -29,12 +29,14 @@ fi
 TRAIN_S=$((TOTAL - (SECONDS - T0) - 40))
 echo "training for $TRAIN_S s" | tee -a "$OUT/gpu.txt"
 if [[ "$TRAIN_S" -gt 0 ]]; then
-  args=(--task go1_gaits --num_envs 4096 --max_iterations 5000 --log_root /tmp/logs --run_name gpu)
-  if [[ "$RESUME" == auto ]]; then RESUME=$(ls -t /tmp/logs/go1_gaits/*/*.pt 2>/dev/null | head -1); fi
+  # TASK / TRAIN_SET (space-separated key=value overrides) from the caller's environment
+  args=(--task "${TASK:-go1_gaits}" --num_envs 4096 --max_iterations 5000 --log_root /tmp/logs --run_name gpu)
+  [[ -n "${TRAIN_SET:-}" ]] && args+=(--set $TRAIN_SET)
+  if [[ "$RESUME" == auto ]]; then RESUME=$(ls -t /tmp/logs/${TASK:-go1_gaits}/*/*.pt 2>/dev/null | head -1); fi
   [[ -n "$RESUME" ]] && args+=(--resume "$RESUME") && echo "resuming $RESUME" | tee -a "$OUT/gpu.txt"
   (sleep 90; nvidia-smi --query-gpu=memory.used --format=csv,noheader | sed 's/^/training memory.used: /' >>"$OUT/gpu.txt") &
   timeout -s INT "$TRAIN_S" python legged_gait/scripts/train.py "${args[@]}" >"$OUT/train.log" 2>&1
-  run=$(ls -dt /tmp/logs/go1_gaits/*/ | head -1)
+  run=$(ls -dt /tmp/logs/${TASK:-go1_gaits}/*/ | head -1)
   tar czf "$OUT/run.tgz" -C "$(dirname "$run")" "$(basename "$run")"
   grep -E "Learning iteration|Computation|Iteration time|Mean episode length|Mean reward" "$OUT/train.log" | tail -12
 fi
