@@ -53,6 +53,7 @@ from legged_gait.algo.camp import (
 )
 from legged_gait.algo.config import CAMPCfg
 from legged_gait.algo.models import GaitActor
+from legged_gait.envs.spec import column_index
 from legged_gait.utils.config import from_dict
 
 OBS_CAMP_STATE = "camp_state"
@@ -61,7 +62,7 @@ OBS_GROUP = "group"
 OBS_BASE_LIN_VEL = "base_lin_vel"
 EXTRA_TERMINAL_STATE = "camp_terminal_state"
 FRAMEWORKS = ("concurrent", "hrl")
-STEP_FREQ_INDEX = 4  # camp_cond = (phi_2, phi_3, phi_4, phi_stance, f)
+STEP_FREQ_INDEX = column_index("camp_cond", "f")  # the gait frequency f in g^p (0 = standing)
 
 
 def weighted_mean(x: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:

@@ -29,6 +29,7 @@ import torch
 import torch.nn as nn
 
 from legged_gait.algo.models import DeployableGaitPolicy, GaitActor
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, ObsGroup
 from legged_gait.robots import go1
 
 ONNX_OPSET = 18
@@ -46,6 +47,13 @@ def _normalizer_stats(module: nn.Module) -> dict[str, Any] | None:
     }
 
 
+def _group(name: str) -> ObsGroup:
+    """An observation group of the task's one layout table (the export lists its columns)."""
+    g = OBSERVATION_GROUPS[name]
+    assert isinstance(g, ObsGroup)
+    return g
+
+
 def policy_metadata(policy: DeployableGaitPolicy, action_scale: Sequence[float] | None = None) -> dict[str, Any]:
     """Input layout, normalization, joint order, nominal pose, action scale and PD gains of an exported policy."""
     inputs = [
@@ -53,20 +61,11 @@ def policy_metadata(policy: DeployableGaitPolicy, action_scale: Sequence[float] 
             "name": "proprio_history",
             "shape": ["B", policy.history_dim],
             "layout": f"{policy.history_dim // policy.proprio_dim} x proprio, oldest first (last block = current)",
-            "proprio_layout": [
-                "projected_gravity (3)",
-                "base_ang_vel, base frame (3)",
-                "joint_pos - nominal (12)",
-                "joint_vel (12)",
-                "previous_action (12)",
-            ],
+            "proprio_layout": [f"{name} ({t.dim})" for name, t in _group("proprio").terms.items()],
+            "proprio_columns": _group("proprio").columns(),
         },
-        {"name": "command", "shape": ["B", policy.command_dim], "layout": ["v_x_cmd", "v_y_cmd", "omega_z_cmd"]},
-        {
-            "name": "gait",
-            "shape": ["B", policy.gait_dim],
-            "layout": ["sin(2 pi phi_1)", "cos(2 pi phi_1)", "phi_2", "phi_3", "phi_4", "f", "phi_stance", "h_b_cmd"],
-        },
+        {"name": "command", "shape": ["B", policy.command_dim], "layout": _group("command").columns()},
+        {"name": "gait", "shape": ["B", policy.gait_dim], "layout": _group("gait").columns()},
         {
             "name": "mode",
             "shape": ["B", 1],

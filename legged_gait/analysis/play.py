@@ -194,11 +194,17 @@ def run_play(
                 z = z_new
             obs, _, dones, _ = env.step(low_level_actions(actor, obs, z))
             env.set_commands(cmd)  # a reset resamples commands; keep the schedule's
-            rec["contacts"].append((torch.linalg.norm(env.foot_forces[0], dim=-1) > contact_threshold).cpu().numpy())
+            rec["contacts"].append(
+                (torch.linalg.norm(env.data.foot_force_w[0], dim=-1) > contact_threshold).cpu().numpy()
+            )
             des = env.gait.contact_des()[0].cpu().numpy()
             rec["des"].append(np.full(4, np.nan) if seg.adaptive else des)
             rec["vel"].append(
-                torch.stack([env.base_lin_vel[0, 0], env.base_lin_vel[0, 1], env.base_ang_vel[0, 2]]).cpu().numpy()
+                torch.stack(
+                    [env.data.base_lin_vel_b[0, 0], env.data.base_lin_vel_b[0, 1], env.data.base_ang_vel_b[0, 2]]
+                )
+                .cpu()
+                .numpy()
             )
             rec["cmd"].append(cmd[0].cpu().numpy())
             rec["z"].append(z[0].cpu().numpy())

@@ -209,7 +209,7 @@ def run_agile_condition(
         lost |= alive & extras["overflowed"]
         alive &= ~dones
         if (k + 1) * dt > s.agile_transient_s + 1e-9:
-            v = torch.where(alive, env.base_lin_vel[:, 0], torch.zeros_like(vcmd))
+            v = torch.where(alive, env.data.base_lin_vel_b[:, 0], torch.zeros_like(vcmd))
             sq += (vcmd - v) ** 2
             v_sum += torch.where(alive, v, 0.0)
             v_cnt += alive.float()
@@ -234,7 +234,7 @@ def run_robust_condition(
     policy = _policy(actors, specs, env.device)
     dt = env.dt
     steps = int(round(s.robust_duration_s / dt))
-    start = env.base_pos[:, :2].clone()
+    start = env.data.base_pos_w[:, :2].clone()
     n = env.num_envs
     alive = torch.ones(n, dtype=torch.bool, device=env.device)
     lost = torch.zeros_like(alive)
@@ -246,8 +246,8 @@ def run_robust_condition(
         obs, _, dones, extras = env.step(policy(obs))
         lost |= alive & extras["overflowed"]
         alive &= ~dones
-        dx = env.base_pos[:, 0] - start[:, 0]
-        on_track = (env.base_pos[:, 1] - start[:, 1]).abs() < s.track_width / 2
+        dx = env.data.base_pos_w[:, 0] - start[:, 0]
+        on_track = (env.data.base_pos_w[:, 1] - start[:, 1]).abs() < s.track_width / 2
         progress = torch.where(alive, torch.maximum(progress, dx), progress)
         reached = alive & on_track & (dx > s.robust_distance) & ~success
         t_success = torch.where(reached, torch.full_like(t_success, (k + 1) * dt), t_success)
@@ -292,7 +292,7 @@ def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list
         obs, _, dones, extras = env.step(policy(obs))
         lost |= alive & extras["overflowed"]
         alive &= ~dones
-        contacts.append(torch.linalg.norm(env.foot_forces, dim=-1) > s.contact_threshold)
+        contacts.append(torch.linalg.norm(env.data.foot_force_w, dim=-1) > s.contact_threshold)
         des.append(env.gait.contact_des())
         alives.append(alive.clone())
     arrays = {

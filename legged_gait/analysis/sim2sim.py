@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS
 from legged_gait.envs.spec import HISTORY_LEN
 from legged_gait.robots import go1
 
@@ -79,6 +80,10 @@ def gait_clock_for(
     return DeployGaitClock(GAITS[gait], freq, CAMP_STANCE[gait] if stance is None else stance, height, dt), 0.0
 
 
+#: Term names of o_t^p in the env's order (`OBSERVATION_GROUPS["proprio"]`): the deploy side builds the same vector.
+PROPRIO_TERMS = tuple(OBSERVATION_GROUPS["proprio"].terms)  # type: ignore[union-attr]
+
+
 class DeployObservation:
     """The robot-side proprioception o_t^p (42) and its 5-step history from sensors of a native MuJoCo model.
 
@@ -117,9 +122,14 @@ class DeployObservation:
         # third row of R(q) (body -> world) is the world z axis in body coordinates; gravity is -z
         gravity = -np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
         gyro = data.sensordata[self._gyro]
-        q = data.qpos[self._qadr] - self.nominal
-        dq = data.qvel[self._vadr]
-        return np.concatenate([gravity, gyro, q, dq, last_action]).astype(np.float32)
+        terms = {
+            "projected_gravity": gravity,
+            "base_ang_vel": gyro,
+            "joint_pos_rel": data.qpos[self._qadr] - self.nominal,
+            "joint_vel": data.qvel[self._vadr],
+            "last_action": last_action,
+        }
+        return np.concatenate([terms[name] for name in PROPRIO_TERMS]).astype(np.float32)  # the env's order
 
     def reset(self, data, last_action: np.ndarray) -> np.ndarray:
         o = self.proprio(data, last_action)

@@ -1,7 +1,8 @@
 """Configuration of the go1_gaits environment: typed dataclasses whose defaults are the paper's values.
 
 Where the paper is silent, the values are those customary for Go1 sim-to-real in legged_gym and
-walk-these-ways (noted per field). Load/dump with `legged_gait.utils.config` (strict keys, YAML).
+walk-these-ways (noted per field). Load/dump with `legged_gait.utils.config` (strict keys, YAML). The configs
+of the MDP terms live next to their code (`envs/mdp/*`, `envs/terrain/config.py`); `EnvCfg` assembles them.
 """
 
 from __future__ import annotations
@@ -11,7 +12,10 @@ from dataclasses import dataclass, field
 from legged_gait.envs.mdp.commands import CommandCfg
 from legged_gait.envs.mdp.curriculum import TerrainCurriculumCfg
 from legged_gait.envs.mdp.gait import GaitCfg
+from legged_gait.envs.mdp.observations import NoiseCfg
+from legged_gait.envs.mdp.randomization import DomainRandCfg
 from legged_gait.envs.mdp.rewards import RewardCfg
+from legged_gait.envs.mdp.terminations import TerminationCfg
 from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
@@ -80,44 +84,6 @@ class InitCfg:
 
 
 @dataclass
-class NoiseCfg:
-    """Additive uniform observation noise of the actor's inputs (legged_gym's Go1 noise scales)."""
-
-    enabled: bool = True
-    level: float = 1.0
-    projected_gravity: float = 0.05
-    ang_vel: float = 0.2  # rad/s
-    dof_pos: float = 0.01  # rad
-    dof_vel: float = 1.5  # rad/s
-    height_scan: float = 0.1  # m (critic only)
-
-
-@dataclass
-class DomainRandCfg:
-    """Dynamics randomization and perturbations (walk-these-ways' Go1 ranges; the paper cites [wjzamp])."""
-
-    enabled: bool = True
-    friction_range: tuple[float, float] = (0.4, 1.25)  # foot friction coefficient
-    added_mass_range: tuple[float, float] = (-1.0, 2.0)  # kg on the trunk
-    com_offset_range: tuple[float, float] = (-0.03, 0.03)  # m, trunk COM shift per axis
-    motor_strength_range: tuple[float, float] = (0.9, 1.1)  # scale of Kp and Kd
-    push_interval_s: float = 8.0  # s, velocity kicks (legged_gym)
-    max_push_vel: float = 0.5  # m/s, xy
-    ext_force_prob: float = 0.3  # fraction of episodes with a constant external force on the trunk
-    max_ext_force: float = 20.0  # N, per axis (x, y), z up to half of it
-    ext_force_point_range: tuple[float, float] = (-0.1, 0.1)  # m, point of application in the base frame
-
-
-@dataclass
-class TerminationCfg:
-    """Episode end: 20 s, trunk contact with the ground, lost physics (overflow / non-finite)."""
-
-    episode_length_s: float = 20.0
-    trunk_contact_force: float = 1.0  # N
-    min_base_height: float = 0.05  # m above the terrain: fell through / collapsed
-
-
-@dataclass
 class EnvCfg:
     """The whole go1_gaits env."""
 
@@ -158,3 +124,14 @@ class EnvCfg:
             part.validate()
         if abs(self.gait.dt - self.dt) > 1e-9:
             raise ConfigError(f"gait.dt: must equal sim.physics_dt * sim.decimation = {self.dt}, got {self.gait.dt}")
+
+
+__all__ = [
+    "ControlCfg",
+    "DomainRandCfg",
+    "EnvCfg",
+    "InitCfg",
+    "NoiseCfg",
+    "SimCfg",
+    "TerminationCfg",
+]

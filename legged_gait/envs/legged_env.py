@@ -4,14 +4,20 @@ The env class assembles; the terms live in `legged_gait.envs.mdp` (gait clock, r
 curricula, randomization) and `legged_gait.envs.terrain`. One policy step:
 
     actions -> PD targets (ctrl view) -> BatchSim.step (captured graph, 4 substeps)
-    -> state from the zero-copy views -> gait clock -> terminations -> rewards
-    -> masked resets (no index lists, no host sync) -> observations
+    -> RobotData from the zero-copy views -> gait clock -> terminations -> rewards
+    -> masked resets (no index lists, no host sync) -> BatchSim.forward (sensors of the reset worlds)
+    -> observations
 
-Everything after the physics (`_post_physics`) is batched torch code without host syncs; on CUDA it is
-captured once as a torch CUDA graph (``cfg.sim.graph_env_step``) and replayed every step, so a step costs
-three launches (the eager pre-physics writes, the physics graph, the post-physics graph) instead of ~1000.
-State that lives across steps is therefore only ever updated in place (``copy_``/``masked_fill_``), never
-rebound: a graph replays reads and writes of fixed addresses.
+The terms live in `legged_gait.envs.mdp` and read the env through the typed contract of
+`legged_gait.envs.data` (``env.data``: `RobotData`, frame-suffixed; ``env.commands``, ``env.gait``, ...):
+observations (`mdp.observations.OBSERVATION_GROUPS`), rewards (`mdp.rewards`), terminations
+(`mdp.terminations`), commands, curricula, randomization.
+
+Everything after the physics is batched torch code without host syncs; on CUDA it is captured once as two
+torch CUDA graphs (``cfg.sim.graph_env_step``: `_update_and_reset`, `_observe`) around the captured forward
+pass, so a step costs five launches instead of ~1000. State that lives across steps is therefore only ever
+updated in place (``copy_``/``masked_fill_``), never rebound: a graph replays reads and writes of fixed
+addresses.
 
 Env ids ``[0, num_common)`` form the common group (flat area, gait encoder, r^c and r^s), the rest the
 adaptive group (terrain curriculum, gait generator). Membership is fixed for the whole run.
@@ -29,25 +35,24 @@ from tensordict import TensorDict
 from torch import Tensor
 
 from legged_gait.envs.config import EnvCfg
+from legged_gait.envs.data import CONTACT_BODIES, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum
 from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
+from legged_gait.envs.mdp.observations import ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager
-from legged_gait.envs.spec import HISTORY_LEN, NUM_ACTIONS, PROPRIO_DIM
+from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
+from legged_gait.envs.spec import NUM_ACTIONS
 from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
 
-PENALIZED_SENSORS = tuple(f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")) + (
-    "trunk_contact",
-)
-#: Why an episode ended (logged per gait): trunk contact, base below ``min_base_height``, lost physics
-#: (overflow or non-finite state), time-out.
-TERMINATION_CAUSES = ("trunk_contact", "fell", "physics", "time_out")
+__all__ = ["TERMINATION_CAUSES", "GaitEnv", "terrain_summary"]
 #: Eager env steps before the post-physics graph is captured (warms the allocator and lazy buffers).
 GRAPH_WARMUP_STEPS = 3
 
@@ -96,8 +101,7 @@ class GaitEnv(VecEnv):
         sim = self.sim
         self._foot_force_cols = sim.sensor_slices([f"{f}_force" for f in go1.FOOT_NAMES])  # (4, 3)
         self._foot_vel_cols = sim.sensor_slices([f"{f}_vel" for f in go1.FOOT_NAMES])
-        self._penalized_cols = sim.sensor_slices(PENALIZED_SENSORS)  # (9, 3)
-        self._trunk_sensor = PENALIZED_SENSORS.index("trunk_contact")
+        self._contact_cols = sim.sensor_slices([f"{b}_contact" for b in CONTACT_BODIES])  # (9, 3)
         self.trunk_body = sim.body_id("trunk")
         self.randomizer = DynamicsRandomizer(
             sim, cfg.domain_rand, [sim.geom_id(f) for f in go1.FOOT_NAMES], self.trunk_body
@@ -122,48 +126,39 @@ class GaitEnv(VecEnv):
         self._all_ids = torch.arange(n, device=dev)
         self._flat_slot = self._all_ids % self.flat_origins.shape[0]
         self.reward_manager = RewardManager.from_cfg(cfg.rewards, self.dt, num_envs=n, device=dev)
+        self.termination_manager = TerminationManager(cfg.termination, n, dev)
+        self.observation_manager = ObservationManager(n, cfg.noise, dev)
 
         # ---------------------------------------------------------------- buffers
-        self.nominal = torch.tensor(go1.NOMINAL_JOINT_POS, dtype=torch.float32, device=dev)
+        self.nominal_joint_pos = torch.tensor(go1.NOMINAL_JOINT_POS, dtype=torch.float32, device=dev)
         self.action_scale = torch.tensor(cfg.control.joint_scale(), dtype=torch.float32, device=dev)
         self.home_qpos = torch.tensor(self.mjm.key("home").qpos, dtype=torch.float32, device=dev)
-        z3 = lambda: torch.zeros(n, 3, device=dev)  # noqa: E731
-        z12 = lambda: torch.zeros(n, 12, device=dev)  # noqa: E731
-        self.actions, self.last_actions = z12(), z12()
-        self.dof_pos, self.dof_vel, self.last_dof_vel, self.torques = z12(), z12(), z12(), z12()
-        self.last_dof_pos = z12()
-        self.base_pos, self.base_lin_vel, self.base_ang_vel, self.projected_gravity = z3(), z3(), z3(), z3()
-        self.base_quat = torch.zeros(n, 4, device=dev)
-        self.base_rot = torch.eye(3, device=dev).repeat(n, 1, 1)
-        self.base_height = torch.zeros(n, device=dev)
-        self.foot_forces = torch.zeros(n, 4, 3, device=dev)
-        self.foot_vel = torch.zeros(n, 4, 3, device=dev)
-        self.penalized_contact_forces = torch.zeros(n, len(PENALIZED_SENSORS), 3, device=dev)
-        self.commands = z3()
-        self.env_origins = z3()
+        self.data = RobotData.zeros(n, NUM_SCAN_POINTS, dev)
+        self.commands = torch.zeros(n, 3, device=dev)
+        self.env_origins = torch.zeros(n, 3, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
-        self.proprio_history = torch.zeros(n, HISTORY_LEN, PROPRIO_DIM, device=dev)
-        self.height_scan = torch.zeros(n, 187, device=dev)
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
         self._lin_track_sum = torch.zeros(n, device=dev)
         self._cmd_speed_sum = torch.zeros(n, device=dev)
         self._contact_sum = torch.zeros(n, device=dev)  # episode sum of the unweighted r^c (gait diagnostics)
-        self._term_cause = torch.zeros(n, len(TERMINATION_CAUSES), dtype=torch.bool, device=dev)
+        self._rewards = torch.zeros(n, device=dev)  # this step's r_t and dones, kept between the two graph stages
+        self._dones = torch.zeros(n, dtype=torch.bool, device=dev)
+        self._camp_terminal = torch.zeros(n, 30, device=dev)
         self._push_steps = max(1, int(round(cfg.domain_rand.push_interval_s / self.dt)))
         self.extras: dict = {"log": {}}
         self._ema_state: dict[str, Tensor] = {}
         self.forced_gait = False  # play/eval: keep the gait set by `set_gait`, don't resample on reset
         self._log_keys: list[str] | None = None
-        self._post_graph = None  # torch.cuda.CUDAGraph of `_post_physics` (captured at the first step)
+        self._post_graphs: tuple | None = None  # torch CUDA graphs of `_update_and_reset` and `_observe`
         self._graph_out: tuple | None = None
         self._eager_steps = 0
         self.use_env_graph = cfg.sim.graph_env_step and self.device.type == "cuda"
 
         everyone = torch.ones(n, dtype=torch.bool, device=dev)
         self._reset_where(everyone, log=False)
-        self.sim.step()
+        self.sim.forward(everyone)
         self._refresh_state()
         self._compute_observations(reset_mask=everyone)
 
@@ -187,7 +182,7 @@ class GaitEnv(VecEnv):
         self.sim.step()
         if not self.use_env_graph:
             return self._post_physics()
-        if self._post_graph is None:
+        if self._post_graphs is None:
             if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
                 self._eager_steps += 1
                 return self._post_physics()
@@ -195,30 +190,42 @@ class GaitEnv(VecEnv):
                 self._capture_post_physics()
             except RuntimeError as e:  # a capture-unsafe op: say so and run eagerly from here on
                 print(f"[GaitEnv] CUDA graph capture of the env step failed, running eagerly: {e}", file=sys.stderr)
-                self.use_env_graph, self._post_graph = False, None
+                self.use_env_graph, self._post_graphs = False, None
                 return self._post_physics()
-        self._post_graph.replay()
+        update, observe = self._post_graphs
+        update.replay()
+        self.sim.forward(self._dones)
+        observe.replay()
         return self._graph_outputs()
 
     def _pre_physics(self, actions: Tensor) -> None:
         """Actions -> PD targets and the external force (eager: a few kernels)."""
-        cfg = self.cfg
-        self.last_actions.copy_(self.actions)
-        self.actions.copy_(actions.clamp(-cfg.control.clip_actions, cfg.control.clip_actions))
-        self.last_dof_vel.copy_(self.dof_vel)
-        self.last_dof_pos.copy_(self.dof_pos)
-        self.sim.ctrl.copy_(self.nominal + self.action_scale * self.actions)
-        self.randomizer.apply_external_force(self.base_pos, self.base_rot)
+        cfg, d = self.cfg, self.data
+        d.last_action.copy_(d.action)
+        d.action.copy_(actions.clamp(-cfg.control.clip_actions, cfg.control.clip_actions))
+        d.last_joint_vel.copy_(d.joint_vel)
+        d.last_joint_pos.copy_(d.joint_pos)
+        self.sim.ctrl.copy_(self.nominal_joint_pos + self.action_scale * d.action)
+        self.randomizer.apply_external_force(d.base_pos_w, d.base_rot_w)
+
+    def _post_physics(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
+        """The step after the physics, eagerly: `_update_and_reset`, forward pass, `_observe`."""
+        self._update_and_reset()
+        self.sim.forward(self._dones)
+        return self._observe()
 
     def _capture_post_physics(self) -> None:
-        """Capture `_post_physics` as a torch CUDA graph. The physics of this step has been launched (it is
-        not executed by capturing); the caller replays the graph right after, which performs this step."""
-        graph = torch.cuda.CUDAGraph()
-        with torch.cuda.graph(graph, stream=torch.cuda.current_stream(self.device)):
-            out = self._post_physics()
-        self._post_graph = graph
-        obs, rewards, dones, extras = out
-        self._graph_out = (obs, rewards, dones, extras)
+        """Capture `_update_and_reset` and `_observe` as torch CUDA graphs. The physics of this step has been
+        launched (capturing executes nothing); the caller replays the graphs right after, around the forward
+        pass, which performs this step."""
+        stream = torch.cuda.current_stream(self.device)
+        update, observe = torch.cuda.CUDAGraph(), torch.cuda.CUDAGraph()
+        with torch.cuda.graph(update, stream=stream):
+            self._update_and_reset()
+        with torch.cuda.graph(observe, stream=stream):
+            out = self._observe()
+        self._post_graphs = (update, observe)
+        self._graph_out = out
 
     def _graph_outputs(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
         """Copies of the graph's output buffers (they are overwritten by the next replay; rsl-rl keeps
@@ -230,29 +237,25 @@ class GaitEnv(VecEnv):
         out_extras.pop("log_buffer")
         return obs.clone(), rewards.clone(), dones.clone(), out_extras
 
-    def _post_physics(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
-        """State, terminations, rewards, resets, commands, pushes and observations of the step just simulated."""
+    def _update_and_reset(self) -> None:
+        """State, terminations, rewards, resets, commands and pushes of the step just simulated (results in
+        ``_rewards``, ``_dones``, ``_camp_terminal`` and ``extras``)."""
         cfg = self.cfg
         self.episode_length_buf += 1
         self.gait.step()
         self._refresh_state()
 
-        # terminations
-        trunk_force = torch.linalg.norm(self.penalized_contact_forces[:, self._trunk_sensor], dim=-1)
-        self.overflowed = self.sim.overflowed()
-        nonfinite = ~torch.isfinite(self.sim.qpos).all(dim=1) | ~torch.isfinite(self.sim.qvel).all(dim=1)
-        fell = self.base_height < cfg.termination.min_base_height
-        trunk = trunk_force > cfg.termination.trunk_contact_force
-        terminated = trunk | self.overflowed | nonfinite | fell
-        self.time_outs = (self.episode_length_buf >= self.max_episode_length) & ~terminated
-        dones = terminated | self.time_outs
-        self._term_cause.copy_(torch.stack([trunk, fell, self.overflowed | nonfinite, self.time_outs], dim=-1))
+        terminated, time_outs = self.termination_manager.compute(self)
+        lost = self.termination_manager.cause("physics")
+        self.overflowed.copy_(self.sim.overflowed())
+        self.time_outs.copy_(time_outs)
+        dones = terminated | time_outs
 
         # rewards (before reset: they score the transition that just happened)
         rewards = self.reward_manager.compute(self)
         if cfg.rewards.total == "sum" and cfg.rewards.termination_penalty > 0.0:
             rewards = rewards - cfg.rewards.termination_penalty * terminated.float()
-        rewards = torch.where(nonfinite | self.overflowed, torch.zeros_like(rewards), rewards)
+        rewards = torch.where(lost, torch.zeros_like(rewards), rewards)
         raw = self.reward_manager.raw
         self.command_sampler.accumulate(raw["tracking_lin_vel"], raw["tracking_ang_vel"])
         self._lin_track_sum += raw["tracking_lin_vel"]
@@ -260,7 +263,7 @@ class GaitEnv(VecEnv):
         if "gait_contact" in raw:
             self._contact_sum += raw["gait_contact"]
 
-        camp_terminal = self._camp_state()
+        self._camp_terminal.copy_(self._camp_state())
         self.extras = {"log": {}, "time_outs": self.time_outs.clone(), "overflowed": self.overflowed.clone()}
         self._reset_where(dones, log=True)
 
@@ -269,99 +272,73 @@ class GaitEnv(VecEnv):
         self._resample_commands(segment_done)
         push = (self.episode_length_buf % self._push_steps == 0) & ~dones
         self.randomizer.push(self.sim.qvel, push)
+        self._rewards.copy_(torch.nan_to_num(rewards, nan=0.0, posinf=0.0, neginf=0.0))
+        self._dones.copy_(dones)
 
+    def _observe(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
+        """After the forward pass: the state of reset and pushed worlds, observations, the step's outputs."""
+        dones = self._dones
         self._refresh_state(reset_mask=dones)
         self._compute_observations(reset_mask=dones)
-        self.extras["camp_terminal_state"] = torch.where(dones.unsqueeze(-1), camp_terminal, self.obs["camp_state"])
-        rewards = torch.nan_to_num(rewards, nan=0.0, posinf=0.0, neginf=0.0)
+        self.extras["camp_terminal_state"] = torch.where(
+            dones.unsqueeze(-1), self._camp_terminal, self.obs["camp_state"]
+        )
         if self.use_env_graph:  # one buffer for all logged scalars: one copy per step instead of one per scalar
             log = self.extras["log"]
             self._log_keys = list(log)
             self.extras["log_buffer"] = torch.stack([log[k].float() for k in self._log_keys])
-        return self.obs, rewards, dones, self.extras
+        return self.obs, self._rewards.clone(), dones.clone(), self.extras
 
     # ------------------------------------------------------------------ state
     def _refresh_state(self, reset_mask: Tensor | None = None) -> None:
-        """Read the simulator views into the named state tensors (base frame quantities included)."""
-        sim = self.sim
+        """Read the simulator views into `RobotData` (base frame quantities included).
+
+        Without ``reset_mask`` (after the physics): everything. With it (after resets, pushes and the forward
+        pass): the kinematics of every world, the sensors only of the worlds in ``reset_mask`` (the others keep
+        the readings of the step just simulated), and those worlds' previous-step buffers restart from their
+        new state."""
+        sim, d = self.sim, self.data
         qpos, qvel = sim.qpos, sim.qvel
-        self.base_pos.copy_(qpos[:, :3])
-        self.base_quat.copy_(qpos[:, 3:7] / torch.linalg.norm(qpos[:, 3:7], dim=-1, keepdim=True).clamp(min=1e-6))
-        self.base_rot.copy_(quat_to_mat(self.base_quat))
-        self.base_lin_vel.copy_(rotate_inverse(self.base_rot, qvel[:, :3]))
-        self.base_ang_vel.copy_(qvel[:, 3:6])  # free joint: angular velocity in the body frame
-        self.projected_gravity.copy_(self.base_rot[:, 2, :].neg())  # R^T (0, 0, -1): minus the third row of R
-        self.dof_pos.copy_(qpos[:, 7:])
-        self.dof_vel.copy_(qvel[:, 6:])
+        d.base_pos_w.copy_(qpos[:, :3])
+        d.base_quat_w.copy_(qpos[:, 3:7] / torch.linalg.norm(qpos[:, 3:7], dim=-1, keepdim=True).clamp(min=1e-6))
+        d.base_rot_w.copy_(quat_to_mat(d.base_quat_w))
+        d.base_lin_vel_b.copy_(rotate_inverse(d.base_rot_w, qvel[:, :3]))
+        d.base_ang_vel_b.copy_(qvel[:, 3:6])  # free joint: angular velocity in the body frame
+        d.projected_gravity_b.copy_(d.base_rot_w[:, 2, :].neg())  # R^T (0, 0, -1): minus the third row of R
+        d.joint_pos.copy_(qpos[:, 7:])
+        d.joint_vel.copy_(qvel[:, 6:])
         if self.has_terrain:
-            yaw = yaw_from_quat(self.base_quat)
-            self.height_scan.copy_(self.base_pos[:, 2:3] - self.height_map.scan(self.base_pos, yaw))
-            self.base_height.copy_(self.base_pos[:, 2] - self.height_map.query(self.base_pos[:, :2]))
+            yaw = yaw_from_quat(d.base_quat_w)
+            d.height_scan.copy_(d.base_pos_w[:, 2:3] - self.height_map.scan(d.base_pos_w, yaw))
+            d.base_height.copy_(d.base_pos_w[:, 2] - self.height_map.query(d.base_pos_w[:, :2]))
         else:  # the plane at z = 0: no lookups (they were ~45 % of the flat task's torch work)
-            self.height_scan.copy_(self.base_pos[:, 2:3].expand_as(self.height_scan))
-            self.base_height.copy_(self.base_pos[:, 2])
-        if reset_mask is not None:
-            # worlds reset this step: their previous-step buffers restart from the new state; sensor readings
-            # (contact forces, foot velocities) are refreshed by the next physics step
-            m = reset_mask.unsqueeze(-1)
-            self.last_dof_vel.copy_(torch.where(m, self.dof_vel, self.last_dof_vel))
-            self.last_dof_pos.copy_(torch.where(m, self.dof_pos, self.last_dof_pos))
-            return
-        self.torques.copy_(sim.actuator_force)
+            d.height_scan.copy_(d.base_pos_w[:, 2:3].expand_as(d.height_scan))
+            d.base_height.copy_(d.base_pos_w[:, 2])
         sd = sim.sensordata
-        self.foot_forces.copy_(-sd[:, self._foot_force_cols])  # sensor: force of the foot on the ground
-        self.foot_vel.copy_(sd[:, self._foot_vel_cols])
-        self.penalized_contact_forces.copy_(sd[:, self._penalized_cols])
+        sensors = (
+            (d.joint_torque, sim.actuator_force),
+            (d.foot_force_w, -sd[:, self._foot_force_cols]),  # sensor: force of the ground on the foot
+            (d.foot_vel_w, sd[:, self._foot_vel_cols]),
+            (d.contact_force_w, sd[:, self._contact_cols]),
+        )
+        if reset_mask is None:
+            for dst, src in sensors:
+                dst.copy_(src)
+            return
+        m = reset_mask.unsqueeze(-1)
+        for dst, src in sensors:
+            dst.copy_(torch.where(m.view(-1, *([1] * (dst.dim() - 1))), src, dst))
+        d.last_joint_vel.copy_(torch.where(m, d.joint_vel, d.last_joint_vel))
+        d.last_joint_pos.copy_(torch.where(m, d.joint_pos, d.last_joint_pos))
 
     def _camp_state(self) -> Tensor:
         """(N, 30) CAMP state: joint pos (absolute), joint vel, base lin vel, base ang vel (base frame)."""
-        return torch.cat([self.dof_pos, self.dof_vel, self.base_lin_vel, self.base_ang_vel], dim=-1)
-
-    def _proprio(self) -> Tensor:
-        """(N, 42) o_t^p with observation noise: gravity, ang vel, joint pos - nominal, joint vel, last action."""
-        nc = self.cfg.noise
-        parts = [
-            (self.projected_gravity, nc.projected_gravity),
-            (self.base_ang_vel, nc.ang_vel),
-            (self.dof_pos - self.nominal, nc.dof_pos),
-            (self.dof_vel, nc.dof_vel),
-            (self.actions, 0.0),
-        ]
-        if nc.enabled:
-            parts = [(x + (2 * torch.rand_like(x) - 1) * s * nc.level, 0.0) if s > 0 else (x, 0.0) for x, s in parts]
-        return torch.cat([p for p, _ in parts], dim=-1)
+        d = self.data
+        return torch.cat([d.joint_pos, d.joint_vel, d.base_lin_vel_b, d.base_ang_vel_b], dim=-1)
 
     def _compute_observations(self, reset_mask: Tensor) -> None:
-        proprio = self._proprio()
-        hist = torch.cat([self.proprio_history[:, 1:], proprio.unsqueeze(1)], dim=1)
-        fresh = proprio.unsqueeze(1).expand(-1, HISTORY_LEN, -1)
-        self.proprio_history.copy_(torch.where(reset_mask.view(-1, 1, 1), fresh, hist))
-        d = self.randomizer
-        ext_force_b = rotate_inverse(self.base_rot, d.ext_force)  # the force is drawn in the world frame
-        privileged = torch.cat(
-            [self.base_lin_vel, self.foot_forces.flatten(1), ext_force_b, d.ext_point], dim=-1
-        )  # (N, 21): base lin vel, foot contact forces (world), external force and its point (base frame)
-        scan = self.height_scan.clone()
-        if self.cfg.noise.enabled:
-            scan = scan + (2 * torch.rand_like(scan) - 1) * self.cfg.noise.height_scan * self.cfg.noise.level
-        self.obs = TensorDict(
-            {
-                "proprio": proprio,
-                # copies: rsl-rl keeps a reference to these observations until after the next step, which updates
-                # the history buffer in place (a view would hand PPO the next step's history for this action)
-                "proprio_history": self.proprio_history.flatten(1).clone(),
-                "command": self.commands.clone(),
-                "gait": self.gait.gait_obs(),
-                "privileged": privileged,
-                "height_scan": scan,
-                "group": (~self.is_common).float().unsqueeze(-1),
-                "camp_state": self._camp_state(),
-                "camp_cond": self.gait.camp_cond(),
-                "base_lin_vel": self.base_lin_vel.clone(),
-            },
-            batch_size=[self.num_envs],
-            device=self.device,
-        )
+        groups = self.observation_manager.compute(self, reset_mask)
+        self.obs = TensorDict(groups, batch_size=[self.num_envs], device=self.device)
 
     # ------------------------------------------------------------------ resets
     def _reset_where(self, mask: Tensor, log: bool) -> None:
@@ -374,11 +351,11 @@ class GaitEnv(VecEnv):
         if self.has_terrain:
             steps = self.episode_length_buf.clamp(min=1).float()
             lin = self._lin_track_sum / steps
-            dist = torch.linalg.norm(self.base_pos[:, :2] - self.spawn_xy, dim=-1)
+            dist = torch.linalg.norm(self.data.base_pos_w[:, :2] - self.spawn_xy, dim=-1)
             cmd_dist = self._cmd_speed_sum * self.dt
             up, down = self.terrain_curriculum.judge(lin, dist, cmd_dist)
             ran = self.episode_length_buf > 0
-            self.terrain_curriculum.update(self._all_ids, up & mask & ran, down & mask & ran)
+            self.terrain_curriculum.update(up & mask & ran, down & mask & ran)
 
         # origins: adaptive envs on their tile, common envs on the flat area
         if self.has_terrain:
@@ -401,7 +378,7 @@ class GaitEnv(VecEnv):
         qpos[:, 7:] += uniform((n, 12), -ic.joint_pos_noise, ic.joint_pos_noise, dev)
         qvel = torch.zeros(n, self.mjm.nv, device=dev)
         qvel[:, :6] = uniform((n, 6), -ic.base_vel_noise, ic.base_vel_noise, dev)
-        self.sim.reset_where(mask, qpos, qvel, self.nominal.expand(n, -1))
+        self.sim.reset_where(mask, qpos, qvel, self.nominal_joint_pos.expand(n, -1))
 
         # gait, command, dynamics
         if not self.forced_gait:
@@ -409,8 +386,8 @@ class GaitEnv(VecEnv):
         self._resample_commands(mask)
         self.randomizer.randomize(mask)
         m1 = mask.unsqueeze(-1)
-        self.actions.masked_fill_(m1, 0.0)
-        self.last_actions.masked_fill_(m1, 0.0)
+        self.data.action.masked_fill_(m1, 0.0)
+        self.data.last_action.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
         for acc in (self._lin_track_sum, self._cmd_speed_sum, self._contact_sum):
             acc.masked_fill_(mask, 0.0)
@@ -442,7 +419,7 @@ class GaitEnv(VecEnv):
         groups = {name: self.is_common & (self.gait.gait_id == gid) for gid, name in enumerate(GAIT_NAMES)}
         groups["standing"] = self.is_common & (self.gait.gait_id == STANDING_ID)
         groups["adaptive"] = ~self.is_common
-        causes = self._term_cause.float()
+        causes = self.termination_manager.causes.float()
         for name, sel in groups.items():
             w = (mask & sel).float()
             c = w.sum()
@@ -514,7 +491,7 @@ class GaitEnv(VecEnv):
         """Overwrite one observation group now: in place once the step is graph-captured (the graph keeps writing
         the captured buffer), else by rebinding (observations made under ``torch.inference_mode`` cannot be
         written in place outside it)."""
-        if self._post_graph is not None:
+        if self._post_graphs is not None:
             self.obs[key].copy_(value)
         else:
             self.obs[key] = value

@@ -1,6 +1,6 @@
-"""The observation interface of the gait tasks (see docs/architecture.md): group name -> dimension.
+"""The observation interface of the gait tasks: group name -> dimension, read from the one term table.
 
-Light module (no simulator imports) shared by the env, the algorithm's model loading and the tests.
+Light module (no simulator imports) shared by the env, the algorithm's model loading, the export and the tests.
 """
 
 from __future__ import annotations
@@ -8,21 +8,14 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-PROPRIO_DIM = 42
-HISTORY_LEN = 5
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, column_index, group_dim
 
-OBSERVATION_DIMS: dict[str, int] = {
-    "proprio": PROPRIO_DIM,
-    "proprio_history": HISTORY_LEN * PROPRIO_DIM,
-    "command": 3,
-    "gait": 8,
-    "privileged": 21,
-    "height_scan": 187,
-    "group": 1,
-    "camp_state": 30,
-    "camp_cond": 5,
-    "base_lin_vel": 3,
-}
+__all__ = ["HISTORY_LEN", "NUM_ACTIONS", "OBSERVATION_DIMS", "PROPRIO_DIM", "column_index", "zero_observations"]
+
+#: group name -> width, derived from the observation term table (`legged_gait.envs.mdp.observations`).
+OBSERVATION_DIMS: dict[str, int] = {name: group_dim(name) for name in OBSERVATION_GROUPS}
+PROPRIO_DIM = OBSERVATION_DIMS["proprio"]
+HISTORY_LEN = OBSERVATION_GROUPS["proprio_history"].length  # type: ignore[union-attr]
 NUM_ACTIONS = 12
 
 

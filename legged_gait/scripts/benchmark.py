@@ -92,7 +92,7 @@ def physics_benchmark(
             q0 = torch.tensor(mjm.key_qpos[0], dtype=torch.float32, device=dev)
             u0 = torch.tensor(mjm.key_ctrl[0], dtype=torch.float32, device=dev)
             zeros = torch.zeros(n, mjm.nv, device=dev)
-            sim.reset(torch.arange(n, device=dev), q0.expand(n, -1), zeros, u0.expand(n, -1))
+            sim.reset_where(torch.ones(n, dtype=torch.bool, device=dev), q0.expand(n, -1), zeros, u0.expand(n, -1))
             n_reset = max(1, n // 100)
             gen = torch.Generator(device=dev).manual_seed(0)
             one_step = _wrapper_step(sim, q0, u0, n_reset, gen)

@@ -146,6 +146,7 @@ class BatchSim:
         self.default_fields = {f: v.clone() for f, v in self.model_fields.items()}
 
         self._step_graph = None
+        self._forward_graph = None
         self._compile()
 
     # ------------------------------------------------------------------ names -> indices
@@ -154,9 +155,6 @@ class BatchSim:
 
     def geom_id(self, name: str) -> int:
         return self._id(mujoco.mjtObj.mjOBJ_GEOM, name)
-
-    def site_id(self, name: str) -> int:
-        return self._id(mujoco.mjtObj.mjOBJ_SITE, name)
 
     def _id(self, obj: mujoco.mjtObj, name: str) -> int:
         i = mujoco.mj_name2id(self.mjm, obj, name)
@@ -190,10 +188,15 @@ class BatchSim:
             mjw.reset_data(self.model, self.data)  # every world at the model defaults (qpos0), once
             self._physics()
             mjw.reset_data(self.model, self.data)
+            mjw.forward(self.model, self.data)
+            mjw.reset_data(self.model, self.data)
             if self.use_graph:
                 with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
                     self._physics()
                 self._step_graph = cap.graph
+                with wp.ScopedCapture(device=self.wp_device, stream=self._stream) as cap:
+                    mjw.forward(self.model, self.data)
+                self._forward_graph = cap.graph
 
     def step(self) -> None:
         """Advance every world by ``decimation`` physics steps with the current ``ctrl``."""
@@ -203,25 +206,18 @@ class BatchSim:
             with wp.ScopedDevice(self.wp_device):
                 self._physics()
 
-    def forward(self) -> None:
-        """Recompute derived quantities (kinematics, sensors) from the current state, all worlds."""
-        with wp.ScopedDevice(self.wp_device):
-            mjw.forward(self.model, self.data)
+    def forward(self, mask: torch.Tensor | None = None) -> None:
+        """Recompute derived quantities (kinematics, contacts, sensors, actuator forces) from the current state.
 
-    def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None):
-        """`reset_where` for the worlds ``env_ids`` (long, (M,)) with states ``qpos (M, nq)``, ``qvel (M, nv)``,
-        ``ctrl (M, nu)`` given for those worlds only (tests, scripts; the env uses `reset_where`)."""
-        mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.torch_device)
-        mask[env_ids] = True
-        full_q = self.qpos.clone()
-        full_q[env_ids] = qpos.to(full_q)
-        full_v = self.qvel.clone()
-        full_v[env_ids] = qvel.to(full_v)
-        full_u = None
-        if ctrl is not None:
-            full_u = self.ctrl.clone()
-            full_u[env_ids] = ctrl.to(full_u)
-        self.reset_where(mask, full_q, full_v, full_u)
+        ``mask (N,)`` names the worlds that need it (e.g. those just reset); on the GPU every world is recomputed
+        (one captured graph, no host sync), so the sensors of the others then describe their current state
+        rather than the start of the last substep: read what you need from those before. Integrates nothing.
+        """
+        if self._forward_graph is not None:
+            wp.capture_launch(self._forward_graph, stream=self._stream)
+        else:
+            with wp.ScopedDevice(self.wp_device):
+                mjw.forward(self.model, self.data)
 
     def reset_where(
         self, mask: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
@@ -231,8 +227,9 @@ class BatchSim:
 
         Writes everything the next step starts from: qpos, qvel, ctrl, activations, the solver's warm start,
         applied forces, time and the overflow flags. Contacts, constraints and sensors are recomputed from
-        these by the next `step()` (until then the reset worlds' derived quantities are stale). Pure torch on
-        the views: no index lists, no host sync, no kernel over unrelated arrays (capturable in a CUDA graph).
+        these by `forward()` or the next `step()` (until then the reset worlds' derived quantities are stale).
+        Pure torch on the views: no index lists, no host sync, no kernel over unrelated arrays (capturable in a
+        CUDA graph).
         """
         m = mask.unsqueeze(-1)
         self.qpos.copy_(torch.where(m, qpos, self.qpos))

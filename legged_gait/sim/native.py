@@ -462,14 +462,14 @@ class NativeBatchSim(BatchSim):
                     break
             a["overflow"][w] |= bits or STALLED_BIT
 
-    def forward(self) -> None:
-        """Recompute sensors, actuator forces and accelerations of every world from its current state.
-
-        One ``mj_forward`` per world on the calling thread (a utility, not the per-step path).
-        """
+    def forward(self, mask: torch.Tensor | None = None) -> None:
+        """Recompute sensors, actuator forces and accelerations from the current state of the worlds in
+        ``mask (N,)`` (all if None); the other worlds are left as they are. One ``mj_forward`` per world on the
+        calling thread (the env calls it for the worlds it just reset: a few per step)."""
         m, d, a = self._replay_model, self._replay_data, self._np
         views = self._views_of(m)
-        for w in range(self.num_envs):
+        worlds = range(self.num_envs) if mask is None else np.flatnonzero(mask.cpu().numpy())
+        for w in worlds:
             self._write_world(views, w)
             d.time = self._state64[w, 0]
             d.qpos[:], d.qvel[:], d.act[:] = a["qpos"][w], a["qvel"][w], a["act"][w]
@@ -490,26 +490,13 @@ class NativeBatchSim(BatchSim):
             a[k][mask] = 0
         self._warmstart[mask] = 0.0
 
-    def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None):
-        """Reset the worlds ``env_ids`` (long, (M,)) to the given state, leaving every other world untouched.
-
-        Clears the worlds' time, warm start, applied forces, ctrl and overflow flags, then writes
-        ``qpos (M, nq)``, ``qvel (M, nv)`` and optionally ``ctrl (M, nu)``. Sensors of those worlds are
-        refreshed by the next `step()`.
-        """
-        mask = np.zeros(self.num_envs, dtype=bool)
-        mask[torch.as_tensor(env_ids).cpu().numpy()] = True
-        self._clear(mask)
-        self.qpos[env_ids] = qpos.to(self.qpos.dtype)
-        self.qvel[env_ids] = qvel.to(self.qvel.dtype)
-        if ctrl is not None:
-            self.ctrl[env_ids] = ctrl.to(self.ctrl.dtype)
-
     def reset_where(
         self, mask: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor, ctrl: torch.Tensor | None = None
     ) -> None:
-        """Masked `reset`: reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)``
-        (rows of other worlds are ignored). Vectorised over worlds."""
+        """Reset the worlds where ``mask (N,)`` is True to ``qpos (N, nq)``, ``qvel (N, nv)`` and ``ctrl (N, nu)``
+        (rows of other worlds are ignored), leaving every other world untouched. Clears the worlds' time, warm
+        start, applied forces, ctrl and overflow flags. Sensors of those worlds are refreshed by `forward(mask)`
+        or the next `step()`. Vectorised over worlds."""
         mask_np = mask.cpu().numpy().astype(bool, copy=False)
         if not mask_np.any():
             return

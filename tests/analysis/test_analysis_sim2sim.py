@@ -23,7 +23,7 @@ def test_deploy_proprio_matches_the_env_from_sensors_only(eval_env):
         data.qpos[:] = env.sim.qpos[w].double().numpy()
         data.qvel[:] = env.sim.qvel[w].double().numpy()
         mujoco.mj_forward(env.mjm, data)
-        proprio = pipe.proprio(data, env.actions[w].numpy())
+        proprio = pipe.proprio(data, env.data.action[w].numpy())
         np.testing.assert_allclose(proprio, obs["proprio"][w].numpy(), atol=2e-4)
     assert np.abs(proprio[:6]).max() > 1e-3  # the state is not trivial
 

@@ -36,7 +36,7 @@ def test_samples_stay_in_enabled_cells():
     torch.manual_seed(0)
     n = 3000
     s = CommandSampler(n)
-    cmd = s.sample(torch.arange(n), torch.zeros(n, dtype=torch.long))
+    cmd = s.sample_where(torch.ones(n, dtype=torch.bool), torch.zeros(n, dtype=torch.long))
     assert cmd.shape == (n, 3)
     assert float(cmd[:, 0].abs().max()) <= 1.0 and float(cmd[:, 2].abs().max()) <= 1.0
     assert float(cmd[:, 1].abs().max()) <= 0.6
@@ -52,7 +52,7 @@ def test_standing_gets_zero_and_fixed_group_its_range():
     n = 2000
     s = CommandSampler(n)
     cids = torch.where(torch.arange(n) < 1000, STANDING_CID, FIXED_CID)
-    cmd = s.sample(torch.arange(n), cids)
+    cmd = s.sample_where(torch.ones(n, dtype=torch.bool), cids)
     assert torch.equal(cmd[:1000], torch.zeros(1000, 3))
     fixed = cmd[1000:]
     assert float(fixed[:, 0].abs().max()) <= 1.0 and float(fixed[:, 2].abs().max()) <= 1.0
@@ -64,7 +64,7 @@ def test_good_tracking_enables_neighbours_of_that_grid_only():
     c = cell_of(s, 0.75, 0.75)  # corner of the initial box
     new = cell_of(s, 1.25, 1.25)
     assert float(s.weights[0, new]) == 0.0
-    ok = s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.85]))
+    ok = s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.85]))
     assert bool(ok[0])
     assert float(s.weights[0, new]) == pytest.approx(0.2)
     assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
@@ -73,7 +73,7 @@ def test_good_tracking_enables_neighbours_of_that_grid_only():
     assert float(s.weights[0, c]) == 1.0  # clipped at 1
     assert torch.equal(s.weights[1:], CommandSampler(2).weights[1:])
     for _ in range(10):
-        s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.9]))
+        s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.9]))
     assert float(s.weights[0, new]) == 1.0
 
 
@@ -83,7 +83,7 @@ def test_bad_tracking_changes_nothing(lin, ang):
     assert lin < s.cfg.lin_threshold or ang < s.cfg.ang_threshold
     before = s.weights.clone()
     c = cell_of(s, 0.75, 0.75)
-    ok = s.update(torch.tensor([0]), torch.tensor([2]), torch.tensor([c]), torch.tensor([lin]), torch.tensor([ang]))
+    ok = s.update(torch.tensor([2]), torch.tensor([c]), torch.tensor([lin]), torch.tensor([ang]))
     assert not bool(ok[0])
     assert torch.equal(s.weights, before)
 
@@ -93,10 +93,10 @@ def test_frozen_grids_and_disabled_curriculum_do_not_grow():
     before = s.weights.clone()
     c = torch.tensor([cell_of(s, 0.75, 0.75)] * 2)
     good = torch.ones(2)
-    s.update(torch.arange(2), torch.tensor([STANDING_CID, FIXED_CID]), c, good, good)
+    s.update(torch.tensor([STANDING_CID, FIXED_CID]), c, good, good)
     assert torch.equal(s.weights, before)
     off = CommandSampler(1, CommandCfg(curriculum=False))
-    off.update(torch.tensor([0]), torch.tensor([0]), c[:1], good[:1], good[:1])
+    off.update(torch.tensor([0]), c[:1], good[:1], good[:1])
     assert torch.equal(off.weights, before)
 
 
@@ -104,7 +104,7 @@ def test_neighbours_do_not_wrap_across_grid_rows():
     s = CommandSampler(1)
     edge = cell_of(s, 0.75, 2.75)  # last omega cell of its v_x row
     s.weights[0, edge] = 1.0
-    s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([edge]), torch.ones(1), torch.ones(1))
+    s.update(torch.tensor([0]), torch.tensor([edge]), torch.ones(1), torch.ones(1))
     assert float(s.weights[0, cell_of(s, 1.25, -2.75)]) == 0.0  # next flat index, other side of the grid
     assert float(s.weights[0, cell_of(s, 1.25, 2.75)]) == pytest.approx(0.2)
 
@@ -115,14 +115,14 @@ def test_batched_updates_and_sampling_after_growth():
     cells = torch.tensor([cell_of(s, 0.75, 0.25)] * 3 + [cell_of(s, 0.75, 0.25)])
     cids = torch.tensor([0, 0, AGILE_CID, 1])
     lin = torch.tensor([0.95, 0.95, 0.95, 0.1])
-    s.update(torch.arange(4), cids, cells, lin, torch.ones(4))
+    s.update(cids, cells, lin, torch.ones(4))
     assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)  # duplicates count once
     assert float(s.weights[AGILE_CID, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
     assert float(s.weights[1, cell_of(s, 1.25, 0.25)]) == 0.0
     n = 4000
     big = CommandSampler(n)
     big.weights.copy_(s.weights)
-    cmd = big.sample(torch.arange(n), torch.zeros(n, dtype=torch.long))
+    cmd = big.sample_where(torch.ones(n, dtype=torch.bool), torch.zeros(n, dtype=torch.long))
     assert bool((big.weights[0, big.cells] > 0).all())
     assert float(cmd[:, 0].max()) > 1.0 and float(cmd[:, 0].max()) <= 1.5
 
@@ -132,7 +132,7 @@ def test_range_stats():
     stats = s.range_stats()
     assert float(stats["Curriculum/walk/max_vx"]) == 1.0 and float(stats["Curriculum/agile/min_vx"]) == -1.0
     c = cell_of(s, 0.75, 0.75)
-    s.update(torch.tensor([0]), torch.tensor([0]), torch.tensor([c]), torch.ones(1), torch.ones(1))
+    s.update(torch.tensor([0]), torch.tensor([c]), torch.ones(1), torch.ones(1))
     stats = s.range_stats()
     assert float(stats["Curriculum/walk/max_vx"]) == 1.5
     assert float(stats["Curriculum/walk/max_abs_wz"]) == 1.5
@@ -141,16 +141,17 @@ def test_range_stats():
 
 
 def test_accumulate_and_finish_segment():
-    s = CommandSampler(2, dt=0.02)  # 500 steps per 10 s segment
-    s.sample(torch.arange(2), torch.tensor([0, 0]))
+    s = CommandSampler(3, dt=0.02)  # 500 steps per 10 s segment
+    s.sample_where(torch.ones(3, dtype=torch.bool), torch.tensor([0, 0, 0]))
     s.cells[:] = cell_of(s, 0.75, 0.75)
     for step in range(500):
-        alive = torch.tensor([1.0, 1.0 if step < 250 else 0.0])  # env 1 falls half-way
+        alive = torch.tensor([1.0, 1.0 if step < 250 else 0.0, 1.0])  # env 1 falls half-way
         s.accumulate(0.6 * alive, 0.6 * alive)
-    lin, ang, ok = s.finish_segment(torch.tensor([0, 1]))
-    torch.testing.assert_close(lin, torch.tensor([0.6, 0.3]))  # 0.3 is below the threshold 0.35
-    assert ok.tolist() == [True, False]
-    assert float(s.steps.abs().sum()) == 0.0 and float(s.lin_sum.abs().sum()) == 0.0
+    # segment means divide by max(steps, 500): env 1's missing steps count as zero tracking (0.3 < 0.35)
+    ok = s.finish_segment_where(torch.tensor([True, True, False]))
+    assert ok.tolist() == [True, False, False]  # env 2 is outside the mask: no verdict
+    assert s.steps.tolist() == [0.0, 0.0, 500.0] and float(s.lin_sum[:2].abs().sum()) == 0.0
+    assert float(s.lin_sum[2]) == pytest.approx(300.0, rel=1e-5)  # kept for its own segment end
     assert float(s.weights[0, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
 
 
@@ -164,8 +165,8 @@ def test_curriculum_ids_mapping():
 def test_state_dict_round_trip():
     torch.manual_seed(3)
     a = CommandSampler(8)
-    a.sample(torch.arange(8), torch.arange(8))
-    a.update(torch.arange(8), a.curriculum_ids, a.cells, torch.ones(8), torch.ones(8))
+    a.sample_where(torch.ones(8, dtype=torch.bool), torch.arange(8))
+    a.update(a.curriculum_ids, a.cells, torch.ones(8), torch.ones(8))
     a.accumulate(torch.rand(8), torch.rand(8))
     b = CommandSampler(8)
     b.load_state_dict(a.state_dict())
@@ -175,9 +176,14 @@ def test_state_dict_round_trip():
         CommandSampler(4).load_state_dict(a.state_dict())
 
 
-def test_empty_sample_and_config_validation():
+def test_empty_mask_records_nothing_and_config_validation():
     s = CommandSampler(2)
-    assert s.sample(torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long)).shape == (0, 3)
+    s.accumulate(torch.ones(2), torch.ones(2))
+    before = {k: v.clone() for k, v in s.state_dict().items()}
+    cmd = s.sample_where(torch.zeros(2, dtype=torch.bool), torch.zeros(2, dtype=torch.long))
+    assert cmd.shape == (2, 3)  # drawn for everyone; an empty mask records nothing
+    for name, value in s.state_dict().items():
+        assert torch.equal(value, before[name]), name
     with pytest.raises(ConfigError, match="adaptive_vx"):
         from_dict(CommandCfg, {"adaptive_vx": [-1.2, 1.0]})
     with pytest.raises(ConfigError, match="vx_limits"):

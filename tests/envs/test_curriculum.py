@@ -12,6 +12,15 @@ from legged_gait.utils.config import ConfigError, from_dict
 ROWS, COLS = 4, 5  # columns: rough_flat, slope, wave, stairs, steps
 
 
+def move(tc: TerrainCurriculum, ids: torch.Tensor, well: torch.Tensor, badly: torch.Tensor | None = None) -> None:
+    """Promote ``ids`` where ``well`` and demote them where ``badly`` (default: not well): the masked update."""
+    promote = torch.zeros(tc.num_envs, dtype=torch.bool)
+    demote = torch.zeros(tc.num_envs, dtype=torch.bool)
+    promote[ids] = well
+    demote[ids] = ~well if badly is None else badly
+    tc.update(promote, demote)
+
+
 def test_columns_equally_assigned_at_lowest_level():
     tc = TerrainCurriculum(ROWS, COLS, 10)
     assert torch.bincount(tc.types, minlength=COLS).tolist() == [2] * COLS
@@ -24,7 +33,7 @@ def test_only_active_envs_are_spread_and_moved():
     active = torch.arange(20) % 2 == 1  # adaptive group = odd envs
     tc = TerrainCurriculum(ROWS, COLS, 20, active=active)
     assert torch.bincount(tc.types[active], minlength=COLS).tolist() == [2] * COLS
-    tc.update(torch.arange(20), torch.ones(20, dtype=torch.bool))
+    move(tc, torch.arange(20), torch.ones(20, dtype=torch.bool))
     assert tc.levels[active].tolist() == [1] * 10
     assert tc.levels[~active].tolist() == [0] * 10
 
@@ -32,16 +41,16 @@ def test_only_active_envs_are_spread_and_moved():
 def test_up_when_tracked_well_down_otherwise_clamped_at_zero():
     tc = TerrainCurriculum(ROWS, COLS, 5)
     ids = torch.arange(5)
-    tc.update(ids, torch.ones(5, dtype=torch.bool))
-    tc.update(ids, torch.ones(5, dtype=torch.bool))
+    move(tc, ids, torch.ones(5, dtype=torch.bool))
+    move(tc, ids, torch.ones(5, dtype=torch.bool))
     assert tc.levels.tolist() == [2] * 5
-    tc.update(ids, torch.tensor([True, False, True, False, False]))
+    move(tc, ids, torch.tensor([True, False, True, False, False]))
     assert tc.levels.tolist() == [3, 1, 3, 1, 1]
-    tc.update(torch.tensor([1]), torch.tensor([False]))
-    tc.update(torch.tensor([1]), torch.tensor([False]))
+    move(tc, torch.tensor([1]), torch.tensor([False]))
+    move(tc, torch.tensor([1]), torch.tensor([False]))
     assert int(tc.levels[1]) == 0  # no level below 0
     well, badly = torch.tensor([False, False]), torch.tensor([False, True])
-    tc.update(torch.tensor([3, 4]), well, badly)  # neither well nor badly: stay
+    move(tc, torch.tensor([3, 4]), well, badly)  # neither well nor badly: stay
     assert tc.levels[[3, 4]].tolist() == [1, 0]
 
 
@@ -75,7 +84,7 @@ def test_passing_hardest_level_goes_to_random_level_except_rough_flats():
     n = 200
     tc = TerrainCurriculum(ROWS, COLS, n)
     tc.levels[:] = ROWS - 1
-    tc.update(torch.arange(n), torch.ones(n, dtype=torch.bool))
+    move(tc, torch.arange(n), torch.ones(n, dtype=torch.bool))
     rough = tc.types == 0
     assert bool(tc.agile[rough].all()) and not bool(tc.agile[~rough].any())
     assert bool((tc.levels[rough] == ROWS - 1).all())
@@ -87,9 +96,9 @@ def test_passing_hardest_level_goes_to_random_level_except_rough_flats():
 def test_agile_is_sticky_and_switches_command_curriculum():
     tc = TerrainCurriculum(ROWS, COLS, 5)
     tc.levels[0] = ROWS - 1  # env 0 is on the roughest rough flat
-    tc.update(torch.tensor([0]), torch.tensor([True]))
+    move(tc, torch.tensor([0]), torch.tensor([True]))
     assert bool(tc.agile[0])
-    tc.update(torch.tensor([0]), torch.tensor([False]))  # no longer moved by the terrain curriculum
+    move(tc, torch.tensor([0]), torch.tensor([False]))  # no longer moved by the terrain curriculum
     assert bool(tc.agile[0]) and int(tc.levels[0]) == ROWS - 1
     cids = curriculum_ids(torch.ones(5, dtype=torch.long), torch.zeros(5, dtype=torch.bool), tc.agile)
     assert cids.tolist() == [AGILE_CID] + [FIXED_CID] * 4
@@ -98,10 +107,10 @@ def test_agile_is_sticky_and_switches_command_curriculum():
 def test_agile_switch_off_and_disabled_curriculum():
     tc = TerrainCurriculum(ROWS, COLS, 5, TerrainCurriculumCfg(agile_switch=False))
     tc.levels[0] = ROWS - 1
-    tc.update(torch.tensor([0]), torch.tensor([True]))
+    move(tc, torch.tensor([0]), torch.tensor([True]))
     assert not bool(tc.agile[0])
     frozen = TerrainCurriculum(ROWS, COLS, 5, TerrainCurriculumCfg(enabled=False))
-    frozen.update(torch.arange(5), torch.ones(5, dtype=torch.bool))
+    move(frozen, torch.arange(5), torch.ones(5, dtype=torch.bool))
     assert frozen.levels.tolist() == [0] * 5
 
 
@@ -112,7 +121,7 @@ def test_custom_columns_stats_and_errors():
     assert float(stats["Curriculum/terrain_level_mean"]) == 2.0
     assert float(stats["Curriculum/terrain_level_stairs"]) == 2.0
     assert float(stats["Curriculum/agile_fraction"]) == 0.0
-    tc.update(torch.tensor([1, 3]), torch.tensor([True, False]))  # stairs at the top: random level, not agile
+    move(tc, torch.tensor([1, 3]), torch.tensor([True, False]))  # stairs at the top: random level, not agile
     assert not bool(tc.agile.any())
     with pytest.raises(ConfigError, match="column_types"):
         TerrainCurriculum(ROWS, 2, 4, column_types=["ice", "slope"])
@@ -124,7 +133,7 @@ def test_state_dict_round_trip():
     torch.manual_seed(1)
     a = TerrainCurriculum(ROWS, COLS, 12, active=torch.arange(12) >= 4)
     a.levels[4:] = ROWS - 1
-    a.update(torch.arange(12), torch.ones(12, dtype=torch.bool))
+    move(a, torch.arange(12), torch.ones(12, dtype=torch.bool))
     b = TerrainCurriculum(ROWS, COLS, 12)
     b.load_state_dict(a.state_dict())
     for name, value in a.state_dict().items():

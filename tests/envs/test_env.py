@@ -69,7 +69,7 @@ def test_observation_content_on_a_hand_made_state(flat_env):
     torch.testing.assert_close(obs["proprio"][:, 3:6], v[:, 3:6])
     torch.testing.assert_close(obs["proprio"][:, 6:18], torch.full((n, 12), 0.1), atol=1e-5, rtol=0)
     torch.testing.assert_close(obs["proprio"][:, 18:30], torch.full((n, 12), 2.0))
-    torch.testing.assert_close(obs["proprio"][:, 30:42], env.actions)
+    torch.testing.assert_close(obs["proprio"][:, 30:42], env.data.action)
     lin_body = rot.T @ torch.tensor([1.0, 0.0, 0.0])
     torch.testing.assert_close(obs["base_lin_vel"][0], lin_body)
     torch.testing.assert_close(obs["privileged"][0, :3], lin_body)
@@ -84,7 +84,7 @@ def test_observation_content_on_a_hand_made_state(flat_env):
     torch.testing.assert_close(obs["camp_cond"], env.gait.camp_cond())
     # privileged external force and its point come from the randomizer
     # the force is drawn in the world frame and observed in the base frame: R^T f
-    f_b = torch.einsum("nji,nj->ni", env.base_rot, env.randomizer.ext_force)
+    f_b = torch.einsum("nji,nj->ni", env.data.base_rot_w, env.randomizer.ext_force)
     torch.testing.assert_close(obs["privileged"][:, 15:18], f_b)
     torch.testing.assert_close(obs["privileged"][:, 18:21], env.randomizer.ext_point)
 
@@ -103,7 +103,7 @@ def test_upside_down_robot_terminates_and_reports_terminal_camp_state(flat_env):
     env = flat_env
     n = env.num_envs
     q = env.home_qpos.expand(n, -1).clone()
-    q[:, :2] = env.base_pos[:, :2]
+    q[:, :2] = env.data.base_pos_w[:, :2]
     q[0, 2] = 0.055  # trunk box (half height 0.057) pressed onto the floor
     q[0, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])  # rolled by pi: trunk on the ground
     env.sim.qpos.copy_(q)
@@ -117,7 +117,7 @@ def test_upside_down_robot_terminates_and_reports_terminal_camp_state(flat_env):
     assert not torch.allclose(term[0], obs["camp_state"][0])
     not_done = ~dones
     torch.testing.assert_close(term[not_done], obs["camp_state"][not_done])
-    assert env.episode_length_buf[0] == 0 and env.base_pos[0, 2] > 0.25
+    assert env.episode_length_buf[0] == 0 and env.data.base_pos_w[0, 2] > 0.25
 
 
 def test_overflowed_world_is_reset(flat_env):

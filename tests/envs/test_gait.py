@@ -162,7 +162,7 @@ def test_resample_common_group_ranges_and_standing_share():
     torch.manual_seed(0)
     n = 4000
     clock = GaitClock(n, GaitCfg(standing_prob=0.1, condition_sampling="uniform"))
-    clock.resample(torch.arange(n), torch.ones(n, dtype=torch.bool))
+    clock.resample_where(torch.ones(n, dtype=torch.bool), torch.ones(n, dtype=torch.bool))
     stepping = clock.gait_id < STANDING_ID
     standing = ~stepping
     assert 0.08 < float(standing.float().mean()) < 0.12
@@ -182,7 +182,7 @@ def test_resample_common_group_ranges_and_standing_share():
 def test_resample_adaptive_group_fixed_parameters():
     clock = GaitClock(6)
     is_common = torch.tensor([True, False, True, False, False, True])
-    clock.resample(torch.arange(6), is_common)
+    clock.resample_where(torch.ones(6, dtype=torch.bool), is_common)
     adaptive = ~is_common
     assert bool((clock.gait_id[adaptive] == GAIT_NAMES.index("trot")).all())
     torch.testing.assert_close(clock.freq[adaptive], torch.full((3,), 2.0))
@@ -195,7 +195,7 @@ def test_resample_subset_leaves_others_untouched():
     clock = GaitClock(4)
     clock.set(None, "pace", freq=3.3, stance=0.4, height=0.2, phi1=0.6)
     before = clock.state_dict()
-    clock.resample(torch.tensor([1, 3]), True)
+    clock.resample_where(torch.tensor([False, True, False, True]), torch.ones(4, dtype=torch.bool))
     for name in ("freq", "stance", "height_cmd", "phi1"):
         torch.testing.assert_close(getattr(clock, name)[[0, 2]], before[name][[0, 2]])
 
@@ -205,7 +205,7 @@ def test_periodic_resample_keeps_phase_and_adaptive_params():
     cfg = GaitCfg(resample_time_s=0.1, standing_prob=0.0, condition_sampling="uniform")  # continuous f
     clock = GaitClock(64, cfg)
     is_common = torch.arange(64) < 32
-    clock.resample(torch.arange(64), is_common)
+    clock.resample_where(torch.ones(64, dtype=torch.bool), is_common)
     f0, phi0 = clock.freq.clone(), clock.phi1.clone()
     for _ in range(4):
         clock.step()
@@ -233,7 +233,7 @@ def test_set_custom_offsets_and_errors():
 def test_state_dict_round_trip():
     torch.manual_seed(2)
     a = GaitClock(16)
-    a.resample(torch.arange(16), torch.arange(16) % 2 == 0)
+    a.resample_where(torch.ones(16, dtype=torch.bool), torch.arange(16) % 2 == 0)
     a.step()
     b = GaitClock(16)
     b.load_state_dict(a.state_dict())
@@ -261,7 +261,7 @@ def test_grid_sampling_draws_only_dataset_conditions_of_the_gait():
     n = 20000
     clock = GaitClock(n, GaitCfg(standing_prob=0.1))
     assert clock.cfg.condition_sampling == "grid"
-    clock.resample(torch.arange(n), torch.ones(n, dtype=torch.bool))
+    clock.resample_where(torch.ones(n, dtype=torch.bool), torch.ones(n, dtype=torch.bool))
     stepping = clock.gait_id < STANDING_ID
     assert 0.08 < float((~stepping).float().mean()) < 0.12
     torch.testing.assert_close(clock.freq[~stepping], torch.zeros(int((~stepping).sum())))
@@ -275,7 +275,8 @@ def test_grid_sampling_draws_only_dataset_conditions_of_the_gait():
         counts = hits.sum(0).float()
         assert float(counts.min()) > 0.6 * float(mine.sum()) / len(grid), gait
     # the adaptive group keeps its fixed gait
-    clock.resample(torch.arange(4), torch.zeros(4, dtype=torch.bool))
+    first4 = torch.arange(n) < 4
+    clock.resample_where(first4, ~first4)
     torch.testing.assert_close(clock.freq[:4], torch.full((4,), 2.0))
 
 
@@ -309,7 +310,7 @@ def test_condition_grid_validation_names_field():
         from_dict(GaitCfg, {"condition_grid": grid})
     cfg = from_dict(GaitCfg, {"condition_grid": {g: [[0.4, 3.0], [0.6, 1.0]] for g in GAITS}})
     clock = GaitClock(200, cfg)
-    clock.resample(torch.arange(200), torch.ones(200, dtype=torch.bool))
+    clock.resample_where(torch.ones(200, dtype=torch.bool), torch.ones(200, dtype=torch.bool))
     stepping = clock.gait_id < STANDING_ID
     assert set(clock.freq[stepping].tolist()) == {3.0, 1.0}
     uniform = from_dict(GaitCfg, {"condition_sampling": "uniform", "condition_grid": {}})

@@ -8,47 +8,36 @@ from types import SimpleNamespace
 import pytest
 import torch
 
+from legged_gait.envs.data import RobotData
 from legged_gait.envs.mdp import rewards as R
 from legged_gait.envs.mdp.gait import GaitClock
 from legged_gait.envs.mdp.rewards import RewardCfg, RewardManager
+from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.utils.config import ConfigError, apply_overrides
 
 DT = 0.02
 
 
-def make_env(n: int = 2, k: int = 9) -> SimpleNamespace:
+def make_env(n: int = 2) -> SimpleNamespace:
     """A resting robot: zero velocities/commands, nominal height, trot clock, all in the common group."""
     gait = GaitClock(n)
     gait.set(None, "trot", freq=2.0, stance=0.5, height=0.3, phi1=0.0)
+    data = RobotData.zeros(n, NUM_SCAN_POINTS)
+    data.base_height[:] = 0.3
     return SimpleNamespace(
-        num_envs=n,
-        dt=DT,
-        commands=torch.zeros(n, 3),
-        base_lin_vel=torch.zeros(n, 3),
-        base_ang_vel=torch.zeros(n, 3),
-        base_height=torch.full((n,), 0.3),
-        torques=torch.zeros(n, 12),
-        dof_pos=torch.zeros(n, 12),
-        last_dof_pos=torch.zeros(n, 12),
-        dof_vel=torch.zeros(n, 12),
-        last_dof_vel=torch.zeros(n, 12),
-        actions=torch.zeros(n, 12),
-        last_actions=torch.zeros(n, 12),
-        foot_forces=torch.zeros(n, 4, 3),
-        foot_vel=torch.zeros(n, 4, 3),
-        penalized_contact_forces=torch.zeros(n, k, 3),
-        gait=gait,
-        is_common=torch.ones(n, dtype=torch.bool),
+        num_envs=n, dt=DT, data=data, commands=torch.zeros(n, 3), gait=gait, is_common=torch.ones(n, dtype=torch.bool)
     )
 
 
 def test_tracking_terms_by_hand():
     env = make_env()
     env.commands[:] = torch.tensor([1.0, 0.2, 0.5])
-    env.base_lin_vel[0] = torch.tensor([1.0, 0.2, 0.7])  # z velocity is not tracked
-    env.base_ang_vel[0] = torch.tensor([0.3, 0.1, 0.5])
-    env.base_lin_vel[1] = torch.tensor([0.7, 0.6, 0.0])  # error (0.3, -0.4): norm 0.5 (paper: ||.||_2, not squared)
-    env.base_ang_vel[1] = torch.tensor([0.0, 0.0, 0.2])  # error 0.3
+    env.data.base_lin_vel_b[0] = torch.tensor([1.0, 0.2, 0.7])  # z velocity is not tracked
+    env.data.base_ang_vel_b[0] = torch.tensor([0.3, 0.1, 0.5])
+    env.data.base_lin_vel_b[1] = torch.tensor(
+        [0.7, 0.6, 0.0]
+    )  # error (0.3, -0.4): norm 0.5 (paper: ||.||_2, not squared)
+    env.data.base_ang_vel_b[1] = torch.tensor([0.0, 0.0, 0.2])  # error 0.3
     lin, ang = R.tracking_lin_vel(env), R.tracking_ang_vel(env)
     assert float(lin[0]) == 1.0 and float(ang[0]) == 1.0
     assert float(lin[1]) == pytest.approx(math.exp(-0.5 / 0.15), rel=1e-5)
@@ -58,20 +47,20 @@ def test_tracking_terms_by_hand():
 def test_perfect_tracking_gives_exactly_scale_times_dt():
     env = make_env()
     env.commands[:] = torch.tensor([2.0, -0.3, 1.0])
-    env.base_lin_vel[:, :2] = env.commands[:, :2]
-    env.base_ang_vel[:, 2] = env.commands[:, 2]
+    env.data.base_lin_vel_b[:, :2] = env.commands[:, :2]
+    env.data.base_ang_vel_b[:, 2] = env.commands[:, 2]
     mgr = RewardManager({"tracking_lin_vel": 1.0, "tracking_ang_vel": 0.5}, DT, set())
     assert torch.equal(mgr.compute(env), torch.full((2,), 1.0 * DT + 0.5 * DT))
 
 
 def test_regularisation_terms_by_hand():
     env = make_env()
-    env.torques[:] = 2.0  # 12 * 4
-    env.dof_vel[:] = 1.0  # (1 / 0.02)^2 * 12
-    env.actions[:] = 0.5  # 12 * 0.25
-    env.dof_pos[0, :4] = 0.1  # ||q_{t-1} - q_t||_2 = sqrt(4 * 0.01) = 0.2
-    env.dof_pos[1, 0] = -0.3  # 0.3
-    env.base_height[:] = torch.tensor([0.25, 0.3])
+    env.data.joint_torque[:] = 2.0  # 12 * 4
+    env.data.joint_vel[:] = 1.0  # (1 / 0.02)^2 * 12
+    env.data.action[:] = 0.5  # 12 * 0.25
+    env.data.joint_pos[0, :4] = 0.1  # ||q_{t-1} - q_t||_2 = sqrt(4 * 0.01) = 0.2
+    env.data.joint_pos[1, 0] = -0.3  # 0.3
+    env.data.base_height[:] = torch.tensor([0.25, 0.3])
     env.gait.height_cmd[1] = 0.4
     # squared on purpose (legged_gym / walk-these-ways weights of squared norms)
     assert torch.allclose(R.torques(env), torch.full((2,), 48.0))
@@ -84,17 +73,17 @@ def test_regularisation_terms_by_hand():
 
 def test_collision_counts_bodies_above_threshold():
     env = make_env()
-    env.penalized_contact_forces[0, 0] = torch.tensor([0.0, 0.0, 5.0])  # trunk
-    env.penalized_contact_forces[0, 4] = torch.tensor([3.0, 4.0, 0.0])  # a calf, 5 N sideways
-    env.penalized_contact_forces[0, 5] = torch.tensor([0.0, 0.0, 0.05])  # below 0.1 N
-    env.penalized_contact_forces[1, :] = torch.tensor([0.0, 0.2, 0.0])  # all 9 bodies
+    env.data.contact_force_w[0, 0] = torch.tensor([0.0, 0.0, 5.0])  # trunk
+    env.data.contact_force_w[0, 4] = torch.tensor([3.0, 4.0, 0.0])  # a calf, 5 N sideways
+    env.data.contact_force_w[0, 5] = torch.tensor([0.0, 0.0, 0.05])  # below 0.1 N
+    env.data.contact_force_w[1, :] = torch.tensor([0.0, 0.2, 0.0])  # all 9 bodies
     torch.testing.assert_close(R.collision(env), torch.tensor([2.0, 9.0]))
 
 
 def test_gait_contact_standing_robot_in_stance_is_zero():
     env = make_env()
     env.gait.set(None, "standing")
-    env.foot_forces[..., 2] = 32.0  # a 13 kg robot on four feet
+    env.data.foot_force_w[..., 2] = 32.0  # a 13 kg robot on four feet
     assert torch.equal(R.gait_contact(env), torch.zeros(2))
 
 
@@ -103,8 +92,8 @@ def test_gait_contact_loaded_swing_foot_and_slipping_stance_foot():
     env.gait.set(None, "trot", stance=0.5, phi1=0.75)  # FL, RR mid-swing; FR, RL mid-stance
     c = env.gait.contact_des()
     assert float(c[0, 0]) < 1e-3 and float(c[0, 1]) > 0.999
-    env.foot_forces[0, 0] = torch.tensor([0.0, 0.0, 100.0])  # swinging FL carries 100 N
-    env.foot_vel[1, 1] = torch.tensor([1.0, 0.5, 0.7])  # standing FR slides; z ignored
+    env.data.foot_force_w[0, 0] = torch.tensor([0.0, 0.0, 100.0])  # swinging FL carries 100 N
+    env.data.foot_vel_w[1, 1] = torch.tensor([1.0, 0.5, 0.7])  # standing FR slides; z ignored
     r = R.gait_contact(env)
     expected0 = -(1 - float(c[0, 0])) * (1 - math.exp(-100.0 / 50.0))  # ||f|| / 50
     expected1 = -float(c[1, 1]) * (1 - math.exp(-math.sqrt(1.25) / 1.25))  # ||v_xy|| / 1.25
@@ -116,7 +105,7 @@ def test_gait_contact_loaded_swing_foot_and_slipping_stance_foot():
 def test_gait_contact_is_zeroed_for_adaptive_group():
     env = make_env()
     env.gait.set(None, "trot", phi1=0.75)
-    env.foot_forces[:, 0, 2] = 100.0
+    env.data.foot_force_w[:, 0, 2] = 100.0
     env.is_common = torch.tensor([True, False])
     mgr = RewardManager({"gait_contact": 1.0}, DT, {"gait_contact"})
     total = mgr.compute(env)
@@ -127,8 +116,8 @@ def test_gait_contact_is_zeroed_for_adaptive_group():
 
 def test_dt_scaling_and_total_is_sum_of_terms():
     env = make_env()
-    env.torques[:] = 1.0
-    env.actions[:] = 0.1
+    env.data.joint_torque[:] = 1.0
+    env.data.action[:] = 0.1
     env.commands[:, 0] = 0.5
     scales = {"tracking_lin_vel": 1.0, "torques": -1e-4, "action_rate": -0.1}
     a = RewardManager(scales, 0.02, set()).compute(env)
@@ -149,18 +138,19 @@ def test_manager_skips_zero_scales_and_rejects_unknown_terms():
 
 def test_episode_sums_and_reset():
     env = make_env(3)
-    env.torques[:] = torch.tensor([1.0, 2.0, 3.0]).view(3, 1)
+    env.data.joint_torque[:] = torch.tensor([1.0, 2.0, 3.0]).view(3, 1)
     mgr = RewardManager({"torques": -1e-4}, DT, set(), num_envs=3)
     for _ in range(3):
         mgr.compute(env)
     per_step = -1e-4 * DT * 12 * torch.tensor([1.0, 4.0, 9.0])
     torch.testing.assert_close(mgr.episode_sums["torques"], 3 * per_step)
-    torch.testing.assert_close(mgr.episode_mean_raw("torques", torch.tensor([1, 2]), 3), torch.tensor([48.0, 108.0]))
-    log = mgr.reset(torch.tensor([0, 2]))
-    assert isinstance(log["Episode_Reward/torques"], torch.Tensor)
+    log = mgr.reset_where(torch.tensor([True, False, True]))
+    assert isinstance(log["Episode_Reward/torques"], torch.Tensor) and log["Episode_Reward/torques"].dim() == 0
     torch.testing.assert_close(log["Episode_Reward/torques"], (3 * per_step[[0, 2]]).mean())
     torch.testing.assert_close(mgr.episode_sums["torques"], torch.tensor([0.0, 3 * float(per_step[1]), 0.0]))
-    assert mgr.reset(torch.zeros(0, dtype=torch.long)) == {}
+    empty = mgr.reset_where(torch.zeros(3, dtype=torch.bool))  # no episode ended: mean 0, sums untouched
+    assert float(empty["Episode_Reward/torques"]) == 0.0
+    torch.testing.assert_close(mgr.episode_sums["torques"], torch.tensor([0.0, 3 * float(per_step[1]), 0.0]))
 
 
 def test_default_cfg_has_paper_weights_and_runs():
@@ -197,7 +187,7 @@ def test_positive_exp_total_by_hand_and_never_negative():
     """walk-these-ways' total: r = r_+ exp(r_- / 0.02); the paper's sum would be negative here."""
     env = make_env()
     env.commands[:, 0] = 0.5  # robot at rest: lin tracking exp(-0.5 / 0.15)
-    env.base_height[:] = torch.tensor([0.2, 0.3])  # 0.1 m error on env 0
+    env.data.base_height[:] = torch.tensor([0.2, 0.3])  # 0.1 m error on env 0
     scales = {"tracking_lin_vel": 1.0, "base_height": -1.0}
     pos = math.exp(-0.5 / 0.15) * DT
     neg = -0.1 * DT

@@ -38,7 +38,12 @@ def _scene_trajectory(m, backend: str) -> np.ndarray:
     """(3 scenes, 20 steps, nq) qpos of the three scenes over 1 s."""
     sim = BatchSim(m, 3, device="cpu", decimation=EVERY, backend=backend)
     ctrl = torch.tensor(m.key("home").ctrl, dtype=torch.float32).expand(3, -1)
-    sim.reset(torch.arange(3), torch.tensor(_initial_states(m), dtype=torch.float32), torch.zeros(3, m.nv), ctrl)
+    sim.reset_where(
+        torch.ones(3, dtype=torch.bool),
+        torch.tensor(_initial_states(m), dtype=torch.float32),
+        torch.zeros(3, m.nv),
+        ctrl,
+    )
     traj = []
     for _ in range(20):
         sim.step()
@@ -67,8 +72,8 @@ def test_backends_agree_on_the_terrain_env():
         for _ in range(50):
             _, _, dones, _ = env.step(actions)
             done |= dones
-            pos.append(env.base_pos.clone())
-            dof.append(env.dof_pos.clone())
+            pos.append(env.data.base_pos_w.clone())
+            dof.append(env.data.joint_pos.clone())
         runs[backend] = torch.stack(pos, 1), torch.stack(dof, 1), done
     (p_n, j_n, d_n), (p_w, j_w, d_w) = runs["mujoco"], runs["warp"]
     assert not (d_n | d_w).any(), "no world may fall or reset within 1 s"

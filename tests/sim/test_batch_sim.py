@@ -38,14 +38,14 @@ def test_views_share_memory_with_warp(sim):
 
 def test_masked_reset_leaves_other_worlds_untouched(sim):
     q, v, u = _home(sim, 4)
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     for _ in range(5):
         sim.step()
     before = sim.qpos.clone()
     vel_before = sim.qvel.clone()
     q2 = q[:1].clone()
     q2[0, 2] = 0.5
-    sim.reset(torch.tensor([2]), q2, v[:1], u[:1])
+    sim.reset_where(torch.tensor([False, False, True, False]), q2.expand(4, -1), v, u)  # other rows ignored
     assert torch.equal(sim.qpos[[0, 1, 3]], before[[0, 1, 3]])
     assert torch.equal(sim.qvel[[0, 1, 3]], vel_before[[0, 1, 3]])
     assert sim.qpos[2, 2] == pytest.approx(0.5)
@@ -54,7 +54,7 @@ def test_masked_reset_leaves_other_worlds_untouched(sim):
 
 def test_ctrl_drives_pd_and_feet_sense_weight(sim):
     q, v, u = _home(sim, 4)
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     for _ in range(50):
         sim.step()
     forces = torch.stack([sim.sensor(f"{f}_force") for f in go1.FOOT_NAMES], 1)  # (N, 4, 3)
@@ -71,7 +71,7 @@ def test_per_world_friction_changes_only_that_world(sim):
     # push all robots sideways with the same force: the world with ice slides further
     fr[:] = sim.default_fields["geom_friction"]
     fr[0, :, 0] = 0.05
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     trunk = sim.body_id("trunk")
     for _ in range(25):
         sim.xfrc_applied[:, trunk, 1] = 60.0
@@ -87,10 +87,10 @@ def test_overflow_flag_set_and_cleared_by_reset(step_scene):
     small = BatchSim(step_scene, 2, device="cpu", nconmax=1, njmax=160, backend="warp")
     m = step_scene
     q = torch.tensor(np.stack([m.key("home").qpos] * 2), dtype=torch.float32)
-    small.reset(torch.arange(2), q, torch.zeros(2, m.nv))
+    small.reset_where(torch.ones(2, dtype=torch.bool), q, torch.zeros(2, m.nv))
     small.step()
     assert small.overflowed().any()
-    small.reset(torch.arange(2), q, torch.zeros(2, m.nv))
+    small.reset_where(torch.ones(2, dtype=torch.bool), q, torch.zeros(2, m.nv))
     assert not small.overflowed().any()
 
 

@@ -38,7 +38,7 @@ def test_views_are_float32_and_shared_with_the_stepped_arrays(sim, step_scene):
     assert sim.sensor("FL_foot_force").shape == (4, 3) and sim.overflow.dtype == torch.int32
     ptr = sim.qpos.data_ptr()
     q, v, u = _home(m, 4)
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     sim.qpos[1, 0] = 0.5  # a write into the view moves world 1
     sim.step()
     assert sim.qpos.data_ptr() == ptr  # stepping writes in place
@@ -50,7 +50,7 @@ def test_one_world_matches_native_mj_step(sim, step_scene):
     m = step_scene
     q, v, u = _home(m, 4)
     sim.model_fields["geom_friction"][:] = sim.default_fields["geom_friction"]
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     d = mujoco.MjData(m)
     d.qpos[:], d.ctrl[:] = m.key("home").qpos, m.key("home").ctrl
     for _ in range(50):  # 1 s: the robot has settled on its feet
@@ -73,7 +73,7 @@ def test_one_world_matches_native_mj_step(sim, step_scene):
 def test_masked_reset_leaves_other_worlds_untouched(sim, step_scene):
     m = step_scene
     q, v, u = _home(m, 4)
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     for _ in range(3):
         sim.step()
     before, vel_before = sim.qpos.clone(), sim.qvel.clone()
@@ -96,7 +96,7 @@ def test_per_world_fields_take_effect_after_writes(sim, step_scene):
     q, v, u = _home(m, 4)
     fr = sim.model_fields["geom_friction"]
     fr[:] = sim.default_fields["geom_friction"]
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     sim.step()
     fr[0, :, 0] = 0.05  # ice in world 0 only
     kp = sim.model_fields["actuator_gainprm"]
@@ -121,7 +121,7 @@ def test_model_pool_smaller_than_the_batch_gives_the_same_worlds(step_scene):
     trunk = m.body("trunk").id
     for s in (big, small):
         s.model_fields["body_mass"][:, trunk] += torch.arange(5, dtype=torch.float32) * 2.0  # 0..8 kg extra
-        s.reset(torch.arange(5), q, v, u)
+        s.reset_where(torch.ones(5, dtype=torch.bool), q, v, u)
         for _ in range(20):
             s.step()
     torch.testing.assert_close(small.qpos, big.qpos, atol=1e-6, rtol=0)
@@ -133,12 +133,12 @@ def test_mujoco_warning_sets_overflow_until_reset(step_scene):
     m = step_scene
     s = BatchSim(m, 3, device="cpu")
     q, v, u = _home(m, 3)
-    s.reset(torch.arange(3), q, v, u)
+    s.reset_where(torch.ones(3, dtype=torch.bool), q, v, u)
     s.ctrl[1, 0] = float("nan")  # MuJoCo: mjWARN_BADCTRL, the rollout freezes the world
     s.step()
     assert s.overflowed().tolist() == [False, True, False]
     assert s.overflow[1] & WARNING_BITS[int(mujoco.mjtWarning.mjWARN_BADCTRL)]
-    s.reset(torch.tensor([1]), q[:1], v[:1], u[:1])
+    s.reset_where(torch.tensor([False, True, False]), q, v, u)
     s.step()
     assert not s.overflowed().any()
     s.overflow[0] = 1  # a Warp-style NEFC bit written by hand counts as lost data too
@@ -159,7 +159,7 @@ def test_bad_arguments_are_named(step_scene):
 def test_forward_recomputes_sensors_of_a_written_state(sim, step_scene):
     m = step_scene
     q, v, u = _home(m, 4)
-    sim.reset(torch.arange(4), q, v, u)
+    sim.reset_where(torch.ones(4, dtype=torch.bool), q, v, u)
     sim.qpos[3, 2] = 0.2  # pressed into the floor: contact forces appear without stepping
     sim.forward()
     d = mujoco.MjData(m)
@@ -190,7 +190,7 @@ def test_shifted_com_keeps_the_bodys_contacts(step_scene):
     q, v, u = _home(m, 2)
     q[:, 2] = 0.055  # upside down, trunk box pressed onto the floor
     q[:, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])
-    s.reset(torch.arange(2), q, v, u)
+    s.reset_where(torch.ones(2, dtype=torch.bool), q, v, u)
     s.step()
     trunk_force = s.sensor("trunk_contact")[:, 2].abs()
     assert torch.all(trunk_force > 10.0), trunk_force

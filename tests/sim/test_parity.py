@@ -44,8 +44,8 @@ def test_warp_matches_native_mujoco(step_scene):
     native = np.asarray(native)
 
     sim = BatchSim(m, 3, device="cpu", decimation=EVERY, backend="warp")
-    sim.reset(
-        torch.arange(3),
+    sim.reset_where(
+        torch.ones(3, dtype=torch.bool),
         torch.tensor(q0, dtype=torch.float32),
         torch.zeros(3, m.nv),
         torch.tensor(ctrl, dtype=torch.float32).expand(3, -1),

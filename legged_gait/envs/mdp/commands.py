@@ -181,17 +181,13 @@ class CommandSampler(TensorState):
         return w
 
     # ------------------------------------------------------------ sampling
-    def sample(self, env_ids: Tensor, curriculum_ids: Tensor) -> Tensor:
-        """New commands (M, 3) = (v_x, v_y, omega_z) for ``env_ids (M,)`` with ``curriculum_ids (M,)``.
-
-        Records the cells and ids per env and clears their tracking accumulators.
-        """
-        m = env_ids.shape[0]
-        if m == 0:
-            return torch.zeros(0, 3, device=self.device)
+    def sample_where(self, mask: Tensor, curriculum_ids: Tensor) -> Tensor:
+        """New commands (N, 3) = (v_x, v_y, omega_z) drawn for every env from its grid ``curriculum_ids (N,)``;
+        the cells, grid ids and tracking accumulators of the envs in ``mask (N,)`` are updated, the others kept.
+        The caller keeps its old commands outside ``mask``. No index lists, no host sync."""
         cids = curriculum_ids.to(self.device, torch.long)
         cells = sample_cells(self.weights[cids])
-        u = torch.rand(m, 3, device=self.device)
+        u = torch.rand(self.num_envs, 3, device=self.device)
         vx = self.cell_vx[cells] + (u[:, 0] - 0.5) * self.cfg.vx_bin
         wz = self.cell_wz[cells] + (u[:, 2] - 0.5) * self.cfg.wz_bin
         vy_lo, vy_hi = self.vy_range[cids].unbind(-1)
@@ -200,41 +196,19 @@ class CommandSampler(TensorState):
         small = torch.linalg.norm(cmd[:, :2], dim=-1, keepdim=True) < self.cfg.small_command_threshold
         cmd[:, :2] = torch.where(small, torch.zeros_like(cmd[:, :2]), cmd[:, :2])
         cmd = torch.where((cids == STANDING_CID).unsqueeze(-1), torch.zeros_like(cmd), cmd)
-        self.cells[env_ids] = cells
-        self.curriculum_ids[env_ids] = cids
-        self._clear(env_ids)
+        self.cells.copy_(torch.where(mask, cells, self.cells))
+        self.curriculum_ids.copy_(torch.where(mask, cids, self.curriculum_ids))
+        for acc in (self.lin_sum, self.ang_sum, self.steps):
+            acc.masked_fill_(mask, 0.0)
         return cmd
-
-    def sample_where(self, mask: Tensor, curriculum_ids: Tensor) -> Tensor:
-        """Masked `sample`: new commands (N, 3) for all envs; the cells, ids and accumulators of the envs in
-        ``mask (N,)`` are updated, the others kept. The caller keeps its old commands outside ``mask``."""
-        everyone = torch.arange(self.num_envs, device=self.device)
-        old = (
-            self.cells.clone(),
-            self.curriculum_ids.clone(),
-            self.lin_sum.clone(),
-            self.ang_sum.clone(),
-            self.steps.clone(),
-        )
-        cmd = self.sample(everyone, curriculum_ids)
-        for cur, prev in zip((self.cells, self.curriculum_ids, self.lin_sum, self.ang_sum, self.steps), old):
-            cur.copy_(torch.where(mask, cur, prev))
-        return cmd
-
-    def _clear(self, env_ids: Tensor) -> None:
-        self.lin_sum[env_ids] = 0.0
-        self.ang_sum[env_ids] = 0.0
-        self.steps[env_ids] = 0.0
 
     # ------------------------------------------------------------ curriculum
-    def update(
-        self, env_ids: Tensor, curriculum_ids: Tensor, cmd_cells: Tensor, lin_track: Tensor, ang_track: Tensor
-    ) -> Tensor:
+    def update(self, curriculum_ids: Tensor, cmd_cells: Tensor, lin_track: Tensor, ang_track: Tensor) -> Tensor:
         """Grow the grids from finished command segments; returns the success mask (M,) bool.
 
-        ``lin_track``, ``ang_track`` (M,): mean unweighted tracking rewards (in [0, 1]) of ``env_ids`` over
-        the command they tracked, ``cmd_cells``/``curriculum_ids`` (M,) the cell and grid it came from
-        (``self.cells[env_ids]``, ``self.curriculum_ids[env_ids]``). Frozen grids never change.
+        ``lin_track``, ``ang_track`` (M,): mean unweighted tracking rewards (in [0, 1]) over the command tracked,
+        ``cmd_cells``/``curriculum_ids`` (M,) the cell and grid it came from (M envs, any selection: a segment
+        with tracking 0 never grows a grid). Frozen grids never change.
         """
         cids = curriculum_ids.to(self.device, torch.long)
         cells = cmd_cells.to(self.device, torch.long)
@@ -260,29 +234,17 @@ class CommandSampler(TensorState):
         self.ang_sum.add_(ang_track)
         self.steps.add_(1.0)
 
-    def finish_segment(self, env_ids: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """End the command segment of ``env_ids`` (at resample or reset): update the grids from it.
-
-        The means divide by max(steps, ``resample_time_s / dt``), so a segment cut short by a fall counts
-        its missing steps as zero tracking. Returns (lin_mean, ang_mean, success) (M,) each.
-        """
-        denom = self.steps[env_ids].clamp(min=float(self.segment_steps))
-        lin, ang = self.lin_sum[env_ids] / denom, self.ang_sum[env_ids] / denom
-        ok = self.update(env_ids, self.curriculum_ids[env_ids], self.cells[env_ids], lin, ang)
-        self._clear(env_ids)
-        return lin, ang, ok
-
     def finish_segment_where(self, mask: Tensor) -> Tensor:
-        """Masked `finish_segment`: end the command segments of the envs in ``mask (N,)`` and grow the grids
-        from them; returns the success mask (N,) (False outside ``mask``). No host sync."""
+        """End the command segments of the envs in ``mask (N,)`` (at resample or reset) and grow the grids from
+        them; returns the success mask (N,) (False outside ``mask``). No host sync.
+
+        The means divide by max(steps, ``resample_time_s / dt``), so a segment cut short by a fall counts its
+        missing steps as zero tracking."""
         denom = self.steps.clamp(min=float(self.segment_steps))
         lin, ang = self.lin_sum / denom, self.ang_sum / denom
-        everyone = torch.arange(self.num_envs, device=self.device)
         # envs outside the mask get tracking 0: below any threshold, so they cannot grow a grid
         zero = torch.zeros_like(lin)
-        ok = self.update(
-            everyone, self.curriculum_ids, self.cells, torch.where(mask, lin, zero), torch.where(mask, ang, zero)
-        )
+        ok = self.update(self.curriculum_ids, self.cells, torch.where(mask, lin, zero), torch.where(mask, ang, zero))
         for acc in (self.lin_sum, self.ang_sum, self.steps):
             acc.masked_fill_(mask, 0.0)
         return ok & mask
@@ -293,9 +255,10 @@ class CommandSampler(TensorState):
         enabled cells), ``max_abs_wz`` [rad/s] and ``enabled_cells`` (fraction)."""
         enabled = self.weights > 0
         hx, hw = 0.5 * self.cfg.vx_bin, 0.5 * self.cfg.wz_bin
-        inf = float("inf")
-        max_vx = torch.where(enabled, self.cell_vx + hx, -inf).amax(dim=1)
-        min_vx = torch.where(enabled, self.cell_vx - hx, inf).amin(dim=1)
+        inf = float("inf")  # masked_fill, not torch.where(..., scalar): a scalar there is a CPU tensor copied to
+        # the device, which a CUDA graph capture refuses
+        max_vx = (self.cell_vx + hx).expand_as(enabled).masked_fill(~enabled, -inf).amax(dim=1)
+        min_vx = (self.cell_vx - hx).expand_as(enabled).masked_fill(~enabled, inf).amin(dim=1)
         max_wz = torch.where(enabled, self.cell_wz.abs() + hw, torch.zeros_like(self.cell_wz)).amax(dim=1)
         frac = enabled.float().mean(dim=1)
         out = {}

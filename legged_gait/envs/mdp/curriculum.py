@@ -131,22 +131,23 @@ class TerrainCurriculum(TensorState):
         down = informative & ((lin_track < cfg.down_lin_track) | (distance < cfg.down_distance_frac * cmd_distance))
         return up, down & ~up
 
-    def update(self, env_ids: Tensor, tracked_well: Tensor, tracked_badly: Tensor | None = None) -> None:
-        """Move ``env_ids (M,)`` up where ``tracked_well`` (M,) and down where ``tracked_badly`` (default:
-        ``~tracked_well``). Inactive and agile envs keep their level; see the module docstring for the top."""
+    def update(self, promote: Tensor, demote: Tensor) -> None:
+        """Move the envs in ``promote (N,)`` one level up and those in ``demote (N,)`` one down (promotion wins);
+        the others stay. Inactive and agile envs keep their level; see the module docstring for the top.
+        In place, no host sync."""
         if not self.cfg.enabled:
             return
-        up = tracked_well.to(self.device, torch.bool)
-        down = (~up if tracked_badly is None else tracked_badly.to(self.device, torch.bool)) & ~up
-        old = self.levels[env_ids]
+        up = promote.to(self.device, torch.bool)
+        down = demote.to(self.device, torch.bool) & ~up
+        old = self.levels
         new = old + up.long() - down.long()
         passed = new >= self.num_rows
-        to_agile = passed & self.rough_flat_cols[self.types[env_ids]] & self.cfg.agile_switch
+        to_agile = passed & self.rough_flat_cols[self.types] & self.cfg.agile_switch
         random_level = torch.randint_like(new, 0, self.num_rows)
         new = torch.where(passed & ~to_agile, random_level, new).clamp(0, self.num_rows - 1)
-        movable = self.active[env_ids] & ~self.agile[env_ids]
-        self.levels[env_ids] = torch.where(movable, new, old)
-        self.agile[env_ids] = self.agile[env_ids] | (to_agile & movable)
+        movable = self.active & ~self.agile
+        self.levels.copy_(torch.where(movable, new, old))
+        self.agile.copy_(self.agile | (to_agile & movable))
 
     def stats(self) -> dict[str, Tensor]:
         """0-dim tensors: mean level of the active envs, per column type, and the agile fraction."""

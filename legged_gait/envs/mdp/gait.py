@@ -315,19 +315,9 @@ class GaitClock(TensorState):
             "gait_id": gait_id,
         }
 
-    def resample(self, env_ids: Tensor, is_common: Tensor | bool) -> None:
-        """Draw new gaits for ``env_ids (M,)`` (episode start). ``is_common (M,)`` bool (or one bool for all):
-        the group of those envs."""
-        is_common = torch.as_tensor(is_common, dtype=torch.bool, device=self.device).expand(env_ids.shape[0])
-        new = self._sample(is_common)
-        for name, value in new.items():
-            getattr(self, name)[env_ids] = value
-        self.is_common[env_ids] = is_common
-        self.time_since_resample[env_ids] = 0.0
-
     def resample_where(self, mask: Tensor, is_common: Tensor) -> None:
-        """Masked `resample`: draw new gaits for the envs in ``mask (N,)`` (group ``is_common (N,)``), leave the
-        others untouched. No index lists, no host sync (the env's per-step reset path)."""
+        """Draw new gaits for the envs in ``mask (N,)`` (episode start; group ``is_common (N,)``), leave the others
+        untouched. No index lists, no host sync."""
         new = self._sample(is_common)
         for name, value in new.items():
             old = getattr(self, name)

@@ -7,10 +7,29 @@ write with ``torch.where`` into the zero-copy views of `BatchSim` (its ``model_f
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from torch import Tensor
 
 from legged_gait.utils.math import rotate, uniform
+
+
+@dataclass
+class DomainRandCfg:
+    """Dynamics randomization and perturbations (walk-these-ways' Go1 ranges; the paper cites [wjzamp])."""
+
+    enabled: bool = True
+    friction_range: tuple[float, float] = (0.4, 1.25)  # foot friction coefficient
+    added_mass_range: tuple[float, float] = (-1.0, 2.0)  # kg on the trunk
+    com_offset_range: tuple[float, float] = (-0.03, 0.03)  # m, trunk COM shift per axis
+    motor_strength_range: tuple[float, float] = (0.9, 1.1)  # scale of Kp and Kd
+    push_interval_s: float = 8.0  # s, velocity kicks (legged_gym)
+    max_push_vel: float = 0.5  # m/s, xy
+    ext_force_prob: float = 0.3  # fraction of episodes with a constant external force on the trunk
+    max_ext_force: float = 20.0  # N, per axis (x, y), z up to half of it
+    ext_force_point_range: tuple[float, float] = (-0.1, 0.1)  # m, point of application in the base frame
+
 
 RANDOMIZED_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")
 
@@ -20,12 +39,12 @@ class DynamicsRandomizer:
 
     Args:
         sim: the `BatchSim` (created with ``randomized_fields = RANDOMIZED_FIELDS``).
-        cfg: `DomainRandCfg`.
+        cfg: `DomainRandCfg` (above).
         foot_geoms: geom ids of the feet (friction is randomized on them; MuJoCo takes the max of a pair).
         trunk_body: body id of the trunk.
     """
 
-    def __init__(self, sim, cfg, foot_geoms: list[int], trunk_body: int):
+    def __init__(self, sim, cfg: DomainRandCfg, foot_geoms: list[int], trunk_body: int):
         self.sim, self.cfg = sim, cfg
         self.device = sim.torch_device
         self.feet = torch.as_tensor(foot_geoms, device=self.device, dtype=torch.long)

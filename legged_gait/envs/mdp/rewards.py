@@ -10,30 +10,8 @@ base height and the contact terms. Two terms keep the squared norm on purpose: t
 acceleration (2.5e-7) weights are legged_gym's / walk-these-ways' weights of *squared* norms; with the
 plain norm they would weigh ~1e-3 of the other terms and do nothing (docs/training.md has the numbers).
 
-Env attributes read by the terms (all torch, on the env's device, N = num_envs; the env provides them):
-
-==========================  ===========  ==============================================================
-attribute                   shape        meaning
-==========================  ===========  ==============================================================
-``num_envs``                int          N
-``dt``                      float        policy step [s] (0.02)
-``commands``                (N, 3)       v_x^cmd, v_y^cmd [m/s], omega_z^cmd [rad/s], base frame
-``base_lin_vel``            (N, 3)       base linear velocity [m/s], base frame
-``base_ang_vel``            (N, 3)       base angular velocity [rad/s], base frame
-``base_height``             (N,)         trunk height above the terrain under it [m]
-``torques``                 (N, 12)      joint torques applied this policy step [N m]
-``dof_pos``                 (N, 12)      joint positions [rad]
-``last_dof_pos``            (N, 12)      joint positions of the previous policy step [rad]
-``dof_vel``                 (N, 12)      joint velocities [rad/s]
-``last_dof_vel``            (N, 12)      joint velocities of the previous policy step [rad/s]
-``actions``                 (N, 12)      current action a_t
-``last_actions``            (N, 12)      previous action a_{t-1}
-``foot_forces``             (N, 4, 3)    world-frame contact force on each foot [N], FL, FR, RL, RR
-``foot_vel``                (N, 4, 3)    world-frame foot velocity [m/s], FL, FR, RL, RR
-``penalized_contact_forces``(N, K, 3)    contact forces on trunk, thighs and calves [N]
-``gait``                    GaitClock    ``gait.contact_des() (N, 4)``, ``gait.height_cmd (N,)``
-``is_common``               (N,) bool    True: common group (gait encoder), False: adaptive group
-==========================  ===========  ==============================================================
+The terms read the env through `legged_gait.envs.data.MDPEnv` (``env.data``: `RobotData`, frame-suffixed names;
+``env.commands``, ``env.gait``, ``env.is_common``, ``env.dt``).
 """
 
 from __future__ import annotations
@@ -47,6 +25,7 @@ from typing import Any, Literal
 import torch
 from torch import Tensor
 
+from legged_gait.envs.data import MDPEnv
 from legged_gait.utils.config import ConfigError
 
 RewardFn = Callable[..., Tensor]
@@ -70,17 +49,17 @@ def get_reward_fn(name: str) -> RewardFn:
 
 
 @reward_term
-def tracking_lin_vel(env: Any, sigma: float = 0.15, squared: bool = False) -> Tensor:
+def tracking_lin_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
     """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0.
     ``squared``: legged_gym's exp(-||.||^2 / sigma) (sigma then in m^2/s^2), a wider kernel."""
-    err = torch.linalg.norm(env.commands[:, :2] - env.base_lin_vel[:, :2], dim=1)
+    err = torch.linalg.norm(env.commands[:, :2] - env.data.base_lin_vel_b[:, :2], dim=1)
     return torch.exp(-(err.square() if squared else err) / sigma)
 
 
 @reward_term
-def tracking_ang_vel(env: Any, sigma: float = 0.15, squared: bool = False) -> Tensor:
+def tracking_ang_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
     """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5. ``squared`` as above."""
-    err = torch.abs(env.commands[:, 2] - env.base_ang_vel[:, 2])
+    err = torch.abs(env.commands[:, 2] - env.data.base_ang_vel_b[:, 2])
     return torch.exp(-(err.square() if squared else err) / sigma)
 
 
@@ -88,39 +67,39 @@ def tracking_ang_vel(env: Any, sigma: float = 0.15, squared: bool = False) -> Te
 
 
 @reward_term
-def torques(env: Any) -> Tensor:
+def torques(env: MDPEnv) -> Tensor:
     """sum_j tau_j^2 [N^2 m^2] (squared: the weight is walk-these-ways' for the square). Weight -1e-4."""
-    return torch.sum(torch.square(env.torques), dim=1)
+    return torch.sum(torch.square(env.data.joint_torque), dim=1)
 
 
 @reward_term
-def dof_acc(env: Any) -> Tensor:
+def dof_acc(env: MDPEnv) -> Tensor:
     """sum_j qdd_j^2 with qdd = (qd_t - qd_{t-1}) / dt [rad^2/s^4] (squared: legged_gym's weight). Weight -2.5e-7."""
-    return torch.sum(torch.square((env.dof_vel - env.last_dof_vel) / env.dt), dim=1)
+    return torch.sum(torch.square((env.data.joint_vel - env.data.last_joint_vel) / env.dt), dim=1)
 
 
 @reward_term
-def dof_pos_change(env: Any) -> Tensor:
+def dof_pos_change(env: MDPEnv) -> Tensor:
     """||q_{t-1} - q_t||_2 [rad], the joint position change over one policy step (paper). Weight -0.1."""
-    return torch.linalg.norm(env.last_dof_pos - env.dof_pos, dim=1)
+    return torch.linalg.norm(env.data.last_joint_pos - env.data.joint_pos, dim=1)
 
 
 @reward_term
-def action_rate(env: Any) -> Tensor:
+def action_rate(env: MDPEnv) -> Tensor:
     """sum_j (a_{t-1,j} - a_{t,j})^2 (legged_gym's action rate; not in the paper, weight 0 by default)."""
-    return torch.sum(torch.square(env.last_actions - env.actions), dim=1)
+    return torch.sum(torch.square(env.data.last_action - env.data.action), dim=1)
 
 
 @reward_term
-def base_height(env: Any) -> Tensor:
+def base_height(env: MDPEnv) -> Tensor:
     """|h_b^cmd - h_b| [m], h_b^cmd from the gait clock (0.3 m for the adaptive group). Weight -1.0."""
-    return torch.abs(env.gait.height_cmd - env.base_height)
+    return torch.abs(env.gait.height_cmd - env.data.base_height)
 
 
 @reward_term
-def collision(env: Any, threshold: float = 0.1) -> Tensor:
+def collision(env: MDPEnv, threshold: float = 0.1) -> Tensor:
     """Number of penalised bodies (trunk, thighs, calves) with contact force norm > ``threshold`` [N]. Weight -0.1."""
-    return torch.sum((torch.norm(env.penalized_contact_forces, dim=-1) > threshold).float(), dim=1)
+    return torch.sum((torch.norm(env.data.contact_force_w, dim=-1) > threshold).float(), dim=1)
 
 
 # ---------------------------------------------------------------- r^c: gait contact (common group only)
@@ -139,14 +118,17 @@ def foot_slip_cost(foot_vel: Tensor, contact_des: Tensor, sigma: float) -> Tenso
 
 
 @reward_term
-def gait_contact(env: Any, force_sigma: float = 50.0, vel_sigma: float = 1.25) -> Tensor:
+def gait_contact(env: MDPEnv, force_sigma: float = 50.0, vel_sigma: float = 1.25) -> Tensor:
     """The paper's r^c in [-4, 0] (walk-these-ways' shaped contact terms, summed over legs, not averaged).
 
     r^c = -sum_i (1 - C_i^des)(1 - exp(-||f_i|| / 50)) - sum_i C_i^des (1 - exp(-||v_foot,i^xy|| / 1.25)),
     f_i [N] world frame, v [m/s] world frame. Weight +1.0; zeroed for the adaptive group by the manager.
     """
     c_des = env.gait.contact_des()
-    return -(contact_force_cost(env.foot_forces, c_des, force_sigma) + foot_slip_cost(env.foot_vel, c_des, vel_sigma))
+    return -(
+        contact_force_cost(env.data.foot_force_w, c_des, force_sigma)
+        + foot_slip_cost(env.data.foot_vel_w, c_des, vel_sigma)
+    )
 
 
 # ---------------------------------------------------------------- config
@@ -310,7 +292,7 @@ class RewardManager:
         """Active terms (nonzero scale), in the order of ``scales``."""
         return list(self.scales)
 
-    def compute(self, env: Any) -> Tensor:
+    def compute(self, env: MDPEnv) -> Tensor:
         """Total reward (N,) of this step (combined per ``total``); updates ``raw`` and ``episode_sums``.
 
         ``episode_sums`` keep each weighted term as it entered (before the ``positive_exp`` combination)."""
@@ -331,22 +313,9 @@ class RewardManager:
                 neg = neg + rew
         return combine_rewards(pos, neg, self.total_mode, self.sigma_neg)
 
-    def reset(self, env_ids: Tensor) -> dict[str, Tensor]:
-        """Zero the sums of ``env_ids`` and return {"Episode_Reward/<term>": mean episode sum over them}.
-
-        The means are 0-dim tensors (no host sync); an empty ``env_ids`` gives an empty dict.
-        """
-        if env_ids.numel() == 0 or not self.episode_sums:
-            return {}
-        log = {}
-        for name, sums in self.episode_sums.items():
-            log[f"Episode_Reward/{name}"] = sums[env_ids].mean()
-            sums[env_ids] = 0.0
-        return log
-
     def reset_where(self, mask: Tensor) -> dict[str, Tensor]:
-        """Masked `reset`: {"Episode_Reward/<term>": mean episode sum over the envs in ``mask (N,)``} as 0-dim
-        tensors (0 when the mask is empty), and zero their sums. No host sync."""
+        """{"Episode_Reward/<term>": mean episode sum over the envs in ``mask (N,)``} as 0-dim tensors (0 when the
+        mask is empty), and zero their sums (episode end). No host sync."""
         log = {}
         w = mask.float()
         count = w.sum().clamp(min=1.0)
@@ -354,14 +323,6 @@ class RewardManager:
             log[f"Episode_Reward/{name}"] = (sums * w).sum() / count
             sums.masked_fill_(mask, 0.0)
         return log
-
-    def episode_mean_raw(self, name: str, env_ids: Tensor, num_steps: Tensor | float) -> Tensor:
-        """(M,) unweighted per-step mean of term ``name`` over the episode so far: sum / (scale dt steps).
-
-        ``num_steps``: steps taken in the episode, (M,) or a number (clamped to >= 1). For curricula.
-        """
-        steps = torch.as_tensor(num_steps, device=self.episode_sums[name].device).clamp(min=1)
-        return self.episode_sums[name][env_ids] / (self.scales[name] * self.dt * steps)
 
 
 #: Terms with a positive weight whose values are <= 0 (costs written as rewards): they go to the penalties.
@@ -382,5 +343,5 @@ def combine_rewards(pos: Tensor, neg: Tensor, mode: str, sigma_neg: float = 0.02
     raise ConfigError(f"rewards.total: {mode!r} is not one of {list(REWARD_TOTALS)}")
 
 
-def _env_device(env: Any) -> torch.device:
+def _env_device(env: MDPEnv) -> torch.device:
     return env.commands.device
