@@ -7,11 +7,11 @@ import json
 
 import pytest
 import torch
-from dummy_env import DummyEnv
 
 from legged_gait.algo.config import ACTOR_OBS_GROUPS
 from legged_gait.algo.export import export_policy, load_program
 from legged_gait.algo.models import GaitActor
+from tests.algo.dummy_env import DummyEnv
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ import numpy as np
 import onnx
 import pytest
 import torch
-from dummy_env import DummyEnv
 from onnx.reference import ReferenceEvaluator
 from tensordict import TensorDict
 
@@ -16,6 +15,7 @@ from legged_gait.algo.config import ACTOR_OBS_GROUPS
 from legged_gait.algo.export import export_policy
 from legged_gait.algo.models import GaitActor
 from legged_gait.robots import go1
+from tests.algo.dummy_env import DummyEnv
 
 B = 32
 

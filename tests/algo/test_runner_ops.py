@@ -10,9 +10,9 @@ import sys
 
 import pytest
 import torch
-from dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 from legged_gait.algo.runner import GaitRunner, Terminated, atomic_torch_save, remove_stale_tmp
+from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 NUM_ENVS = 8
 STEPS = 24  # num_steps_per_env of small_train_cfg

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 import torch.nn as nn
-from dummy_env import write_synthetic_camp_dataset
 
 from legged_gait.algo.camp import (
     ConditionalDiscriminator,
@@ -17,6 +16,7 @@ from legged_gait.algo.camp import (
     discriminator_loss,
     style_reward,
 )
+from tests.algo.dummy_env import write_synthetic_camp_dataset
 
 
 def random_transitions(n: int, seed: int, dtype: torch.dtype = torch.float32) -> Transitions:

@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 import torch
 import torch.nn as nn
-from dummy_env import DummyEnv
 from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
 from legged_gait.algo.config import ACTOR_OBS_GROUPS, CRITIC_OBS_GROUPS, TrainCfg
 from legged_gait.algo.models import GaitActor, GaitCritic, unit_latent
+from tests.algo.dummy_env import DummyEnv
 
 OBS_GROUPS = {"actor": list(ACTOR_OBS_GROUPS), "critic": list(CRITIC_OBS_GROUPS)}
 

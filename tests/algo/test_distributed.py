@@ -16,11 +16,11 @@ from pathlib import Path
 import pytest
 import torch
 import torch.nn as nn
-from dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 from legged_gait.algo.camp_ppo import CAMPPPO
 from legged_gait.algo.runner import GaitRunner
 from legged_gait.scripts import train
+from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 WORLD = 2
 NUM_ENVS = 16

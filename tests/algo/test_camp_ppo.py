@@ -7,12 +7,12 @@ import os
 
 import pytest
 import torch
-from dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from legged_gait.algo.camp import discriminator_loss, style_reward
 from legged_gait.algo.camp_ppo import CAMPPPO, weighted_mean, weighted_standardize
 from legged_gait.algo.runner import GaitRunner
+from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 NUM_ENVS = 16
 ITERATIONS = 20
