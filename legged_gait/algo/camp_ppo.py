@@ -10,6 +10,12 @@ rate, gradient clipping) with two additions in the same backward pass through th
 MSE(v_hat, base_lin_vel) and optional per-sample weights (HRL masking); after each PPO mini-batch, one discriminator
 step on an expert and a replay mini-batch with the discriminator's own optimizer.
 
+Switched off, the additions leave rsl-rl's PPO: with ``framework="concurrent"`` (no HRL weights),
+``estimator_loss_coef=0`` (no estimator term, so the estimator gets no gradient) and ``camp_cfg["style_reward_weight"]
+= 0`` (no style reward), rollouts, returns and :meth:`update` give the parameters, optimizer state and learning rate
+of :class:`rsl_rl.algorithms.PPO` from the same weights and seeds; the discriminator still trains, on its own
+optimizer, and its random draws come after the mini-batch permutation (``tests/algo/test_rsl_rl_parity.py``).
+
 Training frameworks (``framework``):
 
 * ``"concurrent"`` (paper): all envs train everything, the common group through the gait encoder and the adaptive
@@ -103,7 +109,8 @@ class CAMPPPO(PPO):
 
         Args:
             camp_cfg: Mapping of :class:`~legged_gait.algo.config.CAMPCfg` fields (strictly checked).
-            estimator_loss_coef: Weight of MSE(v_hat, base_lin_vel) in the PPO loss.
+            estimator_loss_coef: Weight of MSE(v_hat, base_lin_vel) in the PPO loss; 0 leaves the term out (the
+                loss is still logged as ``estimator``).
             framework: ``"concurrent"`` or ``"hrl"``.
             hrl_phase1_iterations: Updates in HRL phase 1 (ignored for ``"concurrent"``).
         """
@@ -310,12 +317,11 @@ class CAMPPPO(PPO):
             value_loss = weighted_mean(value_err.squeeze(-1), weights)
             entropy_mean = weighted_mean(entropy, weights)
             estimator_loss = weighted_mean(estimator_err, weights)
-            loss = (
-                surrogate_loss
-                + self.value_loss_coef * value_loss
-                - self.entropy_coef * entropy_mean
-                + self.estimator_loss_coef * estimator_loss
-            )
+            loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy_mean
+            if self.estimator_loss_coef != 0.0:
+                # a coefficient of 0 turns the loss off: no term, so the estimator gets no gradient (None, as in
+                # rsl-rl's PPO) rather than a zero one, which Adam would still count and AdamW would decay
+                loss = loss + self.estimator_loss_coef * estimator_loss
 
         self.optimizer.zero_grad()
         loss.backward()

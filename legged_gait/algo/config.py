@@ -99,7 +99,7 @@ class CAMPCfg:
     weight_decay: float = 1e-3  # L2 on the hidden layers (AMP_for_hardware)
     logit_weight_decay: float = 1e-1  # L2 on the output layer (AMP_for_hardware)
     grad_penalty_coef: float = 10.0  # alpha^gp (paper)
-    style_reward_weight: float = 0.5  # paper reward table
+    style_reward_weight: float = 0.5  # paper reward table; 0: no style reward (the discriminator still trains)
     dt: float = POLICY_DT  # rewards are scaled by the env dt; the dataset fps must be 1/dt
     replay_buffer_size: int = 1_000_000
     batch_size: int = 4096  # expert and policy samples per discriminator step (one step per PPO mini-batch)
@@ -158,7 +158,7 @@ class AlgorithmCfg:
     desired_kl: float = 0.01
     normalize_advantage_per_mini_batch: bool = False
     optimizer: Literal["adam", "adamw", "sgd", "rmsprop"] = "adam"
-    estimator_loss_coef: float = 1.0
+    estimator_loss_coef: float = 1.0  # 0: no estimator loss (no gradient to the estimator, logged only)
     framework: Literal["concurrent", "hrl"] = "concurrent"
     hrl_phase1_iterations: int = 25000
     camp: CAMPCfg = field(default_factory=CAMPCfg)
