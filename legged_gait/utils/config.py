@@ -1,4 +1,4 @@
-"""Typed configuration: dataclasses <-> plain dicts <-> YAML, with dotted command-line overrides.
+"""Typed configuration: dataclasses <-> plain dicts <-> YAML, dotted command-line overrides, declared bounds.
 
 Every config in the project is a (nested) dataclass whose defaults are the paper's values. This module
 gives them one strict round trip:
@@ -7,17 +7,46 @@ gives them one strict round trip:
     apply_overrides(cfg, ["rewards.scales.torques=-2e-4", "terrain.num_rows=5"])
     dump_yaml(cfg, "run/env.yaml")
 
-Fields typed ``Literal[...]`` are checked against their allowed values; numbers and booleans are
-type-checked, so a typo fails before any GPU work starts.
+**What** is checked; every ConfigError names the full field path (``path: problem; allowed ...``):
+
+* field values, from the annotation: numbers and booleans are type-checked, ``Literal[...]`` fields against their
+  choices, and bounds are declared as ``typing.Annotated`` metadata (numeric bounds apply to every item of a list
+  or tuple; no bound rejects None, so an Optional field stays optional)::
+
+      num_envs: Annotated[int, Ge(2)] = 4096
+      common_fraction: Annotated[float, Gt(0), Lt(1)] = 0.5
+      friction_range: Annotated[tuple[float, float], Ordered(), Ge(0)] = (0.4, 1.25)
+      hidden_dims: Annotated[list[int], NonEmpty(), Gt(0)] = ...
+      resample_time_s: Annotated[float, Gt(0)] | None = None
+
+* cross-field checks that no field bound can say (``gait.dt == sim.physics_dt * sim.decimation``, names that must
+  be reward terms, ...): a short ``validate(self)`` method of the dataclass, raising ConfigError with the path
+  *relative to that dataclass* (``"dt: ..."``); the walker prefixes where the dataclass sits (``"gait.dt: ..."``).
+  They run after every field check of the tree, children before parents, so they may rely on the field bounds.
+
+**When**: a config tree is checked once per build, where it is resolved.
+
+* :func:`check_config` walks a tree once: every field, then every ``validate()``. The boundaries that resolve a
+  config call it: ``envs.task_configs``, ``envs.make_env``, ``scripts/train.py``'s resolved configs and
+  ``analysis.rollout.eval_env_cfg``.
+* :func:`from_dict`, :func:`load_yaml`, :func:`update` and :func:`apply_overrides` check each value as they set it
+  (type, bounds) and end with one :func:`check_config` of the tree, not one per nesting level or override. A
+  boundary that goes on changing the config passes ``validate=False`` and checks once at its end.
+* A tree remembers the values it passed :func:`check_config` with. :func:`ensure_checked` does nothing on a tree
+  whose values have not changed since, and checks it otherwise. Components built from a config (GaitEnv,
+  CommandSampler, GaitClock, TerrainCurriculum, generate_terrain, ...) call it on their ``cfg``: a config from a
+  boundary is not checked again; one built or edited by hand (as in the tests) is.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import numbers
 import types
 import typing
 from pathlib import Path
-from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args, get_origin, get_type_hints
 
 import yaml
 
@@ -26,6 +55,103 @@ T = TypeVar("T")
 
 class ConfigError(ValueError):
     """A configuration value or key is not valid; the message names the field and what is allowed."""
+
+
+# ---------------------------------------------------------------- bounds: Annotated metadata of fields
+
+
+class Bound:
+    """A declared constraint on a field value; ``check`` raises ConfigError naming ``path``. None always passes."""
+
+    def check(self, path: str, value: Any) -> None:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        fields = dataclasses.fields(self) if dataclasses.is_dataclass(self) else ()
+        args = ", ".join(repr(getattr(self, f.name)) for f in fields)
+        return f"{type(self).__name__}({args})"
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class _Compare(Bound):
+    """``value <op> limit``, for every item of a list or tuple."""
+
+    limit: float
+    op: ClassVar[str] = ""
+
+    def holds(self, x: Any) -> bool:
+        raise NotImplementedError
+
+    def check(self, path: str, value: Any) -> None:
+        if value is None:
+            return
+        items = enumerate(value) if isinstance(value, list | tuple) else [(None, value)]
+        for i, x in items:
+            if not self.holds(x):
+                where = path if i is None else f"{path}[{i}]"
+                raise ConfigError(f"{where}: {x!r} is not allowed; must be {self.op} {self.limit!r}")
+
+
+class Ge(_Compare):
+    """``value >= limit``."""
+
+    op = ">="
+
+    def holds(self, x: Any) -> bool:
+        return x >= self.limit
+
+
+class Gt(_Compare):
+    """``value > limit``."""
+
+    op = ">"
+
+    def holds(self, x: Any) -> bool:
+        return x > self.limit
+
+
+class Le(_Compare):
+    """``value <= limit``."""
+
+    op = "<="
+
+    def holds(self, x: Any) -> bool:
+        return x <= self.limit
+
+
+class Lt(_Compare):
+    """``value < limit``."""
+
+    op = "<"
+
+    def holds(self, x: Any) -> bool:
+        return x < self.limit
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class Ordered(Bound):
+    """A ``(low, high)`` range: ``low <= high``."""
+
+    def check(self, path: str, value: Any) -> None:
+        if value is None:
+            return
+        if len(value) != 2:
+            raise ConfigError(f"{path}: {value!r} is not allowed; expected a (low, high) pair")
+        lo, hi = value
+        if lo > hi:
+            raise ConfigError(f"{path}: lower bound {lo!r} > upper bound {hi!r}; need (low, high) with low <= high")
+
+
+@dataclasses.dataclass(frozen=True, repr=False)
+class NonEmpty(Bound):
+    """A list, tuple, dict or string with at least one item."""
+
+    def check(self, path: str, value: Any) -> None:
+        if value is not None and len(value) == 0:
+            raise ConfigError(f"{path}: {value!r} is not allowed; must not be empty")
+
+
+# ---------------------------------------------------------------- the walker
 
 
 def to_dict(cfg: Any) -> Any:
@@ -39,10 +165,26 @@ def to_dict(cfg: Any) -> Any:
     return cfg
 
 
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+def _is_instance(value: Any) -> bool:
+    return dataclasses.is_dataclass(value) and not isinstance(value, type)
+
+
 def _check_value(path: str, tp: Any, value: Any) -> Any:
-    """Coerce/check ``value`` against the annotation ``tp``; raise ConfigError naming ``path``."""
+    """Coerce/check ``value`` against the annotation ``tp`` (type, choices, bounds; a dataclass value: all its
+    fields); return the coerced value. Raise ConfigError naming ``path``."""
     origin = get_origin(tp)
     if tp is Any:
+        return value
+    if origin is Annotated:
+        base, *metadata = get_args(tp)
+        value = _check_value(path, base, value)
+        for bound in metadata:
+            if isinstance(bound, Bound):
+                bound.check(path, value)
         return value
     if origin is Literal:
         allowed = get_args(tp)
@@ -61,13 +203,16 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
                 return _check_value(path, a, value)
             except ConfigError as e:
                 errors.append(str(e))
+        if len(errors) == 1:  # Optional[X]: X's own message
+            raise ConfigError(errors[0] + (" (or null)" if type(None) in args else ""))
         raise ConfigError(f"{path}: {value!r} matches none of {args}: {'; '.join(errors)}")
     if dataclasses.is_dataclass(tp):
-        if dataclasses.is_dataclass(value):
+        if _is_instance(value):
+            _check_fields(value, path)
             return value
         if not isinstance(value, dict):
             raise ConfigError(f"{path}: expected a mapping for {tp.__name__}, got {value!r}")
-        return from_dict(tp, value, _prefix=path + ".")
+        return _build(tp, value, path)
     if origin in (list, tuple):
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{path}: expected a list, got {value!r}")
@@ -86,15 +231,15 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
         vt = args[1] if args else Any
         return {k: _check_value(f"{path}.{k}", vt, v) for k, v in value.items()}
     if tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ConfigError(f"{path}: expected a number, got {value!r}")
         return float(value)
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             if isinstance(value, float) and value.is_integer():
                 return int(value)
             raise ConfigError(f"{path}: expected an integer, got {value!r}")
-        return value
+        return int(value)
     if tp is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{path}: expected true/false, got {value!r}")
@@ -106,42 +251,116 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
     return value
 
 
+@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
-    return get_type_hints(cls, include_extras=False)
+    return get_type_hints(cls, include_extras=True)
 
 
-def from_dict(cls: type[T], data: dict[str, Any] | None, _prefix: str = "") -> T:
-    """Build ``cls`` from a mapping, starting from the defaults; reject unknown keys."""
-    data = data or {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{_prefix.rstrip('.') or cls.__name__}: expected a mapping, got {data!r}")
-    cfg = cls()
-    update(cfg, data, _prefix)
+def _check_fields(cfg: Any, prefix: str) -> None:
+    """Type, choices and bounds of every field of ``cfg`` and of its nested dataclasses."""
+    hints = _hints(type(cfg))
+    for f in dataclasses.fields(cfg):
+        _check_value(_join(prefix, f.name), hints[f.name], getattr(cfg, f.name))
+
+
+def _cross_checks(cfg: Any, prefix: str) -> None:
+    """The ``validate()`` methods of the tree, children first; their paths get ``prefix``."""
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if _is_instance(value):
+            _cross_checks(value, _join(prefix, f.name))
+    validate = getattr(cfg, "validate", None)
+    if callable(validate):
+        try:
+            validate()
+        except ConfigError as e:
+            if prefix:
+                e.args = (f"{prefix}.{e.args[0]}", *e.args[1:])
+            raise
+
+
+_CHECKED = "_config_checked_values"  # instance attribute (not a field): the values the tree passed check_config with
+
+
+def _remember(cfg: Any) -> dict[str, Any]:
+    values = {}
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        values[f.name] = _remember(value) if _is_instance(value) else to_dict(value)
+    object.__setattr__(cfg, _CHECKED, values)  # object.__setattr__: frozen dataclasses too
+    return values
+
+
+def check_config(cfg: T, prefix: str = "") -> T:
+    """Check a whole config tree once: the type, choices and bounds of every field, then every cross-field
+    ``validate()`` (children first). Raise ConfigError naming the full path (``prefix.field...``). Returns ``cfg``."""
+    _check_fields(cfg, prefix)
+    _cross_checks(cfg, prefix)
+    _remember(cfg)
     return cfg
 
 
-def update(cfg: Any, data: dict[str, Any], _prefix: str = "") -> Any:
-    """Update a dataclass instance in place from a (possibly partial, nested) mapping."""
+def is_checked(cfg: Any) -> bool:
+    """True if ``cfg`` passed :func:`check_config` and none of its values changed since."""
+    return getattr(cfg, _CHECKED, None) == to_dict(cfg)
+
+
+def ensure_checked(cfg: T, prefix: str = "") -> T:
+    """:func:`check_config` unless the tree was already checked with its current values (see the module docstring:
+    components call this on their cfg, so that a config checked at its boundary is not checked again)."""
+    if not is_checked(cfg):
+        check_config(cfg, prefix)
+    return cfg
+
+
+# ---------------------------------------------------------------- building and changing configs
+
+
+def _build(cls: type[T], data: dict[str, Any] | None, prefix: str) -> T:
+    data = data or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{prefix or cls.__name__}: expected a mapping, got {data!r}")
+    cfg = cls()
+    _set(cfg, data, prefix)
+    return cfg
+
+
+def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
+    """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one."""
     hints = _hints(type(cfg))
     names = [f.name for f in dataclasses.fields(cfg)]
     for key, value in data.items():
-        path = f"{_prefix}{key}"
+        path = _join(prefix, key)
         if key not in names:
             raise ConfigError(f"{path}: unknown key; {type(cfg).__name__} has {names}")
         current = getattr(cfg, key)
-        tp = hints[key]
-        if dataclasses.is_dataclass(current) and isinstance(value, dict):
-            update(current, value, path + ".")
+        if _is_instance(current) and isinstance(value, dict):
+            _set(current, value, path)
         else:
-            setattr(cfg, key, _check_value(path, tp, value))
-    validate = getattr(cfg, "validate", None)
-    if callable(validate):
-        validate()
+            setattr(cfg, key, _check_value(path, hints[key], value))
+
+
+def from_dict(cls: type[T], data: dict[str, Any] | None, *, prefix: str = "", validate: bool = True) -> T:
+    """Build ``cls`` from a mapping, starting from the defaults; reject unknown keys. Every value is checked as it is
+    set; ``validate``: then :func:`check_config` the result (False: the caller checks it once later).
+    ``prefix``: where ``cls`` sits in a larger config, for the error paths."""
+    cfg = _build(cls, data, prefix)
+    if validate:
+        check_config(cfg, prefix)
     return cfg
 
 
-def apply_overrides(cfg: Any, overrides: list[str] | None) -> Any:
-    """Apply ``key.sub=value`` strings (values parsed as YAML) to a dataclass config in place."""
+def update(cfg: T, data: dict[str, Any], *, prefix: str = "", validate: bool = True) -> T:
+    """Update a dataclass instance in place from a (possibly partial, nested) mapping; checks as :func:`from_dict`."""
+    _set(cfg, data, prefix)
+    if validate:
+        check_config(cfg, prefix)
+    return cfg
+
+
+def apply_overrides(cfg: T, overrides: list[str] | None, *, validate: bool = True) -> T:
+    """Apply ``key.sub=value`` strings (values parsed as YAML) to a dataclass config in place. Every value is checked
+    as it is set; ``validate``: then one :func:`check_config` of ``cfg`` if anything was set."""
     for item in overrides or []:
         if "=" not in item:
             raise ConfigError(f"override {item!r}: expected key=value (e.g. env.num_envs=512)")
@@ -151,7 +370,9 @@ def apply_overrides(cfg: Any, overrides: list[str] | None) -> Any:
         nested: dict[str, Any] = {leaf: value}
         for p in reversed(parents):
             nested = {p: nested}
-        update(cfg, nested)
+        _set(cfg, nested, "")
+    if validate and overrides:
+        check_config(cfg)
     return cfg
 
 
@@ -174,14 +395,14 @@ def dump_yaml(cfg: Any, path: str | Path | None = None) -> str:
     return text
 
 
-def load_yaml(cls: type[T], path_or_text: str | Path) -> T:
-    """``cls`` from a YAML file (or YAML text). A file that is empty, not YAML or not a mapping raises
-    :class:`ConfigError` naming the file (an empty ``env.yaml`` must not silently mean the defaults); errors of
-    its keys and values are prefixed with the file name."""
+def load_yaml(cls: type[T], path_or_text: str | Path, *, validate: bool = True) -> T:
+    """``cls`` from a YAML file (or YAML text), checked as :func:`from_dict`. A file that is empty, not YAML or not a
+    mapping raises :class:`ConfigError` naming the file (an empty ``env.yaml`` must not silently mean the defaults);
+    errors of its keys and values are prefixed with the file name."""
     p = Path(path_or_text)
     is_file = len(str(path_or_text)) < 4096 and p.is_file()
     if not is_file:
-        return from_dict(cls, yaml.safe_load(str(path_or_text)))
+        return from_dict(cls, yaml.safe_load(str(path_or_text)), validate=validate)
     try:
         text = p.read_text()
     except (OSError, UnicodeDecodeError) as e:
@@ -200,6 +421,6 @@ def load_yaml(cls: type[T], path_or_text: str | Path) -> T:
     if not isinstance(data, dict):
         raise ConfigError(f"{p}: expected a mapping of {cls.__name__} keys, got {type(data).__name__}")
     try:
-        return from_dict(cls, data)
+        return from_dict(cls, data, validate=validate)
     except ConfigError as e:
         raise ConfigError(f"{p}: {e}") from e
