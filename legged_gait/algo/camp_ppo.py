@@ -123,7 +123,7 @@ class CAMPPPO(PPO):
         self.framework = framework
         self.hrl_phase1_iterations = hrl_phase1_iterations
         self.estimator_loss_coef = estimator_loss_coef
-        self.camp_cfg: CAMPCfg = from_dict(CAMPCfg, dict(camp_cfg or {}))
+        self.camp_cfg: CAMPCfg = from_dict(CAMPCfg, dict(camp_cfg or {}), prefix="algorithm.camp")
         cfg = self.camp_cfg
         self.motion_data = MotionDataset(
             cfg.resolved_dataset_path(), self.device, expected_fps=1.0 / cfg.dt, subset=cfg.dataset_subset

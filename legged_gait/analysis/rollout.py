@@ -26,7 +26,7 @@ from torch import Tensor
 from legged_gait.algo.models import GaitActor, unit_latent
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS, STANDING_STANCE
-from legged_gait.utils.config import apply_overrides, load_yaml
+from legged_gait.utils.config import apply_overrides, check_config, load_yaml
 
 #: What evaluation switches off, as env overrides (reported with every result).
 EVAL_OVERRIDES: tuple[str, ...] = (
@@ -68,7 +68,7 @@ def eval_env_cfg(
     from legged_gait.envs import get_task
 
     path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
-    cfg = load_yaml(EnvCfg, path) if path is not None and path.is_file() else get_task(task).env_cfg()
+    cfg = load_yaml(EnvCfg, path, validate=False) if path is not None and path.is_file() else get_task(task).env_cfg()
     hold = max(1000.0, duration_s + 1.0)
     apply_overrides(
         cfg,
@@ -80,9 +80,10 @@ def eval_env_cfg(
             f"seed={seed}",
             *overrides,
         ],
+        validate=False,
     )
     cfg.num_envs = max(2, int(num_envs))
-    cfg.validate()
+    check_config(cfg)  # once, here
     return cfg
 
 

@@ -4,7 +4,8 @@
     env_cfg, train_cfg = task_configs("go1_gaits", overrides=["env.seed=3", "algorithm.camp.batch_size=512"])
 
 Overrides are ``key=value`` strings; keys start with ``env.`` or name a train-config field (``runner.``,
-``algorithm.``, ``actor.``, ``critic.``, ``seed``). Unknown tasks and keys raise ``ConfigError``.
+``algorithm.``, ``actor.``, ``critic.``, ``seed``). Unknown tasks and keys raise ``ConfigError``. Both are config
+boundaries: the resolved configs are checked once (``legged_gait.utils.config.check_config``).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from legged_gait.utils.config import ConfigError, apply_overrides
+from legged_gait.utils.config import ConfigError, apply_overrides, check_config, ensure_checked
 
 
 @dataclass(frozen=True)
@@ -54,17 +55,19 @@ def split_overrides(overrides: list[str] | None) -> tuple[list[str], list[str]]:
     return env, train
 
 
-def task_configs(name: str, overrides: list[str] | None = None, num_envs: int | None = None):
-    """Resolved (env_cfg, train_cfg) of a task: defaults, then ``num_envs``, then overrides; validated."""
+def task_configs(name: str, overrides: list[str] | None = None, num_envs: int | None = None, *, validate: bool = True):
+    """Resolved (env_cfg, train_cfg) of a task: defaults, then ``num_envs``, then overrides; checked once
+    (``validate=False``: only the overridden values; the caller changes them further and checks them once)."""
     task = get_task(name)
     env_cfg, train_cfg = task.env_cfg(), task.train_cfg()
     if num_envs is not None:
         env_cfg.num_envs = num_envs
     env_o, train_o = split_overrides(overrides)
-    apply_overrides(env_cfg, env_o)
-    apply_overrides(train_cfg, train_o)
-    env_cfg.validate()
-    train_cfg.validate()
+    apply_overrides(env_cfg, env_o, validate=False)
+    apply_overrides(train_cfg, train_o, validate=False)
+    if validate:
+        check_config(env_cfg)
+        check_config(train_cfg)
     return env_cfg, train_cfg
 
 
@@ -77,15 +80,18 @@ def make_env(
     **env_kwargs,
 ):
     """Build the env of task ``name`` (or of an explicit ``env_cfg``); ``overrides`` are env keys
-    (with or without the ``env.`` prefix); ``env_kwargs`` go to the env class (e.g. ``terrain=``)."""
+    (with or without the ``env.`` prefix); ``env_kwargs`` go to the env class (e.g. ``terrain=``). The config is
+    checked once here (an explicit ``env_cfg`` only if it was not checked with its current values)."""
     task = get_task(name)
     if env_cfg is None:
         env_cfg = task.env_cfg()
         if num_envs is not None:
             env_cfg.num_envs = num_envs
         env_o = [o[4:] if o.startswith("env.") else o for o in overrides or []]
-        apply_overrides(env_cfg, env_o)
-        env_cfg.validate()
+        apply_overrides(env_cfg, env_o, validate=False)
+        check_config(env_cfg)
+    else:
+        ensure_checked(env_cfg)
     return task.env_cls(env_cfg, device=device, **env_kwargs)
 
 

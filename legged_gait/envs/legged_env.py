@@ -40,6 +40,7 @@ from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, ge
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec
+from legged_gait.utils.config import ensure_checked
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
 
 PENALIZED_SENSORS = tuple(f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")) + (
@@ -56,14 +57,14 @@ class GaitEnv(VecEnv):
     """Go1 learning many gaits on flat ground (common group) and terrains (adaptive group).
 
     Args:
-        cfg: the env config (`EnvCfg`); validated here, before any device work.
+        cfg: the env config (`EnvCfg`); checked here (unless already checked), before any device work.
         device: ``"cuda:0"`` or ``"cpu"``.
         terrain: a prebuilt `Terrain` instead of ``generate_terrain(cfg.terrain)`` (evaluation tracks from
             `make_test_terrain`: every env then spawns at the track's start).
     """
 
     def __init__(self, cfg: EnvCfg, device: str = "cuda:0", terrain: Terrain | None = None):
-        cfg.validate()
+        ensure_checked(cfg)  # a no-op on a config checked at its boundary (make_env, task_configs)
         self.cfg = cfg
         self.device = torch.device(device)
         self.num_envs = cfg.num_envs

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
@@ -54,6 +55,7 @@ from legged_gait.motion.kinematics import (
     rpy_to_quat,
 )
 from legged_gait.robots.go1 import FOOT_RADIUS, LEG_FRONT, LEG_SIDE, NOMINAL_JOINT_POS, THIGH_LENGTH, THIGH_OFFSET_Y
+from legged_gait.utils.config import Ge, Gt, ensure_checked
 
 GRAVITY = 9.81  # m/s^2
 
@@ -111,25 +113,29 @@ def composite_rigid_body(joint_pos: np.ndarray = NOMINAL_JOINT_POS) -> tuple[flo
 class TOConfig:
     """Trajectory-optimization settings (SI units)."""
 
-    node_dt: float = 0.01  # s, longest collocation interval; intervals per cycle are a multiple of 4 (see cycle_nodes)
-    mu: float = 0.6  # friction coefficient of the linearized cone
-    max_normal_force: float = 160.0  # N per foot
-    swing_height: float = 0.06  # m, apex of the swing-foot bump above the stance height ...
-    swing_height_rate: float = 0.5  # m/s, ... at most this times the swing duration (slows short swings' knees)
-    base_height: float = 0.30  # m, target height of the trunk origin above the ground
-    reach_box: tuple[float, float, float] = (0.15, 0.07, 0.07)  # m, half sizes around the nominal foot (base frame)
-    max_extension: float = MAX_LEG_EXTENSION - 0.015  # m, thigh joint to foot distance, with a margin
+    # s, longest collocation interval; intervals per cycle are a multiple of 4 (see cycle_nodes)
+    node_dt: Annotated[float, Gt(0)] = 0.01
+    mu: Annotated[float, Gt(0)] = 0.6  # friction coefficient of the linearized cone
+    max_normal_force: Annotated[float, Gt(0)] = 160.0  # N per foot
+    swing_height: Annotated[float, Ge(0)] = 0.06  # m, apex of the swing-foot bump above the stance height ...
+    # m/s, ... at most this times the swing duration (slows short swings' knees)
+    swing_height_rate: Annotated[float, Ge(0)] = 0.5
+    base_height: Annotated[float, Gt(0)] = 0.30  # m, target height of the trunk origin above the ground
+    # m, half sizes around the nominal foot (base frame)
+    reach_box: Annotated[tuple[float, float, float], Ge(0)] = (0.15, 0.07, 0.07)
+    max_extension: Annotated[float, Gt(0)] = MAX_LEG_EXTENSION - 0.015  # m, thigh joint to foot distance, with a margin
     # cost weights (each term is a per-node mean of a squared, scaled quantity)
-    w_force: float = 1.0  # (f / m g)^2
-    w_force_rate: float = 1.0  # (delta f / m g)^2 between nodes
-    w_height: float = 1.0  # (base height error / 0.02 m)^2
-    w_attitude: float = 1.0  # (roll, pitch, yaw / 0.1 rad)^2
-    w_omega: float = 0.1  # (omega / 1 rad/s)^2
-    w_velocity: float = 0.1  # (v - v_cmd / 0.1 m/s)^2
-    w_foot: float = 0.1  # (foot xy offset from nominal in the base frame / 0.05 m)^2
-    init_noise: float = 1e-3  # scale of the seeded perturbation of the initial guess (m, rad, m/s, units of m g)
-    max_iter: int = 1000
-    tol: float = 1e-8
+    w_force: Annotated[float, Ge(0)] = 1.0  # (f / m g)^2
+    w_force_rate: Annotated[float, Ge(0)] = 1.0  # (delta f / m g)^2 between nodes
+    w_height: Annotated[float, Ge(0)] = 1.0  # (base height error / 0.02 m)^2
+    w_attitude: Annotated[float, Ge(0)] = 1.0  # (roll, pitch, yaw / 0.1 rad)^2
+    w_omega: Annotated[float, Ge(0)] = 0.1  # (omega / 1 rad/s)^2
+    w_velocity: Annotated[float, Ge(0)] = 0.1  # (v - v_cmd / 0.1 m/s)^2
+    w_foot: Annotated[float, Ge(0)] = 0.1  # (foot xy offset from nominal in the base frame / 0.05 m)^2
+    # scale of the seeded perturbation of the initial guess (m, rad, m/s, units of m g)
+    init_noise: Annotated[float, Ge(0)] = 1e-3
+    max_iter: Annotated[int, Ge(1)] = 1000
+    tol: Annotated[float, Gt(0)] = 1e-8
 
 
 def cycle_nodes(params: np.ndarray, node_dt: float) -> int:
@@ -442,7 +448,7 @@ def solve_gait(
     base frame) at the base height ``config.base_height``. Deterministic for a given ``seed`` (perturbation of the
     initial guess)."""
     ca = _casadi()
-    config = config or TOConfig()
+    config = ensure_checked(config or TOConfig())
     params = np.asarray(params, dtype=np.float64)
     nodes = cycle_nodes(params, config.node_dt)
     period = 1.0 / params[4]

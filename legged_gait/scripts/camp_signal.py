@@ -32,6 +32,7 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 import torch
@@ -39,6 +40,7 @@ import torch
 from legged_gait.algo.camp import ConditionalDiscriminator, DiscriminatorTrainer, Transitions, style_reward
 from legged_gait.motion.dataset import BASE_LIN_VEL, load_camp_dataset, paper_mask
 from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
+from legged_gait.utils.config import Ge, Gt, ensure_checked
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "camp_signal.png"
 SHIFTS = (-3, -2, -1, 3, 4, 5)  # frame offsets of the time-shifted negatives (1 would be the expert)
@@ -49,23 +51,14 @@ NEGATIVE_KINDS = ("noisy", "time-shifted", "other gait")
 class SignalCfg:
     """Discriminator training of the measurement (defaults: CAMPCfg's optimizer and gradient penalty)."""
 
-    steps: int = 2000
-    batch_size: int = 256
-    hidden_dims: tuple[int, ...] = (1024, 512)
-    learning_rate: float = 1e-4
-    grad_penalty_coef: float = 10.0
-    noise: float = 0.5  # std of the noisy negatives, in units of the expert state std per dimension
-    holdout_every: int = 5  # every n-th clip is held out
+    steps: Annotated[int, Ge(1)] = 2000
+    batch_size: Annotated[int, Ge(1)] = 256
+    hidden_dims: Annotated[tuple[int, ...], Gt(0)] = (1024, 512)
+    learning_rate: Annotated[float, Gt(0)] = 1e-4
+    grad_penalty_coef: Annotated[float, Ge(0)] = 10.0
+    noise: Annotated[float, Gt(0)] = 0.5  # std of the noisy negatives, in units of the expert state std per dimension
+    holdout_every: Annotated[int, Ge(2)] = 5  # every n-th clip is held out (1 would hold out every clip)
     seed: int = 0
-
-    def validate(self) -> None:
-        for name in ("steps", "batch_size", "holdout_every"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name}: must be >= 1, got {getattr(self, name)}")
-        if self.holdout_every < 2:
-            raise ValueError(f"holdout_every: must be >= 2 (1 would hold out every clip), got {self.holdout_every}")
-        if self.noise <= 0 or self.learning_rate <= 0 or self.grad_penalty_coef < 0:
-            raise ValueError("noise and learning_rate must be > 0, grad_penalty_coef >= 0")
 
 
 class ClipSet:
@@ -133,7 +126,7 @@ def negatives(clips: ClipSet, n: int, std: torch.Tensor, noise: float, gen: torc
 def train_discriminator(clips: ClipSet, cfg: SignalCfg, log=None) -> tuple[ConditionalDiscriminator, torch.Tensor]:
     """Train a ``ConditionalDiscriminator`` with ``DiscriminatorTrainer`` (gradient penalty) on the expert
     transitions of ``clips`` against the negatives; returns it (eval mode) and the expert state std (S,)."""
-    cfg.validate()
+    ensure_checked(cfg)
     torch.manual_seed(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
     std = clips.states.reshape(-1, clips.states.shape[-1]).std(dim=0).clamp_min(1e-3)

@@ -95,9 +95,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("overrides", nargs="*", help="TerrainCfg overrides, e.g. num_rows=5")
     args = parser.parse_args(argv)
     cfg = TerrainCfg()
-    apply_overrides(cfg, args.overrides)
-    if args.seed is not None:
-        cfg.seed = args.seed
+    apply_overrides(cfg, [*args.overrides, *([f"seed={args.seed}"] if args.seed is not None else [])])  # checked once
     print(f"wrote {render(cfg, args.out)}")
 
 

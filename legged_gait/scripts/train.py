@@ -49,7 +49,7 @@ import numpy as np
 import torch
 
 from legged_gait.utils.cli import CLIError, check_actor_weights, check_checkpoint, check_plain_name, quiet_warp
-from legged_gait.utils.config import ConfigError, apply_overrides, dump_yaml, load_yaml
+from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
@@ -161,7 +161,8 @@ def _num_envs_override(overrides: list[str]) -> int | None:
 
 
 def _load_run_configs(run_dir: Path):
-    """(env_cfg, train_cfg) of a run directory, or None if it has neither file; ConfigError names a bad file."""
+    """(env_cfg, train_cfg) of a run directory, or None if it has neither file; ConfigError names a bad file (or
+    value). The cross-field checks are left to ``resolve_configs``, which checks the resolved configs once."""
     from legged_gait.algo.config import TrainCfg
     from legged_gait.envs.config import EnvCfg
 
@@ -171,7 +172,7 @@ def _load_run_configs(run_dir: Path):
     for f in (env_yaml, train_yaml):
         if not f.is_file():
             raise ConfigError(f"--resume: {f} is missing (the run directory has only one of env.yaml / train.yaml)")
-    return load_yaml(EnvCfg, env_yaml), load_yaml(TrainCfg, train_yaml)
+    return load_yaml(EnvCfg, env_yaml, validate=False), load_yaml(TrainCfg, train_yaml, validate=False)
 
 
 def _task_of_run_dir(checkpoint: Path) -> str | None:
@@ -183,7 +184,7 @@ def _task_of_run_dir(checkpoint: Path) -> str | None:
 
 
 def resolve_configs(args: argparse.Namespace):
-    """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; validated.
+    """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; checked once, at the end.
 
     Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
     """
@@ -235,12 +236,12 @@ def resolve_configs(args: argparse.Namespace):
     if run_cfgs is not None:
         env_cfg, train_cfg = run_cfgs
         env_o, train_o = split_overrides(args.overrides)
-        apply_overrides(env_cfg, env_o)
-        apply_overrides(train_cfg, train_o)
+        apply_overrides(env_cfg, env_o, validate=False)
+        apply_overrides(train_cfg, train_o, validate=False)
         if args.num_envs is not None:
             env_cfg.num_envs = args.num_envs
     else:
-        env_cfg, train_cfg = task_configs(args.task, args.overrides, num_envs=args.num_envs)
+        env_cfg, train_cfg = task_configs(args.task, args.overrides, num_envs=args.num_envs, validate=False)
     if args.max_iterations is not None:
         train_cfg.runner.max_iterations = args.max_iterations
     if args.seed is not None:
@@ -252,8 +253,8 @@ def resolve_configs(args: argparse.Namespace):
         train_cfg.seed += args.rank
         env_cfg.seed += args.rank
         env_cfg.terrain.seed += args.rank
-    env_cfg.validate()
-    train_cfg.validate()
+    check_config(env_cfg)
+    check_config(train_cfg)
     return env_cfg, train_cfg
 
 

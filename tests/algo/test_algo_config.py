@@ -66,7 +66,8 @@ def test_yaml_round_trip_and_overrides(tmp_path):
         ({"algorithm": {"camp": {"grad_penalty_coef": -1.0}}}, "algorithm.camp.grad_penalty_coef", ">= 0"),
         ({"algorithm": {"camp": {"activation": "swishy"}}}, "algorithm.camp.activation", "relu"),
         ({"algorithm": {"camp": {"replay_buffer_size": 10}}}, "algorithm.camp.replay_buffer_size", "batch_size"),
-        ({"actor": {"low_level_hidden_dims": []}}, "actor.low_level_hidden_dims", "positive integers"),
+        ({"actor": {"low_level_hidden_dims": []}}, "actor.low_level_hidden_dims", "must not be empty"),
+        ({"actor": {"low_level_hidden_dims": [64, 0]}}, "actor.low_level_hidden_dims[1]", "must be > 0"),
         ({"actor": {"init_noise_std": 0.0}}, "actor.init_noise_std", "> 0"),
         ({"runner": {"obs_groups": {"actor": ["proprio"], "critic": ["proprio"]}}}, "runner.obs_groups.actor", "group"),
         (

@@ -23,7 +23,7 @@ from legged_gait.envs.terrain import (
     scan_points,
     terrain_geom_ids,
 )
-from legged_gait.utils.config import ConfigError, apply_overrides, from_dict, to_dict
+from legged_gait.utils.config import ConfigError, apply_overrides, check_config, from_dict, to_dict
 
 
 @pytest.fixture(scope="module")
@@ -72,8 +72,7 @@ def box_edge_distance(terrain, xy: np.ndarray) -> np.ndarray:
 
 
 def test_config_defaults_validate_and_round_trip():
-    cfg = TerrainCfg()
-    cfg.validate()
+    cfg = check_config(TerrainCfg(), "terrain")
     assert cfg.num_cols == 10 and cfg.column_kinds[6] == "stairs_up"
     # the paper's five types in equal fifths
     types = [KIND_TO_TYPE[k] for k in cfg.column_kinds]

@@ -173,12 +173,12 @@ def test_forward_recomputes_sensors_of_a_written_state(sim, step_scene):
 def test_sim_cfg_backend_is_validated_with_the_allowed_values():
     from legged_gait.envs.config import SIM_BACKENDS, SimCfg
     from legged_gait.sim import BACKENDS
-    from legged_gait.utils.config import ConfigError
+    from legged_gait.utils.config import ConfigError, check_config
 
     assert SIM_BACKENDS == BACKENDS
-    SimCfg(backend="mujoco").validate()
+    check_config(SimCfg(backend="mujoco"), "sim")
     with pytest.raises(ConfigError, match=r"sim.backend: 'gpu'.*\['auto', 'mujoco', 'warp'\]"):
-        SimCfg(backend="gpu").validate()
+        check_config(SimCfg(backend="gpu"), "sim")
 
 
 def test_shifted_com_keeps_the_bodys_contacts(step_scene):

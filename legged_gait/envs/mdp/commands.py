@@ -32,12 +32,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Annotated
 
 import torch
 from torch import Tensor
 
 from legged_gait.envs.mdp.gait import GAIT_NAMES, NUM_GAITS
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, Ge, Gt, Le, Ordered, ensure_checked
 from legged_gait.utils.state import TensorState
 
 CURRICULUM_NAMES: tuple[str, ...] = (*GAIT_NAMES, "standing", "agile", "fixed")
@@ -70,51 +71,35 @@ def _check_on_edges(name: str, rng: Sequence[float], limits: Sequence[float], wi
 class CommandCfg:
     """Command ranges [m/s, rad/s], resampling, and the grid-adaptive curriculum (see module docstring)."""
 
-    resample_time_s: float = 10.0  # a new command every 10 s (and at reset)
+    resample_time_s: Annotated[float, Gt(0)] = 10.0  # a new command every 10 s (and at reset)
     vx_limits: tuple[float, float] = (-2.0, 4.5)  # grid extent, v_x [m/s]
     wz_limits: tuple[float, float] = (-3.0, 3.0)  # grid extent, omega_z [rad/s]
-    vx_bin: float = 0.5
-    wz_bin: float = 0.5
-    vy_range: tuple[float, float] = (-0.6, 0.6)  # v_y of the grid curricula (uniform)
+    vx_bin: Annotated[float, Gt(0)] = 0.5
+    wz_bin: Annotated[float, Gt(0)] = 0.5
+    vy_range: Annotated[tuple[float, float], Ordered()] = (-0.6, 0.6)  # v_y of the grid curricula (uniform)
     init_vx: tuple[float, float] = (-1.0, 1.0)  # cells enabled at the start
     init_wz: tuple[float, float] = (-1.0, 1.0)
     adaptive_vx: tuple[float, float] = (-1.0, 1.0)  # fixed range of the adaptive group on terrains
-    adaptive_vy: tuple[float, float] = (-0.6, 0.6)
+    adaptive_vy: Annotated[tuple[float, float], Ordered()] = (-0.6, 0.6)
     adaptive_wz: tuple[float, float] = (-1.0, 1.0)
     curriculum: bool = True  # False: grids stay at their initial cells
     # segment-mean tracking reward needed, of its max 1. The paper's kernel exp(-|e| / 0.15) is steeper than
     # walk-these-ways' exp(-e^2 / 0.25), for which their 0.8 / 0.7 meant |e| ~ 0.24 m/s / 0.3 rad/s; 0.35 and
     # 0.25 ask for a mean error of about 0.16 m/s and 0.21 rad/s under the paper's kernel.
-    lin_threshold: float = 0.35
-    ang_threshold: float = 0.25
-    neighbor_cells: int = 1  # cells enabled around a successful one, per direction
-    weight_step: float = 0.2  # weight added per success (walk-these-ways), clipped to 1
-    small_command_threshold: float = 0.2  # ||v_xy^cmd|| below this -> v_xy^cmd = 0 [m/s]
+    lin_threshold: Annotated[float, Ge(0), Le(1)] = 0.35
+    ang_threshold: Annotated[float, Ge(0), Le(1)] = 0.25
+    neighbor_cells: Annotated[int, Ge(0)] = 1  # cells enabled around a successful one, per direction
+    weight_step: Annotated[float, Gt(0), Le(1)] = 0.2  # weight added per success (walk-these-ways), clipped to 1
+    small_command_threshold: Annotated[float, Ge(0)] = 0.2  # ||v_xy^cmd|| below this -> v_xy^cmd = 0 [m/s]
 
     def validate(self) -> None:
-        if self.vx_bin <= 0 or self.wz_bin <= 0:
-            raise ConfigError(f"vx_bin/wz_bin: must be > 0, got {self.vx_bin}, {self.wz_bin}")
+        """Cross-field checks: the grid and the ranges on its cell edges."""
         _num_bins("vx_limits", self.vx_limits, self.vx_bin)
         _num_bins("wz_limits", self.wz_limits, self.wz_bin)
         _check_on_edges("init_vx", self.init_vx, self.vx_limits, self.vx_bin)
         _check_on_edges("init_wz", self.init_wz, self.wz_limits, self.wz_bin)
         _check_on_edges("adaptive_vx", self.adaptive_vx, self.vx_limits, self.vx_bin)
         _check_on_edges("adaptive_wz", self.adaptive_wz, self.wz_limits, self.wz_bin)
-        for name in ("vy_range", "adaptive_vy"):
-            rng = getattr(self, name)
-            if rng[0] > rng[1]:
-                raise ConfigError(f"{name}: expected (low, high) with low <= high, got {rng}")
-        for name in ("lin_threshold", "ang_threshold"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"{name}: must lie in [0, 1], got {getattr(self, name)}")
-        if not 0.0 < self.weight_step <= 1.0:
-            raise ConfigError(f"weight_step: must lie in (0, 1], got {self.weight_step}")
-        if self.neighbor_cells < 0:
-            raise ConfigError(f"neighbor_cells: must be >= 0, got {self.neighbor_cells}")
-        if self.small_command_threshold < 0.0:
-            raise ConfigError(f"small_command_threshold: must be >= 0, got {self.small_command_threshold}")
-        if self.resample_time_s <= 0.0:
-            raise ConfigError(f"resample_time_s: must be > 0, got {self.resample_time_s}")
 
 
 def curriculum_ids(gait_id: Tensor, is_common: Tensor, agile: Tensor) -> Tensor:
@@ -145,8 +130,7 @@ class CommandSampler(TensorState):
     _STATE = ("weights", "cells", "curriculum_ids", "lin_sum", "ang_sum", "steps")
 
     def __init__(self, num_envs: int, cfg: CommandCfg | None = None, dt: float = 0.02, device="cpu"):
-        self.cfg = cfg = cfg or CommandCfg()
-        cfg.validate()
+        self.cfg = cfg = ensure_checked(cfg or CommandCfg(), "commands")
         self.num_envs, self.dt, self.device = num_envs, float(dt), torch.device(device)
         self.n_vx = _num_bins("vx_limits", cfg.vx_limits, cfg.vx_bin)
         self.n_wz = _num_bins("wz_limits", cfg.wz_limits, cfg.wz_bin)

@@ -17,11 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Annotated
 
 import torch
 from torch import Tensor
 
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, Ge, Le, ensure_checked
 from legged_gait.utils.state import TensorState
 
 TERRAIN_TYPES: tuple[str, ...] = ("rough_flat", "slope", "wave", "stairs", "steps")
@@ -41,27 +42,19 @@ class TerrainCurriculumCfg:
     """
 
     enabled: bool = True
-    max_init_level: int = 0  # paper: all start at the lowest difficulty
-    up_lin_track: float = 0.35  # mean |e| ~ 0.16 m/s under exp(-|e| / 0.15) (see commands.CommandCfg)
-    up_distance_frac: float = 0.8
-    down_lin_track: float = 0.1  # mean |e| ~ 0.35 m/s
-    down_distance_frac: float = 0.5
-    min_command_distance: float = 2.0  # m; legged_gym promotes after half its 8 m tile, we need 2 m commanded
+    max_init_level: Annotated[int, Ge(0)] = 0  # paper: all start at the lowest difficulty
+    up_lin_track: Annotated[float, Ge(0), Le(1)] = 0.35  # mean |e| ~ 0.16 m/s under exp(-|e| / 0.15) (CommandCfg)
+    up_distance_frac: Annotated[float, Ge(0)] = 0.8
+    down_lin_track: Annotated[float, Ge(0), Le(1)] = 0.1  # mean |e| ~ 0.35 m/s
+    down_distance_frac: Annotated[float, Ge(0)] = 0.5
+    # m; legged_gym promotes after half its 8 m tile, we need 2 m commanded
+    min_command_distance: Annotated[float, Ge(0)] = 2.0
     agile_switch: bool = True  # rough-flat envs past the roughest level switch to agile commands
 
     def validate(self) -> None:
-        if self.max_init_level < 0:
-            raise ConfigError(f"max_init_level: must be >= 0, got {self.max_init_level}")
-        for name in ("up_lin_track", "down_lin_track"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"{name}: must lie in [0, 1], got {getattr(self, name)}")
+        """Cross-field checks: the down thresholds lie below the up ones."""
         if self.down_lin_track > self.up_lin_track:
             raise ConfigError(f"down_lin_track: {self.down_lin_track} must be <= up_lin_track {self.up_lin_track}")
-        if self.min_command_distance < 0.0:
-            raise ConfigError(f"min_command_distance: must be >= 0, got {self.min_command_distance}")
-        for name in ("up_distance_frac", "down_distance_frac"):
-            if getattr(self, name) < 0.0:
-                raise ConfigError(f"{name}: must be >= 0, got {getattr(self, name)}")
         if self.down_distance_frac > self.up_distance_frac:
             raise ConfigError(
                 f"down_distance_frac: {self.down_distance_frac} must be <= up_distance_frac {self.up_distance_frac}"
@@ -102,8 +95,7 @@ class TerrainCurriculum(TensorState):
     ):
         if num_rows < 1 or num_cols < 1:
             raise ConfigError(f"terrain: num_rows and num_cols must be >= 1, got {num_rows}, {num_cols}")
-        self.cfg = cfg or TerrainCurriculumCfg()
-        self.cfg.validate()
+        self.cfg = ensure_checked(cfg or TerrainCurriculumCfg(), "terrain_curriculum")
         self.num_rows, self.num_cols, self.num_envs = num_rows, num_cols, num_envs
         self.device = torch.device(device)
         self.column_types = tuple(column_types or (TERRAIN_TYPES[j % len(TERRAIN_TYPES)] for j in range(num_cols)))

@@ -18,12 +18,12 @@ import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Annotated, Literal
 
 import torch
 from torch import Tensor
 
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, Ge, Gt, Le, Lt, NonEmpty, Ordered, ensure_checked
 from legged_gait.utils.state import TensorState
 
 # phase offsets (varphi_2, varphi_3, varphi_4) of FR, RL, RR relative to FL (paper, Sec. "Latent Space")
@@ -64,14 +64,6 @@ CAMP_CONDITION_GRID: dict[str, tuple[tuple[float, float], ...]] = {
 }
 
 
-def _check_range(name: str, rng: Sequence[float], lo: float | None = None, hi: float | None = None) -> None:
-    """Raise ConfigError unless ``rng`` is an ordered pair inside [lo, hi]."""
-    if len(rng) != 2 or rng[0] > rng[1]:
-        raise ConfigError(f"{name}: expected (low, high) with low <= high, got {rng!r}")
-    if (lo is not None and rng[0] < lo) or (hi is not None and rng[1] > hi):
-        raise ConfigError(f"{name}: {rng!r} must lie within [{lo}, {hi}]")
-
-
 @dataclass
 class GaitCfg:
     """Gait sampling for the two groups (paper, Sec. "Training Curriculum"); defaults = paper values.
@@ -91,18 +83,19 @@ class GaitCfg:
     paper's fixed h_b^cmd = ``adaptive_height`` = 0.3 m (which the base-height reward tracks).
     """
 
-    freq_range: tuple[float, float] = (1.0, 4.0)  # f [Hz]
-    stance_range: tuple[float, float] = (0.25, 0.75)  # phi_stance
-    height_range: tuple[float, float] = (0.1, 0.4)  # h_b^cmd [m]
-    sigma: float = 0.05  # std of the Gaussian CDF in C_des
-    dt: float = 0.02  # policy step [s]
-    standing_prob: float = 0.1  # not in the paper (see class docstring)
-    resample_time_s: float | None = None  # None: resample per episode only
-    adaptive_height: float = 0.3  # h_b^cmd of the adaptive group [m]
+    freq_range: Annotated[tuple[float, float], Ordered(), Gt(0)] = (1.0, 4.0)  # f [Hz] (f = 0 is the standing gait)
+    stance_range: Annotated[tuple[float, float], Ordered(), Gt(0), Lt(1)] = (0.25, 0.75)  # phi_stance
+    height_range: Annotated[tuple[float, float], Ordered(), Ge(0)] = (0.1, 0.4)  # h_b^cmd [m]
+    sigma: Annotated[float, Gt(0)] = 0.05  # std of the Gaussian CDF in C_des
+    dt: Annotated[float, Gt(0)] = 0.02  # policy step [s]
+    standing_prob: Annotated[float, Ge(0), Le(1)] = 0.1  # not in the paper (see class docstring)
+    resample_time_s: Annotated[float, Gt(0)] | None = None  # None: resample per episode only
+    adaptive_height: Annotated[float, Gt(0)] = 0.3  # h_b^cmd of the adaptive group [m]
     adaptive_gait: GaitName = "trot"
-    adaptive_freq: float = 2.0  # [Hz]
-    adaptive_stance: float = 0.5
-    common_gaits: list[str] = field(default_factory=lambda: list(GAITS))  # the common group's gaits (paper: all five)
+    adaptive_freq: Annotated[float, Gt(0)] = 2.0  # [Hz]
+    adaptive_stance: Annotated[float, Gt(0), Lt(1)] = 0.5
+    # the common group's gaits (paper: all five)
+    common_gaits: Annotated[list[GaitName], NonEmpty()] = field(default_factory=lambda: list(GAITS))
     # common group's (phi_stance, f): "grid" draws a gait uniformly, then one of its (phi_stance, f) pairs of
     # ``condition_grid`` uniformly (the CAMP dataset's conditions, so the discriminator has seen every condition
     # the policy is asked for); "uniform" draws f and phi_stance independently from freq_range / stance_range
@@ -112,30 +105,7 @@ class GaitCfg:
     )
 
     def validate(self) -> None:
-        if not self.common_gaits or any(g not in GAITS for g in self.common_gaits):
-            raise ConfigError(f"gait.common_gaits: {self.common_gaits!r} must be a non-empty list from {list(GAITS)}")
-        _check_range("freq_range", self.freq_range, lo=0.0)
-        if self.freq_range[0] <= 0.0:
-            raise ConfigError(f"freq_range: low must be > 0 Hz (f = 0 is the standing gait), got {self.freq_range}")
-        _check_range("stance_range", self.stance_range, lo=0.0, hi=1.0)
-        if not (0.0 < self.stance_range[0] and self.stance_range[1] < 1.0):
-            raise ConfigError(f"stance_range: must lie strictly inside (0, 1), got {self.stance_range}")
-        _check_range("height_range", self.height_range, lo=0.0)
-        for name in ("sigma", "dt", "adaptive_height", "adaptive_freq"):
-            if getattr(self, name) <= 0.0:
-                raise ConfigError(f"{name}: must be > 0, got {getattr(self, name)}")
-        if not 0.0 < self.adaptive_stance < 1.0:
-            raise ConfigError(f"adaptive_stance: must lie in (0, 1), got {self.adaptive_stance}")
-        if not 0.0 <= self.standing_prob <= 1.0:
-            raise ConfigError(f"standing_prob: must lie in [0, 1], got {self.standing_prob}")
-        if self.resample_time_s is not None and self.resample_time_s <= 0.0:
-            raise ConfigError(f"resample_time_s: must be > 0 or null, got {self.resample_time_s}")
-        if self.adaptive_gait not in GAITS:
-            raise ConfigError(f"adaptive_gait: {self.adaptive_gait!r} is not one of {list(GAITS)}")
-        if self.condition_sampling not in CONDITION_SAMPLING:
-            raise ConfigError(
-                f"condition_sampling: {self.condition_sampling!r} is not one of {list(CONDITION_SAMPLING)}"
-            )
+        """Cross-field checks: with grid sampling, ``condition_grid`` needs every gait and valid pairs."""
         if self.condition_sampling == "grid":
             if sorted(self.condition_grid) != sorted(GAITS):
                 raise ConfigError(
@@ -145,7 +115,7 @@ class GaitCfg:
                 if len(pairs) == 0:
                     raise ConfigError(f"condition_grid.{gait}: needs at least one (phi_stance, f) pair")
                 for pair in pairs:
-                    if len(pair) != 2 or not (0.0 < pair[0] < 1.0 and pair[1] > 0.0):
+                    if not (0.0 < pair[0] < 1.0 and pair[1] > 0.0):
                         raise ConfigError(f"condition_grid.{gait}: {pair!r} must be (phi_stance in (0, 1), f > 0 Hz)")
 
 
@@ -233,8 +203,7 @@ class GaitClock(TensorState):
     _STATE = ("phi1", "offsets", "freq", "stance", "height_cmd", "gait_id", "is_common", "time_since_resample")
 
     def __init__(self, num_envs: int, cfg: GaitCfg | None = None, device: torch.device | str = "cpu"):
-        self.cfg = cfg or GaitCfg()
-        self.cfg.validate()
+        self.cfg = ensure_checked(cfg or GaitCfg(), "gait")
         self.num_envs = num_envs
         self.device = torch.device(device)
         self._table_offsets, self._table_stance = gait_table(self.device)

@@ -42,12 +42,12 @@ import dataclasses
 import inspect
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import torch
 from torch import Tensor
 
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, Ge, Gt
 
 RewardFn = Callable[..., Tensor]
 REWARD_TERMS: dict[str, RewardFn] = {}
@@ -187,32 +187,21 @@ class RewardCfg:
     """
 
     scales: RewardScales = field(default_factory=RewardScales)
-    tracking_sigma: float = 0.15  # lin [m/s] and yaw [rad/s]
+    tracking_sigma: Annotated[float, Gt(0)] = 0.15  # lin [m/s] and yaw [rad/s]
     # False: the paper's exp(-||e|| / sigma). True: legged_gym's exp(-||e||^2 / sigma), whose reward still grows
     # for large errors (e = 0.75 m/s: 0.023 vs 0.007), see docs/results/cpu_trot
     tracking_squared: bool = False
-    gait_force_sigma: float = 50.0  # [N]
-    gait_vel_sigma: float = 1.25  # [m/s]
-    collision_threshold: float = 0.1  # [N]
+    gait_force_sigma: Annotated[float, Gt(0)] = 50.0  # [N]
+    gait_vel_sigma: Annotated[float, Gt(0)] = 1.25  # [m/s]
+    collision_threshold: Annotated[float, Ge(0)] = 0.1  # [N]
     common_only: list[str] = field(default_factory=lambda: ["gait_contact"])  # zeroed for the adaptive group
     total: RewardTotal = "positive_exp"
-    sigma_neg: float = 0.02  # positive_exp: per-step penalty sum (x dt) that scales the reward by 1/e
-    termination_penalty: float = 0.0  # "sum" only: subtracted once on a non-time-out termination
+    # positive_exp: per-step penalty sum (x dt) that scales the reward by 1/e
+    sigma_neg: Annotated[float, Gt(0)] = 0.02
+    termination_penalty: Annotated[float, Ge(0)] = 0.0  # "sum" only: subtracted once on a non-time-out termination
 
     def validate(self) -> None:
-        if self.total not in REWARD_TOTALS:
-            raise ConfigError(f"rewards.total: {self.total!r} is not one of {list(REWARD_TOTALS)}")
-        if self.sigma_neg <= 0.0:
-            raise ConfigError(f"rewards.sigma_neg: must be > 0, got {self.sigma_neg}")
-        if self.termination_penalty < 0.0:
-            raise ConfigError(
-                f"rewards.termination_penalty: must be >= 0 (it is subtracted), got {self.termination_penalty}"
-            )
-        for name in ("tracking_sigma", "gait_force_sigma", "gait_vel_sigma"):
-            if getattr(self, name) <= 0.0:
-                raise ConfigError(f"{name}: must be > 0, got {getattr(self, name)}")
-        if self.collision_threshold < 0.0:
-            raise ConfigError(f"collision_threshold: must be >= 0, got {self.collision_threshold}")
+        """Cross-field check: ``common_only`` names reward terms."""
         scale_names = {f.name for f in dataclasses.fields(RewardScales)}
         for name in self.common_only:
             if name not in scale_names:

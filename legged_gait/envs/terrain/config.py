@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
 
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, Ge, Gt, Lt, NonEmpty, Ordered
 
 TerrainKind = Literal["rough", "slope_up", "slope_down", "wave", "stairs_up", "stairs_down", "discrete"]
+#: (easiest, hardest) of a per-level parameter, both >= 0.
+LevelRange = Annotated[tuple[float, float], Ordered(), Ge(0)]
 
 #: The paper's five terrain types of the adaptive group; ``Terrain.col_types`` indexes this tuple.
 TERRAIN_TYPES: tuple[str, ...] = ("rough", "slope", "wave", "stairs", "discrete")
@@ -51,11 +53,11 @@ class TerrainCfg:
     # "plane": only the ground plane (every origin at z = 0); "terrain": the tile grid on top of it
     mesh_type: Literal["plane", "terrain"] = "terrain"
     seed: int = 0  # every random draw derives from (seed, row, col): same seed -> same terrain
-    tile_size: float = 8.0  # m, square tiles
-    num_rows: int = 10  # difficulty levels
+    tile_size: Annotated[float, Gt(0)] = 8.0  # m, square tiles
+    num_rows: Annotated[int, Ge(1)] = 10  # difficulty levels
     # the paper's five types in equal fifths: two columns each (slopes and stairs one up, one down); the
     # heightfield kinds stay adjacent so that they share one heightfield
-    col_kinds: tuple[TerrainKind, ...] = (
+    col_kinds: Annotated[tuple[TerrainKind, ...], NonEmpty()] = (
         "rough",
         "rough",
         "slope_up",
@@ -67,30 +69,33 @@ class TerrainCfg:
         "discrete",
         "discrete",
     )
-    cols_per_kind: int = 1  # each kind fills this many adjacent columns
-    border_size: float = 2.0  # m, flat (z = 0) margin of the height map around the grid
-    platform_size: float = 3.0  # m, side of the flat square at the centre of slope/stairs/discrete tiles
-    hfield_resolution: float = 0.1  # m, heightfield sample spacing (tile_size must be a multiple)
-    height_map_resolution: float = 0.05  # m, dense height map spacing (divides hfield_resolution)
+    cols_per_kind: Annotated[int, Ge(1)] = 1  # each kind fills this many adjacent columns
+    border_size: float = 2.0  # m, flat (z = 0) margin of the height map around the grid (>= one map cell)
+    platform_size: Annotated[float, Ge(0)] = 3.0  # m, side of the flat square at the centre of slope/stairs/discrete
+    hfield_resolution: Annotated[float, Gt(0)] = 0.1  # m, heightfield sample spacing (tile_size must be a multiple)
+    height_map_resolution: Annotated[float, Gt(0)] = 0.05  # m, dense height map spacing (divides hfield_resolution)
 
-    rough_amplitude: tuple[float, float] = (0.01, 0.05)  # m, noise in [-a, a] (stored shifted by +a)
-    rough_cell: float = 0.2  # m, spacing of the independent noise samples (linear in between)
-    slope: tuple[float, float] = (0.0, 0.7)  # rad (0..40 deg): the robust test goes to 40 deg
-    wave_amplitude: tuple[float, float] = (0.02, 0.12)  # m, h = A (1 + (sin kx + sin ky) / 2)
-    wave_length: float = 2.0  # m, wavelength (tile_size should be a multiple)
-    stair_height: tuple[float, float] = (0.05, 0.20)  # m, rise of one step
-    stair_width: tuple[float, float] = (0.25, 0.35)  # m, tread, drawn per tile on the height-map grid
-    discrete_height: tuple[float, float] = (0.05, 0.20)  # m, block height drawn in [h/2, h]
-    discrete_num_blocks: int = 10  # blocks per discrete tile
-    discrete_block_size: tuple[float, float] = (0.8, 2.0)  # m, side lengths drawn in this range
+    rough_amplitude: LevelRange = (0.01, 0.05)  # m, noise in [-a, a] (stored shifted by +a)
+    rough_cell: float = 0.2  # m, spacing of the independent noise samples (linear in between; >= hfield_resolution)
+    slope: Annotated[LevelRange, Lt(math.pi / 2)] = (0.0, 0.7)  # rad (0..40 deg): the robust test goes to 40 deg
+    wave_amplitude: LevelRange = (0.02, 0.12)  # m, h = A (1 + (sin kx + sin ky) / 2)
+    wave_length: Annotated[float, Gt(0)] = 2.0  # m, wavelength (tile_size should be a multiple)
+    stair_height: LevelRange = (0.05, 0.20)  # m, rise of one step
+    # m, tread, drawn per tile on the height-map grid (min >= height_map_resolution)
+    stair_width: Annotated[tuple[float, float], Ordered()] = (0.25, 0.35)
+    discrete_height: LevelRange = (0.05, 0.20)  # m, block height drawn in [h/2, h]
+    discrete_num_blocks: Annotated[int, Ge(0)] = 10  # blocks per discrete tile
+    # m, side lengths drawn in this range (min >= height_map_resolution)
+    discrete_block_size: Annotated[tuple[float, float], Ordered()] = (0.8, 2.0)
 
-    num_flat_slots: int = 64  # spawn points of the flat area (common group)
-    flat_spacing: float = 4.0  # m, spacing of the flat-area spawn points
+    num_flat_slots: Annotated[int, Ge(1)] = 64  # spawn points of the flat area (common group)
+    flat_spacing: Annotated[float, Gt(0)] = 4.0  # m, spacing of the flat-area spawn points
     # m, from the height map's edge to the nearest flat-area spawn point: farther than a common robot can walk
     # in one episode (4.5 m/s x 20 s = 90 m), so the common group stays on flat ground
-    flat_gap: float = 100.0
+    flat_gap: Annotated[float, Ge(0)] = 100.0
 
-    friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)  # MuJoCo geom friction (slide, spin, roll)
+    # MuJoCo geom friction (slide, spin, roll)
+    friction: Annotated[tuple[float, float, float], Ge(0)] = (1.0, 0.005, 0.0001)
     geom_group: int = 0  # MuJoCo visual group of the terrain geoms
     contype: int = 0  # terrain geoms: contype 0 / conaffinity 1 (the robot's geoms are 1 / 0)
     conaffinity: int = 1
@@ -106,60 +111,26 @@ class TerrainCfg:
         return tuple(k for k in self.col_kinds for _ in range(self.cols_per_kind))
 
     def validate(self) -> None:
-        """Raise ``ConfigError`` naming the first inconsistent field."""
-
-        def fail(field: str, msg: str) -> None:
-            raise ConfigError(f"terrain.{field}: {msg}")
-
-        if self.tile_size <= 0:
-            fail("tile_size", f"must be > 0, got {self.tile_size}")
-        if self.num_rows < 1:
-            fail("num_rows", f"must be >= 1, got {self.num_rows}")
-        if len(self.col_kinds) == 0:
-            fail("col_kinds", "needs at least one kind")
-        for k in self.col_kinds:
-            if k not in KIND_TO_TYPE:
-                fail("col_kinds", f"{k!r} is not a terrain kind; choose from {list(KIND_TO_TYPE)}")
-        if self.cols_per_kind < 1:
-            fail("cols_per_kind", f"must be >= 1, got {self.cols_per_kind}")
-        if self.border_size < self.height_map_resolution:
-            fail("border_size", "must be at least one height-map cell (the map's edge must be flat ground)")
-        if not 0 <= self.platform_size < self.tile_size:
-            fail("platform_size", f"must be in [0, tile_size), got {self.platform_size}")
+        """Cross-field checks: sizes and resolutions that must fit each other."""
+        res = self.height_map_resolution
+        if self.border_size < res:
+            raise ConfigError(f"border_size: must be >= height_map_resolution {res} (the map's edge is flat ground)")
+        if self.platform_size >= self.tile_size:
+            raise ConfigError(f"platform_size: must be < tile_size {self.tile_size}, got {self.platform_size}")
         for name in ("hfield_resolution", "height_map_resolution"):
-            res = getattr(self, name)
-            if res <= 0:
-                fail(name, f"must be > 0, got {res}")
-            if not _is_multiple(self.tile_size, res):
-                fail(name, f"tile_size {self.tile_size} must be a multiple of {res}")
-        if not _is_multiple(self.hfield_resolution, self.height_map_resolution):
-            fail("height_map_resolution", "must divide hfield_resolution (the map reproduces the heightfield)")
+            if not _is_multiple(self.tile_size, getattr(self, name)):
+                raise ConfigError(f"{name}: tile_size {self.tile_size} must be a multiple of {getattr(self, name)}")
+        if not _is_multiple(self.hfield_resolution, res):
+            raise ConfigError(
+                "height_map_resolution: must divide hfield_resolution (the map reproduces the heightfield)"
+            )
         if self.rough_cell < self.hfield_resolution:
-            fail("rough_cell", "must be >= hfield_resolution")
-        for name in ("rough_amplitude", "slope", "wave_amplitude", "stair_height", "discrete_height"):
-            lo, hi = getattr(self, name)
-            if not 0 <= lo <= hi:
-                fail(name, f"needs 0 <= easiest <= hardest, got {(lo, hi)}")
-        if self.slope[1] >= math.pi / 2:
-            fail("slope", "must stay below pi/2")
-        lo, hi = self.stair_width
-        if not self.height_map_resolution <= lo <= hi:
-            fail("stair_width", f"needs height_map_resolution <= min <= max, got {(lo, hi)}")
-        if (self.tile_size - self.platform_size) / 2 < hi:
-            fail("stair_width", "no step fits between the platform and the tile edge")
-        lo, hi = self.discrete_block_size
-        if not self.height_map_resolution <= lo <= hi:
-            fail("discrete_block_size", f"needs height_map_resolution <= min <= max, got {(lo, hi)}")
-        if self.discrete_num_blocks < 0:
-            fail("discrete_num_blocks", "must be >= 0")
-        if self.wave_length <= 0:
-            fail("wave_length", "must be > 0")
-        if self.num_flat_slots < 1:
-            fail("num_flat_slots", "must be >= 1")
-        if self.flat_spacing <= 0 or self.flat_gap < 0:
-            fail("flat_spacing", "flat_spacing must be > 0 and flat_gap >= 0")
-        if any(f < 0 for f in self.friction):
-            fail("friction", "must be >= 0")
+            raise ConfigError(f"rough_cell: must be >= hfield_resolution {self.hfield_resolution}")
+        for name in ("stair_width", "discrete_block_size"):
+            if getattr(self, name)[0] < res:
+                raise ConfigError(f"{name}: min must be >= height_map_resolution {res}, got {getattr(self, name)}")
+        if (self.tile_size - self.platform_size) / 2 < self.stair_width[1]:
+            raise ConfigError("stair_width: no step fits between the platform and the tile edge")
 
 
 def _is_multiple(value: float, step: float, tol: float = 1e-6) -> bool:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from legged_gait.envs.terrain.config import HFIELD_KINDS, KIND_TO_TYPE, TerrainCfg
+from legged_gait.utils.config import ensure_checked
 
 #: Half side (m) of the square around a tile centre whose highest point gives the spawn height.
 SPAWN_HALF_WIDTH = 0.5
@@ -412,8 +413,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
     (``tile_params``: rough amplitude, slope (rad), wave amplitude, stair height or block height, m).
     ``cfg.mesh_type == "plane"`` gives no geometry besides the ground plane and a zero height map.
     """
-    cfg = cfg or TerrainCfg()
-    cfg.validate()
+    cfg = ensure_checked(cfg or TerrainCfg(), "terrain")
     L, R = cfg.tile_size, cfg.num_rows
     kinds = cfg.column_kinds
     C = len(kinds)
