@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import torch
 from torch import Tensor
@@ -21,6 +22,7 @@ from torch import Tensor
 from legged_gait.envs.data import MDPEnv
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.robots import go1
+from legged_gait.utils.config import Ge
 from legged_gait.utils.math import rotate_inverse
 
 ObsFn = Callable[..., Tensor]
@@ -34,12 +36,12 @@ class NoiseCfg:
     ``noise`` names a field here gets ``U(-1, 1) * value * level`` added when ``enabled``."""
 
     enabled: bool = True
-    level: float = 1.0
-    projected_gravity: float = 0.05
-    ang_vel: float = 0.2  # rad/s
-    dof_pos: float = 0.01  # rad
-    dof_vel: float = 1.5  # rad/s
-    height_scan: float = 0.1  # m (critic only)
+    level: Annotated[float, Ge(0)] = 1.0
+    projected_gravity: Annotated[float, Ge(0)] = 0.05
+    ang_vel: Annotated[float, Ge(0)] = 0.2  # rad/s
+    dof_pos: Annotated[float, Ge(0)] = 0.01  # rad
+    dof_vel: Annotated[float, Ge(0)] = 1.5  # rad/s
+    height_scan: Annotated[float, Ge(0)] = 0.1  # m (critic only)
 
 
 @dataclass(frozen=True)

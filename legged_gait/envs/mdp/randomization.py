@@ -8,11 +8,15 @@ write with ``torch.where`` into the zero-copy views of `BatchSim` (its ``model_f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import torch
 from torch import Tensor
 
+from legged_gait.utils.config import Ge, Gt, Le, Ordered
 from legged_gait.utils.math import rotate, uniform
+
+Range = Annotated[tuple[float, float], Ordered()]  # (low, high), low <= high
 
 
 @dataclass
@@ -20,15 +24,15 @@ class DomainRandCfg:
     """Dynamics randomization and perturbations (walk-these-ways' Go1 ranges; the paper cites [wjzamp])."""
 
     enabled: bool = True
-    friction_range: tuple[float, float] = (0.4, 1.25)  # foot friction coefficient
-    added_mass_range: tuple[float, float] = (-1.0, 2.0)  # kg on the trunk
-    com_offset_range: tuple[float, float] = (-0.03, 0.03)  # m, trunk COM shift per axis
-    motor_strength_range: tuple[float, float] = (0.9, 1.1)  # scale of Kp and Kd
-    push_interval_s: float = 8.0  # s, velocity kicks (legged_gym)
-    max_push_vel: float = 0.5  # m/s, xy
-    ext_force_prob: float = 0.3  # fraction of episodes with a constant external force on the trunk
-    max_ext_force: float = 20.0  # N, per axis (x, y), z up to half of it
-    ext_force_point_range: tuple[float, float] = (-0.1, 0.1)  # m, point of application in the base frame
+    friction_range: Annotated[Range, Ge(0)] = (0.4, 1.25)  # foot friction coefficient
+    added_mass_range: Range = (-1.0, 2.0)  # kg on the trunk
+    com_offset_range: Range = (-0.03, 0.03)  # m, trunk COM shift per axis
+    motor_strength_range: Annotated[Range, Gt(0)] = (0.9, 1.1)  # scale of Kp and Kd
+    push_interval_s: Annotated[float, Gt(0)] = 8.0  # s, velocity kicks (legged_gym)
+    max_push_vel: Annotated[float, Ge(0)] = 0.5  # m/s, xy (0: no pushes)
+    ext_force_prob: Annotated[float, Ge(0), Le(1)] = 0.3  # fraction of episodes with a constant external force
+    max_ext_force: Annotated[float, Ge(0)] = 20.0  # N, per axis (x, y), z up to half of it
+    ext_force_point_range: Range = (-0.1, 0.1)  # m, point of application in the base frame
 
 
 RANDOMIZED_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")

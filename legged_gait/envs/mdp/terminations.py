@@ -9,20 +9,21 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any
 
 import torch
 from torch import Tensor
 
 from legged_gait.envs.data import MDPEnv
+from legged_gait.utils.config import Ge, Gt
 
 
 @dataclass
 class TerminationCfg:
     """Episode end: 20 s, trunk contact with the ground, base too low, lost physics (overflow / non-finite)."""
 
-    episode_length_s: float = 20.0
-    trunk_contact_force: float = 1.0  # N
+    episode_length_s: Annotated[float, Gt(0)] = 20.0
+    trunk_contact_force: Annotated[float, Ge(0)] = 1.0  # N
     min_base_height: float = 0.05  # m above the terrain: fell through / collapsed
 
 
