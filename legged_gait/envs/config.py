@@ -13,6 +13,7 @@ from legged_gait.envs.mdp.curriculum import TerrainCurriculumCfg
 from legged_gait.envs.mdp.gait import GaitCfg
 from legged_gait.envs.mdp.rewards import RewardCfg
 from legged_gait.envs.terrain.config import TerrainCfg
+from legged_gait.envs.worlds import WorldCfg, check_worlds
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError
 
@@ -135,6 +136,9 @@ class EnvCfg:
     noise: NoiseCfg = field(default_factory=NoiseCfg)
     domain_rand: DomainRandCfg = field(default_factory=DomainRandCfg)
     termination: TerminationCfg = field(default_factory=TerminationCfg)
+    # per-world groups, gaits and commands applied at construction (evaluation, play; `legged_gait.envs.worlds`):
+    # [] = training (sampled), one world = every world, else one per world
+    worlds: list[WorldCfg] = field(default_factory=list)
 
     @property
     def dt(self) -> float:
@@ -158,3 +162,23 @@ class EnvCfg:
             part.validate()
         if abs(self.gait.dt - self.dt) > 1e-9:
             raise ConfigError(f"gait.dt: must equal sim.physics_dt * sim.decimation = {self.dt}, got {self.gait.dt}")
+        check_worlds(self.worlds, self.num_envs, self.common_fraction)
+
+
+def play_variant(cfg: EnvCfg) -> EnvCfg:
+    """The play / evaluation variant of an env config, in place (like mjlab's ``_PLAY`` configs); returns ``cfg``.
+
+    Off: domain randomization (friction, added mass, COM shift, motor strength, pushes, external forces), observation
+    noise, the terrain curriculum, periodic gait resampling within episodes, and the CUDA graph of the env step (play
+    changes gaits, groups and commands between steps). Spawn without xy offset, facing +x (along a test track). Kept:
+    the initial-state noise (joint positions, base velocity) and the random initial gait phase phi_1, the per-world
+    randomness behind evaluation runs and seeds. ``worlds`` and ``num_envs`` are left to the caller.
+    """
+    cfg.domain_rand.enabled = False
+    cfg.noise.enabled = False
+    cfg.sim.graph_env_step = False
+    cfg.init.xy_noise = 0.0
+    cfg.init.random_yaw = False
+    cfg.terrain_curriculum.enabled = False
+    cfg.gait.resample_time_s = None
+    return cfg

@@ -37,6 +37,7 @@ from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandom
 from legged_gait.envs.mdp.rewards import RewardManager
 from legged_gait.envs.spec import HISTORY_LEN, NUM_ACTIONS, PROPRIO_DIM
 from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.worlds import apply_worlds
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec
@@ -140,6 +141,7 @@ class GaitEnv(VecEnv):
         self.foot_vel = torch.zeros(n, 4, 3, device=dev)
         self.penalized_contact_forces = torch.zeros(n, len(PENALIZED_SENSORS), 3, device=dev)
         self.commands = z3()
+        self.command_held = torch.zeros(n, dtype=torch.bool, device=dev)  # worlds never resampling it (cfg.worlds)
         self.env_origins = z3()
         self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
@@ -166,6 +168,7 @@ class GaitEnv(VecEnv):
         self.sim.step()
         self._refresh_state()
         self._compute_observations(reset_mask=everyone)
+        apply_worlds(self)  # cfg.worlds (evaluation / play): groups, gaits, commands; none in training
 
     # ------------------------------------------------------------------ episode length (in-place setter)
     @property
@@ -416,6 +419,7 @@ class GaitEnv(VecEnv):
             acc.masked_fill_(mask, 0.0)
 
     def _resample_commands(self, mask: Tensor) -> None:
+        mask = mask & ~self.command_held  # held commands (cfg.worlds) survive segments and resets
         cids = curriculum_ids(self.gait.gait_id, self.is_common, self.terrain_curriculum.agile)
         self.command_sampler.finish_segment_where(mask & (self.episode_length_buf > 0))
         new = self.command_sampler.sample_where(mask, cids)
