@@ -18,21 +18,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from legged_gait.analysis.metrics import dtw_matrix
-from legged_gait.analysis.rollout import (
-    BatchedPolicy,
-    WorldSpec,
-    configure_worlds,
-    eval_env_cfg,
-    make_eval_env,
-    pad_specs,
-)
+from legged_gait.analysis.rollout import BatchedPolicy, WorldSpec, eval_env
 from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.terrain.generator import make_test_terrain
 
@@ -108,10 +101,9 @@ def record_latents(
             else make_test_terrain("stairs", stair_height, length=6.0, step_width=stair_width, start=0.5)
         )
         total = warmup_s + duration_s
-        cfg = eval_env_cfg(checkpoint, num_envs=len(group), duration_s=total, seed=seed)
-        env = make_eval_env(cfg, terrain, device=device)
-        specs = pad_specs([s.spec for s in group], env.num_envs)
-        configure_worlds(env, specs)
+        # standing worlds start at the ramp's first height (the recording ramps it with set_gait, a mid-run change)
+        specs = [replace(s.spec, height=standing_heights[0]) if s.spec.gait == "standing" else s.spec for s in group]
+        env, specs = eval_env(checkpoint, specs, terrain, total, seed, device)
         policy = BatchedPolicy([actor], torch.zeros(env.num_envs, dtype=torch.long, device=env.device))
         standing = torch.tensor([s.gait == "standing" for s in specs], device=env.device)
         stand_ids = torch.nonzero(standing).flatten()

@@ -10,6 +10,10 @@ linearly from 0 to 1, where z_old is the previous segment's latent source evalua
 previous gait's offsets, f, phi_stance, h_b at the current phi_1, or the generator on the current state) and z_new
 the new one; the env's gait clock switches at the boundary (phi_1 continues). z_t enters the actor's own low-level
 network through :func:`~legged_gait.analysis.rollout.low_level_actions` (the model is not modified).
+
+A segment is a world of the env (:func:`segment_world`, a `legged_gait.envs.worlds.WorldCfg` given to every world, its
+command held): :func:`run_play` applies it at the segment's start with `legged_gait.envs.worlds.apply_worlds`, the
+one mid-run change of an env's worlds.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ import numpy as np
 import torch
 
 from legged_gait.analysis.rollout import encode_gait, gait_observation, generate_latent, low_level_actions, slerp
-from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS, STANDING_STANCE
+from legged_gait.envs.mdp.gait import GAITS
+from legged_gait.envs.worlds import WorldCfg, apply_worlds, world_gait
 
 SEGMENT_GAITS = (*GAITS, "standing", "adaptive")
 
@@ -132,14 +137,17 @@ class PlayTrace:
         return Path(path)
 
 
-def _gait_params(seg: Segment, default_freq: float, height: float, env_cfg) -> tuple[str, float, float, float]:
-    """(gait name for set_gait, f, phi_stance, h_b) of a segment (adaptive: the config's adaptive gait)."""
+def segment_world(
+    seg: Segment, command: tuple[float, float, float], default_freq: float = 2.0, height: float = 0.3
+) -> WorldCfg:
+    """The world of a segment: adaptive (gait generator, the config's adaptive gait) or a common gait at f (the
+    segment's, else ``default_freq``), h_b^cmd ``height``, the CAMP stance ratio; ``command`` held (standing: zero)."""
     if seg.adaptive:
-        g = env_cfg.gait
-        return g.adaptive_gait, g.adaptive_freq, g.adaptive_stance, g.adaptive_height
+        return WorldCfg(group="adaptive", command=tuple(command), hold_command=True)
     if seg.gait == "standing":
-        return "standing", 0.0, STANDING_STANCE, height
-    return seg.gait, seg.freq or default_freq, CAMP_STANCE[seg.gait], height
+        return WorldCfg(group="common", gait="standing", height=height, command=(0.0, 0.0, 0.0), hold_command=True)
+    freq = seg.freq or default_freq
+    return WorldCfg(group="common", gait=seg.gait, freq=freq, height=height, command=tuple(command), hold_command=True)
 
 
 @torch.inference_mode()
@@ -169,13 +177,11 @@ def run_play(
     prev: tuple[Segment, tuple] | None = None
     step = 0
     for seg in segments:
-        name, f, stance, h = _gait_params(seg, default_freq, height, env.cfg)
-        env.set_groups(torch.full((n,), not seg.adaptive, dtype=torch.bool, device=dev))
-        env.set_gait(name, freq=None if name == "standing" else f, stance=stance, height=h)
-        cmd = torch.zeros(3) if seg.gait == "standing" else torch.tensor(command, dtype=torch.float32)
-        cmd = cmd.to(dev).expand(n, 3)
-        env.set_commands(cmd)
-        obs = env.get_observations()  # the setters refreshed the current observation's group, gait and command
+        world = segment_world(seg, command, default_freq, height)
+        name, f, stance, h = world_gait(world, env.cfg.gait)
+        apply_worlds(env, [world])  # every world: group, gait (fixed), command (held across resets)
+        cmd = torch.tensor(world.command, dtype=torch.float32, device=dev).expand(n, 3)
+        obs = env.get_observations()  # the current observation shows the segment's group, gait and command
         steps = max(1, int(round(seg.duration_s / dt)))
         t0 = step * dt
         log(f"[play] t = {t0:5.2f} s: {seg.label(default_freq)} for {steps * dt:g} s")
@@ -193,7 +199,6 @@ def run_play(
             else:
                 z = z_new
             obs, _, dones, _ = env.step(low_level_actions(actor, obs, z))
-            env.set_commands(cmd)  # a reset resamples commands; keep the schedule's
             rec["contacts"].append((torch.linalg.norm(env.foot_forces[0], dim=-1) > contact_threshold).cpu().numpy())
             des = env.gait.contact_des()[0].cpu().numpy()
             rec["des"].append(np.full(4, np.nan) if seg.adaptive else des)

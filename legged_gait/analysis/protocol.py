@@ -25,102 +25,32 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from legged_gait.analysis.metrics import circular_distance, circular_mean, gait_fidelity
-from legged_gait.analysis.rollout import (
-    EVAL_NOTES,
-    BatchedPolicy,
-    WorldSpec,
-    configure_worlds,
-    eval_env_cfg,
-    make_eval_env,
-    pad_specs,
+from legged_gait.analysis.conditions import (  # noqa: F401  (re-exported: the protocol's public names)
+    ADAPTIVE_C,
+    ADAPTIVE_H,
+    COMMON_COLUMNS,
+    GAIT_LABELS,
+    Column,
+    EvalSettings,
+    agile_conditions,
+    agile_label,
+    robust_conditions,
+    slope_label,
+    stairs_label,
+    table_columns,
 )
+from legged_gait.analysis.metrics import circular_distance, circular_mean, gait_fidelity
+from legged_gait.analysis.rollout import EVAL_NOTES, BatchedPolicy, WorldSpec, eval_env
+from legged_gait.analysis.tables import write_evaluation, write_json
 from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
 from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.envs.terrain.generator import make_test_terrain
-
-
-@dataclass(frozen=True)
-class Column:
-    """A column of the ablation table: ``actor`` 0 = the evaluated checkpoint, 1 = the HRL checkpoint;
-    ``gait`` None = adaptive (gait generator)."""
-
-    name: str
-    actor: int
-    gait: str | None
-
-
-COMMON_COLUMNS: tuple[Column, ...] = (
-    Column("Walking", 0, "walk"),
-    Column("Trotting", 0, "trot"),
-    Column("Pacing", 0, "pace"),
-    Column("Pronking", 0, "pronk"),
-    Column("Bounding", 0, "bound"),
-)
-ADAPTIVE_C = Column("Adaptive(C)", 0, None)
-ADAPTIVE_H = Column("Adaptive(H)", 1, None)
-GAIT_LABELS = {"walk": "Walking", "trot": "Trotting", "pace": "Pacing", "pronk": "Pronking", "bound": "Bounding"}
-
-
-def table_columns(with_hrl: bool) -> list[Column]:
-    """Columns in the paper's order; Adaptive(H) only with an HRL checkpoint."""
-    return [ADAPTIVE_C, *([ADAPTIVE_H] if with_hrl else []), *COMMON_COLUMNS]
-
-
-@dataclass
-class EvalSettings:
-    """Sizes and task parameters of the tests (defaults: the paper's; times in s, speeds in m/s)."""
-
-    runs: int = 5
-    seeds: int = 5
-    seed: int = 0
-    height_cmd: float = 0.3  # h_b^cmd [m] of the common gaits
-    # agile
-    agile_speeds: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0)
-    agile_freq: float = 4.0
-    agile_duration_s: float = 10.0
-    agile_transient_s: float = 2.0
-    rough_amplitude: float = 0.03  # m
-    rough_width: float = 10.0  # m
-    # robust
-    robust_speed: float = 0.4
-    robust_freq: float = 2.0
-    robust_duration_s: float = 20.0
-    robust_distance: float = 4.0  # m
-    stair_heights: tuple[float, ...] = (0.05, 0.10, 0.15, 0.20)  # m
-    stair_width: float = 0.25  # m
-    slope_degrees: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
-    track_width: float = 6.0  # m
-    # sliding friction of the robust tracks (MuJoCo takes the max of foot 0.8 and terrain): standing on a slope
-    # of theta needs mu >= tan(theta) = 0.84 at 40 deg, walking up it more; 1.0 keeps every test feasible
-    # (and equals the training terrain's friction, TerrainCfg.friction)
-    robust_friction: float = 1.0
-    # gait fidelity
-    fidelity_freqs: tuple[float, ...] = (2.0, 3.0, 4.0)
-    fidelity_speed: float = 0.5
-    fidelity_duration_s: float = 5.0
-    fidelity_transient_s: float = 1.0
-    contact_threshold: float = 1.0  # N
-
-    @classmethod
-    def quick(cls, **changes) -> EvalSettings:
-        """CPU smoke sizes: one run, two seeds, about a second per test; every table row and column is kept."""
-        base = cls(
-            runs=1,
-            seeds=2,
-            agile_duration_s=0.6,
-            agile_transient_s=0.2,
-            robust_duration_s=0.4,
-            fidelity_duration_s=0.8,
-            fidelity_transient_s=0.2,
-        )
-        return replace(base, **changes)
 
 
 @dataclass
@@ -141,45 +71,10 @@ class Cell:
     extra: dict = field(default_factory=dict)
 
 
-# ---------------------------------------------------------------- row labels (paper's task parameters)
-
-
-def agile_label(speed: float) -> str:
-    return f"v_x^cmd = {speed:g} m/s"
-
-
-def stairs_label(height: float) -> str:
-    return f"h_stair = {height * 100:g} cm"
-
-
-def slope_label(degrees: float) -> str:
-    return f"theta_slope = {degrees:g} deg"
-
-
-def agile_conditions(s: EvalSettings) -> list[tuple[str, str, float]]:
-    """(terrain row name, track kind, track parameter)."""
-    return [("Normal flat", "flat", 0.0), ("Rough flat", "rough", s.rough_amplitude)]
-
-
-def robust_conditions(s: EvalSettings) -> list[tuple[str, str, float, str]]:
-    """(terrain row name, track kind, parameter, row label)."""
-    return [("Stairs", "stairs", h, stairs_label(h)) for h in s.stair_heights] + [
-        ("Slopes", "slope", d, slope_label(d)) for d in s.slope_degrees
-    ]
-
-
 # ---------------------------------------------------------------- one batched rollout
 
 
 Log = Callable[[str], None]
-
-
-def _build(checkpoint, specs: list[WorldSpec], terrain, duration_s: float, seed: int, device: str):
-    cfg = eval_env_cfg(checkpoint, num_envs=len(specs), duration_s=duration_s, seed=seed)
-    env = make_eval_env(cfg, terrain, device=device)
-    specs = pad_specs(specs, env.num_envs)
-    configure_worlds(env, specs)
-    return env, specs
 
 
 def _policy(actors, specs: list[WorldSpec], device) -> BatchedPolicy:
@@ -192,7 +87,7 @@ def run_agile_condition(
     """Roll out the agile worlds ``specs`` on ``terrain``; per world: ``rmse`` [m/s], ``fell`` (bool, terminated),
     ``overflowed`` (bool, terminated because the simulator lost contacts: an artefact, not a fall), ``mean_vx``
     [m/s] after the transient (alive steps only)."""
-    env, specs = _build(checkpoint, specs, terrain, s.agile_duration_s, s.seed, device)
+    env, specs = eval_env(checkpoint, specs, terrain, s.agile_duration_s, s.seed, device)
     policy = _policy(actors, specs, env.device)
     dt = env.dt
     steps = int(round(s.agile_duration_s / dt))
@@ -230,7 +125,7 @@ def run_robust_condition(
 ) -> dict[str, np.ndarray]:
     """Roll out the robust worlds; per world: ``success`` (bool), ``time_s`` to success (NaN if none),
     ``progress`` [m] (largest x reached from the start while alive), ``fell`` and ``overflowed`` (bool)."""
-    env, specs = _build(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device)
+    env, specs = eval_env(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device)
     policy = _policy(actors, specs, env.device)
     dt = env.dt
     steps = int(round(s.robust_duration_s / dt))
@@ -281,7 +176,7 @@ def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list
         for r in range(s.runs)
     ]
     n_real = len(specs)
-    env, specs = _build(checkpoint, specs, make_test_terrain("flat"), s.fidelity_duration_s, s.seed, device)
+    env, specs = eval_env(checkpoint, specs, make_test_terrain("flat"), s.fidelity_duration_s, s.seed, device)
     policy = _policy(actors[:1], specs, env.device)
     steps = int(round(s.fidelity_duration_s / env.dt))
     alive = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
@@ -526,7 +421,6 @@ def evaluate(
     """Run the tests and write ``ablation.{md,csv}``, ``ablation_long.csv``, ``fidelity.{md,csv}`` and
     ``results.json`` to ``out_dir``; returns the results dict (cells, fidelity rows, settings, notes)."""
     from legged_gait.algo.policy_io import load_actor
-    from legged_gait.analysis import tables
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -569,9 +463,9 @@ def evaluate(
         "fidelity": [asdict(r) for r in fidelity],
         "notes": notes,
     }
-    files = tables.write_evaluation(out, results, settings)
+    files = write_evaluation(out, results, settings)
     results["files"] = files
-    tables.write_json(out / "results.json", results)
+    write_json(out / "results.json", results)
     return results
 
 

@@ -2,10 +2,11 @@
 
 A *world spec* says how one world of a batched `GaitEnv` is driven: which actor, whether z_t comes from the gait
 encoder (a commanded gait: name, f [Hz], phi_stance, h_b^cmd [m]) or from the gait generator (adaptive gait), and
-its velocity command. :func:`configure_worlds` applies a list of specs to an env (groups via
-:meth:`GaitEnv.set_groups`, gaits via :meth:`GaitEnv.set_gait` with ``env_ids``, commands via
-:meth:`GaitEnv.set_commands`); :class:`BatchedPolicy` evaluates several actors on their worlds of one env (the
-actor's ``"group"`` gait source then picks encoder / generator per world from ``obs["group"]``).
+its velocity command (held for the run). Its env part is a `legged_gait.envs.worlds.WorldCfg`
+(:meth:`WorldSpec.world`): :func:`eval_env` builds the env with those worlds in its config (``EnvCfg.worlds``), so the
+env starts with every world's group, gait and command, and no setter is called afterwards. :class:`BatchedPolicy`
+evaluates several actors on their worlds of one env (the actor's ``"group"`` gait source then picks encoder /
+generator per world from ``obs["group"]``).
 
 Latent injection (play's smooth transitions): :func:`low_level_actions` runs the actor's own sub-modules (STMEnc,
 estimator, low-level network) on an explicit z_t, :func:`encode_gait` / :func:`generate_latent` give the two
@@ -24,20 +25,11 @@ from tensordict import TensorDict
 from torch import Tensor
 
 from legged_gait.algo.models import GaitActor, unit_latent
-from legged_gait.envs.config import EnvCfg
-from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS, STANDING_STANCE
+from legged_gait.envs.config import EnvCfg, play_variant
+from legged_gait.envs.worlds import WorldCfg
 from legged_gait.utils.config import apply_overrides, load_yaml
 
-#: What evaluation switches off, as env overrides (reported with every result).
-EVAL_OVERRIDES: tuple[str, ...] = (
-    "domain_rand.enabled=false",  # friction / added mass / COM / motor-strength draws, pushes, external forces
-    "noise.enabled=false",  # observation noise
-    "sim.graph_env_step=false",  # play/eval change gaits, groups and commands between steps
-    "init.xy_noise=0.0",  # spawn exactly at the track's start ...
-    "init.random_yaw=false",  # ... facing +x (along the track)
-    "terrain_curriculum.enabled=false",
-    "gait.resample_time_s=null",
-)
+#: What evaluation switches off (`legged_gait.envs.config.play_variant`), reported with every result.
 EVAL_NOTES = (
     "domain randomization off (friction, added mass, COM shift, motor strength, pushes, external forces); "
     "observation noise off; spawn at the track start facing +x (no xy offset, no random yaw); "
@@ -52,36 +44,36 @@ EVAL_NOTES = (
 def eval_env_cfg(
     checkpoint: str | Path | None = None,
     task: str = "go1_gaits",
-    num_envs: int = 2,
+    num_envs: int | None = None,
     duration_s: float = 20.0,
     overrides: Sequence[str] = (),
     seed: int = 0,
     test_track: bool = True,
+    worlds: Sequence[WorldCfg] = (),
 ) -> EnvCfg:
-    """Env config for evaluation: the run's ``env.yaml`` beside ``checkpoint`` (else the task's defaults), with
-    :data:`EVAL_OVERRIDES`, commands held for the whole run and no time-out before ``duration_s`` [s].
+    """Env config for evaluation: the run's ``env.yaml`` beside ``checkpoint`` (else the task's defaults) in its
+    `play_variant`, with commands not resampled within the run and no time-out before ``duration_s`` [s].
 
     ``test_track``: the env will get a prebuilt track (``make_test_terrain``), so ``terrain.mesh_type`` is set to
-    ``terrain``; False keeps the config's own terrain (grid or plane). ``num_envs`` is raised to 2 if smaller
-    (the env needs both groups to exist at construction).
+    ``terrain``; False keeps the config's own terrain (grid or plane). ``worlds``: ``EnvCfg.worlds`` (none: sampled
+    as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
+    exist at construction).
     """
     from legged_gait.envs import get_task
 
     path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
     cfg = load_yaml(EnvCfg, path) if path is not None and path.is_file() else get_task(task).env_cfg()
-    hold = max(1000.0, duration_s + 1.0)
-    apply_overrides(
-        cfg,
-        [
-            *EVAL_OVERRIDES,
-            *(["terrain.mesh_type=terrain"] if test_track else []),
-            f"commands.resample_time_s={hold}",
-            f"termination.episode_length_s={max(cfg.termination.episode_length_s, duration_s + 1.0)}",
-            f"seed={seed}",
-            *overrides,
-        ],
-    )
-    cfg.num_envs = max(2, int(num_envs))
+    play_variant(cfg)
+    if test_track:
+        cfg.terrain.mesh_type = "terrain"
+    cfg.commands.resample_time_s = max(1000.0, duration_s + 1.0)
+    cfg.termination.episode_length_s = max(cfg.termination.episode_length_s, duration_s + 1.0)
+    cfg.seed = int(seed)
+    cfg.worlds = []  # worlds of the run's env.yaml (if any) are not the evaluation's
+    apply_overrides(cfg, list(overrides))
+    cfg.num_envs = max(2, int(len(worlds) if num_envs is None else num_envs))
+    if worlds:
+        cfg.worlds = list(worlds)
     cfg.validate()
     return cfg
 
@@ -91,6 +83,16 @@ def make_eval_env(cfg: EnvCfg, terrain=None, device: str = "cpu"):
     from legged_gait.envs.legged_env import GaitEnv
 
     return GaitEnv(cfg, device=device, terrain=terrain)
+
+
+def eval_env(
+    checkpoint, specs: Sequence[WorldSpec], terrain=None, duration_s: float = 20.0, seed: int = 0, device: str = "cpu"
+):
+    """(env, specs): an evaluation env whose worlds are ``specs`` (padded to at least 2 by :func:`pad_specs`),
+    built with them in its config, on ``terrain`` (see :func:`eval_env_cfg`, :func:`make_eval_env`)."""
+    specs = pad_specs(specs, max(2, len(specs)))
+    cfg = eval_env_cfg(checkpoint, duration_s=duration_s, seed=seed, worlds=[s.world() for s in specs])
+    return make_eval_env(cfg, terrain, device=device), specs
 
 
 # ---------------------------------------------------------------- per-world specs
@@ -119,17 +121,19 @@ class WorldSpec:
     def adaptive(self) -> bool:
         return self.gait is None
 
-    def gait_params(self, env_cfg: EnvCfg) -> tuple[str, float, float, float]:
-        """(gait name, f, phi_stance, h_b) given to `set_gait` (adaptive worlds: the config's adaptive gait)."""
-        g = env_cfg.gait
+    def world(self) -> WorldCfg:
+        """The env's part: group, gait (fixed for the run) and held command (``EnvCfg.worlds``)."""
         if self.gait is None:
-            return g.adaptive_gait, g.adaptive_freq, g.adaptive_stance, g.adaptive_height
-        if self.gait == "standing":
-            return "standing", 0.0, STANDING_STANCE, self.height
-        if self.gait not in GAITS:
-            raise ValueError(f"unknown gait {self.gait!r}; choose one of {[*GAITS, 'standing']} or None (adaptive)")
-        stance = CAMP_STANCE[self.gait] if self.stance is None else self.stance
-        return self.gait, self.freq, stance, self.height
+            return WorldCfg(group="adaptive", command=tuple(self.command), hold_command=True)
+        return WorldCfg(
+            group="common",
+            gait=self.gait,
+            freq=None if self.gait == "standing" else self.freq,
+            stance=self.stance,
+            height=self.height,
+            command=tuple(self.command),
+            hold_command=True,
+        )
 
 
 def pad_specs(specs: Sequence[WorldSpec], num_envs: int) -> list[WorldSpec]:
@@ -138,30 +142,6 @@ def pad_specs(specs: Sequence[WorldSpec], num_envs: int) -> list[WorldSpec]:
     while len(out) < num_envs:
         out.append(WorldSpec(**{**specs[0].__dict__, "tags": {"filler": True}}))
     return out
-
-
-def configure_worlds(env, specs: Sequence[WorldSpec]) -> None:
-    """Apply ``specs`` (one per world) to ``env``: groups, gaits (fixed for the run), commands.
-
-    The current observation's gait and command groups are refreshed, so the first action already sees them.
-    """
-    n = env.num_envs
-    if len(specs) != n:
-        raise ValueError(f"configure_worlds: {len(specs)} specs for {n} worlds")
-    dev = env.device
-    env.set_groups(torch.tensor([not s.adaptive for s in specs], dtype=torch.bool, device=dev))
-    groups: dict[tuple, list[int]] = {}
-    for i, s in enumerate(specs):
-        groups.setdefault(s.gait_params(env.cfg), []).append(i)
-    for (gait, freq, stance, height), ids in groups.items():
-        idx = torch.tensor(ids, dtype=torch.long, device=dev)
-        env.set_gait(gait, freq=None if gait == "standing" else freq, stance=stance, height=height, env_ids=idx)
-    env.set_commands(torch.tensor([s.command for s in specs], dtype=torch.float32, device=dev))
-
-
-def command_tensor(specs: Sequence[WorldSpec], device) -> Tensor:
-    """(N, 3) commands of ``specs``."""
-    return torch.tensor([s.command for s in specs], dtype=torch.float32, device=device)
 
 
 # ---------------------------------------------------------------- actors

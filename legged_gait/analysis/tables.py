@@ -14,6 +14,8 @@ import json
 import math
 from pathlib import Path
 
+from legged_gait.analysis.conditions import GAIT_LABELS, agile_conditions, agile_label, robust_conditions
+
 NA = "N/A"
 AGILE_TITLE = "Agile locomotion test for following longitudinal velocity commands (tracking error [RMSE, m/s])"
 ROBUST_TITLE = "Robust locomotion test for climbing different terrains (success rate [%])"
@@ -35,8 +37,6 @@ def format_cell(cell: dict | None) -> str:
 
 def ablation_rows(results: dict, settings) -> list[tuple[str, str, str, list[str]]]:
     """(section, terrain, task parameters, cells per column) in the paper's row order."""
-    from legged_gait.analysis.protocol import agile_conditions, agile_label, robust_conditions
-
     columns = results["columns"]
     index = {(c["terrain"], c["label"], c["column"]): c for c in results["cells"]}
     rows = []
@@ -102,8 +102,6 @@ def _tuple(xs, fmt: str = "{:.2f}") -> str:
 
 
 def fidelity_rows(results: dict) -> list[list[str]]:
-    from legged_gait.analysis.protocol import GAIT_LABELS
-
     rows = []
     for r in results["fidelity"]:
         duty = _num(r["duty"]) + (f" ± {r['duty_std']:.2f}" if _finite(r["duty_std"]) and _finite(r["duty"]) else "")

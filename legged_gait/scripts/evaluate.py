@@ -54,7 +54,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def settings_from_args(args: argparse.Namespace):
-    from legged_gait.analysis.protocol import EvalSettings
+    from legged_gait.analysis.conditions import EvalSettings
 
     s = EvalSettings.quick() if args.quick else EvalSettings()
     changes = {

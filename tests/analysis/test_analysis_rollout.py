@@ -1,5 +1,5 @@
-"""Evaluation plumbing on a real (CPU) env: the GaitEnv.set_groups hook, per-world specs, batched actors, latent
-injection and slerp."""
+"""Evaluation plumbing on a real (CPU) env: the GaitEnv.set_groups hook, per-world specs given at construction,
+batched actors, latent injection and slerp."""
 
 import math
 
@@ -8,11 +8,10 @@ import torch
 
 from legged_gait.algo.policy_io import build_actor, load_actor, run_train_cfg
 from legged_gait.analysis.rollout import (
-    EVAL_OVERRIDES,
     BatchedPolicy,
     WorldSpec,
-    configure_worlds,
     encode_gait,
+    eval_env,
     eval_env_cfg,
     gait_observation,
     generate_latent,
@@ -20,6 +19,22 @@ from legged_gait.analysis.rollout import (
     slerp,
 )
 from legged_gait.envs.mdp.gait import GAITS
+from legged_gait.envs.terrain.generator import make_test_terrain
+from legged_gait.envs.worlds import WorldCfg
+
+MIXED_SPECS = [
+    WorldSpec(gait="walk", freq=4.0, command=(1.0, 0.0, 0.0)),
+    WorldSpec(gait=None, command=(2.0, 0.0, 0.0)),
+    WorldSpec(gait="bound", freq=3.0, height=0.25, command=(0.5, 0.1, 0.2)),
+    WorldSpec(gait="standing", height=0.1),
+]
+
+
+@pytest.fixture(scope="module")
+def mixed_env(random_checkpoint):
+    """4 worlds built with MIXED_SPECS in their config: walk 4 Hz, adaptive, bound 3 Hz, standing."""
+    env, _ = eval_env(random_checkpoint, MIXED_SPECS, make_test_terrain("flat"), duration_s=5.0)
+    return env
 
 
 def test_eval_cfg_switches_randomization_off(random_checkpoint):
@@ -28,7 +43,19 @@ def test_eval_cfg_switches_randomization_off(random_checkpoint):
     assert not cfg.domain_rand.enabled and not cfg.noise.enabled
     assert cfg.init.xy_noise == 0.0 and not cfg.init.random_yaw
     assert cfg.commands.resample_time_s > 30.0 and cfg.termination.episode_length_s >= 31.0
-    assert cfg.terrain.mesh_type == "terrain" and "noise.enabled=false" in EVAL_OVERRIDES
+    assert cfg.terrain.mesh_type == "terrain" and not cfg.sim.graph_env_step and not cfg.terrain_curriculum.enabled
+    assert cfg.gait.resample_time_s is None and cfg.worlds == []
+
+
+def test_world_specs_become_the_env_worlds(random_checkpoint):
+    specs = [WorldSpec(gait="trot", freq=3.0, command=(1.0, 0.0, 0.0)), WorldSpec(actor=1, command=(2.0, 0.0, 0.5))]
+    assert [s.world() for s in specs] == [
+        WorldCfg("common", "trot", 3.0, None, 0.3, (1.0, 0.0, 0.0), True),
+        WorldCfg("adaptive", command=(2.0, 0.0, 0.5), hold_command=True),
+    ]
+    assert WorldSpec(gait="standing", freq=2.0, height=0.1).world().freq is None  # f is ignored for standing
+    cfg = eval_env_cfg(random_checkpoint, worlds=[s.world() for s in specs], duration_s=1.0)
+    assert cfg.num_envs == 2 and cfg.worlds[1].group == "adaptive"
 
 
 def test_set_groups_hook_switches_the_latent_source_per_world(eval_env):
@@ -40,16 +67,9 @@ def test_set_groups_hook_switches_the_latent_source_per_world(eval_env):
     assert obs["group"].flatten().tolist() == [0.0, 1.0, 0.0, 1.0]
 
 
-def test_configure_worlds_sets_gait_group_command_per_world(eval_env):
-    env = eval_env
-    specs = [
-        WorldSpec(gait="walk", freq=4.0, command=(1.0, 0.0, 0.0)),
-        WorldSpec(gait=None, command=(2.0, 0.0, 0.0)),
-        WorldSpec(gait="bound", freq=3.0, height=0.25, command=(0.5, 0.1, 0.2)),
-        WorldSpec(gait="standing", height=0.1),
-    ]
-    configure_worlds(env, specs)
-    obs = env.get_observations()
+def test_eval_env_starts_with_gait_group_command_per_world(mixed_env):
+    env = mixed_env
+    obs = env.get_observations()  # the first observation, no setter called
     assert obs["group"].flatten().tolist() == [0.0, 1.0, 0.0, 0.0]
     assert torch.allclose(env.gait.offsets[0], torch.tensor(GAITS["walk"]))
     assert env.gait.freq.tolist() == pytest.approx([4.0, env.cfg.gait.adaptive_freq, 3.0, 0.0])
@@ -57,6 +77,7 @@ def test_configure_worlds_sets_gait_group_command_per_world(eval_env):
     assert env.gait.height_cmd.tolist() == pytest.approx([0.3, env.cfg.gait.adaptive_height, 0.25, 0.1])
     assert torch.allclose(obs["gait"], env.gait.gait_obs())
     assert torch.allclose(obs["command"][2], torch.tensor([0.5, 0.1, 0.2]))
+    assert torch.allclose(obs["command"], torch.tensor([s.command for s in MIXED_SPECS]))
     # the env keeps these gaits across steps
     env.step(torch.zeros(4, 12))
     assert env.gait.freq.tolist() == pytest.approx([4.0, env.cfg.gait.adaptive_freq, 3.0, 0.0])
@@ -64,9 +85,15 @@ def test_configure_worlds_sets_gait_group_command_per_world(eval_env):
     assert torch.allclose(gait_observation(g.phi1, g.offsets, g.freq, g.stance, g.height_cmd), g.gait_obs())
 
 
-def test_latent_injection_reproduces_the_actor(eval_env, random_checkpoint):
-    env = eval_env
-    configure_worlds(env, [WorldSpec(gait="trot"), WorldSpec(gait=None), WorldSpec(gait="pace"), WorldSpec()])
+def test_eval_env_pads_to_two_worlds(random_checkpoint):
+    specs = [WorldSpec(gait="pace", command=(0.7, 0.0, 0.0))]
+    env, specs = eval_env(random_checkpoint, specs, make_test_terrain("flat"), duration_s=1.0)
+    assert env.num_envs == 2 and specs[1].tags == {"filler": True} and specs[1].gait == "pace"
+    assert env.get_observations()["command"][:, 0].tolist() == pytest.approx([0.7, 0.7])
+
+
+def test_latent_injection_reproduces_the_actor(mixed_env, random_checkpoint):
+    env = mixed_env
     obs = env.step(torch.zeros(4, 12))[0]
     actor, _ = load_actor(random_checkpoint)
     with torch.inference_mode():
@@ -81,10 +108,8 @@ def test_latent_injection_reproduces_the_actor(eval_env, random_checkpoint):
         actor.set_gait_source("group")
 
 
-def test_batched_policy_drives_each_world_with_its_actor(eval_env, random_checkpoint):
-    env = eval_env
-    specs = [WorldSpec(gait=None), WorldSpec(gait=None, actor=1), WorldSpec(gait="walk", actor=1), WorldSpec()]
-    configure_worlds(env, specs)
+def test_batched_policy_drives_each_world_with_its_actor(mixed_env, random_checkpoint):
+    env = mixed_env
     obs = env.get_observations()
     a0, _ = load_actor(random_checkpoint)
     torch.manual_seed(123)

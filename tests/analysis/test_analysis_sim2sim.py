@@ -5,15 +5,16 @@ import numpy as np
 import pytest
 import torch
 
-from legged_gait.analysis.rollout import WorldSpec, configure_worlds
+from legged_gait.analysis.rollout import WorldSpec, eval_env
 from legged_gait.analysis.sim2sim import DeployGaitClock, DeployObservation, gait_clock_for
 from legged_gait.envs.mdp.gait import GAITS, GaitCfg, GaitClock
+from legged_gait.envs.terrain.generator import make_test_terrain
 from legged_gait.sim.scene import go1_on_floor
 
 
-def test_deploy_proprio_matches_the_env_from_sensors_only(eval_env):
-    env = eval_env
-    configure_worlds(env, [WorldSpec(gait="trot", command=(1.0, 0.0, 0.0))] * 4)
+def test_deploy_proprio_matches_the_env_from_sensors_only(random_checkpoint):
+    specs = [WorldSpec(gait="trot", command=(1.0, 0.0, 0.0))] * 4
+    env, _ = eval_env(random_checkpoint, specs, make_test_terrain("flat"), duration_s=5.0)
     torch.manual_seed(0)
     for _ in range(8):  # move away from the symmetric spawn pose: tilt, spin, joint motion
         obs, *_ = env.step(0.5 * torch.randn(4, 12))

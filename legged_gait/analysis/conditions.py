@@ -1,0 +1,114 @@
+"""The paper's test conditions and table layout: sizes and task parameters (`EvalSettings`), the table's columns
+(actor x gait) and rows (terrain x task parameter) with their labels.
+
+Plain data, no simulator: `legged_gait.analysis.protocol` runs these conditions, `legged_gait.analysis.tables` lays
+their results out; both import it, and tables imports nothing of the protocol.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of the ablation table: ``actor`` 0 = the evaluated checkpoint, 1 = the HRL checkpoint;
+    ``gait`` None = adaptive (gait generator)."""
+
+    name: str
+    actor: int
+    gait: str | None
+
+
+COMMON_COLUMNS: tuple[Column, ...] = (
+    Column("Walking", 0, "walk"),
+    Column("Trotting", 0, "trot"),
+    Column("Pacing", 0, "pace"),
+    Column("Pronking", 0, "pronk"),
+    Column("Bounding", 0, "bound"),
+)
+ADAPTIVE_C = Column("Adaptive(C)", 0, None)
+ADAPTIVE_H = Column("Adaptive(H)", 1, None)
+GAIT_LABELS = {"walk": "Walking", "trot": "Trotting", "pace": "Pacing", "pronk": "Pronking", "bound": "Bounding"}
+
+
+def table_columns(with_hrl: bool) -> list[Column]:
+    """Columns in the paper's order; Adaptive(H) only with an HRL checkpoint."""
+    return [ADAPTIVE_C, *([ADAPTIVE_H] if with_hrl else []), *COMMON_COLUMNS]
+
+
+@dataclass
+class EvalSettings:
+    """Sizes and task parameters of the tests (defaults: the paper's; times in s, speeds in m/s)."""
+
+    runs: int = 5
+    seeds: int = 5
+    seed: int = 0
+    height_cmd: float = 0.3  # h_b^cmd [m] of the common gaits
+    # agile
+    agile_speeds: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0)
+    agile_freq: float = 4.0
+    agile_duration_s: float = 10.0
+    agile_transient_s: float = 2.0
+    rough_amplitude: float = 0.03  # m
+    rough_width: float = 10.0  # m
+    # robust
+    robust_speed: float = 0.4
+    robust_freq: float = 2.0
+    robust_duration_s: float = 20.0
+    robust_distance: float = 4.0  # m
+    stair_heights: tuple[float, ...] = (0.05, 0.10, 0.15, 0.20)  # m
+    stair_width: float = 0.25  # m
+    slope_degrees: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
+    track_width: float = 6.0  # m
+    # sliding friction of the robust tracks (MuJoCo takes the max of foot 0.8 and terrain): standing on a slope
+    # of theta needs mu >= tan(theta) = 0.84 at 40 deg, walking up it more; 1.0 keeps every test feasible
+    # (and equals the training terrain's friction, TerrainCfg.friction)
+    robust_friction: float = 1.0
+    # gait fidelity
+    fidelity_freqs: tuple[float, ...] = (2.0, 3.0, 4.0)
+    fidelity_speed: float = 0.5
+    fidelity_duration_s: float = 5.0
+    fidelity_transient_s: float = 1.0
+    contact_threshold: float = 1.0  # N
+
+    @classmethod
+    def quick(cls, **changes) -> EvalSettings:
+        """CPU smoke sizes: one run, two seeds, about a second per test; every table row and column is kept."""
+        base = cls(
+            runs=1,
+            seeds=2,
+            agile_duration_s=0.6,
+            agile_transient_s=0.2,
+            robust_duration_s=0.4,
+            fidelity_duration_s=0.8,
+            fidelity_transient_s=0.2,
+        )
+        return replace(base, **changes)
+
+
+# ---------------------------------------------------------------- row labels (paper's task parameters)
+
+
+def agile_label(speed: float) -> str:
+    return f"v_x^cmd = {speed:g} m/s"
+
+
+def stairs_label(height: float) -> str:
+    return f"h_stair = {height * 100:g} cm"
+
+
+def slope_label(degrees: float) -> str:
+    return f"theta_slope = {degrees:g} deg"
+
+
+def agile_conditions(s: EvalSettings) -> list[tuple[str, str, float]]:
+    """(terrain row name, track kind, track parameter)."""
+    return [("Normal flat", "flat", 0.0), ("Rough flat", "rough", s.rough_amplitude)]
+
+
+def robust_conditions(s: EvalSettings) -> list[tuple[str, str, float, str]]:
+    """(terrain row name, track kind, parameter, row label)."""
+    return [("Stairs", "stairs", h, stairs_label(h)) for h in s.stair_heights] + [
+        ("Slopes", "slope", d, slope_label(d)) for d in s.slope_degrees
+    ]
