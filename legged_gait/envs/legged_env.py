@@ -47,6 +47,7 @@ from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationMan
 from legged_gait.envs.spec import NUM_ACTIONS
 from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
+from legged_gait.envs.worlds import apply_worlds
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec
@@ -136,6 +137,7 @@ class GaitEnv(VecEnv):
         self.home_qpos = torch.tensor(self.mjm.key("home").qpos, dtype=torch.float32, device=dev)
         self.data = RobotData.zeros(n, NUM_SCAN_POINTS, dev)
         self.commands = torch.zeros(n, 3, device=dev)
+        self.command_held = torch.zeros(n, dtype=torch.bool, device=dev)  # worlds never resampling it (cfg.worlds)
         self.env_origins = torch.zeros(n, 3, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
@@ -162,6 +164,7 @@ class GaitEnv(VecEnv):
         self.sim.forward(everyone)
         self._refresh_state()
         self._compute_observations(reset_mask=everyone)
+        apply_worlds(self)  # cfg.worlds (evaluation / play): groups, gaits, commands; none in training
 
     # ------------------------------------------------------------------ episode length (in-place setter)
     @property
@@ -394,6 +397,7 @@ class GaitEnv(VecEnv):
             acc.masked_fill_(mask, 0.0)
 
     def _resample_commands(self, mask: Tensor) -> None:
+        mask = mask & ~self.command_held  # held commands (cfg.worlds) survive segments and resets
         cids = curriculum_ids(self.gait.gait_id, self.is_common, self.terrain_curriculum.agile)
         self.command_sampler.finish_segment_where(mask & (self.episode_length_buf > 0))
         new = self.command_sampler.sample_where(mask, cids)
