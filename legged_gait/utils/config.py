@@ -4,7 +4,7 @@ Every config in the project is a (nested) dataclass whose defaults are the paper
 gives them one strict round trip:
 
     cfg = from_dict(EnvCfg, yaml.safe_load(text))   # unknown keys -> ConfigError naming the field
-    apply_overrides(cfg, ["rewards.scales.torques=-2e-4", "terrain.num_rows=5"])
+    apply_overrides(cfg, ["rewards.terms.torques.weight=-2e-4", "terrain.num_rows=5"])
     dump_yaml(cfg, "run/env.yaml")
 
 **What** is checked; every ConfigError names the full field path (``path: problem; allowed ...``):
@@ -326,7 +326,13 @@ def _build(cls: type[T], data: dict[str, Any] | None, prefix: str) -> T:
 
 
 def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
-    """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one."""
+    """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one.
+
+    A config class may define ``upgrade_legacy(data: dict) -> dict`` (a staticmethod): it rewrites keys of an older
+    layout (a run's env.yaml, an old override) into the current one before they are set."""
+    upgrade = getattr(type(cfg), "upgrade_legacy", None)
+    if upgrade is not None:
+        data = upgrade(dict(data), prefix)
     hints = _hints(type(cfg))
     names = [f.name for f in dataclasses.fields(cfg)]
     for key, value in data.items():

@@ -34,8 +34,8 @@ def test_registry_lists_tasks_and_rejects_unknown():
         task_configs("go1_gaits", overrides=["env.terrain.num_rowz=3"])
     with pytest.raises(ConfigError, match="mesh_type"):
         task_configs("go1_gaits", overrides=["env.terrain.mesh_type=trimesh"])
-    env_cfg, train_cfg = task_configs("go1_gaits", overrides=["env.rewards.scales.torques=-2e-4", "seed=7"])
-    assert env_cfg.rewards.scales.torques == pytest.approx(-2e-4) and train_cfg.seed == 7
+    env_cfg, train_cfg = task_configs("go1_gaits", overrides=["env.rewards.terms.torques.weight=-2e-4", "seed=7"])
+    assert env_cfg.rewards.terms.torques.weight == pytest.approx(-2e-4) and train_cfg.seed == 7
 
 
 def test_observation_groups_have_the_papers_dims(flat_env):

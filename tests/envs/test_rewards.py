@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import inspect
 import math
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import pytest
@@ -11,11 +13,22 @@ import torch
 from legged_gait.envs.data import RobotData
 from legged_gait.envs.mdp import rewards as R
 from legged_gait.envs.mdp.gait import GaitClock
-from legged_gait.envs.mdp.rewards import RewardCfg, RewardManager
+from legged_gait.envs.mdp.rewards import RewardCfg, RewardManager, RewardTermCfg, term_params
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
-from legged_gait.utils.config import ConfigError, apply_overrides
+from legged_gait.utils.config import ConfigError, apply_overrides, from_dict
 
 DT = 0.02
+
+
+def terms(**weights: float) -> dict[str, RewardTermCfg]:
+    """The task's term configs (parameters at their defaults) with the given weights; unknown names get a plain
+    `RewardTermCfg` (the manager must reject them)."""
+    table = RewardCfg().term_dict()
+    out = {}
+    for name, w in weights.items():
+        out[name] = table.get(name, RewardTermCfg())
+        out[name].weight = w
+    return out
 
 
 def make_env(n: int = 2) -> SimpleNamespace:
@@ -49,7 +62,7 @@ def test_perfect_tracking_gives_exactly_scale_times_dt():
     env.commands[:] = torch.tensor([2.0, -0.3, 1.0])
     env.data.base_lin_vel_b[:, :2] = env.commands[:, :2]
     env.data.base_ang_vel_b[:, 2] = env.commands[:, 2]
-    mgr = RewardManager({"tracking_lin_vel": 1.0, "tracking_ang_vel": 0.5}, DT, set())
+    mgr = RewardManager(terms(tracking_lin_vel=1.0, tracking_ang_vel=0.5), DT)
     assert torch.equal(mgr.compute(env), torch.full((2,), 1.0 * DT + 0.5 * DT))
 
 
@@ -107,7 +120,7 @@ def test_gait_contact_is_zeroed_for_adaptive_group():
     env.gait.set(None, "trot", phi1=0.75)
     env.data.foot_force_w[:, 0, 2] = 100.0
     env.is_common = torch.tensor([True, False])
-    mgr = RewardManager({"gait_contact": 1.0}, DT, {"gait_contact"})
+    mgr = RewardManager(terms(gait_contact=1.0), DT)
     total = mgr.compute(env)
     assert float(total[1]) == 0.0
     assert float(total[0]) == pytest.approx(float(R.gait_contact(env)[0]) * DT, rel=1e-6)
@@ -119,27 +132,32 @@ def test_dt_scaling_and_total_is_sum_of_terms():
     env.data.joint_torque[:] = 1.0
     env.data.action[:] = 0.1
     env.commands[:, 0] = 0.5
-    scales = {"tracking_lin_vel": 1.0, "torques": -1e-4, "action_rate": -0.1}
-    a = RewardManager(scales, 0.02, set()).compute(env)
-    b = RewardManager(scales, 0.01, set()).compute(env)
+    scales = terms(tracking_lin_vel=1.0, torques=-1e-4, action_rate=-0.1)
+    a = RewardManager(scales, 0.02).compute(env)
+    b = RewardManager(scales, 0.01).compute(env)
     torch.testing.assert_close(a, 2 * b)
     by_hand = (math.exp(-0.5 / 0.15) * 1.0 - 12 * 1e-4 - 0.1 * 12 * 0.01) * 0.02
     torch.testing.assert_close(a, torch.full((2,), by_hand))
 
 
 def test_manager_skips_zero_scales_and_rejects_unknown_terms():
-    mgr = RewardManager({"torques": -1e-4, "collision": 0.0}, DT, set())
+    mgr = RewardManager(terms(torques=-1e-4, collision=0.0), DT)
     assert mgr.term_names == ["torques"]
     with pytest.raises(ConfigError, match="jump"):
-        RewardManager({"jump": 1.0}, DT, set())
+        RewardManager(terms(jump=1.0), DT)
+
+    @dataclass
+    class Misspelt(RewardTermCfg):
+        sigmaa: float = 1.0  # the function's parameter is "sigma"
+
     with pytest.raises(ConfigError, match="sigmaa"):
-        RewardManager({"tracking_lin_vel": 1.0}, DT, set(), params={"tracking_lin_vel": {"sigmaa": 1.0}})
+        RewardManager({"tracking_lin_vel": Misspelt(weight=1.0)}, DT)
 
 
 def test_episode_sums_and_reset():
     env = make_env(3)
     env.data.joint_torque[:] = torch.tensor([1.0, 2.0, 3.0]).view(3, 1)
-    mgr = RewardManager({"torques": -1e-4}, DT, set(), num_envs=3)
+    mgr = RewardManager(terms(torques=-1e-4), DT, num_envs=3)
     for _ in range(3):
         mgr.compute(env)
     per_step = -1e-4 * DT * 12 * torch.tensor([1.0, 4.0, 9.0])
@@ -155,7 +173,7 @@ def test_episode_sums_and_reset():
 
 def test_default_cfg_has_paper_weights_and_runs():
     cfg = RewardCfg()
-    assert cfg.scale_dict() == {
+    assert cfg.weights() == {
         "tracking_lin_vel": 1.0,
         "tracking_ang_vel": 0.5,
         "torques": -1e-4,
@@ -175,12 +193,28 @@ def test_default_cfg_has_paper_weights_and_runs():
 
 
 def test_cfg_overrides_merge_and_validate():
-    cfg = apply_overrides(RewardCfg(), ["scales.torques=-2.0e-4"])  # YAML 1.1 reads "-2e-4" as a string
-    assert cfg.scales.torques == -2e-4 and cfg.scales.gait_contact == 1.0
+    cfg = apply_overrides(RewardCfg(), ["terms.torques.weight=-2.0e-4"])  # YAML 1.1 reads "-2e-4" as a string
+    assert cfg.terms.torques.weight == -2e-4 and cfg.terms.gait_contact.weight == 1.0
+    cfg = apply_overrides(cfg, ["terms.tracking_lin_vel.sigma=0.25"])  # a parameter next to its weight
+    assert cfg.terms.tracking_lin_vel.sigma == 0.25 and cfg.terms.tracking_ang_vel.sigma == 0.15
+    assert cfg.terms.tracking_lin_vel.weight == 1.0  # the rest of the term is kept
     with pytest.raises(ConfigError, match="unknown key"):
-        apply_overrides(RewardCfg(), ["scales.jump=1.0"])
-    with pytest.raises(ConfigError, match="common_only"):
-        apply_overrides(RewardCfg(), ["common_only=[jump]"])
+        apply_overrides(RewardCfg(), ["terms.jump.weight=1.0"])
+    with pytest.raises(ConfigError, match=r"terms\.collision\.threshold"):
+        apply_overrides(RewardCfg(), ["terms.collision.threshold=-1"])
+    with pytest.raises(ConfigError, match="unknown key"):
+        apply_overrides(RewardCfg(), ["terms.torques.sigma=1"])  # torques has no parameter
+
+
+def test_every_term_config_matches_its_function():
+    """Each term config's parameters are its function's keyword arguments, with the same defaults."""
+    for name, term in RewardCfg().term_dict().items():
+        fn = R.get_reward_fn(name)
+        sig = inspect.signature(fn).parameters
+        for key, value in term_params(term).items():
+            assert key in sig, (name, key)
+            assert sig[key].default == value, (name, key)
+    assert {n for n, t in RewardCfg().term_dict().items() if t.common_only} == {"gait_contact"}
 
 
 def test_positive_exp_total_by_hand_and_never_negative():
@@ -188,17 +222,17 @@ def test_positive_exp_total_by_hand_and_never_negative():
     env = make_env()
     env.commands[:, 0] = 0.5  # robot at rest: lin tracking exp(-0.5 / 0.15)
     env.data.base_height[:] = torch.tensor([0.2, 0.3])  # 0.1 m error on env 0
-    scales = {"tracking_lin_vel": 1.0, "base_height": -1.0}
+    scales = terms(tracking_lin_vel=1.0, base_height=-1.0)
     pos = math.exp(-0.5 / 0.15) * DT
     neg = -0.1 * DT
-    r = RewardManager(scales, DT, set(), total="positive_exp", sigma_neg=0.02).compute(env)
+    r = RewardManager(scales, DT, total="positive_exp", sigma_neg=0.02).compute(env)
     torch.testing.assert_close(r, torch.tensor([pos * math.exp(neg / 0.02), pos]))
-    r_sum = RewardManager(scales, DT, set(), total="sum").compute(env)
+    r_sum = RewardManager(scales, DT, total="sum").compute(env)
     assert float(r_sum[0]) < 0.0 < float(r[0])
-    r_clip = RewardManager(scales, DT, set(), total="clip_positive").compute(env)
+    r_clip = RewardManager(scales, DT, total="clip_positive").compute(env)
     assert float(r_clip[0]) == 0.0
     with pytest.raises(ConfigError, match="total"):
-        RewardManager(scales, DT, set(), total="product")
+        RewardManager(scales, DT, total="product")
 
 
 def test_tracking_kernel_can_be_squared():
@@ -206,5 +240,23 @@ def test_tracking_kernel_can_be_squared():
     env.commands[:, 0] = 0.5  # at rest: error 0.5 m/s
     assert float(R.tracking_lin_vel(env, squared=True)[0]) == pytest.approx(math.exp(-0.25 / 0.15), rel=1e-5)
     assert float(R.tracking_lin_vel(env)[0]) == pytest.approx(math.exp(-0.5 / 0.15), rel=1e-5)
-    cfg = apply_overrides(RewardCfg(), ["tracking_squared=true"])
-    assert cfg.term_params()["tracking_lin_vel"] == {"sigma": 0.15, "squared": True}
+    cfg = apply_overrides(RewardCfg(), ["terms.tracking_lin_vel.squared=true"])
+    assert term_params(cfg.terms.tracking_lin_vel) == {"sigma": 0.15, "squared": True}
+
+
+def test_legacy_flat_reward_layout_is_read_into_terms():
+    """Runs written before the per-term configs (their env.yaml) load with a DeprecationWarning, same values."""
+    legacy = {
+        "scales": {"torques": -2e-4, "gait_contact": 0.0},
+        "tracking_sigma": 0.25,
+        "tracking_squared": True,
+        "collision_threshold": 0.5,
+        "common_only": [],
+        "total": "sum",
+    }
+    with pytest.warns(DeprecationWarning, match=r"rewards\.terms"):
+        cfg = from_dict(RewardCfg, legacy, prefix="rewards")
+    t = cfg.terms
+    assert t.torques.weight == -2e-4 and t.gait_contact.weight == 0.0 and t.tracking_lin_vel.weight == 1.0
+    assert t.tracking_lin_vel.sigma == t.tracking_ang_vel.sigma == 0.25 and t.tracking_ang_vel.squared
+    assert t.collision.threshold == 0.5 and not t.gait_contact.common_only and cfg.total == "sum"

@@ -125,11 +125,11 @@ def test_play_uses_the_runs_env_yaml(random_checkpoint, tmp_path):
     shutil.copytree(random_checkpoint.parent, run)
     env = yaml.safe_load((run / "env.yaml").read_text())
     assert env["terrain"]["mesh_type"] == "plane"  # go1_gaits_flat; play's default --task go1_gaits has a grid
-    env["rewards"]["scales"]["torques"] = -0.123  # a run trained with --set env.rewards.scales.torques=-0.123
+    env["rewards"]["terms"]["torques"]["weight"] = -0.123  # trained with --set env.rewards.terms.torques.weight=-0.123
     (run / "env.yaml").write_text(yaml.safe_dump(env, sort_keys=False))
     args = play.parse_args(["--checkpoint", str(run / "model_0.pt")])
     cfg = play.resolve_env_cfg(args, duration_s=1.0, test_track=False)
-    assert cfg.terrain.mesh_type == "plane" and cfg.rewards.scales.torques == -0.123
+    assert cfg.terrain.mesh_type == "plane" and cfg.rewards.terms.torques.weight == -0.123
     (run / "env.yaml").unlink()  # without env.yaml: the --task defaults
     cfg = play.resolve_env_cfg(play.parse_args(["--checkpoint", str(run / "model_0.pt")]), 1.0, False)
     assert cfg.terrain.mesh_type != "plane"

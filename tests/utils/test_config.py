@@ -242,7 +242,11 @@ def test_domain_rand_friction_range_must_be_ordered():
         ("terrain.slope=[0, 2]", r"^terrain\.slope\[1\]: 2\.0 is not allowed; must be < 1\.57"),
         ("terrain.hfield_resolution=0.3", r"^terrain\.hfield_resolution: tile_size 8\.0 must be a multiple of 0\.3$"),
         ("rewards.sigma_neg=0", r"^rewards\.sigma_neg: 0\.0 is not allowed; must be > 0$"),
-        ("rewards.common_only=[jump]", r"^rewards\.common_only: 'jump' is not a reward term"),
+        (
+            "rewards.terms.gait_contact.force_sigma=0",
+            r"^rewards\.terms\.gait_contact\.force_sigma: 0\.0 is not allowed",
+        ),
+        ("rewards.terms.jump.weight=1", r"^rewards\.terms\.jump: unknown key"),
     ],
 )
 def test_env_cfg_rejects_bad_values_naming_the_full_path(override, message):

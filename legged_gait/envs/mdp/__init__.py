@@ -21,7 +21,14 @@ from legged_gait.envs.mdp.gait import (
     contact_schedule,
     leg_phases,
 )
-from legged_gait.envs.mdp.rewards import REWARD_TERMS, RewardCfg, RewardManager, RewardScales, get_reward_fn
+from legged_gait.envs.mdp.rewards import (
+    REWARD_TERMS,
+    RewardCfg,
+    RewardManager,
+    RewardTermCfg,
+    RewardTerms,
+    get_reward_fn,
+)
 
 __all__ = [
     "AGILE_CID",
@@ -40,7 +47,8 @@ __all__ = [
     "GaitClock",
     "RewardCfg",
     "RewardManager",
-    "RewardScales",
+    "RewardTermCfg",
+    "RewardTerms",
     "TerrainCurriculum",
     "TerrainCurriculumCfg",
     "advance_phase",

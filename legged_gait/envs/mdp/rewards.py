@@ -1,9 +1,10 @@
 """Reward terms (paper, Table "Reward terms used for learning multiple gaits") and their manager.
 
 One function per term, ``<name>(env, **params) -> Tensor (N,)``, *unweighted*; penalties return a
-non-negative cost and get a negative scale (legged_gym convention). ``RewardManager`` finds the
-functions by name, multiplies them by ``scale * dt`` and combines them (``RewardCfg.total``). The style
-reward r^s (weight 0.5) is added by the algorithm (``algo/camp_ppo.py``), not here.
+non-negative cost and get a negative weight (legged_gym convention). Each term's weight and parameters sit
+together in ``RewardCfg.terms.<name>`` (a `RewardTermCfg`: ``rewards.terms.tracking_lin_vel.sigma=0.25``).
+``RewardManager`` finds the functions by name, multiplies them by ``weight * dt`` and combines them
+(``RewardCfg.total``). The style reward r^s (weight 0.5) is added by the algorithm (``algo/camp_ppo.py``).
 
 Norms: the paper's, ``||x||_2`` (not squared), for the tracking kernels, the joint position change, the
 base height and the contact terms. Two terms keep the squared norm on purpose: the torque (1e-4) and joint
@@ -18,7 +19,8 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from collections.abc import Callable, Iterable
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
@@ -41,7 +43,7 @@ def reward_term(fn: RewardFn) -> RewardFn:
 def get_reward_fn(name: str) -> RewardFn:
     """The registered reward function called ``name``; ConfigError naming the term if there is none."""
     if name not in REWARD_TERMS:
-        raise ConfigError(f"rewards.scales.{name}: no reward function of that name; known: {sorted(REWARD_TERMS)}")
+        raise ConfigError(f"rewards.terms.{name}: no reward function of that name; known: {sorted(REWARD_TERMS)}")
     return REWARD_TERMS[name]
 
 
@@ -131,22 +133,57 @@ def gait_contact(env: MDPEnv, force_sigma: float = 50.0, vel_sigma: float = 1.25
     )
 
 
-# ---------------------------------------------------------------- config
+# ---------------------------------------------------------------- config: weight and parameters per term
 
 
 @dataclass
-class RewardScales:
-    """Weights of the paper's table (sign included); 0 disables a term. r^s (0.5) lives in the algorithm."""
+class RewardTermCfg:
+    """One reward term: its weight (sign included; 0 disables it) and, in subclasses, its function's parameters
+    (every field but ``weight`` and ``common_only`` is passed to the term function by name)."""
 
-    tracking_lin_vel: float = 1.0
-    tracking_ang_vel: float = 0.5
-    torques: float = -1e-4
-    dof_acc: float = -2.5e-7
-    dof_pos_change: float = -0.1
-    action_rate: float = 0.0
-    base_height: float = -1.0
-    collision: float = -0.1
-    gait_contact: float = 1.0
+    weight: float = 0.0
+    common_only: bool = False  # True: zeroed for the adaptive group (the gait terms)
+
+
+@dataclass
+class TrackingTermCfg(RewardTermCfg):
+    """exp(-||e|| / sigma); ``squared``: legged_gym's exp(-||e||^2 / sigma) (sigma then in m^2/s^2), whose reward
+    still grows far from the command (e = 0.75 m/s: 0.023 vs 0.007 at sigma 0.15), see docs/results/cpu_trot."""
+
+    sigma: Annotated[float, Gt(0)] = 0.15  # lin [m/s], yaw [rad/s]
+    squared: bool = False
+
+
+@dataclass
+class CollisionTermCfg(RewardTermCfg):
+    threshold: Annotated[float, Ge(0)] = 0.1  # [N]
+
+
+@dataclass
+class GaitContactTermCfg(RewardTermCfg):
+    force_sigma: Annotated[float, Gt(0)] = 50.0  # [N]
+    vel_sigma: Annotated[float, Gt(0)] = 1.25  # [m/s]
+    common_only: bool = True
+
+
+def _term(cls: type[RewardTermCfg], weight: float, **params: Any):
+    return field(default_factory=lambda: cls(weight=weight, **params))
+
+
+@dataclass
+class RewardTerms:
+    """The paper's reward table, one entry per term (name = the term function): weight and parameters together.
+    r^s (0.5) lives in the algorithm (``algorithm.camp.style_reward_weight``)."""
+
+    tracking_lin_vel: TrackingTermCfg = _term(TrackingTermCfg, 1.0)
+    tracking_ang_vel: TrackingTermCfg = _term(TrackingTermCfg, 0.5)
+    torques: RewardTermCfg = _term(RewardTermCfg, -1e-4)
+    dof_acc: RewardTermCfg = _term(RewardTermCfg, -2.5e-7)
+    dof_pos_change: RewardTermCfg = _term(RewardTermCfg, -0.1)
+    action_rate: RewardTermCfg = _term(RewardTermCfg, 0.0)  # not in the paper
+    base_height: RewardTermCfg = _term(RewardTermCfg, -1.0)
+    collision: CollisionTermCfg = _term(CollisionTermCfg, -0.1)
+    gait_contact: GaitContactTermCfg = _term(GaitContactTermCfg, 1.0)
 
 
 RewardTotal = Literal["positive_exp", "sum", "clip_positive"]
@@ -155,7 +192,7 @@ REWARD_TOTALS: tuple[str, ...] = ("positive_exp", "sum", "clip_positive")
 
 @dataclass
 class RewardCfg:
-    """Reward weights and the parameters of the terms (paper values; the paper's norms, see module docstring).
+    """The reward terms (``terms.<name>.weight`` / ``terms.<name>.<param>``) and how they combine.
 
     ``total``: how the weighted terms combine into r_t (the paper's sum r^g + r^l + r^c is negative per step at
     initialisation, so without a change ending an episode early would pay; docs/training.md has the numbers):
@@ -168,65 +205,87 @@ class RewardCfg:
     The style reward r^s (>= 0) is added after this by the algorithm.
     """
 
-    scales: RewardScales = field(default_factory=RewardScales)
-    tracking_sigma: Annotated[float, Gt(0)] = 0.15  # lin [m/s] and yaw [rad/s]
-    # False: the paper's exp(-||e|| / sigma). True: legged_gym's exp(-||e||^2 / sigma), whose reward still grows
-    # for large errors (e = 0.75 m/s: 0.023 vs 0.007), see docs/results/cpu_trot
-    tracking_squared: bool = False
-    gait_force_sigma: Annotated[float, Gt(0)] = 50.0  # [N]
-    gait_vel_sigma: Annotated[float, Gt(0)] = 1.25  # [m/s]
-    collision_threshold: Annotated[float, Ge(0)] = 0.1  # [N]
-    common_only: list[str] = field(default_factory=lambda: ["gait_contact"])  # zeroed for the adaptive group
+    terms: RewardTerms = field(default_factory=RewardTerms)
     total: RewardTotal = "positive_exp"
     # positive_exp: per-step penalty sum (x dt) that scales the reward by 1/e
     sigma_neg: Annotated[float, Gt(0)] = 0.02
     termination_penalty: Annotated[float, Ge(0)] = 0.0  # "sum" only: subtracted once on a non-time-out termination
 
-    def validate(self) -> None:
-        """Cross-field check: ``common_only`` names reward terms."""
-        scale_names = {f.name for f in dataclasses.fields(RewardScales)}
-        for name in self.common_only:
-            if name not in scale_names:
-                raise ConfigError(f"common_only: {name!r} is not a reward term; known: {sorted(scale_names)}")
+    #: The flat layout before per-term configs (runs of 2026-12-15 and earlier): old key -> (term(s), parameter).
+    _LEGACY_PARAMS = {
+        "tracking_sigma": (("tracking_lin_vel", "tracking_ang_vel"), "sigma"),
+        "tracking_squared": (("tracking_lin_vel", "tracking_ang_vel"), "squared"),
+        "gait_force_sigma": (("gait_contact",), "force_sigma"),
+        "gait_vel_sigma": (("gait_contact",), "vel_sigma"),
+        "collision_threshold": (("collision",), "threshold"),
+    }
 
-    def scale_dict(self) -> dict[str, float]:
-        """{term: weight} for all terms."""
-        return dataclasses.asdict(self.scales)
+    @staticmethod
+    def upgrade_legacy(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+        """Rewrite the old flat keys (``scales.<term>``, ``tracking_sigma``, ``common_only``, ...) into
+        ``terms.<term>.<field>``, with a warning naming the new keys (used by `legged_gait.utils.config`)."""
+        legacy = [k for k in ("scales", "common_only", *RewardCfg._LEGACY_PARAMS) if k in data]
+        if not legacy:
+            return data
+        terms: dict[str, dict[str, Any]] = {}
+        for name, weight in (data.pop("scales", None) or {}).items():
+            terms.setdefault(name, {})["weight"] = weight
+        for key, (names, param) in RewardCfg._LEGACY_PARAMS.items():
+            if key in data:
+                value = data.pop(key)
+                for name in names:
+                    terms.setdefault(name, {})[param] = value
+        if "common_only" in data:
+            only = set(data.pop("common_only") or [])
+            for name in (f.name for f in dataclasses.fields(RewardTerms)):
+                terms.setdefault(name, {})["common_only"] = name in only
+        for name, fields_ in (data.get("terms") or {}).items():
+            terms.setdefault(name, {}).update(fields_)
+        data["terms"] = terms
+        where = f"{prefix}." if prefix else ""
+        warnings.warn(
+            f"{where}{{{', '.join(legacy)}}}: the flat reward layout is deprecated; "
+            f"read as {where}terms.<term>.<weight|param>",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        return data
 
-    def term_params(self) -> dict[str, dict[str, float]]:
-        """Keyword arguments for the reward functions, per term."""
-        return {
-            "tracking_lin_vel": {"sigma": self.tracking_sigma, "squared": self.tracking_squared},
-            "tracking_ang_vel": {"sigma": self.tracking_sigma, "squared": self.tracking_squared},
-            "collision": {"threshold": self.collision_threshold},
-            "gait_contact": {"force_sigma": self.gait_force_sigma, "vel_sigma": self.gait_vel_sigma},
-        }
+    def term_dict(self) -> dict[str, RewardTermCfg]:
+        """{term name: its config}, in table order."""
+        return {f.name: getattr(self.terms, f.name) for f in dataclasses.fields(self.terms)}
+
+    def weights(self) -> dict[str, float]:
+        """{term name: weight} of every term."""
+        return {name: t.weight for name, t in self.term_dict().items()}
+
+
+def term_params(term: RewardTermCfg) -> dict[str, Any]:
+    """The keyword arguments a term's config passes to its function (all fields but the weight and group)."""
+    return {f.name: getattr(term, f.name) for f in dataclasses.fields(term) if f.name not in ("weight", "common_only")}
 
 
 # ---------------------------------------------------------------- manager
 
 
 class RewardManager:
-    """Weighted sum of the reward terms with nonzero scale, scaled by dt (legged_gym convention).
+    """Weighted sum of the reward terms with nonzero weight, scaled by dt (legged_gym convention).
 
-    ``compute(env)`` returns r_t (N,) = sum_k scale_k * dt * term_k(env), where terms in ``common_only``
-    are multiplied by ``env.is_common``. Per-term episode sums (weighted, (N,)) are kept in
-    ``episode_sums``; the unweighted values of the last step in ``raw``.
+    ``compute(env)`` returns r_t (N,) combined per ``total`` from weight_k * dt * term_k(env), where
+    ``common_only`` terms are multiplied by ``env.is_common``. Per-term episode sums (weighted, (N,)) are kept
+    in ``episode_sums``; the unweighted values of the last step in ``raw``.
 
     Args:
-        scales: {term name: weight}; zero weights are skipped, unknown names raise ConfigError.
+        terms: {term name: `RewardTermCfg`} (e.g. ``RewardCfg.term_dict()``); zero weights are skipped, unknown
+            names and parameters raise ConfigError.
         dt: policy step [s].
-        common_only: names of terms given to the common group only.
-        params: {term name: keyword arguments of its function} (e.g. ``RewardCfg.term_params()``).
         num_envs, device: allocate the episode sums now; otherwise at the first ``compute``.
     """
 
     def __init__(
         self,
-        scales: dict[str, float],
+        terms: dict[str, RewardTermCfg],
         dt: float,
-        common_only: Iterable[str] = (),
-        params: dict[str, dict[str, float]] | None = None,
         num_envs: int | None = None,
         device: torch.device | str | None = None,
         total: str = "sum",
@@ -238,12 +297,10 @@ class RewardManager:
         if dt <= 0.0:
             raise ConfigError(f"dt: must be > 0, got {dt}")
         self.dt = float(dt)
-        self.common_only = set(common_only)
-        for name in self.common_only:
-            get_reward_fn(name)
-        params = params or {}
-        self.scales = {name: float(s) for name, s in scales.items() if s != 0.0}
-        self.functions = {name: self._bind(name, params.get(name, {})) for name in self.scales}
+        active = {name: t for name, t in terms.items() if t.weight != 0.0}
+        self.scales = {name: float(t.weight) for name, t in active.items()}
+        self.common_only = {name for name, t in active.items() if t.common_only}
+        self.functions = {name: self._bind(name, term_params(t)) for name, t in active.items()}
         self.episode_sums: dict[str, Tensor] = {}
         self.raw: dict[str, Tensor] = {}
         if num_envs is not None:
@@ -252,25 +309,19 @@ class RewardManager:
     @classmethod
     def from_cfg(cls, cfg: RewardCfg, dt: float, num_envs: int | None = None, device=None) -> RewardManager:
         """Manager for a ``RewardCfg``."""
-        return cls(
-            cfg.scale_dict(),
-            dt,
-            cfg.common_only,
-            cfg.term_params(),
-            num_envs=num_envs,
-            device=device,
-            total=cfg.total,
-            sigma_neg=cfg.sigma_neg,
-        )
+        return cls(cfg.term_dict(), dt, num_envs=num_envs, device=device, total=cfg.total, sigma_neg=cfg.sigma_neg)
 
     @staticmethod
-    def _bind(name: str, kwargs: dict[str, float]) -> Callable[[Any], Tensor]:
+    def _bind(name: str, kwargs: dict[str, Any]) -> Callable[[Any], Tensor]:
         """The function of term ``name`` with its keyword arguments bound; ConfigError on unknown arguments."""
         fn = get_reward_fn(name)
         accepted = set(inspect.signature(fn).parameters) - {"env"}
         unknown = set(kwargs) - accepted
         if unknown:
-            raise ConfigError(f"rewards: term {name!r} takes no parameter(s) {sorted(unknown)}; it takes {accepted}")
+            raise ConfigError(
+                f"rewards.terms.{name}: the function takes no parameter(s) {sorted(unknown)}; "
+                f"it takes {sorted(accepted)}"
+            )
         return lambda env: fn(env, **kwargs)
 
     def _allocate(self, num_envs: int, device: torch.device) -> None:

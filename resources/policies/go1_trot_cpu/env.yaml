@@ -325,23 +325,41 @@ commands:
   weight_step: 0.2
   small_command_threshold: 0.2
 rewards:
-  scales:
-    tracking_lin_vel: 1.0
-    tracking_ang_vel: 0.5
-    torques: -0.0001
-    dof_acc: -2.5e-07
-    dof_pos_change: -0.1
-    action_rate: 0.0
-    base_height: -1.0
-    collision: -0.1
-    gait_contact: 1.0
-  tracking_sigma: 0.15
-  tracking_squared: false
-  gait_force_sigma: 50.0
-  gait_vel_sigma: 1.25
-  collision_threshold: 0.1
-  common_only:
-  - gait_contact
+  terms:
+    tracking_lin_vel:
+      weight: 1.0
+      common_only: false
+      sigma: 0.15
+      squared: false
+    tracking_ang_vel:
+      weight: 0.5
+      common_only: false
+      sigma: 0.15
+      squared: false
+    torques:
+      weight: -0.0001
+      common_only: false
+    dof_acc:
+      weight: -2.5e-07
+      common_only: false
+    dof_pos_change:
+      weight: -0.1
+      common_only: false
+    action_rate:
+      weight: 0.0
+      common_only: false
+    base_height:
+      weight: -1.0
+      common_only: false
+    collision:
+      weight: -0.1
+      common_only: false
+      threshold: 0.1
+    gait_contact:
+      weight: 1.0
+      common_only: true
+      force_sigma: 50.0
+      vel_sigma: 1.25
   total: positive_exp
   sigma_neg: 0.02
   termination_penalty: 0.0
@@ -378,3 +396,4 @@ termination:
   episode_length_s: 20.0
   trunk_contact_force: 1.0
   min_base_height: 0.05
+worlds: []
