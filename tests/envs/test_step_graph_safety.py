@@ -5,13 +5,19 @@ CUDA graphs, so these tests pin the two properties that capture needs, on the co
 1. no host<->device synchronisation: nothing in ``_post_physics`` reads a tensor value on the host
    (``.item()``, ``.tolist()``, ``bool(tensor)``, ``nonzero``, ``torch.multinomial``'s checks ...);
 2. state carried from one step to the next is updated in place: a replayed graph reads and writes fixed
-   addresses, so a buffer that is rebound (``self.x = torch.where(...)``) would silently stop updating.
+   addresses, so a buffer that is rebound (``self.x = torch.where(...)``) would silently stop updating;
+3. no tensor is made on the host inside it: ``torch.tensor(data, device=cuda)`` and a Python scalar where a tensor
+   is expected (``torch.where(mask, x, 0.0)``) make a CPU tensor and copy it to the GPU, which capture refuses
+   ("Cannot copy between CPU and CUDA tensors during CUDA graph capture": it stopped the first H100 run's capture).
 """
 
 from __future__ import annotations
 
+import traceback
+
 import pytest
 import torch
+from torch.utils._python_dispatch import TorchDispatchMode
 
 from legged_gait.envs import make_env
 
@@ -76,6 +82,8 @@ def _persistent_buffers(env) -> dict[str, int]:
         "commands": env.command_sampler,
         "terrain": env.terrain_curriculum,
         "rand": env.randomizer,
+        "data": env.data,
+        "terminations": env.termination_manager,
     }
     ptrs = {}
     for prefix, obj in owners.items():
@@ -86,6 +94,8 @@ def _persistent_buffers(env) -> dict[str, int]:
         ptrs[f"rewards.{k}"] = v.data_ptr()
     for k, v in env._ema_state.items():
         ptrs[f"ema.{k}"] = v.data_ptr()
+    for k, v in env.observation_manager.history.items():
+        ptrs[f"history.{k}"] = v.data_ptr()
     return ptrs
 
 
@@ -100,3 +110,33 @@ def test_state_is_updated_in_place(env):
     after = _persistent_buffers(env)
     moved = sorted(k for k in before if k not in OUTPUTS and after.get(k) != before[k])
     assert not moved, f"rebound instead of updated in place: {moved}"
+
+
+class _HostTensors(TorchDispatchMode):
+    """Records ops that make a tensor from host data: ``lift_fresh`` (``torch.tensor(data)``) and
+    ``scalar_tensor`` with an explicit CPU device (a Python scalar standing in for a tensor operand)."""
+
+    def __init__(self):
+        super().__init__()
+        self.seen: list[str] = []
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        kwargs = kwargs or {}
+        name = str(func)
+        if "lift_fresh" in name or ("scalar_tensor" in name and kwargs.get("device") == torch.device("cpu")):
+            where = [f for f in traceback.extract_stack() if "legged_gait" in f.filename][-1:]
+            self.seen.append(f"{name} at {where[0].filename.split('legged_gait/')[-1]}:{where[0].lineno}")
+        return func(*args, **kwargs)
+
+
+def test_post_physics_makes_no_tensor_from_host_data(env):
+    spy = _HostTensors()
+    for _ in range(6):  # episodes of 5 steps: resets, resampling and curricula are inside the checked region
+        env._pre_physics(torch.zeros(6, 12))
+        env.sim.step()
+        with spy:
+            env._update_and_reset()
+        env.sim.forward(env._dones)
+        with spy:
+            env._observe()
+    assert not spy.seen, f"host tensors in the captured step: {sorted(set(spy.seen))}"

@@ -1,5 +1,5 @@
-"""Configs of the Go1 gait tasks. Defaults of the dataclasses are the paper's values already; the ``_play`` variants
-are the training configs with `play_variant` applied (randomization, noise and curricula off)."""
+"""Configs of the Go1 gait tasks. Defaults of the dataclasses are the paper's values; a task states what it changes.
+The ``_play`` variants are the training configs with `play_variant` applied (randomization, noise and curricula off)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,18 @@ from legged_gait.envs.config import EnvCfg, play_variant
 
 
 def go1_gaits_env_cfg() -> EnvCfg:
-    return EnvCfg()
+    """The paper's task, with the one change its first learning run needed: legged_gym's squared tracking kernel
+    exp(-||e||^2 / 0.25) instead of the paper's exp(-||e|| / 0.15). The plain kernel pays almost nothing far from the
+    command (e = 0.75 m/s: 0.007), and the CPU trot run with it never tracked (docs/results/cpu_trot); with the
+    squared one the first GPU run tracks all five gaits (docs/results/gpu_gaits)."""
+    cfg = EnvCfg()
+    for term in (cfg.rewards.terms.tracking_lin_vel, cfg.rewards.terms.tracking_ang_vel):
+        term.squared, term.sigma = True, 0.25
+    return cfg
 
 
 def go1_gaits_flat_env_cfg() -> EnvCfg:
-    cfg = EnvCfg()
+    cfg = go1_gaits_env_cfg()
     cfg.terrain.mesh_type = "plane"
     cfg.terrain_curriculum.enabled = False
     return cfg
