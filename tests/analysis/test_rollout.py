@@ -119,7 +119,8 @@ def test_batched_policy_drives_each_world_with_its_actor(mixed_env, random_check
         out = policy(obs)
         ref0, ref1 = a0(obs), a1(obs)
         z = policy.latent(obs)
-    assert torch.allclose(out[[0, 3]], ref0[[0, 3]]) and torch.allclose(out[[1, 2]], ref1[[1, 2]])
+    # a sub-batch may sum in another order than the full batch: equal to float rounding
+    assert torch.allclose(out[[0, 3]], ref0[[0, 3]], atol=1e-6) and torch.allclose(out[[1, 2]], ref1[[1, 2]], atol=1e-6)
     assert not torch.allclose(ref0[1], ref1[1])
     assert torch.allclose(z.norm(dim=-1), torch.ones(4), atol=1e-5)
 
