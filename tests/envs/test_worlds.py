@@ -99,7 +99,7 @@ def test_no_worlds_is_training(flat_env):
         ([WorldCfg(gait="trot", freq=-1.0)], r"worlds\[0\]\.freq: must be > 0 Hz"),
         ([WorldCfg(gait="trot", stance=1.2)], r"worlds\[0\]\.stance: must lie in \(0, 1\)"),
         ([WorldCfg(gait="trot", height=0.0)], r"worlds\[0\]\.height: must be > 0"),
-        ([WorldCfg(command=(1.0, 0.0))], r"worlds\[0\]\.command: expected \(v_x, v_y, omega_z\)"),
+        ([WorldCfg(command=(1.0, 0.0))], r"worlds\[0\]\.command: expected 3 items, got 2"),  # (v_x, v_y, omega_z)
         ([WorldCfg(gait="trot"), WorldCfg(group="common")] * 2, r"worlds\[1\]\.gait: a common world needs a gait"),
         ([{"gait": "trot"}], r"worlds\[0\]: expected a WorldCfg"),
     ],
