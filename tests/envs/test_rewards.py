@@ -260,3 +260,43 @@ def test_legacy_flat_reward_layout_is_read_into_terms():
     assert t.torques.weight == -2e-4 and t.gait_contact.weight == 0.0 and t.tracking_lin_vel.weight == 1.0
     assert t.tracking_lin_vel.sigma == t.tracking_ang_vel.sigma == 0.25 and t.tracking_ang_vel.squared
     assert t.collision.threshold == 0.5 and not t.gait_contact.common_only and cfg.total == "sum"
+
+
+@pytest.mark.parametrize("sigma, squared", [(0.15, False), (0.25, True)])
+def test_tracking_thresholds_convert_between_kernels(sigma, squared):
+    """tracking_reward_at / tracking_error_at are the kernel and its inverse; the go1_gaits task (squared kernel)
+    sets its curriculum thresholds to the velocity errors the paper-kernel defaults tolerate."""
+    err = torch.tensor([0.0, 0.157, 0.5])
+    for e, r in zip(err.tolist(), R.tracking_kernel(err, sigma, squared).tolist(), strict=True):
+        assert R.tracking_reward_at(e, sigma, squared) == pytest.approx(r, rel=1e-6)
+        if r > 0:
+            assert R.tracking_error_at(r, sigma, squared) == pytest.approx(e, abs=1e-6)
+
+
+def test_go1_gaits_curricula_tolerate_the_paper_errors():
+    from legged_gait.envs import task_configs
+    from legged_gait.envs.config import EnvCfg
+
+    paper, (task, _) = EnvCfg(), task_configs("go1_gaits")
+    p, t = paper.rewards.terms, task.rewards.terms
+    pairs = [
+        (paper.commands.lin_threshold, task.commands.lin_threshold, p.tracking_lin_vel, t.tracking_lin_vel),
+        (paper.commands.ang_threshold, task.commands.ang_threshold, p.tracking_ang_vel, t.tracking_ang_vel),
+        (
+            paper.terrain_curriculum.up_lin_track,
+            task.terrain_curriculum.up_lin_track,
+            p.tracking_lin_vel,
+            t.tracking_lin_vel,
+        ),
+        (
+            paper.terrain_curriculum.down_lin_track,
+            task.terrain_curriculum.down_lin_track,
+            p.tracking_lin_vel,
+            t.tracking_lin_vel,
+        ),
+    ]
+    assert t.tracking_lin_vel.squared and not p.tracking_lin_vel.squared
+    for old, new, k_old, k_new in pairs:
+        e_old = R.tracking_error_at(old, k_old.sigma, k_old.squared)
+        e_new = R.tracking_error_at(new, k_new.sigma, k_new.squared)
+        assert e_new == pytest.approx(e_old, abs=0.005)  # same tolerated error [m/s or rad/s]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,19 +51,35 @@ def get_reward_fn(name: str) -> RewardFn:
 # ---------------------------------------------------------------- r^g: task
 
 
+def tracking_kernel(err: Tensor, sigma: float, squared: bool) -> Tensor:
+    """The tracking kernel of r^g: exp(-err / sigma) (paper) or exp(-err^2 / sigma) (``squared``, legged_gym)."""
+    return torch.exp(-(err.square() if squared else err) / sigma)
+
+
+def tracking_reward_at(error: float, sigma: float, squared: bool) -> float:
+    """The kernel's value at a velocity error [m/s or rad/s]: turns a tolerated error into a reward threshold."""
+    return math.exp(-(error**2 if squared else error) / sigma)
+
+
+def tracking_error_at(reward: float, sigma: float, squared: bool) -> float:
+    """The inverse: the velocity error at which the kernel gives ``reward`` in (0, 1]."""
+    e = -sigma * math.log(reward)
+    return math.sqrt(e) if squared else e
+
+
 @reward_term
 def tracking_lin_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
     """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0.
     ``squared``: legged_gym's exp(-||.||^2 / sigma) (sigma then in m^2/s^2), a wider kernel."""
     err = torch.linalg.norm(env.commands[:, :2] - env.data.base_lin_vel_b[:, :2], dim=1)
-    return torch.exp(-(err.square() if squared else err) / sigma)
+    return tracking_kernel(err, sigma, squared)
 
 
 @reward_term
 def tracking_ang_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
     """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5. ``squared`` as above."""
     err = torch.abs(env.commands[:, 2] - env.data.base_ang_vel_b[:, 2])
-    return torch.exp(-(err.square() if squared else err) / sigma)
+    return tracking_kernel(err, sigma, squared)
 
 
 # ---------------------------------------------------------------- r^l: regularisation (costs >= 0)
