@@ -328,7 +328,7 @@ def _build(cls: type[T], data: dict[str, Any] | None, prefix: str) -> T:
 def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
     """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one.
 
-    A config class may define ``upgrade_legacy(data: dict) -> dict`` (a staticmethod): it rewrites keys of an older
+    A config class may define ``upgrade_legacy(data, prefix) -> data`` (a staticmethod): it rewrites keys of an older
     layout (a run's env.yaml, an old override) into the current one before they are set."""
     upgrade = getattr(type(cfg), "upgrade_legacy", None)
     if upgrade is not None:
