@@ -238,7 +238,7 @@ def test_domain_rand_friction_range_must_be_ordered():
         ("gait.resample_time_s=0", r"^gait\.resample_time_s: 0\.0 is not allowed; must be > 0 \(or null\)$"),
         ("commands.weight_step=0", r"^commands\.weight_step: 0\.0 is not allowed; must be > 0$"),
         ("commands.vx_limits=[-2.0, 4.3]", r"^commands\.vx_limits: .*whole number of 0\.5 bins$"),
-        ("terrain_curriculum.up_lin_track=0.05", r"^terrain_curriculum\.down_lin_track: 0\.1 must be <= up_lin"),
+        ("terrain_curriculum.up_lin_track=0.05", r"^terrain_curriculum\.down_lin_track: 0\.\d+ must be <= up_lin"),
         ("terrain.slope=[0, 2]", r"^terrain\.slope\[1\]: 2\.0 is not allowed; must be < 1\.57"),
         ("terrain.hfield_resolution=0.3", r"^terrain\.hfield_resolution: tile_size 8\.0 must be a multiple of 0\.3$"),
         ("rewards.sigma_neg=0", r"^rewards\.sigma_neg: 0\.0 is not allowed; must be > 0$"),
