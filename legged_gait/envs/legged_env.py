@@ -38,7 +38,7 @@ from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.data import CONTACT_BODIES, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
-from legged_gait.envs.mdp.curriculum import TerrainCurriculum
+from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
 from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
 from legged_gait.envs.mdp.observations import ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
@@ -144,7 +144,8 @@ class GaitEnv(VecEnv):
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
         self._lin_track_sum = torch.zeros(n, device=dev)
-        self._cmd_speed_sum = torch.zeros(n, device=dev)
+        # the episode's commanded displacement (world xy): sum of R(yaw_t) v_xy^cmd dt, the robot's own heading
+        self._cmd_disp_w = torch.zeros(n, 2, device=dev)
         self._contact_sum = torch.zeros(n, device=dev)  # episode sum of the unweighted r^c (gait diagnostics)
         self._rewards = torch.zeros(n, device=dev)  # this step's r_t and dones, kept between the two graph stages
         self._dones = torch.zeros(n, dtype=torch.bool, device=dev)
@@ -263,7 +264,7 @@ class GaitEnv(VecEnv):
         raw = self.reward_manager.raw
         self.command_sampler.accumulate(raw["tracking_lin_vel"], raw["tracking_ang_vel"])
         self._lin_track_sum += raw["tracking_lin_vel"]
-        self._cmd_speed_sum += torch.linalg.norm(self.commands[:, :2], dim=-1)
+        self._cmd_disp_w += commanded_displacement(yaw_from_quat(self.data.base_quat_w), self.commands[:, :2], self.dt)
         if "gait_contact" in raw:
             self._contact_sum += raw["gait_contact"]
 
@@ -356,7 +357,7 @@ class GaitEnv(VecEnv):
             steps = self.episode_length_buf.clamp(min=1).float()
             lin = self._lin_track_sum / steps
             dist = torch.linalg.norm(self.data.base_pos_w[:, :2] - self.spawn_xy, dim=-1)
-            cmd_dist = self._cmd_speed_sum * self.dt
+            cmd_dist = torch.linalg.norm(self._cmd_disp_w, dim=-1)
             up, down = self.terrain_curriculum.judge(lin, dist, cmd_dist)
             ran = self.episode_length_buf > 0
             self.terrain_curriculum.update(up & mask & ran, down & mask & ran)
@@ -393,8 +394,9 @@ class GaitEnv(VecEnv):
         self.data.action.masked_fill_(m1, 0.0)
         self.data.last_action.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
-        for acc in (self._lin_track_sum, self._cmd_speed_sum, self._contact_sum):
+        for acc in (self._lin_track_sum, self._contact_sum):
             acc.masked_fill_(mask, 0.0)
+        self._cmd_disp_w.masked_fill_(mask.unsqueeze(-1), 0.0)
 
     def _resample_commands(self, mask: Tensor) -> None:
         mask = mask & ~self.command_held  # held commands (cfg.worlds) survive segments and resets
@@ -504,7 +506,7 @@ class GaitEnv(VecEnv):
     # ------------------------------------------------------------------ checkpointing of curricula
     #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
     #: origins and spawn points they were scored against (``episode_length_buf`` included).
-    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_track_sum", "_cmd_speed_sum")
+    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_track_sum", "_cmd_disp_w")
 
     def state_dict(self) -> dict:
         return {
@@ -524,7 +526,9 @@ class GaitEnv(VecEnv):
         episode = state.get("episode", {})  # absent in checkpoints written before it existed
         if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
             for name, value in episode.items():
-                getattr(self, name).copy_(value.to(self.device))
+                current = getattr(self, name, None) if name in self._EPISODE_STATE else None
+                if current is not None and current.shape == value.shape:  # older checkpoints: other accumulators
+                    current.copy_(value.to(self.device))
             self._set_obs("command", self.commands.clone())
 
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 
 from legged_gait.envs.mdp.commands import AGILE_CID, FIXED_CID, curriculum_ids
-from legged_gait.envs.mdp.curriculum import TerrainCurriculum, TerrainCurriculumCfg
+from legged_gait.envs.mdp.curriculum import TerrainCurriculum, TerrainCurriculumCfg, commanded_displacement
 from legged_gait.utils.config import ConfigError, from_dict
 
 ROWS, COLS = 4, 5  # columns: rough_flat, slope, wave, stairs, steps
@@ -140,3 +142,18 @@ def test_state_dict_round_trip():
         assert torch.equal(getattr(b, name), value), name
     with pytest.raises(ValueError, match="levels"):
         TerrainCurriculum(ROWS, COLS, 3).load_state_dict(a.state_dict())
+
+
+def test_commanded_displacement_follows_the_heading_and_cancels_on_a_circle():
+    """The terrain curriculum compares the walked distance with where the commands lead (not the path length): a
+    robot that follows a turning command perfectly ends up near its spawn and must not be demoted for it."""
+    dt = 0.02
+    step = commanded_displacement(torch.tensor([0.0, math.pi / 2]), torch.tensor([[1.0, 0.0], [1.0, 0.5]]), dt)
+    torch.testing.assert_close(step, torch.tensor([[0.02, 0.0], [-0.01, 0.02]]))
+    wz, n = 1.0, int(round(2 * math.pi / 1.0 / dt))  # one full circle at 1 m/s: path 6.28 m, displacement ~0
+    yaw = torch.arange(n) * wz * dt
+    disp = commanded_displacement(yaw, torch.tensor([[1.0, 0.0]]).expand(n, 2), dt).sum(0)
+    assert float(torch.linalg.norm(disp)) < 0.05
+    tc = TerrainCurriculum(ROWS, COLS, 1)
+    up, down = tc.judge(torch.tensor([0.9]), torch.tensor([0.02]), torch.linalg.norm(disp).view(1))
+    assert not bool(up[0]) and not bool(down[0])  # no verdict: the commands asked for no net displacement

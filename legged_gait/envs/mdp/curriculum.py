@@ -33,10 +33,13 @@ class TerrainCurriculumCfg:
     """When an adaptive env moves up or down a level (paper: up after tracking commands well, "otherwise reset
     to easier terrains").
 
-    ``judge`` (distances from the episode's spawn point, commanded distance = sum ||v_xy^cmd|| dt): an episode
-    whose commanded distance is below ``min_command_distance`` says nothing about the terrain and keeps the
-    level. Otherwise up when the episode-mean unweighted lin tracking reward >= ``up_lin_track`` and the
-    distance walked >= ``up_distance_frac`` x the commanded distance; down when it walked less than
+    ``judge`` (distance = how far the robot got from the episode's spawn point; commanded distance = the length of
+    the commanded displacement sum_t R(yaw_t) v_xy^cmd dt, i.e. where the commands would have taken it with its own
+    heading, not the commanded path length: a robot that follows turning commands well ends up much closer to its
+    spawn than the path length): an episode whose commanded distance is below ``min_command_distance`` says
+    nothing about the terrain and keeps the level. Otherwise up when the episode-mean unweighted lin tracking
+    reward >= ``up_lin_track`` and the distance walked >= ``up_distance_frac`` x the commanded distance; down when
+    it walked less than
     ``down_distance_frac`` x the commanded distance or tracked below ``down_lin_track`` (time-outs included:
     a robot that stood still for 20 s on a terrain it should cross is demoted); else stay.
     """
@@ -59,6 +62,15 @@ class TerrainCurriculumCfg:
             raise ConfigError(
                 f"down_distance_frac: {self.down_distance_frac} must be <= up_distance_frac {self.up_distance_frac}"
             )
+
+
+def commanded_displacement(yaw: Tensor, command_xy_b: Tensor, dt: float) -> Tensor:
+    """(N, 2) world-frame displacement over one step of ``dt`` [s] that the base-frame command ``command_xy_b (N, 2)``
+    [m/s] asks of a robot heading ``yaw (N,)`` [rad]; summed over an episode it is the commanded displacement
+    `TerrainCurriculum.judge` compares the walked distance with."""
+    c, s = torch.cos(yaw), torch.sin(yaw)
+    vx, vy = command_xy_b.unbind(-1)
+    return torch.stack([c * vx - s * vy, s * vx + c * vy], dim=-1) * dt
 
 
 def _spread(active: Tensor, num_cols: int) -> Tensor:
@@ -116,7 +128,7 @@ class TerrainCurriculum(TensorState):
 
     def judge(self, lin_track: Tensor, distance: Tensor, cmd_distance: Tensor) -> tuple[Tensor, Tensor]:
         """(move_up, move_down) (M,) bool from episode-mean unweighted lin tracking (M,), the distance
-        walked from the env origin (M,) [m] and the commanded distance ||v_xy^cmd|| x time (M,) [m]."""
+        walked from the spawn point (M,) [m] and the length of the commanded displacement (M,) [m]."""
         cfg = self.cfg
         informative = cmd_distance >= cfg.min_command_distance
         up = informative & (lin_track >= cfg.up_lin_track) & (distance >= cfg.up_distance_frac * cmd_distance)
