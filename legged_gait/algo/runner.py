@@ -219,8 +219,9 @@ class GaitRunner(OnPolicyRunner):
     def load(
         self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None
     ) -> dict:
-        """Load a checkpoint (see OnPolicyRunner.load) and restore the env curriculum state if present."""
-        loaded = torch.load(path, weights_only=False, map_location=map_location)
+        """Load a checkpoint (see OnPolicyRunner.load) and restore the env curriculum state if present. Tensors are
+        mapped to this runner's device unless ``map_location`` says otherwise (a GPU run resumes on a CPU)."""
+        loaded = torch.load(path, weights_only=False, map_location=map_location or self.device)
         if self.alg.load(loaded, load_cfg, strict):
             # "iter" is the last completed iteration: continue with the next one (rsl-rl would repeat it)
             self.current_learning_iteration = loaded["iter"] + 1

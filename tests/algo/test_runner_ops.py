@@ -96,3 +96,21 @@ def test_temporary_names_are_per_process(tmp_path, monkeypatch):
     atomic_torch_save({"x": 1}, tmp_path / "model_0.pt")
     assert seen == [f"model_0.pt.{os.getpid()}.tmp"]
     assert sorted(os.listdir(tmp_path)) == ["model_0.pt"]
+
+
+def test_resume_maps_the_checkpoint_onto_the_runners_device(dataset, tmp_path, monkeypatch):
+    """A checkpoint written on a GPU must resume on a CPU: the load maps its tensors to the runner's device (the
+    first GPU run's checkpoint failed to resume on the CPU without this)."""
+    runner = _runner(dataset, DummyEnv(num_envs=NUM_ENVS), tmp_path)
+    runner.learn(1)
+    seen = []
+    real_load = torch.load
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("map_location"))
+        return real_load(*args, **kwargs)
+
+    monkeypatch.setattr(torch, "load", spy)
+    resumed = _runner(dataset, DummyEnv(num_envs=NUM_ENVS), tmp_path / "resumed")
+    resumed.load(str(tmp_path / "model_0.pt"))
+    assert seen == [resumed.device] and resumed.current_learning_iteration == 1
