@@ -268,7 +268,7 @@ class GaitEnv(VecEnv):
         if "gait_contact" in raw:
             self._contact_sum += raw["gait_contact"]
 
-        self._camp_terminal.copy_(self._camp_state())
+        self._camp_terminal.copy_(self.observation_manager.group(self, "camp_state"))  # s_{t+1} before the reset
         self.extras = {"log": {}, "time_outs": self.time_outs.clone(), "overflowed": self.overflowed.clone()}
         self._reset_where(dones, log=True)
 
@@ -330,16 +330,11 @@ class GaitEnv(VecEnv):
             for dst, src in sensors:
                 dst.copy_(src)
             return
-        m = reset_mask.unsqueeze(-1)
         for dst, src in sensors:
-            dst.copy_(torch.where(m.view(-1, *([1] * (dst.dim() - 1))), src, dst))
+            dst.copy_(torch.where(reset_mask.view(-1, *([1] * (dst.dim() - 1))), src, dst))
+        m = reset_mask.unsqueeze(-1)
         d.last_joint_vel.copy_(torch.where(m, d.joint_vel, d.last_joint_vel))
         d.last_joint_pos.copy_(torch.where(m, d.joint_pos, d.last_joint_pos))
-
-    def _camp_state(self) -> Tensor:
-        """(N, 30) CAMP state: joint pos (absolute), joint vel, base lin vel, base ang vel (base frame)."""
-        d = self.data
-        return torch.cat([d.joint_pos, d.joint_vel, d.base_lin_vel_b, d.base_ang_vel_b], dim=-1)
 
     def _compute_observations(self, reset_mask: Tensor) -> None:
         groups = self.observation_manager.compute(self, reset_mask)

@@ -259,15 +259,18 @@ class ObservationManager:
                 x = x + (2.0 * torch.rand_like(x) - 1.0) * s
         return x
 
+    def group(self, env: MDPEnv, name: str) -> Tensor:
+        """(N, dim) of the plain (not history) group ``name``, a new tensor (``torch.cat`` copies)."""
+        g = self.groups[name]
+        assert isinstance(g, ObsGroup), f"{name} is a history group"
+        return torch.cat([self._term(env, t) for t in g.terms.values()], dim=-1)
+
     def compute(self, env: MDPEnv, reset_mask: Tensor) -> dict[str, Tensor]:
         """{group: (N, dim)} of the current state; history buffers of worlds in ``reset_mask (N,)`` restart.
 
         Every tensor is a fresh copy: rsl-rl keeps a reference to these observations until after the next step,
         which updates the history buffers in place (a view would hand PPO the next step's history)."""
-        out: dict[str, Tensor] = {}
-        for name, g in self.groups.items():
-            if isinstance(g, ObsGroup):
-                out[name] = torch.cat([self._term(env, t) for t in g.terms.values()], dim=-1).clone()
+        out = {name: self.group(env, name) for name, g in self.groups.items() if isinstance(g, ObsGroup)}
         for name, g in self.groups.items():
             if isinstance(g, HistoryGroup):
                 buf, cur = self.history[name], out[g.source].unsqueeze(1)
