@@ -8,7 +8,7 @@ mkdir -p "$OUTD" "$POL"
 CKPT=$(ls -t "$RUN"/*.pt | head -1)
 echo "checkpoint: $CKPT"
 python legged_gait/scripts/export_scalars.py "$RUN" --out "$OUTD" --tags Train/mean_episode_length \
-  Train/mean_reward Gait_Tracking/trot Episode_Reward/tracking_lin_vel Episode_Reward/tracking_ang_vel \
+  Train/mean_reward Gait_LinVelError/trot Episode_Reward/tracking_lin_vel Episode_Reward/tracking_ang_vel \
   Gait_Contact/trot Episode/termination_time_out Episode/termination_trunk_contact Loss/estimator \
   Curriculum/trot/max_vx Perf/collection_time Perf/learning_time
 cp "$CKPT" "$POL/model.pt"; cp "$RUN/env.yaml" "$RUN/train.yaml" "$POL/"

@@ -8,10 +8,12 @@ export OMP_NUM_THREADS=1 MUJOCO_GL=${MUJOCO_GL:-osmesa}
 mkdir -p "$OUTD" "$POL"
 for r in "$@" "$RUN"; do  # the curves of every segment of the run (resumed runs are new run directories)
   python legged_gait/scripts/export_scalars.py "$r" --out "$OUTD/$(basename "$r")" --tags Train/mean_episode_length \
-    Train/mean_reward Gait_Tracking/walk Gait_Tracking/trot Gait_Tracking/pace Gait_Tracking/pronk \
-    Gait_Tracking/bound Gait_Tracking/adaptive Gait_Contact/trot Gait_Contact/bound Episode/termination_time_out \
-    Loss/disc_accuracy_expert Loss/disc_accuracy_policy Loss/style_reward Curriculum/trot/max_vx \
-    Curriculum/terrain_level_mean Perf/collection_time Perf/learning_time || true
+    Train/mean_reward Gait_LinVelError/walk Gait_LinVelError/trot Gait_LinVelError/pace Gait_LinVelError/pronk \
+    Gait_LinVelError/bound Gait_LinVelError/adaptive Gait_Contact/trot Gait_Contact/bound \
+    Episode/termination_time_out Loss/disc_accuracy_expert Loss/disc_accuracy_policy Loss/style_reward \
+    Curriculum/trot/max_vx Curriculum/trot/segment_pass_rate Curriculum/terrain_level_mean \
+    Curriculum/terrain_level_stairs Curriculum/terrain_level_slope Curriculum/terrain_promoted \
+    Curriculum/terrain_demoted Curriculum/tracking_kernel_blend Perf/collection_time Perf/learning_time || true
 done
 cp "$CKPT" "$POL/model.pt"; cp "$RUN/env.yaml" "$RUN/train.yaml" "$POL/"
 python legged_gait/scripts/export_policy.py --checkpoint "$POL/model.pt" --out "$POL" --name policy

@@ -61,9 +61,10 @@ class EvalSettings:
     stair_width: float = 0.25  # m
     slope_degrees: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
     track_width: float = 6.0  # m
-    # sliding friction of the robust tracks (MuJoCo takes the max of foot 0.8 and terrain): standing on a slope
-    # of theta needs mu >= tan(theta) = 0.84 at 40 deg, walking up it more; 1.0 keeps every test feasible
-    # (and equals the training terrain's friction, TerrainCfg.friction)
+    # sliding friction of the robust tests, set on both the track and the feet: the foot geoms have priority 1 in
+    # go1.xml, so MuJoCo uses the foot's friction in every foot contact (0.8 unless set), not the track's. Standing
+    # on a slope of theta needs mu >= tan(theta) = 0.84 at 40 deg, walking up it more; 1.0 keeps every test
+    # feasible and lies inside the training range of the foot friction (DomainRandCfg.friction_range 0.4-1.25)
     robust_friction: float = 1.0
     # gait fidelity
     fidelity_freqs: tuple[float, ...] = (2.0, 3.0, 4.0)

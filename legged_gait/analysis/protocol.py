@@ -125,7 +125,9 @@ def run_robust_condition(
 ) -> dict[str, np.ndarray]:
     """Roll out the robust worlds; per world: ``success`` (bool), ``time_s`` to success (NaN if none),
     ``progress`` [m] (largest x reached from the start while alive), ``fell`` and ``overflowed`` (bool)."""
-    env, specs = eval_env(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device)
+    # the stated friction on the feet too: their geom priority makes MuJoCo use the foot's friction, not the track's
+    friction = [f"domain_rand.fixed_foot_friction={s.robust_friction}"]
+    env, specs = eval_env(checkpoint, specs, terrain, s.robust_duration_s, s.seed, device, overrides=friction)
     policy = _policy(actors, specs, env.device)
     dt = env.dt
     steps = int(round(s.robust_duration_s / dt))
@@ -319,6 +321,7 @@ def robust_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, 
                     100.0 * float(res["fell"][:n][m].mean()),
                     {
                         "mean_progress_m": float(res["progress"][:n][m].mean()),
+                        "friction": s.robust_friction,  # feet and track (the contact's sliding friction)
                         "mean_time_to_success_s": float(np.nanmean(times)) if np.isfinite(times).any() else None,
                         "overflowed_worlds": int(res["overflowed"][:n][m].sum()),
                     },
@@ -409,6 +412,23 @@ def fidelity_test(actors, checkpoint, s: EvalSettings, device: str, log: Log = p
     return rows
 
 
+def training_kernel(checkpoint: str | Path) -> str:
+    """The tracking kernel the checkpoint was trained with, from the run's ``env.yaml`` beside it (results tables
+    state the kernel that produced them)."""
+    from legged_gait.envs.config import EnvCfg
+    from legged_gait.utils.config import load_yaml
+
+    path = Path(checkpoint).parent / "env.yaml"
+    if not path.is_file():
+        return "unknown (no env.yaml beside the checkpoint)"
+    term = load_yaml(EnvCfg, path, validate=False).rewards.terms.tracking_lin_vel
+    final = f"exp(-|e|^2 / {term.sigma:g})" if term.squared else f"exp(-|e| / {term.sigma:g})"
+    if term.start_sigma <= 0.0:
+        return final
+    a, b = term.anneal_steps
+    return f"exp(-|e|^2 / {term.start_sigma:g}) blended into {final} over policy steps {a}-{b}"
+
+
 def evaluate(
     checkpoint: str | Path,
     out_dir: str | Path,
@@ -444,8 +464,11 @@ def evaluate(
         ),
         "robust": (
             f"success = base x > {settings.robust_distance:g} m from the start, |y| < {settings.track_width / 2:g} m, "
-            f"within {settings.robust_duration_s:g} s, no termination; rate over {settings.runs} runs"
+            f"within {settings.robust_duration_s:g} s, no termination; rate over {settings.runs} runs; sliding "
+            f"friction {settings.robust_friction:g} on the track and the feet (the feet's geom priority makes it the "
+            "contact's)"
         ),
+        "training_kernel": training_kernel(checkpoint),
         "fidelity": (
             f"contact = ||foot force|| > {settings.contact_threshold:g} N; window t > "
             f"{settings.fidelity_transient_s:g} s until a termination, trimmed to whole periods; offsets from "

@@ -86,12 +86,21 @@ def make_eval_env(cfg: EnvCfg, terrain=None, device: str = "cpu"):
 
 
 def eval_env(
-    checkpoint, specs: Sequence[WorldSpec], terrain=None, duration_s: float = 20.0, seed: int = 0, device: str = "cpu"
+    checkpoint,
+    specs: Sequence[WorldSpec],
+    terrain=None,
+    duration_s: float = 20.0,
+    seed: int = 0,
+    device: str = "cpu",
+    overrides: Sequence[str] = (),
 ):
     """(env, specs): an evaluation env whose worlds are ``specs`` (padded to at least 2 by :func:`pad_specs`),
-    built with them in its config, on ``terrain`` (see :func:`eval_env_cfg`, :func:`make_eval_env`)."""
+    built with them in its config, on ``terrain`` (see :func:`eval_env_cfg`, :func:`make_eval_env`); ``overrides``:
+    env config keys (e.g. ``domain_rand.fixed_foot_friction=1.0``)."""
     specs = pad_specs(specs, max(2, len(specs)))
-    cfg = eval_env_cfg(checkpoint, duration_s=duration_s, seed=seed, worlds=[s.world() for s in specs])
+    cfg = eval_env_cfg(
+        checkpoint, duration_s=duration_s, seed=seed, worlds=[s.world() for s in specs], overrides=overrides
+    )
     return make_eval_env(cfg, terrain, device=device), specs
 
 

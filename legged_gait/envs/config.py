@@ -107,7 +107,8 @@ def play_variant(cfg: EnvCfg) -> EnvCfg:
     """The play / evaluation variant of an env config, in place (like mjlab's ``_PLAY`` configs); returns ``cfg``.
 
     Off: domain randomization (friction, added mass, COM shift, motor strength, pushes, external forces), observation
-    noise, the terrain curriculum, periodic gait resampling within episodes, and the CUDA graph of the env step (play
+    noise, the terrain curriculum and its heading commands, periodic gait resampling within episodes, and the CUDA
+    graph of the env step (play
     changes gaits, groups and commands between steps). Spawn without xy offset, facing +x (along a test track). Kept:
     the initial-state noise (joint positions, base velocity) and the random initial gait phase phi_1, the per-world
     randomness behind evaluation runs and seeds. ``worlds`` and ``num_envs`` are left to the caller.
@@ -118,6 +119,7 @@ def play_variant(cfg: EnvCfg) -> EnvCfg:
     cfg.init.xy_noise = 0.0
     cfg.init.random_yaw = False
     cfg.terrain_curriculum.enabled = False
+    cfg.commands.adaptive_heading = False  # the commands given (set_commands, worlds) are the yaw rates driven
     cfg.gait.resample_time_s = None
     return cfg
 

@@ -128,5 +128,6 @@ class MDPEnv(Protocol):
     randomizer: DynamicsRandomizer  # ext_force (N, 3) world frame [N], ext_point (N, 3) base frame [m]
     nominal_joint_pos: Tensor  # (12,) joint positions of the nominal pose [rad]
     episode_length_buf: Tensor  # (N,) long, policy steps since the episode started
+    common_step_counter: Tensor  # 0-dim long, policy steps since training started (reward-kernel curriculum)
     max_episode_length: int
     sim: Any  # the batch simulator (`legged_gait.sim.BatchSim`): qpos, qvel, overflowed()

@@ -42,7 +42,7 @@ from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displac
 from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
 from legged_gait.envs.mdp.observations import ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
-from legged_gait.envs.mdp.rewards import RewardManager
+from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
 from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
 from legged_gait.envs.spec import NUM_ACTIONS
 from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
@@ -121,6 +121,7 @@ class GaitEnv(VecEnv):
             active=~self.is_common.cpu(),
             column_types=col_types,
             device=dev,
+            tile_size=cfg.terrain.tile_size,
         )
         self.has_terrain = cfg.terrain.mesh_type == "terrain"
         self.tile_origins = torch.as_tensor(self.terrain.tile_origins, dtype=torch.float32, device=dev)
@@ -143,7 +144,9 @@ class GaitEnv(VecEnv):
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
-        self._lin_track_sum = torch.zeros(n, device=dev)
+        self._lin_err_sum = torch.zeros(n, device=dev)  # episode sum of ||v_xy^cmd - v_xy|| [m/s] (diagnostics)
+        # policy steps since training started (drives the reward-kernel curriculum; saved with the checkpoint)
+        self.common_step_counter = torch.zeros((), dtype=torch.long, device=dev)
         # the episode's commanded displacement (world xy): sum of R(yaw_t) v_xy^cmd dt, the robot's own heading
         self._cmd_disp_w = torch.zeros(n, 2, device=dev)
         self._contact_sum = torch.zeros(n, device=dev)  # episode sum of the unweighted r^c (gait diagnostics)
@@ -247,8 +250,12 @@ class GaitEnv(VecEnv):
         ``_rewards``, ``_dones``, ``_camp_terminal`` and ``extras``)."""
         cfg = self.cfg
         self.episode_length_buf += 1
+        self.common_step_counter += 1
         self.gait.step()
         self._refresh_state()
+        # heading commands (adaptive group on terrains): the yaw rate follows the heading error, before rewards
+        wz = self.command_sampler.heading_yaw_rate(yaw_from_quat(self.data.base_quat_w), self.commands[:, 2])
+        self.commands[:, 2].copy_(torch.where(self.command_held, self.commands[:, 2], wz))
 
         terminated, time_outs = self.termination_manager.compute(self)
         lost = self.termination_manager.cause("physics")
@@ -262,8 +269,10 @@ class GaitEnv(VecEnv):
             rewards = rewards - cfg.rewards.termination_penalty * terminated.float()
         rewards = torch.where(lost, torch.zeros_like(rewards), rewards)
         raw = self.reward_manager.raw
-        self.command_sampler.accumulate(raw["tracking_lin_vel"], raw["tracking_ang_vel"])
-        self._lin_track_sum += raw["tracking_lin_vel"]
+        lin_err, ang_err = lin_vel_error(self), ang_vel_error(self)
+        self.command_sampler.accumulate(lin_err, ang_err)
+        self.command_sampler.set_fell(terminated & ~time_outs)
+        self._lin_err_sum += lin_err
         self._cmd_disp_w += commanded_displacement(yaw_from_quat(self.data.base_quat_w), self.commands[:, :2], self.dt)
         if "gait_contact" in raw:
             self._contact_sum += raw["gait_contact"]
@@ -349,13 +358,13 @@ class GaitEnv(VecEnv):
             self._log_episodes(mask)
         # terrain curriculum from the episode that just ended (adaptive group): distance from the spawn point
         if self.has_terrain:
-            steps = self.episode_length_buf.clamp(min=1).float()
-            lin = self._lin_track_sum / steps
+            run_fraction = self.episode_length_buf.float() / float(self.max_episode_length)
             dist = torch.linalg.norm(self.data.base_pos_w[:, :2] - self.spawn_xy, dim=-1)
             cmd_dist = torch.linalg.norm(self._cmd_disp_w, dim=-1)
-            up, down = self.terrain_curriculum.judge(lin, dist, cmd_dist)
-            ran = self.episode_length_buf > 0
-            self.terrain_curriculum.update(up & mask & ran, down & mask & ran)
+            up, down, judged = self.terrain_curriculum.judge(dist, cmd_dist, run_fraction)
+            ended = mask & (self.episode_length_buf > 0)
+            self.terrain_curriculum.record(ended, up, down, judged)
+            self.terrain_curriculum.update(up & ended, down & ended)
 
         # origins: adaptive envs on their tile, common envs on the flat area
         if self.has_terrain:
@@ -389,7 +398,7 @@ class GaitEnv(VecEnv):
         self.data.action.masked_fill_(m1, 0.0)
         self.data.last_action.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
-        for acc in (self._lin_track_sum, self._contact_sum):
+        for acc in (self._lin_err_sum, self._contact_sum):
             acc.masked_fill_(mask, 0.0)
         self._cmd_disp_w.masked_fill_(mask.unsqueeze(-1), 0.0)
 
@@ -408,15 +417,15 @@ class GaitEnv(VecEnv):
         on steps where some env of the selection finished), curriculum quantities as they are.
 
         Per gait (``walk`` .. ``bound``, ``standing``) and for the adaptive group: episode length [s],
-        tracking (mean unweighted r^g_lin), contact-schedule match (mean unweighted r^c, 0 = perfect, common
-        gaits only) and the fraction of episodes that ended by each cause (``TERMINATION_CAUSES``).
+        mean lin velocity error ||v_xy^cmd - v_xy|| [m/s], contact-schedule match (mean unweighted r^c, 0 = perfect,
+        common gaits only) and the fraction of episodes that ended by each cause (``TERMINATION_CAUSES``).
         """
         log = self.extras["log"]
         count = mask.float().sum()
         for key, value in self.reward_manager.reset_where(mask).items():
             log[key] = self._ema(key, value, count)
         steps = self.episode_length_buf.clamp(min=1).float()
-        lin = self._lin_track_sum / steps
+        lin = self._lin_err_sum / steps
         contact = self._contact_sum / steps
         groups = {name: self.is_common & (self.gait.gait_id == gid) for gid, name in enumerate(GAIT_NAMES)}
         groups["standing"] = self.is_common & (self.gait.gait_id == STANDING_ID)
@@ -426,7 +435,7 @@ class GaitEnv(VecEnv):
             w = (mask & sel).float()
             c = w.sum()
             cc = c.clamp(min=1.0)
-            log[f"Gait_Tracking/{name}"] = self._ema(f"Gait_Tracking/{name}", (lin * w).sum() / cc, c)
+            log[f"Gait_LinVelError/{name}"] = self._ema(f"Gait_LinVelError/{name}", (lin * w).sum() / cc, c)
             log[f"Gait_Length_s/{name}"] = self._ema(f"Gait_Length_s/{name}", (steps * w).sum() / cc * self.dt, c)
             if name not in ("adaptive", "standing"):
                 log[f"Gait_Contact/{name}"] = self._ema(f"Gait_Contact/{name}", (contact * w).sum() / cc, c)
@@ -440,6 +449,9 @@ class GaitEnv(VecEnv):
         for i, cause in enumerate(TERMINATION_CAUSES):
             log[f"Episode/termination_{cause}"] = self._ema(f"Episode/termination_{cause}", ends[i], count)
         log.update(self.terrain_curriculum.stats())
+        lin_term = self.cfg.rewards.terms.tracking_lin_vel
+        if lin_term.start_sigma > 0.0:
+            log["Curriculum/tracking_kernel_blend"] = kernel_blend(self.common_step_counter, lin_term.anneal_steps)
         log.update(self.command_sampler.range_stats())
         log["Episode/overflowed_worlds"] = self.overflowed.float().sum()
 
@@ -483,6 +495,19 @@ class GaitEnv(VecEnv):
         self.num_common = int(mask.sum())  # a count from here on: common worlds need not be ids [0, num_common)
         self._set_obs("group", (~self.is_common).float().unsqueeze(-1))
 
+    def reset(self, mask: Tensor | None = None) -> TensorDict:
+        """Reset the worlds in ``mask (N,)`` (None: all) now, as at construction: new origins (at the terrain
+        curriculum's current levels), states, gaits, commands and dynamics; the curricula do not judge the episodes cut
+        short and nothing is logged. Returns the observations. For tools (calibration replays) that set curriculum
+        state first; training never calls it."""
+        mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device) if mask is None else mask
+        self.episode_length_buf.masked_fill_(mask, 0)  # cut episodes are not judged
+        self._reset_where(mask, log=False)
+        self.sim.forward(mask)
+        self._refresh_state(reset_mask=mask)
+        self._compute_observations(reset_mask=mask)
+        return self.obs
+
     def set_commands(self, commands: Tensor) -> None:
         """Overwrite the velocity commands (N, 3) (play/evaluation; resampling still happens every segment
         unless ``cfg.commands.resample_time_s`` is raised)."""
@@ -501,7 +526,7 @@ class GaitEnv(VecEnv):
     # ------------------------------------------------------------------ checkpointing of curricula
     #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
     #: origins and spawn points they were scored against (``episode_length_buf`` included).
-    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_track_sum", "_cmd_disp_w")
+    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_err_sum", "_cmd_disp_w")
 
     def state_dict(self) -> dict:
         return {
@@ -509,6 +534,7 @@ class GaitEnv(VecEnv):
             "command_sampler": self.command_sampler.state_dict(),
             "gait": self.gait.state_dict(),
             "episode": {name: getattr(self, name).clone() for name in self._EPISODE_STATE},
+            "common_step_counter": self.common_step_counter.clone(),
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -518,6 +544,8 @@ class GaitEnv(VecEnv):
         self.terrain_curriculum.load_state_dict(state["terrain_curriculum"], per_env="reinit")
         self.command_sampler.load_state_dict(state["command_sampler"], per_env="reinit")
         self.gait.load_state_dict(state["gait"], per_env="reinit")
+        if "common_step_counter" in state:  # absent before 2026-12-17: the kernel curriculum starts at the resume
+            self.common_step_counter.copy_(state["common_step_counter"].to(self.device))
         episode = state.get("episode", {})  # absent in checkpoints written before it existed
         if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
             for name, value in episode.items():

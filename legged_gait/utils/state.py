@@ -49,7 +49,15 @@ class TensorState:
         if per_env not in ("error", "reinit"):
             raise ValueError(f"per_env: {per_env!r} is not allowed; choose 'error' or 'reinit'")
         reinit, old_n = [], None
+        missing = [name for name in self._STATE if name not in state]
+        if missing:  # state added after the checkpoint was written: keeps the constructor's value
+            warnings.warn(
+                f"{type(self).__name__}: saved state lacks {', '.join(missing)} (an older checkpoint); kept as built",
+                stacklevel=2,
+            )
         for name in self._STATE:
+            if name in missing:
+                continue
             cur = getattr(self, name)
             value = state[name].to(device=self.device, dtype=cur.dtype)
             if value.shape != cur.shape:
@@ -67,8 +75,8 @@ class TensorState:
                 f"{type(self).__name__}: saved state has {old_n} envs, this one {self.num_envs}: per-env "  # type: ignore[attr-defined]
                 f"{', '.join(reinit)} re-initialised"
                 + (
-                    f", {', '.join(n for n in self._STATE if n not in reinit)} restored"
-                    if len(reinit) < len(self._STATE)
+                    f", {', '.join(n for n in self._STATE if n not in reinit and n not in missing)} restored"
+                    if len(reinit) + len(missing) < len(self._STATE)
                     else ""
                 ),
                 stacklevel=2,

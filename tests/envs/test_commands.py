@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from torch import Tensor
 
 from legged_gait.envs.mdp.commands import (
     AGILE_CID,
@@ -64,7 +65,7 @@ def test_good_tracking_enables_neighbours_of_that_grid_only():
     c = cell_of(s, 0.75, 0.75)  # corner of the initial box
     new = cell_of(s, 1.25, 1.25)
     assert float(s.weights[0, new]) == 0.0
-    ok = s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.85]))
+    ok = s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([True]))
     assert bool(ok[0])
     assert float(s.weights[0, new]) == pytest.approx(0.2)
     assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
@@ -73,30 +74,53 @@ def test_good_tracking_enables_neighbours_of_that_grid_only():
     assert float(s.weights[0, c]) == 1.0  # clipped at 1
     assert torch.equal(s.weights[1:], CommandSampler(2).weights[1:])
     for _ in range(10):
-        s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([0.9]), torch.tensor([0.9]))
+        s.update(torch.tensor([0]), torch.tensor([c]), torch.tensor([True]))
     assert float(s.weights[0, new]) == 1.0
 
 
-@pytest.mark.parametrize("lin, ang", [(0.3, 0.9), (0.9, 0.2), (0.34, 0.9)])
-def test_bad_tracking_changes_nothing(lin, ang):
-    s = CommandSampler(1)
-    assert lin < s.cfg.lin_threshold or ang < s.cfg.ang_threshold
+def _run_segment(s: CommandSampler, lin_err: float, ang_err: float, steps: int | None = None) -> Tensor:
+    """Accumulate constant errors (m/s, rad/s) over ``steps`` (default: a whole segment) and finish it."""
+    for _ in range(s.segment_steps if steps is None else steps):
+        s.accumulate(torch.full((s.num_envs,), lin_err), torch.full((s.num_envs,), ang_err))
+    return s.finish_segment_where(torch.ones(s.num_envs, dtype=torch.bool))
+
+
+@pytest.mark.parametrize("lin, ang", [(0.25, 0.1), (0.1, 0.31), (0.5, 0.5)])
+def test_errors_above_the_thresholds_change_nothing(lin, ang):
+    """The curriculum judges velocity errors [m/s, rad/s], whatever the reward kernel: above either threshold
+    (0.24 m/s, 0.30 rad/s) the cell does not grow."""
+    s = CommandSampler(1, dt=0.02)
+    s.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([2]))
+    s.cells[:] = cell_of(s, 0.75, 0.75)
+    assert lin >= s.cfg.lin_error_threshold or ang >= s.cfg.ang_error_threshold
     before = s.weights.clone()
-    c = cell_of(s, 0.75, 0.75)
-    ok = s.update(torch.tensor([2]), torch.tensor([c]), torch.tensor([lin]), torch.tensor([ang]))
+    ok = _run_segment(s, lin, ang)
     assert not bool(ok[0])
     assert torch.equal(s.weights, before)
+    expected = [1.0, 0.0, lin, ang, float(lin < 0.24), float(ang < 0.3)]  # judged, not passed
+    assert s.segment_counts[2].tolist() == pytest.approx(expected, rel=1e-5)
+
+
+def test_errors_below_the_thresholds_grow_the_cell():
+    s = CommandSampler(1, dt=0.02)
+    s.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([2]))
+    s.cells[:] = cell_of(s, 0.75, 0.75)
+    ok = _run_segment(s, 0.2, 0.25)
+    assert bool(ok[0]) and float(s.weights[2, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
+    report = s.segment_report()
+    assert report["pace"]["pass_rate"] == 1.0 and report["pace"]["mean_lin_error"] == pytest.approx(0.2, rel=1e-5)
+    assert float(s.range_stats()["Curriculum/pace/segment_pass_rate"]) == pytest.approx(1.0)
 
 
 def test_frozen_grids_and_disabled_curriculum_do_not_grow():
     s = CommandSampler(2)
     before = s.weights.clone()
     c = torch.tensor([cell_of(s, 0.75, 0.75)] * 2)
-    good = torch.ones(2)
-    s.update(torch.tensor([STANDING_CID, FIXED_CID]), c, good, good)
+    good = torch.ones(2, dtype=torch.bool)
+    s.update(torch.tensor([STANDING_CID, FIXED_CID]), c, good)
     assert torch.equal(s.weights, before)
     off = CommandSampler(1, CommandCfg(curriculum=False))
-    off.update(torch.tensor([0]), c[:1], good[:1], good[:1])
+    off.update(torch.tensor([0]), c[:1], good[:1])
     assert torch.equal(off.weights, before)
 
 
@@ -104,7 +128,7 @@ def test_neighbours_do_not_wrap_across_grid_rows():
     s = CommandSampler(1)
     edge = cell_of(s, 0.75, 2.75)  # last omega cell of its v_x row
     s.weights[0, edge] = 1.0
-    s.update(torch.tensor([0]), torch.tensor([edge]), torch.ones(1), torch.ones(1))
+    s.update(torch.tensor([0]), torch.tensor([edge]), torch.ones(1, dtype=torch.bool))
     assert float(s.weights[0, cell_of(s, 1.25, -2.75)]) == 0.0  # next flat index, other side of the grid
     assert float(s.weights[0, cell_of(s, 1.25, 2.75)]) == pytest.approx(0.2)
 
@@ -114,8 +138,7 @@ def test_batched_updates_and_sampling_after_growth():
     s = CommandSampler(4)
     cells = torch.tensor([cell_of(s, 0.75, 0.25)] * 3 + [cell_of(s, 0.75, 0.25)])
     cids = torch.tensor([0, 0, AGILE_CID, 1])
-    lin = torch.tensor([0.95, 0.95, 0.95, 0.1])
-    s.update(cids, cells, lin, torch.ones(4))
+    s.update(cids, cells, torch.tensor([True, True, True, False]))
     assert float(s.weights[0, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)  # duplicates count once
     assert float(s.weights[AGILE_CID, cell_of(s, 1.25, 0.25)]) == pytest.approx(0.2)
     assert float(s.weights[1, cell_of(s, 1.25, 0.25)]) == 0.0
@@ -132,7 +155,7 @@ def test_range_stats():
     stats = s.range_stats()
     assert float(stats["Curriculum/walk/max_vx"]) == 1.0 and float(stats["Curriculum/agile/min_vx"]) == -1.0
     c = cell_of(s, 0.75, 0.75)
-    s.update(torch.tensor([0]), torch.tensor([c]), torch.ones(1), torch.ones(1))
+    s.update(torch.tensor([0]), torch.tensor([c]), torch.ones(1, dtype=torch.bool))
     stats = s.range_stats()
     assert float(stats["Curriculum/walk/max_vx"]) == 1.5
     assert float(stats["Curriculum/walk/max_abs_wz"]) == 1.5
@@ -141,18 +164,44 @@ def test_range_stats():
 
 
 def test_accumulate_and_finish_segment():
-    s = CommandSampler(3, dt=0.02)  # 500 steps per 10 s segment
-    s.sample_where(torch.ones(3, dtype=torch.bool), torch.tensor([0, 0, 0]))
+    """A whole segment within the thresholds passes; one cut short by a fall is judged and fails; one cut short
+    otherwise (a random initial episode length) is not judged; envs outside the mask keep their sums."""
+    s = CommandSampler(4, dt=0.02)  # 500 steps per 10 s segment
+    s.sample_where(torch.ones(4, dtype=torch.bool), torch.tensor([0, 0, 0, 0]))
     s.cells[:] = cell_of(s, 0.75, 0.75)
-    for step in range(500):
-        alive = torch.tensor([1.0, 1.0 if step < 250 else 0.0, 1.0])  # env 1 falls half-way
-        s.accumulate(0.6 * alive, 0.6 * alive)
-    # segment means divide by max(steps, 500): env 1's missing steps count as zero tracking (0.3 < 0.35)
-    ok = s.finish_segment_where(torch.tensor([True, True, False]))
-    assert ok.tolist() == [True, False, False]  # env 2 is outside the mask: no verdict
-    assert s.steps.tolist() == [0.0, 0.0, 500.0] and float(s.lin_sum[:2].abs().sum()) == 0.0
-    assert float(s.lin_sum[2]) == pytest.approx(300.0, rel=1e-5)  # kept for its own segment end
+    for _ in range(250):
+        s.accumulate(torch.full((4,), 0.1), torch.full((4,), 0.1))
+    s.set_fell(torch.tensor([False, True, False, False]))  # env 1 falls half-way, env 3's segment is cut short
+    ok = s.finish_segment_where(torch.tensor([False, True, False, True]))
+    assert ok.tolist() == [False, False, False, False]
+    assert s.segment_counts[0, :2].tolist() == [1.0, 0.0]  # env 1 judged (failed), env 3 not judged
+    s.set_fell(torch.zeros(4, dtype=torch.bool))
+    for _ in range(250):
+        s.accumulate(torch.full((4,), 0.1), torch.full((4,), 0.1))
+    ok = s.finish_segment_where(torch.tensor([True, False, False, False]))
+    assert ok.tolist() == [True, False, False, False]  # env 2 is outside the mask: no verdict
+    assert s.steps.tolist() == [0.0, 250.0, 500.0, 250.0] and float(s.lin_sum[0]) == 0.0
+    assert float(s.lin_sum[2]) == pytest.approx(50.0, rel=1e-5)  # kept for its own segment end
     assert float(s.weights[0, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
+    assert s.segment_counts[0, :2].tolist() == [2.0, 1.0]
+
+
+def test_heading_commands_of_the_terrain_group():
+    """The fixed (terrain-curriculum) grid gets heading commands: omega_z^cmd = clip(0.5 wrap(heading - yaw),
+    +-1 rad/s); other grids keep their sampled yaw rate."""
+    torch.manual_seed(4)
+    s = CommandSampler(3)
+    s.sample_where(torch.ones(3, dtype=torch.bool), torch.tensor([FIXED_CID, FIXED_CID, 0]))
+    assert s.heading_mode.tolist() == [True, True, False]
+    s.heading.copy_(torch.tensor([0.5, 3.0, 0.0]))
+    yaw = torch.tensor([0.0, -3.0, 1.0])
+    wz = s.heading_yaw_rate(yaw, torch.tensor([0.7, 0.7, 0.7]))
+    wrapped = 6.0 - 2.0 * torch.pi  # 3 - (-3) wraps to -0.283 rad
+    assert wz.tolist() == pytest.approx([0.25, 0.5 * wrapped, 0.7], abs=1e-5)
+    assert float(s.heading_yaw_rate(torch.tensor([-2.0, 0.0, 0.0]), torch.zeros(3))[0]) == pytest.approx(1.0)
+    off = CommandSampler(1, CommandCfg(adaptive_heading=False))
+    off.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([FIXED_CID]))
+    assert not bool(off.heading_mode[0])
 
 
 def test_curriculum_ids_mapping():
@@ -166,7 +215,7 @@ def test_state_dict_round_trip():
     torch.manual_seed(3)
     a = CommandSampler(8)
     a.sample_where(torch.ones(8, dtype=torch.bool), torch.arange(8))
-    a.update(a.curriculum_ids, a.cells, torch.ones(8), torch.ones(8))
+    a.update(a.curriculum_ids, a.cells, torch.ones(8, dtype=torch.bool))
     a.accumulate(torch.rand(8), torch.rand(8))
     b = CommandSampler(8)
     b.load_state_dict(a.state_dict())
@@ -188,8 +237,11 @@ def test_empty_mask_records_nothing_and_config_validation():
         from_dict(CommandCfg, {"adaptive_vx": [-1.2, 1.0]})
     with pytest.raises(ConfigError, match="vx_limits"):
         from_dict(CommandCfg, {"vx_limits": [-2.0, 4.3]})
-    with pytest.raises(ConfigError, match="lin_threshold"):
-        from_dict(CommandCfg, {"lin_threshold": 1.5})
+    with pytest.raises(ConfigError, match="lin_error_threshold"):
+        from_dict(CommandCfg, {"lin_error_threshold": -0.1})
+    with pytest.warns(DeprecationWarning, match="lin_threshold"):  # a run's env.yaml of before 2026-12-17
+        old = from_dict(CommandCfg, {"lin_threshold": 0.906, "ang_threshold": 0.841})
+    assert old.lin_error_threshold == CommandCfg().lin_error_threshold
 
 
 def test_cell_sampling_follows_weights_without_multinomial():

@@ -56,29 +56,62 @@ def test_up_when_tracked_well_down_otherwise_clamped_at_zero():
     assert tc.levels[[3, 4]].tolist() == [1, 0]
 
 
-def test_judge_thresholds():
+def test_judge_on_distances_without_a_tracking_gate():
+    """legged_gym's rule: up when the robot walked 0.8 x its commanded displacement or past half a tile (4 m), down
+    when it walked less than half of it; no tracking-reward gate (a robot that got there is promoted)."""
     tc = TerrainCurriculum(ROWS, COLS, 5)
     cfg = tc.cfg
-    hi, mid, lo = cfg.up_lin_track + 0.05, 0.5 * (cfg.up_lin_track + cfg.down_lin_track), cfg.down_lin_track - 0.05
-    lin = torch.tensor([hi, hi, mid, lo, hi])
-    dist = torch.tensor([9.0, 3.0, 9.0, 9.0, 9.0 * cfg.up_distance_frac * 0.99])
-    cmd_dist = torch.full((5,), 10.0)
-    up, down = tc.judge(lin, dist, cmd_dist)
-    assert up.tolist() == [True, False, False, False, False]
-    # short distance, tracked in between (stay), tracked badly, walked too little for up but enough to stay
-    assert down.tolist() == [False, True, False, True, False]
+    assert tc.promote_distance == 4.0  # half of the 8 m tile
+    cmd = torch.tensor([3.0, 3.0, 3.0, 20.0, 20.0])
+    dist = torch.tensor([3.0 * cfg.up_distance_frac, 2.0, 1.0, 4.1, 9.0])
+    up, down, judged = tc.judge(dist, cmd, torch.ones(5))
+    assert judged.all()
+    assert up.tolist() == [True, False, False, True, True]  # 0.8 x 3 m; past the half tile for long commands
+    assert down.tolist() == [False, False, True, False, False]  # 1 m < 0.5 x 3 m
+
+
+def test_early_falls_are_judged_on_the_whole_episode():
+    """An episode that ended early is judged on the displacement its command would have given over the whole
+    episode: a robot that falls after 1 s of a 0.4 m/s command (0.4 m commanded so far, 8 m over 20 s) is demoted;
+    before, its 0.4 m fell under the 2 m needed to judge and it kept its level."""
+    tc = TerrainCurriculum(ROWS, COLS, 3)
+    cmd_so_far = torch.tensor([0.4, 0.4, 0.05])
+    dist = torch.tensor([0.1, 4.5, 0.0])
+    frac = torch.tensor([0.05, 0.05, 0.05])  # 1 s of 20 s
+    up, down, judged = tc.judge(dist, cmd_so_far, frac)
+    assert judged.tolist() == [True, True, False]  # 0.05 m so far -> 1 m in 20 s: too little to say anything
+    assert down.tolist() == [True, False, False]
+    assert up.tolist() == [False, True, False]  # got past half a tile before it fell
 
 
 def test_judge_measures_from_spawn_and_ignores_near_zero_commands():
     """A near-zero command says nothing (no promotion for standing still); a robot that walked less than
     required is demoted whether or not its episode timed out (the env passes time-outs too)."""
     tc = TerrainCurriculum(ROWS, COLS, 3)
-    lin = torch.full((3,), 0.9)
     cmd_dist = torch.tensor([0.5 * tc.cfg.min_command_distance, 20.0, 20.0])
     dist = torch.tensor([0.0, 1.0, 19.0])
-    up, down = tc.judge(lin, dist, cmd_dist)
+    up, down, judged = tc.judge(dist, cmd_dist, torch.ones(3))
     assert up.tolist() == [False, False, True]
     assert down.tolist() == [False, True, False]
+    assert judged.tolist() == [False, True, True]
+
+
+def test_record_counts_per_type_and_level():
+    tc = TerrainCurriculum(ROWS, COLS, 10, active=torch.arange(10) >= 0)
+    tc.levels[:] = torch.tensor([0, 0, 1, 1, 2, 2, 3, 3, 0, 0])  # types 0..4 in pairs
+    mask = torch.tensor([True] * 9 + [False])
+    up = torch.tensor([True, False] * 5)
+    down = torch.tensor([False, True] * 5)
+    judged = torch.tensor([True] * 8 + [False, False])
+    tc.record(mask, up & judged, down & judged, judged)
+    assert tc.counts[0, 0].tolist() == [2.0, 1.0, 1.0, 0.0]  # rough_flat, level 0
+    assert tc.counts[3, 3].tolist() == [2.0, 1.0, 1.0, 0.0]  # stairs, level 3
+    assert tc.counts[4, 0].tolist() == [1.0, 0.0, 0.0, 1.0]  # steps: one unjudged, one outside the mask
+    report = tc.report()
+    assert report["stairs"] == [{"level": 3, "episodes": 2, "promoted": 0.5, "demoted": 0.5, "unjudged": 0.0}]
+    stats = tc.stats()
+    assert float(stats["Curriculum/terrain_promoted"]) == pytest.approx(4 / 9)
+    assert float(stats["Curriculum/terrain_unjudged"]) == pytest.approx(1 / 9)
 
 
 def test_passing_hardest_level_goes_to_random_level_except_rough_flats():
@@ -127,8 +160,10 @@ def test_custom_columns_stats_and_errors():
     assert not bool(tc.agile.any())
     with pytest.raises(ConfigError, match="column_types"):
         TerrainCurriculum(ROWS, 2, 4, column_types=["ice", "slope"])
-    with pytest.raises(ConfigError, match="down_lin_track"):
-        from_dict(TerrainCurriculumCfg, {"down_lin_track": 0.9})
+    with pytest.raises(ConfigError, match="down_distance_frac"):
+        from_dict(TerrainCurriculumCfg, {"down_distance_frac": 0.9})
+    with pytest.warns(DeprecationWarning, match="up_lin_track"):  # a run's env.yaml of before 2026-12-17
+        from_dict(TerrainCurriculumCfg, {"up_lin_track": 0.906, "down_lin_track": 0.76})
 
 
 def test_state_dict_round_trip():
@@ -155,5 +190,6 @@ def test_commanded_displacement_follows_the_heading_and_cancels_on_a_circle():
     disp = commanded_displacement(yaw, torch.tensor([[1.0, 0.0]]).expand(n, 2), dt).sum(0)
     assert float(torch.linalg.norm(disp)) < 0.05
     tc = TerrainCurriculum(ROWS, COLS, 1)
-    up, down = tc.judge(torch.tensor([0.9]), torch.tensor([0.02]), torch.linalg.norm(disp).view(1))
-    assert not bool(up[0]) and not bool(down[0])  # no verdict: the commands asked for no net displacement
+    up, down, judged = tc.judge(torch.tensor([0.02]), torch.linalg.norm(disp).view(1), torch.ones(1))
+    # no verdict: the commands asked for no net displacement
+    assert not bool(up[0]) and not bool(down[0]) and not bool(judged[0])

@@ -8,8 +8,9 @@ import torch
 from legged_gait.envs import get_task, list_tasks, make_env, task_configs
 from legged_gait.envs.spec import OBSERVATION_DIMS
 from legged_gait.robots import go1
+from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.config import ConfigError
-from legged_gait.utils.math import quat_to_mat
+from legged_gait.utils.math import quat_to_mat, yaw_from_quat
 
 # the paper's dims, written out here on purpose (the spec module must agree with the paper, not with itself)
 PAPER_DIMS = {
@@ -163,3 +164,61 @@ def test_terrain_env_runs_two_seconds_without_nans(terrain_env):
     assert (env.env_origins[adaptive, 0] < env.flat_origins[:, 0].min()).all() or (
         env.env_origins[adaptive, 1] != env.env_origins[~adaptive][0, 1]
     ).any()
+
+
+def test_heading_commands_steer_the_terrain_group(terrain_env):
+    """Issue 21: the adaptive group on the terrain curriculum follows heading commands (omega_z^cmd from the heading
+    error, every step), so its episodes cross terrain; the common group keeps its sampled yaw rates."""
+    env = terrain_env
+    sampler, adaptive = env.command_sampler, ~env.is_common
+    assert bool(sampler.heading_mode[adaptive].all()) and not bool(sampler.heading_mode[env.is_common].any())
+    wz_before = env.commands[:, 2].clone()
+    env.step(torch.zeros(env.num_envs, 12))
+    yaw = yaw_from_quat(env.data.base_quat_w)
+    err = torch.remainder(sampler.heading - yaw + math.pi, 2 * math.pi) - math.pi
+    expected = (sampler.cfg.heading_stiffness * err).clamp(*sampler.cfg.adaptive_wz)
+    kept = env.episode_length_buf > 0  # worlds not reset by this step (a reset samples a new command)
+    torch.testing.assert_close(env.commands[adaptive & kept, 2], expected[adaptive & kept])
+    torch.testing.assert_close(env.commands[env.is_common & kept, 2], wz_before[env.is_common & kept])
+
+
+def test_step_counter_drives_the_kernel_curriculum_and_is_checkpointed(flat_env):
+    env = flat_env
+    before = int(env.common_step_counter)
+    env.step(torch.zeros(env.num_envs, 12))
+    assert int(env.common_step_counter) == before + 1
+    state = env.state_dict()
+    assert int(state["common_step_counter"]) == before + 1
+    env.common_step_counter.fill_(0)
+    env.load_state_dict(state)
+    assert int(env.common_step_counter) == before + 1
+    old = {k: v for k, v in state.items() if k != "common_step_counter"}  # a checkpoint of before 2026-12-17
+    env.load_state_dict(old)
+    assert int(env.common_step_counter) == before + 1  # kept
+
+
+def test_critic_height_scan_is_clean_by_default():
+    """Issue 21: the height scan is the (privileged) critic's alone: no observation noise on it by default, while
+    the actor's proprioception stays noisy."""
+    env = make_env("go1_gaits", num_envs=4, device="cpu", overrides=["terrain.num_rows=2"])
+    assert env.cfg.noise.enabled and env.cfg.noise.height_scan == 0.0
+    obs = env.step(torch.zeros(4, 12))[0]
+    torch.testing.assert_close(obs["height_scan"], env.data.height_scan)
+    assert not torch.allclose(obs["proprio"][:, 3:6], env.data.base_ang_vel_b)  # noisy gyro
+
+
+def test_fixed_foot_friction_while_randomization_is_off():
+    """Issue 21: the foot geoms have priority 1 in go1.xml, so MuJoCo uses the foot's friction for every foot
+    contact; evaluation sets it with domain_rand.fixed_foot_friction (the robust test: 1.0), else the model's 0.8."""
+    from legged_gait.envs.config import EnvCfg, play_variant
+
+    model = load_robot_spec().compile()
+    assert [int(model.geom_priority[model.geom(g).id]) for g in go1.FOOT_NAMES] == [1] * 4
+    assert [float(model.geom_friction[model.geom(g).id, 0]) for g in go1.FOOT_NAMES] == pytest.approx([0.8] * 4)
+    for fixed, expected in ((None, 0.8), (1.0, 1.0)):
+        cfg = play_variant(EnvCfg(num_envs=2))
+        cfg.terrain.mesh_type = "plane"
+        cfg.domain_rand.fixed_foot_friction = fixed
+        env = make_env("go1_gaits_flat", env_cfg=cfg, device="cpu")
+        fr = env.sim.model_fields["geom_friction"][:, env.randomizer.feet, 0]
+        torch.testing.assert_close(fr, torch.full_like(fr, expected))

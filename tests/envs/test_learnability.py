@@ -168,7 +168,7 @@ def test_learning_diagnostics_are_logged_per_gait():
         log = env.step(torch.zeros(8, 12))[3]["log"]
     for gait in ("walk", "trot", "pace", "pronk", "bound", "standing", "adaptive"):
         assert f"Gait_Length_s/{gait}" in log and f"Termination_time_out/{gait}" in log
-        assert f"Gait_Tracking/{gait}" in log
+        assert f"Gait_LinVelError/{gait}" in log
     for cause in ("trunk_contact", "fell", "physics", "time_out"):
         assert f"Episode/termination_{cause}" in log
     assert "Gait_Contact/trot" in log and "Curriculum/trot/max_vx" in log

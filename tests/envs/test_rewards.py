@@ -241,7 +241,12 @@ def test_tracking_kernel_can_be_squared():
     assert float(R.tracking_lin_vel(env, squared=True)[0]) == pytest.approx(math.exp(-0.25 / 0.15), rel=1e-5)
     assert float(R.tracking_lin_vel(env)[0]) == pytest.approx(math.exp(-0.5 / 0.15), rel=1e-5)
     cfg = apply_overrides(RewardCfg(), ["terms.tracking_lin_vel.squared=true"])
-    assert term_params(cfg.terms.tracking_lin_vel) == {"sigma": 0.15, "squared": True}
+    assert term_params(cfg.terms.tracking_lin_vel) == {
+        "sigma": 0.15,
+        "squared": True,
+        "start_sigma": 0.0,
+        "anneal_steps": (0, 0),
+    }
 
 
 def test_legacy_flat_reward_layout_is_read_into_terms():
@@ -262,41 +267,34 @@ def test_legacy_flat_reward_layout_is_read_into_terms():
     assert t.collision.threshold == 0.5 and not t.gait_contact.common_only and cfg.total == "sum"
 
 
-@pytest.mark.parametrize("sigma, squared", [(0.15, False), (0.25, True)])
-def test_tracking_thresholds_convert_between_kernels(sigma, squared):
-    """tracking_reward_at / tracking_error_at are the kernel and its inverse; the go1_gaits task (squared kernel)
-    sets its curriculum thresholds to the velocity errors the paper-kernel defaults tolerate."""
-    err = torch.tensor([0.0, 0.157, 0.5])
-    for e, r in zip(err.tolist(), R.tracking_kernel(err, sigma, squared).tolist(), strict=True):
-        assert R.tracking_reward_at(e, sigma, squared) == pytest.approx(r, rel=1e-6)
-        if r > 0:
-            assert R.tracking_error_at(r, sigma, squared) == pytest.approx(e, abs=1e-6)
+def test_kernel_curriculum_blends_from_the_squared_to_the_paper_kernel():
+    """start_sigma / anneal_steps: the squared kernel exp(-e^2 / 0.25) before the first step of the schedule, the
+    paper's exp(-|e| / 0.15) after the last, linear in between (the env's step counter)."""
+    env = make_env(3)
+    env.commands[:, 0] = 0.4  # a 0.4 m/s command, the robot stands: e = 0.4 m/s
+    squared, paper = math.exp(-0.16 / 0.25), math.exp(-0.4 / 0.15)
+    for step, w in [(0, 0.0), (100, 0.0), (150, 0.5), (200, 1.0), (10_000, 1.0)]:
+        env.common_step_counter = torch.tensor(step)
+        r = R.tracking_lin_vel(env, sigma=0.15, squared=False, start_sigma=0.25, anneal_steps=(100, 200))
+        assert float(r[0]) == pytest.approx((1 - w) * squared + w * paper, rel=1e-5), step
+    # standing under 0.4 m/s keeps 53 % of the squared kernel's reward and 7 % of the paper's (issue 21)
+    assert squared == pytest.approx(0.527, abs=1e-3) and paper == pytest.approx(0.069, abs=1e-3)
+    assert float(R.kernel_blend(torch.tensor(150), (100, 200))) == pytest.approx(0.5)
+    # no curriculum (start_sigma 0): the kernel alone, and the step counter is not needed
+    plain = make_env(1)
+    plain.commands[:, 0] = 0.4
+    assert float(R.tracking_lin_vel(plain)[0]) == pytest.approx(paper, rel=1e-5)
 
 
-def test_go1_gaits_curricula_tolerate_the_paper_errors():
+def test_go1_gaits_reaches_the_paper_kernel_by_a_curriculum():
     from legged_gait.envs import task_configs
     from legged_gait.envs.config import EnvCfg
+    from legged_gait.envs.go1.go1_gaits import KERNEL_ANNEAL_STEPS
 
     paper, (task, _) = EnvCfg(), task_configs("go1_gaits")
-    p, t = paper.rewards.terms, task.rewards.terms
-    pairs = [
-        (paper.commands.lin_threshold, task.commands.lin_threshold, p.tracking_lin_vel, t.tracking_lin_vel),
-        (paper.commands.ang_threshold, task.commands.ang_threshold, p.tracking_ang_vel, t.tracking_ang_vel),
-        (
-            paper.terrain_curriculum.up_lin_track,
-            task.terrain_curriculum.up_lin_track,
-            p.tracking_lin_vel,
-            t.tracking_lin_vel,
-        ),
-        (
-            paper.terrain_curriculum.down_lin_track,
-            task.terrain_curriculum.down_lin_track,
-            p.tracking_lin_vel,
-            t.tracking_lin_vel,
-        ),
-    ]
-    assert t.tracking_lin_vel.squared and not p.tracking_lin_vel.squared
-    for old, new, k_old, k_new in pairs:
-        e_old = R.tracking_error_at(old, k_old.sigma, k_old.squared)
-        e_new = R.tracking_error_at(new, k_new.sigma, k_new.squared)
-        assert e_new == pytest.approx(e_old, abs=0.005)  # same tolerated error [m/s or rad/s]
+    for name in ("tracking_lin_vel", "tracking_ang_vel"):
+        p, t = getattr(paper.rewards.terms, name), getattr(task.rewards.terms, name)
+        assert (t.sigma, t.squared) == (p.sigma, p.squared) == (0.15, False)  # the objective is the paper's
+        assert t.start_sigma == 0.25 and tuple(t.anneal_steps) == KERNEL_ANNEAL_STEPS
+    # the curricula judge velocity errors: the task keeps the defaults, whatever the kernel
+    assert task.commands.lin_error_threshold == paper.commands.lin_error_threshold == 0.24

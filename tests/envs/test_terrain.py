@@ -113,7 +113,7 @@ def test_layout_shapes_types_and_geom_counts(terrain):
     np.testing.assert_allclose(hf.extent, [R * L, n_hf * L])
     assert hf.shape == (round(R * L / cfg.hfield_resolution) + 1, round(n_hf * L / cfg.hfield_resolution) + 1)
     assert terrain.num_geoms == 1 + 1 + terrain.num_boxes
-    assert terrain.num_boxes < 800
+    assert terrain.num_boxes < 850  # two climbing stairs columns: 4 boxes per pit ring (812 with the defaults)
 
 
 def test_heights_nonnegative_and_boxes_on_ground(terrain):
@@ -135,7 +135,16 @@ def _profile_from_centre(terrain, i, j, n=400):
     return dx, terrain.height_at(cx + dx, np.full(n, cy))
 
 
-def test_stairs_step_heights_and_widths(terrain):
+def test_both_stairs_columns_climb_up(terrain):
+    """The robust test climbs stairs: both stairs columns of the default grid are pits (a robot walking out of the
+    centre climbs), keeping the paper's equal fifths per terrain type."""
+    kinds = terrain.cfg.column_kinds
+    assert kinds.count("stairs_up") == 2 and "stairs_down" not in kinds
+    assert sorted(np.bincount(terrain.col_types).tolist()) == [2] * 5
+
+
+def test_stairs_step_heights_and_widths():
+    terrain = generate_terrain(TerrainCfg(col_kinds=("stairs_up", "stairs_down")))
     cfg = terrain.cfg
     for kind, sign in (("stairs_up", 1.0), ("stairs_down", -1.0)):
         j = terrain.col_kinds.index(kind)

@@ -238,7 +238,10 @@ def test_domain_rand_friction_range_must_be_ordered():
         ("gait.resample_time_s=0", r"^gait\.resample_time_s: 0\.0 is not allowed; must be > 0 \(or null\)$"),
         ("commands.weight_step=0", r"^commands\.weight_step: 0\.0 is not allowed; must be > 0$"),
         ("commands.vx_limits=[-2.0, 4.3]", r"^commands\.vx_limits: .*whole number of 0\.5 bins$"),
-        ("terrain_curriculum.up_lin_track=0.05", r"^terrain_curriculum\.down_lin_track: 0\.\d+ must be <= up_lin"),
+        (
+            "terrain_curriculum.up_distance_frac=0.3",
+            r"^terrain_curriculum\.down_distance_frac: 0\.5 must be <= up_distance_frac 0\.3$",
+        ),
         ("terrain.slope=[0, 2]", r"^terrain\.slope\[1\]: 2\.0 is not allowed; must be < 1\.57"),
         ("terrain.hfield_resolution=0.3", r"^terrain\.hfield_resolution: tile_size 8\.0 must be a multiple of 0\.3$"),
         ("rewards.sigma_neg=0", r"^rewards\.sigma_neg: 0\.0 is not allowed; must be > 0$"),
@@ -316,7 +319,12 @@ def test_building_a_task_config_runs_each_cross_field_check_exactly_once(monkeyp
 
     calls, checked = _count_cross_field_checks(monkeypatch, EnvCfg(), TrainCfg())
     assert len(checked) >= 8  # EnvCfg, GaitCfg, CommandCfg, TerrainCfg, TerrainCurriculumCfg, RewardCfg, ...
-    overrides = ["env.terrain.num_rows=4", "env.gait.standing_prob=0.2", "env.commands.lin_threshold=0.4", "seed=3"]
+    overrides = [
+        "env.terrain.num_rows=4",
+        "env.gait.standing_prob=0.2",
+        "env.commands.lin_error_threshold=0.3",
+        "seed=3",
+    ]
     env_cfg, train_cfg = task_configs("go1_gaits", overrides=overrides, num_envs=8)
     assert calls == {cls.__name__: 1 for cls in checked}
     # components built from the checked config do not check it again ...

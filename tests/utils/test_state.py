@@ -26,7 +26,7 @@ def test_another_env_count_reinitialises_per_env_state_and_keeps_the_grids(old_n
     fresh_steps = new.steps.clone()
     with pytest.warns(UserWarning, match=rf"saved state has {old_n} envs, this one {new_n}"):
         names = new.load_state_dict(old.state_dict(), per_env="reinit")
-    assert set(names) == {"cells", "curriculum_ids", "lin_sum", "ang_sum", "steps"}
+    assert set(names) == {"cells", "curriculum_ids", "lin_sum", "ang_sum", "steps", "heading", "heading_mode"}
     assert torch.equal(new.weights, old.weights)  # kept
     assert torch.equal(new.steps, fresh_steps) and new.steps.shape == (new_n,)  # re-initialised
 
@@ -57,3 +57,16 @@ def test_other_shape_mismatches_still_fail_by_name():
 def test_another_env_count_is_an_error_by_default():
     with pytest.raises(ValueError, match="levels has shape"):
         TerrainCurriculum(5, 5, 8).load_state_dict(TerrainCurriculum(5, 5, 16).state_dict())
+
+
+def test_state_of_an_older_checkpoint_without_new_tensors_loads():
+    """State added after a checkpoint was written (the heading commands of 2026-12-17) keeps the constructor's value,
+    with a warning naming it; everything the checkpoint has is restored."""
+    old = CommandSampler(8)
+    old.weights.uniform_()
+    state = {k: v for k, v in old.state_dict().items() if k not in ("heading", "heading_mode")}
+    new = CommandSampler(8)
+    fresh = new.heading.clone()
+    with pytest.warns(UserWarning, match="lacks heading, heading_mode"):
+        assert new.load_state_dict(state) == []
+    assert torch.equal(new.weights, old.weights) and torch.equal(new.heading, fresh)

@@ -3,39 +3,27 @@ The ``_play`` variants are the training configs with `play_variant` applied (ran
 
 from __future__ import annotations
 
-import dataclasses
-
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.config import EnvCfg, play_variant
-from legged_gait.envs.mdp.rewards import TrackingTermCfg, tracking_error_at, tracking_reward_at
+
+#: Policy steps of the kernel curriculum of a fresh run (24 steps per PPO iteration): the squared kernel alone for
+#: the first 300 iterations (the first GPU run walked whole episodes after ~50 and tracked with it), then blended
+#: into the paper's kernel by iteration 1000. A resumed trained policy can switch almost at once
+#: (``--set env.rewards.terms.tracking_lin_vel.anneal_steps=[0,2400]`` and the same for tracking_ang_vel).
+KERNEL_ANNEAL_STEPS = (300 * 24, 1000 * 24)
 
 
 def go1_gaits_env_cfg() -> EnvCfg:
-    """The paper's task, with the one change its first learning run needed: legged_gym's squared tracking kernel
-    exp(-||e||^2 / 0.25) instead of the paper's exp(-||e|| / 0.15). The plain kernel pays almost nothing far from the
-    command (e = 0.75 m/s: 0.007), and the CPU trot run with it never tracked (docs/results/cpu_trot); with the
-    squared one the first GPU run tracks all five gaits (docs/results/gpu_gaits)."""
+    """The paper's task. The tracking objective is the paper's kernel exp(-||e|| / 0.15), reached by a curriculum
+    from legged_gym's exp(-||e||^2 / 0.25) (`KERNEL_ANNEAL_STEPS`): the plain kernel pays almost nothing far from
+    the command (e = 0.75 m/s: 0.007), and the CPU trot run with it alone never tracked (docs/results/cpu_trot);
+    the squared one alone pays for stalling (standing under 0.4 m/s keeps 53 % of it, 0.8 m/s under 1 m/s 85 %),
+    which the first GPU run did (docs/results/gpu_gaits). The curricula judge velocity errors, so they are the same
+    under either kernel."""
     cfg = EnvCfg()
-    paper = dataclasses.replace(cfg.rewards.terms.tracking_lin_vel)  # the kernel the curriculum thresholds are for
     for term in (cfg.rewards.terms.tracking_lin_vel, cfg.rewards.terms.tracking_ang_vel):
-        term.squared, term.sigma = True, 0.25
-    # the curricula compare mean tracking rewards: keep the velocity errors they tolerate (0.16 m/s to grow a command
-    # cell or climb a terrain level, 0.21 rad/s in yaw, 0.35 m/s before a demotion), not the reward values. The first
-    # GPU run kept the values: its grids accepted 0.51 m/s errors and reached 4.5 m/s early (docs/results/gpu_gaits)
-    lin, ang = cfg.rewards.terms.tracking_lin_vel, cfg.rewards.terms.tracking_ang_vel
-    c, tc = cfg.commands, cfg.terrain_curriculum
-    c.lin_threshold = _same_error(c.lin_threshold, paper, lin)
-    c.ang_threshold = _same_error(c.ang_threshold, paper, ang)
-    tc.up_lin_track = _same_error(tc.up_lin_track, paper, lin)
-    tc.down_lin_track = _same_error(tc.down_lin_track, paper, lin)
+        term.start_sigma, term.anneal_steps = 0.25, KERNEL_ANNEAL_STEPS
     return cfg
-
-
-def _same_error(threshold: float, old: TrackingTermCfg, new: TrackingTermCfg) -> float:
-    """The reward threshold under kernel ``new`` that tolerates the velocity error ``threshold`` tolerated under
-    kernel ``old``."""
-    error = tracking_error_at(threshold, old.sigma, old.squared)
-    return round(tracking_reward_at(error, new.sigma, new.squared), 3)
 
 
 def go1_gaits_flat_env_cfg() -> EnvCfg:

@@ -4,10 +4,19 @@ Grid-adaptive curriculum ("Rapid Locomotion via Reinforcement Learning", RSS 202
 walk-these-ways): the (v_x, omega_z) plane is cut into cells of ``vx_bin x wz_bin``; each curriculum id has
 its own weight per cell. A command is drawn by picking a cell with probability proportional to its weight
 (inverse-CDF sampling, `sample_cells`) and a point uniformly inside it; v_y is uniform in its range. Weights
-start at 1 on the cells around zero command (centres inside ``init_vx x init_wz``) and 0 elsewhere. When the
-episode-mean *unweighted* tracking rewards of an env exceed ``lin_threshold`` and ``ang_threshold`` (of
-their maximum 1), the weights of the cell it used and of its neighbours (+-``neighbor_cells`` cells in
-each direction) grow by ``weight_step`` (clipped to 1): a zero-weight neighbour becomes enabled.
+start at 1 on the cells around zero command (centres inside ``init_vx x init_wz``) and 0 elsewhere. When an env
+tracked a whole command segment with a mean velocity error below ``lin_error_threshold`` [m/s] (||v_xy^cmd - v_xy||)
+and ``ang_error_threshold`` [rad/s] (|omega_z^cmd - omega_z|), the weights of the cell it used and of its neighbours
+(+-``neighbor_cells`` cells in each direction) grow by ``weight_step`` (clipped to 1): a zero-weight neighbour becomes
+enabled. The thresholds are velocity errors, not reward values, so they do not depend on the reward kernel; a
+segment cut short by a fall never passes. Per grid, ``segment_counts`` keeps (segments judged, passed, sum of the
+segments' mean lin error, sum of mean yaw error) for logging and calibration (`legged_gait.analysis.calibration`).
+
+Heading commands (legged_gym) for the adaptive group on the terrain curriculum (``adaptive_heading``): instead of a
+yaw rate, a target heading is drawn uniformly in [-pi, pi) and omega_z^cmd = clip(``heading_stiffness`` x
+wrap(heading - yaw), ``adaptive_wz``) every step, so the robots cross their tiles instead of circling (with
+omega_z^cmd uniform in +-1 rad/s a robot at 0.4 m/s walks circles of 0.4 m radius and its episode says nothing about
+the terrain).
 
 Curriculum ids (``curriculum_ids()`` builds them per env):
 
@@ -30,6 +39,8 @@ No host syncs in ``sample``/``update``/``accumulate``/``finish_segment`` (cell u
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated
@@ -47,6 +58,12 @@ AGILE_CID = NUM_GAITS + 1  # 6
 FIXED_CID = NUM_GAITS + 2  # 7
 NUM_CURRICULA = len(CURRICULUM_NAMES)
 LEARNING_CIDS: tuple[int, ...] = (*range(NUM_GAITS), AGILE_CID)  # grids that grow
+#: Decay per `CommandSampler.finish_segment_where` call of the logged pass rates (two calls per env step: a time
+#: constant of ~500 steps, ~20 PPO iterations).
+RECENT_DECAY = 0.999
+#: Columns of `CommandSampler.segment_counts`: segments judged, passed, sums of their mean lin [m/s] and yaw [rad/s]
+#: errors, and how many were below the lin / the yaw threshold alone.
+SEGMENT_COUNTS = ("judged", "passed", "lin_error_sum", "ang_error_sum", "lin_ok", "ang_ok")
 
 
 def _num_bins(name: str, limits: Sequence[float], width: float) -> int:
@@ -83,14 +100,33 @@ class CommandCfg:
     adaptive_vy: Annotated[tuple[float, float], Ordered()] = (-0.6, 0.6)
     adaptive_wz: tuple[float, float] = (-1.0, 1.0)
     curriculum: bool = True  # False: grids stay at their initial cells
-    # segment-mean tracking reward needed, of its max 1. The paper's kernel exp(-|e| / 0.15) is steeper than
-    # walk-these-ways' exp(-e^2 / 0.25), for which their 0.8 / 0.7 meant |e| ~ 0.24 m/s / 0.3 rad/s; 0.35 and
-    # 0.25 ask for a mean error of about 0.16 m/s and 0.21 rad/s under the paper's kernel.
-    lin_threshold: Annotated[float, Ge(0), Le(1)] = 0.35
-    ang_threshold: Annotated[float, Ge(0), Le(1)] = 0.25
+    # segment-mean velocity errors below which a cell grows: walk-these-ways' 0.8 / 0.7 of the squared kernel
+    # exp(-e^2 / 0.25) are mean errors of about 0.24 m/s and 0.30 rad/s (calibration: docs/training.md)
+    lin_error_threshold: Annotated[float, Gt(0)] = 0.24  # m/s
+    ang_error_threshold: Annotated[float, Gt(0)] = 0.30  # rad/s
+    adaptive_heading: bool = True  # terrain-curriculum robots follow heading commands (see module docstring)
+    heading_stiffness: Annotated[float, Gt(0)] = 0.5  # omega_z^cmd per rad of heading error [1/s] (legged_gym)
     neighbor_cells: Annotated[int, Ge(0)] = 1  # cells enabled around a successful one, per direction
     weight_step: Annotated[float, Gt(0), Le(1)] = 0.2  # weight added per success (walk-these-ways), clipped to 1
     small_command_threshold: Annotated[float, Ge(0)] = 0.2  # ||v_xy^cmd|| below this -> v_xy^cmd = 0 [m/s]
+
+    @staticmethod
+    def upgrade_legacy(data: dict, prefix: str = "") -> dict:
+        """Runs before 2026-12-17 thresholded the segment-mean tracking *reward* (``lin_threshold``,
+        ``ang_threshold``, values of a kernel): dropped with a warning, the velocity-error thresholds take over."""
+        legacy = [k for k in ("lin_threshold", "ang_threshold") if k in data]
+        for k in legacy:
+            data.pop(k)
+        if legacy:
+            where = f"{prefix}." if prefix else ""
+            warnings.warn(
+                f"{where}{{{', '.join(legacy)}}}: reward-valued thresholds are no longer used; the curriculum "
+                f"judges velocity errors ({where}lin_error_threshold / ang_error_threshold, defaults 0.24 m/s / "
+                "0.30 rad/s)",
+                DeprecationWarning,
+                stacklevel=3,
+            )
+        return data
 
     def validate(self) -> None:
         """Cross-field checks: the grid and the ranges on its cell edges."""
@@ -123,11 +159,13 @@ class CommandSampler(TensorState):
 
     Attributes: ``weights (NUM_CURRICULA, C)`` sampling weight per cell, C = n_vx * n_wz, cell
     ``c = i_vx * n_wz + i_wz``; ``cell_vx (C,)``, ``cell_wz (C,)`` cell centres; per env ``cells (N,)`` and
-    ``curriculum_ids (N,)`` of the last sample, ``lin_sum``, ``ang_sum``, ``steps (N,)`` tracking
-    accumulators of the current command segment.
+    ``curriculum_ids (N,)`` of the last sample, ``lin_sum`` [m/s], ``ang_sum`` [rad/s], ``steps (N,)`` velocity-error
+    accumulators of the current command segment, ``heading (N,)`` target heading [rad] and ``heading_mode (N,)``
+    bool (heading commands, see the module docstring); ``segment_counts (NUM_CURRICULA, 6)`` since construction,
+    columns ``SEGMENT_COUNTS`` (not checkpointed).
     """
 
-    _STATE = ("weights", "cells", "curriculum_ids", "lin_sum", "ang_sum", "steps")
+    _STATE = ("weights", "cells", "curriculum_ids", "lin_sum", "ang_sum", "steps", "heading", "heading_mode")
 
     def __init__(self, num_envs: int, cfg: CommandCfg | None = None, dt: float = 0.02, device="cpu"):
         self.cfg = cfg = ensure_checked(cfg or CommandCfg(), "commands")
@@ -139,7 +177,7 @@ class CommandSampler(TensorState):
         wz = cfg.wz_limits[0] + cfg.wz_bin * (torch.arange(self.n_wz, device=self.device) + 0.5)
         grid_vx, grid_wz = torch.meshgrid(vx, wz, indexing="ij")
         self.cell_vx, self.cell_wz = grid_vx.reshape(-1), grid_wz.reshape(-1)
-        self.weights = self._initial_weights()
+        self.weights = self.initial_weights()
         self.learning = torch.zeros(NUM_CURRICULA, dtype=torch.bool, device=self.device)
         self.learning[list(LEARNING_CIDS)] = cfg.curriculum
         vy = [cfg.adaptive_vy if cid == FIXED_CID else cfg.vy_range for cid in range(NUM_CURRICULA)]
@@ -149,6 +187,13 @@ class CommandSampler(TensorState):
         self.lin_sum = torch.zeros(num_envs, device=self.device)
         self.ang_sum = torch.zeros(num_envs, device=self.device)
         self.steps = torch.zeros(num_envs, device=self.device)
+        self.heading = torch.zeros(num_envs, device=self.device)
+        self.heading_mode = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
+        self.segment_counts = torch.zeros(NUM_CURRICULA, len(SEGMENT_COUNTS), device=self.device)
+        self.recent_counts = torch.zeros_like(self.segment_counts)  # decaying, for logging
+        # tools (calibration) set a list: every finish_segment_where appends (N, 4) [grid, lin, ang, judged]
+        self.segment_log: list[Tensor] | None = None
+        self._fell = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
         self.segment_steps = max(1, int(round(cfg.resample_time_s / self.dt)))
 
     def _cells_in(self, vx_rng: Sequence[float], wz_rng: Sequence[float]) -> Tensor:
@@ -157,7 +202,7 @@ class CommandSampler(TensorState):
         in_wz = (self.cell_wz > wz_rng[0]) & (self.cell_wz < wz_rng[1])
         return in_vx & in_wz
 
-    def _initial_weights(self) -> Tensor:
+    def initial_weights(self) -> Tensor:
         """(NUM_CURRICULA, C): init cells for all grids, the adaptive box for the fixed one."""
         cfg = self.cfg
         w = self._cells_in(cfg.init_vx, cfg.init_wz).float().expand(NUM_CURRICULA, -1).clone()
@@ -182,21 +227,32 @@ class CommandSampler(TensorState):
         cmd = torch.where((cids == STANDING_CID).unsqueeze(-1), torch.zeros_like(cmd), cmd)
         self.cells.copy_(torch.where(mask, cells, self.cells))
         self.curriculum_ids.copy_(torch.where(mask, cids, self.curriculum_ids))
+        heading = (torch.rand(self.num_envs, device=self.device) * 2.0 - 1.0) * math.pi
+        self.heading.copy_(torch.where(mask, heading, self.heading))
+        mode = (cids == FIXED_CID) & self.cfg.adaptive_heading
+        self.heading_mode.copy_(torch.where(mask, mode, self.heading_mode))
         for acc in (self.lin_sum, self.ang_sum, self.steps):
             acc.masked_fill_(mask, 0.0)
         return cmd
 
+    def heading_yaw_rate(self, yaw: Tensor, wz: Tensor) -> Tensor:
+        """(N,) omega_z^cmd: for envs in heading mode clip(``heading_stiffness`` x wrap(heading - yaw),
+        ``adaptive_wz``) from the base yaw ``yaw (N,)`` [rad], else the given ``wz (N,)``."""
+        err = torch.remainder(self.heading - yaw + math.pi, 2.0 * math.pi) - math.pi
+        lo, hi = self.cfg.adaptive_wz
+        heading_wz = (self.cfg.heading_stiffness * err).clamp(lo, hi)
+        return torch.where(self.heading_mode, heading_wz, wz)
+
     # ------------------------------------------------------------ curriculum
-    def update(self, curriculum_ids: Tensor, cmd_cells: Tensor, lin_track: Tensor, ang_track: Tensor) -> Tensor:
+    def update(self, curriculum_ids: Tensor, cmd_cells: Tensor, passed: Tensor) -> Tensor:
         """Grow the grids from finished command segments; returns the success mask (M,) bool.
 
-        ``lin_track``, ``ang_track`` (M,): mean unweighted tracking rewards (in [0, 1]) over the command tracked,
-        ``cmd_cells``/``curriculum_ids`` (M,) the cell and grid it came from (M envs, any selection: a segment
-        with tracking 0 never grows a grid). Frozen grids never change.
+        ``passed`` (M,) bool: the segment was tracked within the error thresholds; ``cmd_cells`` /
+        ``curriculum_ids`` (M,) the cell and grid it came from (M envs, any selection). Frozen grids never change.
         """
         cids = curriculum_ids.to(self.device, torch.long)
         cells = cmd_cells.to(self.device, torch.long)
-        ok = (lin_track > self.cfg.lin_threshold) & (ang_track > self.cfg.ang_threshold) & self.learning[cids]
+        ok = passed.to(self.device, torch.bool) & self.learning[cids]
         k = self.cfg.neighbor_cells
         d = torch.arange(-k, k + 1, device=self.device)
         dvx, dwz = (g.reshape(1, -1) for g in torch.meshgrid(d, d, indexing="ij"))  # (1, (2k+1)^2)
@@ -212,26 +268,48 @@ class CommandSampler(TensorState):
         self.weights.copy_((self.weights + grow).clamp(max=1.0))
         return ok
 
-    def accumulate(self, lin_track: Tensor, ang_track: Tensor) -> None:
-        """Add this step's unweighted tracking rewards (N,) (e.g. ``RewardManager.raw``) to the segment sums."""
-        self.lin_sum.add_(lin_track)
-        self.ang_sum.add_(ang_track)
+    def accumulate(self, lin_error: Tensor, ang_error: Tensor) -> None:
+        """Add this step's velocity errors (N,) [m/s], [rad/s] (`rewards.lin_vel_error` / `ang_vel_error`) to the
+        segment sums."""
+        self.lin_sum.add_(lin_error)
+        self.ang_sum.add_(ang_error)
         self.steps.add_(1.0)
+
+    def segment_errors(self) -> tuple[Tensor, Tensor]:
+        """(N,) mean lin [m/s] and yaw [rad/s] errors of the current segments so far (0 before the first step)."""
+        steps = self.steps.clamp(min=1.0)
+        return self.lin_sum / steps, self.ang_sum / steps
 
     def finish_segment_where(self, mask: Tensor) -> Tensor:
         """End the command segments of the envs in ``mask (N,)`` (at resample or reset) and grow the grids from
         them; returns the success mask (N,) (False outside ``mask``). No host sync.
 
-        The means divide by max(steps, ``resample_time_s / dt``), so a segment cut short by a fall counts its
-        missing steps as zero tracking."""
-        denom = self.steps.clamp(min=float(self.segment_steps))
-        lin, ang = self.lin_sum / denom, self.ang_sum / denom
-        # envs outside the mask get tracking 0: below any threshold, so they cannot grow a grid
-        zero = torch.zeros_like(lin)
-        ok = self.update(self.curriculum_ids, self.cells, torch.where(mask, lin, zero), torch.where(mask, ang, zero))
+        A segment is judged when it ran its whole ``resample_time_s``; it passes when its mean errors are below
+        ``lin_error_threshold`` and ``ang_error_threshold``. A segment cut short by a fall is judged and fails
+        (its robot did not track the command for the segment); one cut short otherwise (an episode that started
+        at a random length, a resume) is not judged. ``segment_counts`` gets the judged ones."""
+        cfg = self.cfg
+        lin, ang = self.segment_errors()
+        complete = self.steps >= float(self.segment_steps) - 0.5
+        judged = mask & (complete | self._fell)
+        passed = judged & complete & (lin < cfg.lin_error_threshold) & (ang < cfg.ang_error_threshold)
+        ok = self.update(self.curriculum_ids, self.cells, passed)
+        lin_ok, ang_ok = judged & (lin < cfg.lin_error_threshold), judged & (ang < cfg.ang_error_threshold)
+        stats = torch.stack(
+            [judged.float(), passed.float(), lin * judged, ang * judged, lin_ok.float(), ang_ok.float()], dim=-1
+        )
+        self.segment_counts.index_add_(0, self.curriculum_ids, stats)
+        self.recent_counts.mul_(RECENT_DECAY).index_add_(0, self.curriculum_ids, stats)
+        if self.segment_log is not None:
+            self.segment_log.append(torch.stack([self.curriculum_ids.float(), lin, ang, judged.float()], dim=-1))
         for acc in (self.lin_sum, self.ang_sum, self.steps):
             acc.masked_fill_(mask, 0.0)
         return ok & mask
+
+    def set_fell(self, fell: Tensor) -> None:
+        """(N,) bool: the envs whose episode ends this step by a fall (not a time-out); read by the next
+        ``finish_segment_where`` (a segment a fall cut short fails)."""
+        self._fell.copy_(fell)
 
     # ------------------------------------------------------------ logging / checkpointing
     def range_stats(self) -> dict[str, Tensor]:
@@ -245,6 +323,7 @@ class CommandSampler(TensorState):
         min_vx = (self.cell_vx - hx).expand_as(enabled).masked_fill(~enabled, inf).amin(dim=1)
         max_wz = torch.where(enabled, self.cell_wz.abs() + hw, torch.zeros_like(self.cell_wz)).amax(dim=1)
         frac = enabled.float().mean(dim=1)
+        pass_rate = self.recent_counts[:, 1] / self.recent_counts[:, 0].clamp(min=1e-6)
         out = {}
         for cid in LEARNING_CIDS:
             name = CURRICULUM_NAMES[cid]
@@ -252,4 +331,24 @@ class CommandSampler(TensorState):
             out[f"Curriculum/{name}/min_vx"] = min_vx[cid]
             out[f"Curriculum/{name}/max_abs_wz"] = max_wz[cid]
             out[f"Curriculum/{name}/enabled_cells"] = frac[cid]
+            out[f"Curriculum/{name}/segment_pass_rate"] = pass_rate[cid]  # of the recently judged segments
+        return out
+
+    def segment_report(self) -> dict[str, dict[str, float]]:
+        """Per grid with judged segments: {name: {segments, passed, pass_rate, mean_lin_error, mean_ang_error,
+        lin_ok_rate, ang_ok_rate}} from ``segment_counts`` (host values: for reports, not for the training step)."""
+        counts = self.segment_counts.detach().cpu()
+        out = {}
+        for cid, name in enumerate(CURRICULUM_NAMES):
+            n, p, lin, ang, lin_ok, ang_ok = (float(x) for x in counts[cid])
+            if n > 0:
+                out[name] = {
+                    "segments": int(n),
+                    "passed": int(p),
+                    "pass_rate": p / n,
+                    "mean_lin_error": lin / n,
+                    "mean_ang_error": ang / n,
+                    "lin_ok_rate": lin_ok / n,
+                    "ang_ok_rate": ang_ok / n,
+                }
         return out

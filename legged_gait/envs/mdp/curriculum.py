@@ -3,18 +3,22 @@
 The terrain is a grid of ``num_rows`` difficulty levels x ``num_cols`` columns; column j has the type
 ``column_types[j]`` (default: the paper's five types repeated, ``TERRAIN_TYPES[j % 5]``). At the start the
 active envs (the adaptive group) are spread equally over the columns, all at level 0 (or uniformly up to
-``max_init_level``). After an episode an env moves up a level if it tracked its command well, down if it
-tracked it badly, and stays otherwise (``judge``). An env that passes the hardest level goes to a random
-level (legged_gym), except on rough flats: there it stays on the roughest row and its ``agile`` flag is
-set, which switches its command sampling to the grid-adaptive curriculum (``commands.AGILE_CID``). The flag
-is sticky and agile envs keep their level (our choice; the paper does not say what happens next).
+``max_init_level``). After an episode an env moves up a level if it walked far enough, down if it walked too little
+for its command, and stays otherwise (``judge``: legged_gym's rule on distances, no tracking gate). An env that
+passes the hardest level goes to a random level (legged_gym), except on rough flats: there it stays on the roughest
+row and its ``agile`` flag is set, which switches its command sampling to the grid-adaptive curriculum
+(``commands.AGILE_CID``). The flag is sticky and agile envs keep their level (our choice; the paper does not say
+what happens next).
 
 Per-env tensors (N = all envs): ``levels (N,)`` long row, ``types (N,)`` long column, ``agile (N,)`` bool,
-``active (N,)`` bool. The env maps (levels, types) to its terrain origins. No host syncs in ``update``.
+``active (N,)`` bool. The env maps (levels, types) to its terrain origins. ``counts (types, rows, 4)``: episodes
+judged by `record` per terrain type and level: (episodes, promoted, demoted, unjudged), for logging and calibration.
+No host syncs in ``judge``/``update``/``record``.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated
@@ -22,42 +26,57 @@ from typing import Annotated
 import torch
 from torch import Tensor
 
-from legged_gait.utils.config import ConfigError, Ge, Le, ensure_checked
+from legged_gait.utils.config import ConfigError, Ge, Gt, ensure_checked
 from legged_gait.utils.state import TensorState
 
 TERRAIN_TYPES: tuple[str, ...] = ("rough_flat", "slope", "wave", "stairs", "steps")
+#: Decay per `TerrainCurriculum.record` call (one per env step) of the logged promotion rates (~1000 steps).
+RECENT_DECAY = 0.999
 
 
 @dataclass
 class TerrainCurriculumCfg:
     """When an adaptive env moves up or down a level (paper: up after tracking commands well, "otherwise reset
-    to easier terrains").
+    to easier terrains"; legged_gym's distance rule).
 
-    ``judge`` (distance = how far the robot got from the episode's spawn point; commanded distance = the length of
-    the commanded displacement sum_t R(yaw_t) v_xy^cmd dt, i.e. where the commands would have taken it with its own
-    heading, not the commanded path length: a robot that follows turning commands well ends up much closer to its
-    spawn than the path length): an episode whose commanded distance is below ``min_command_distance`` says
-    nothing about the terrain and keeps the level. Otherwise up when the episode-mean unweighted lin tracking
-    reward >= ``up_lin_track`` and the distance walked >= ``up_distance_frac`` x the commanded distance; down when
-    it walked less than
-    ``down_distance_frac`` x the commanded distance or tracked below ``down_lin_track`` (time-outs included:
-    a robot that stood still for 20 s on a terrain it should cross is demoted); else stay.
+    ``judge``: distance = how far the robot got from the episode's spawn point; the commanded displacement = the
+    length of sum_t R(yaw_t) v_xy^cmd dt (where the commands would have taken it with its own heading), extrapolated
+    to the whole episode for an episode that ended early (x episode length / steps run), so a robot that falls in
+    its first seconds is judged on what it was asked to walk in 20 s. An episode whose (whole-episode) commanded
+    displacement is below ``min_command_distance`` says nothing about the terrain and keeps the level. Otherwise up
+    when the distance walked >= ``up_distance_frac`` x that displacement or >= ``promote_distance`` (None:
+    half a tile, legged_gym's "walked past the tile's half-length"); down when it walked less than
+    ``down_distance_frac`` x the whole-episode commanded displacement (time-outs and falls alike); else stay.
     """
 
     enabled: bool = True
     max_init_level: Annotated[int, Ge(0)] = 0  # paper: all start at the lowest difficulty
-    up_lin_track: Annotated[float, Ge(0), Le(1)] = 0.35  # mean |e| ~ 0.16 m/s under exp(-|e| / 0.15) (CommandCfg)
     up_distance_frac: Annotated[float, Ge(0)] = 0.8
-    down_lin_track: Annotated[float, Ge(0), Le(1)] = 0.1  # mean |e| ~ 0.35 m/s
+    promote_distance: Annotated[float, Gt(0)] | None = None  # m; None: tile_size / 2
     down_distance_frac: Annotated[float, Ge(0)] = 0.5
-    # m; legged_gym promotes after half its 8 m tile, we need 2 m commanded
+    # m of whole-episode commanded displacement below which an episode is not judged (legged_gym judges all)
     min_command_distance: Annotated[float, Ge(0)] = 2.0
     agile_switch: bool = True  # rough-flat envs past the roughest level switch to agile commands
 
+    @staticmethod
+    def upgrade_legacy(data: dict, prefix: str = "") -> dict:
+        """Runs before 2026-12-17 also gated promotion on a tracking reward (``up_lin_track``, ``down_lin_track``):
+        dropped with a warning (the rule is on distances alone)."""
+        legacy = [k for k in ("up_lin_track", "down_lin_track") if k in data]
+        for k in legacy:
+            data.pop(k)
+        if legacy:
+            where = f"{prefix}." if prefix else ""
+            warnings.warn(
+                f"{where}{{{', '.join(legacy)}}}: the terrain curriculum no longer gates on a tracking reward; "
+                "dropped (promotion and demotion are judged on distances)",
+                DeprecationWarning,
+                stacklevel=3,
+            )
+        return data
+
     def validate(self) -> None:
-        """Cross-field checks: the down thresholds lie below the up ones."""
-        if self.down_lin_track > self.up_lin_track:
-            raise ConfigError(f"down_lin_track: {self.down_lin_track} must be <= up_lin_track {self.up_lin_track}")
+        """Cross-field check: the down threshold lies below the up one."""
         if self.down_distance_frac > self.up_distance_frac:
             raise ConfigError(
                 f"down_distance_frac: {self.down_distance_frac} must be <= up_distance_frac {self.up_distance_frac}"
@@ -91,9 +110,11 @@ class TerrainCurriculum(TensorState):
         cfg: thresholds (``TerrainCurriculumCfg``).
         active: (N,) bool, envs that use the curriculum (the adaptive group); None = all.
         column_types: type name per column (``TERRAIN_TYPES`` entries); default ``TERRAIN_TYPES[j % 5]``.
+        tile_size: side of a tile [m] (``promote_distance`` None: half of it).
     """
 
     _STATE = ("levels", "types", "agile", "active")
+    COUNT_NAMES = ("episodes", "promoted", "demoted", "unjudged")
 
     def __init__(
         self,
@@ -104,6 +125,7 @@ class TerrainCurriculum(TensorState):
         active: Tensor | None = None,
         column_types: Sequence[str] | None = None,
         device="cpu",
+        tile_size: float = 8.0,
     ):
         if num_rows < 1 or num_cols < 1:
             raise ConfigError(f"terrain: num_rows and num_cols must be >= 1, got {num_rows}, {num_cols}")
@@ -125,15 +147,53 @@ class TerrainCurriculum(TensorState):
         levels = torch.randint(0, init_max + 1, (num_envs,), device=self.device)
         self.levels = torch.where(self.active, levels, torch.zeros_like(levels))
         self.agile = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
-
-    def judge(self, lin_track: Tensor, distance: Tensor, cmd_distance: Tensor) -> tuple[Tensor, Tensor]:
-        """(move_up, move_down) (M,) bool from episode-mean unweighted lin tracking (M,), the distance
-        walked from the spawn point (M,) [m] and the length of the commanded displacement (M,) [m]."""
         cfg = self.cfg
-        informative = cmd_distance >= cfg.min_command_distance
-        up = informative & (lin_track >= cfg.up_lin_track) & (distance >= cfg.up_distance_frac * cmd_distance)
-        down = informative & ((lin_track < cfg.down_lin_track) | (distance < cfg.down_distance_frac * cmd_distance))
-        return up, down & ~up
+        self.promote_distance = 0.5 * tile_size if cfg.promote_distance is None else cfg.promote_distance
+        self._type_index = torch.tensor([TERRAIN_TYPES.index(t) for t in self.column_types], device=self.device)
+        self.counts = torch.zeros(len(TERRAIN_TYPES), num_rows, len(self.COUNT_NAMES), device=self.device)
+        self.recent = torch.zeros(len(self.COUNT_NAMES), device=self.device)  # decaying sums, for logging
+
+    def judge(self, distance: Tensor, cmd_displacement: Tensor, run_fraction: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """(move_up, move_down, judged) (M,) bool from the distance walked from the spawn point (M,) [m], the
+        length of the commanded displacement so far (M,) [m] and the fraction of the episode length that ran (M,)
+        in (0, 1] (the displacement is extrapolated by 1 / run_fraction to the whole episode)."""
+        cfg = self.cfg
+        whole = cmd_displacement / run_fraction.clamp(min=1e-3)
+        judged = whole >= cfg.min_command_distance
+        up = judged & ((distance >= cfg.up_distance_frac * whole) | (distance >= self.promote_distance))
+        down = judged & (distance < cfg.down_distance_frac * whole) & ~up
+        return up, down, judged
+
+    def record(self, mask: Tensor, up: Tensor, down: Tensor, judged: Tensor) -> None:
+        """Count the episodes of the active envs in ``mask (N,)`` (ending now) into ``counts`` at their current type
+        and level (before ``update`` moves them). No host sync."""
+        sel = (mask & self.active & ~self.agile).float()
+        stats = torch.stack([sel, sel * up.float(), sel * down.float(), sel * (~judged).float()], dim=-1)
+        self.counts.index_put_((self._type_index[self.types], self.levels), stats, accumulate=True)
+        self.recent.mul_(RECENT_DECAY).add_(stats.sum(dim=0))
+
+    def report(self) -> dict[str, list[dict[str, float]]]:
+        """Per terrain type, per level with episodes: {episodes, promoted, demoted, unjudged} rates (host values,
+        for reports)."""
+        counts = self.counts.detach().cpu()
+        out: dict[str, list[dict[str, float]]] = {}
+        for ti, name in enumerate(TERRAIN_TYPES):
+            rows = []
+            for level in range(self.num_rows):
+                n, up, down, unjudged = (float(x) for x in counts[ti, level])
+                if n > 0:
+                    rows.append(
+                        {
+                            "level": level,
+                            "episodes": int(n),
+                            "promoted": up / n,
+                            "demoted": down / n,
+                            "unjudged": unjudged / n,
+                        }
+                    )
+            if rows:
+                out[name] = rows
+        return out
 
     def update(self, promote: Tensor, demote: Tensor) -> None:
         """Move the envs in ``promote (N,)`` one level up and those in ``demote (N,)`` one down (promotion wins);
@@ -162,4 +222,7 @@ class TerrainCurriculum(TensorState):
             mask = act * cols[self.types].float()
             out[f"Curriculum/terrain_level_{name}"] = (self.levels.float() * mask).sum() / mask.sum().clamp(min=1.0)
         out["Curriculum/agile_fraction"] = (self.agile.float() * act).sum() / n
+        episodes = self.recent[0].clamp(min=1e-6)
+        for i, name in enumerate(self.COUNT_NAMES[1:], start=1):  # of the recently ended episodes
+            out[f"Curriculum/terrain_{name}"] = self.recent[i] / episodes
         return out

@@ -41,7 +41,9 @@ class NoiseCfg:
     ang_vel: Annotated[float, Ge(0)] = 0.2  # rad/s
     dof_pos: Annotated[float, Ge(0)] = 0.01  # rad
     dof_vel: Annotated[float, Ge(0)] = 1.5  # rad/s
-    height_scan: Annotated[float, Ge(0)] = 0.1  # m (critic only)
+    # m; the height scan is the critic's alone (the actor is blind) and privileged: clean by default (legged_gym's
+    # 0.1 m is twice a 5 cm riser, and it is the actor's there)
+    height_scan: Annotated[float, Ge(0)] = 0.0
 
 
 @dataclass(frozen=True)

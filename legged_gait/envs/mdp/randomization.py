@@ -33,6 +33,9 @@ class DomainRandCfg:
     ext_force_prob: Annotated[float, Ge(0), Le(1)] = 0.3  # fraction of episodes with a constant external force
     max_ext_force: Annotated[float, Ge(0)] = 20.0  # N, per axis (x, y), z up to half of it
     ext_force_point_range: Range = (-0.1, 0.1)  # m, point of application in the base frame
+    # sliding friction of the feet while randomization is off (evaluation); None: the model's 0.8. The foot geoms
+    # have priority 1 in go1.xml, so MuJoCo uses the foot's friction for every foot contact, whatever the terrain's
+    fixed_foot_friction: Annotated[float, Gt(0)] | None = None
 
 
 RANDOMIZED_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")
@@ -44,7 +47,8 @@ class DynamicsRandomizer:
     Args:
         sim: the `BatchSim` (created with ``randomized_fields = RANDOMIZED_FIELDS``).
         cfg: `DomainRandCfg` (above).
-        foot_geoms: geom ids of the feet (friction is randomized on them; MuJoCo takes the max of a pair).
+        foot_geoms: geom ids of the feet (friction is randomized on them; their geom priority makes MuJoCo use the
+            foot's friction in every foot contact, not the terrain's).
         trunk_body: body id of the trunk.
     """
 
@@ -60,6 +64,9 @@ class DynamicsRandomizer:
         self.motor_strength = torch.ones(n, device=self.device)
         self.ext_force = torch.zeros(n, 3, device=self.device)  # N, world frame (the critic sees it in the base frame)
         self.ext_point = torch.zeros(n, 3, device=self.device)  # m, base frame, relative to the trunk origin
+        if not cfg.enabled and cfg.fixed_foot_friction is not None:
+            self.friction.fill_(cfg.fixed_foot_friction)
+            self._write()
 
     def randomize(self, mask: Tensor) -> None:
         """Draw new dynamics for the worlds in ``mask (N,)`` and write them into the model fields."""

@@ -29,7 +29,7 @@ import torch
 from torch import Tensor
 
 from legged_gait.envs.data import MDPEnv
-from legged_gait.utils.config import ConfigError, Ge, Gt
+from legged_gait.utils.config import ConfigError, Ge, Gt, Ordered
 
 RewardFn = Callable[..., Tensor]
 REWARD_TERMS: dict[str, RewardFn] = {}
@@ -51,35 +51,69 @@ def get_reward_fn(name: str) -> RewardFn:
 # ---------------------------------------------------------------- r^g: task
 
 
+def lin_vel_error(env: MDPEnv) -> Tensor:
+    """||v_xy^cmd - v_xy||_2 [m/s], base frame, (N,): the error r^g_lin scores and the curricula judge."""
+    return torch.linalg.norm(env.commands[:, :2] - env.data.base_lin_vel_b[:, :2], dim=1)
+
+
+def ang_vel_error(env: MDPEnv) -> Tensor:
+    """|omega_z^cmd - omega_z| [rad/s], (N,): the error r^g_ang scores and the curricula judge."""
+    return torch.abs(env.commands[:, 2] - env.data.base_ang_vel_b[:, 2])
+
+
 def tracking_kernel(err: Tensor, sigma: float, squared: bool) -> Tensor:
     """The tracking kernel of r^g: exp(-err / sigma) (paper) or exp(-err^2 / sigma) (``squared``, legged_gym)."""
     return torch.exp(-(err.square() if squared else err) / sigma)
 
 
+def kernel_blend(step: Tensor, anneal_steps: tuple[int, int]) -> Tensor:
+    """Weight of the final kernel, 0-dim in [0, 1]: 0 before ``anneal_steps[0]`` policy steps, 1 from
+    ``anneal_steps[1]`` on, linear in between (``step``: the env's 0-dim step counter; no host sync)."""
+    start, end = anneal_steps
+    return ((step.float() - float(start)) / float(max(end - start, 1))).clamp(0.0, 1.0)
+
+
+def annealed_kernel(
+    err: Tensor, sigma: float, squared: bool, start_sigma: float, anneal_steps: tuple[int, int], env: MDPEnv
+) -> Tensor:
+    """The tracking kernel reached by a curriculum: (1 - w) exp(-err^2 / start_sigma) + w kernel(err, sigma, squared)
+    with w = :func:`kernel_blend` of the env's ``common_step_counter`` (``start_sigma`` 0: the final kernel alone)."""
+    final = tracking_kernel(err, sigma, squared)
+    if start_sigma <= 0.0:
+        return final
+    w = kernel_blend(env.common_step_counter, anneal_steps)
+    return final * w + tracking_kernel(err, start_sigma, True) * (1.0 - w)
+
+
 def tracking_reward_at(error: float, sigma: float, squared: bool) -> float:
-    """The kernel's value at a velocity error [m/s or rad/s]: turns a tolerated error into a reward threshold."""
+    """The kernel's value at a velocity error [m/s or rad/s] (for docs and tests of the kernels)."""
     return math.exp(-(error**2 if squared else error) / sigma)
 
 
-def tracking_error_at(reward: float, sigma: float, squared: bool) -> float:
-    """The inverse: the velocity error at which the kernel gives ``reward`` in (0, 1]."""
-    e = -sigma * math.log(reward)
-    return math.sqrt(e) if squared else e
-
-
 @reward_term
-def tracking_lin_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
+def tracking_lin_vel(
+    env: MDPEnv,
+    sigma: float = 0.15,
+    squared: bool = False,
+    start_sigma: float = 0.0,
+    anneal_steps: tuple[int, int] = (0, 0),
+) -> Tensor:
     """exp(-||v_xy^cmd - v_xy||_2 / sigma), in (0, 1]; base frame, sigma [m/s]. Weight 1.0.
-    ``squared``: legged_gym's exp(-||.||^2 / sigma) (sigma then in m^2/s^2), a wider kernel."""
-    err = torch.linalg.norm(env.commands[:, :2] - env.data.base_lin_vel_b[:, :2], dim=1)
-    return tracking_kernel(err, sigma, squared)
+    ``squared``: legged_gym's exp(-||.||^2 / sigma) (sigma then in m^2/s^2), a wider kernel. ``start_sigma`` > 0:
+    start from exp(-||.||^2 / start_sigma) and blend into the kernel above over ``anneal_steps`` (`annealed_kernel`)."""
+    return annealed_kernel(lin_vel_error(env), sigma, squared, start_sigma, anneal_steps, env)
 
 
 @reward_term
-def tracking_ang_vel(env: MDPEnv, sigma: float = 0.15, squared: bool = False) -> Tensor:
-    """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5. ``squared`` as above."""
-    err = torch.abs(env.commands[:, 2] - env.data.base_ang_vel_b[:, 2])
-    return tracking_kernel(err, sigma, squared)
+def tracking_ang_vel(
+    env: MDPEnv,
+    sigma: float = 0.15,
+    squared: bool = False,
+    start_sigma: float = 0.0,
+    anneal_steps: tuple[int, int] = (0, 0),
+) -> Tensor:
+    """exp(-|omega_z^cmd - omega_z| / sigma), in (0, 1]; sigma [rad/s]. Weight 0.5. Kernel options as above."""
+    return annealed_kernel(ang_vel_error(env), sigma, squared, start_sigma, anneal_steps, env)
 
 
 # ---------------------------------------------------------------- r^l: regularisation (costs >= 0)
@@ -164,11 +198,18 @@ class RewardTermCfg:
 
 @dataclass
 class TrackingTermCfg(RewardTermCfg):
-    """exp(-||e|| / sigma); ``squared``: legged_gym's exp(-||e||^2 / sigma) (sigma then in m^2/s^2), whose reward
-    still grows far from the command (e = 0.75 m/s: 0.023 vs 0.007 at sigma 0.15), see docs/results/cpu_trot."""
+    """exp(-||e|| / sigma) (paper); ``squared``: legged_gym's exp(-||e||^2 / sigma) (sigma then in m^2/s^2), whose
+    reward still grows far from the command (e = 0.75 m/s: 0.105 vs 0.007 at the paper's 0.15), see
+    docs/results/cpu_trot, but also pays for stalling (standing under a 0.4 m/s command keeps 53 % of it).
+
+    Kernel curriculum: with ``start_sigma`` > 0 the term starts as exp(-||e||^2 / start_sigma) and is blended
+    linearly into the kernel above between policy steps ``anneal_steps[0]`` and ``anneal_steps[1]`` (the env's step
+    counter, saved with the checkpoint; 24 steps per PPO iteration)."""
 
     sigma: Annotated[float, Gt(0)] = 0.15  # lin [m/s], yaw [rad/s]
     squared: bool = False
+    start_sigma: Annotated[float, Ge(0)] = 0.0  # squared kernel's sigma at the start [m^2/s^2]; 0: no curriculum
+    anneal_steps: Annotated[tuple[int, int], Ordered(), Ge(0)] = (0, 0)  # policy steps: blend from .. to
 
 
 @dataclass

@@ -55,8 +55,9 @@ class TerrainCfg:
     seed: int = 0  # every random draw derives from (seed, row, col): same seed -> same terrain
     tile_size: Annotated[float, Gt(0)] = 8.0  # m, square tiles
     num_rows: Annotated[int, Ge(1)] = 10  # difficulty levels
-    # the paper's five types in equal fifths: two columns each (slopes and stairs one up, one down); the
-    # heightfield kinds stay adjacent so that they share one heightfield
+    # the paper's five types in equal fifths: two columns each (slopes one up, one down; both stairs columns climb
+    # up, as the robust test does: with one up and one down column only ~5 % of the robots trained the tested case);
+    # the heightfield kinds stay adjacent so that they share one heightfield
     col_kinds: Annotated[tuple[TerrainKind, ...], NonEmpty()] = (
         "rough",
         "rough",
@@ -65,7 +66,7 @@ class TerrainCfg:
         "wave",
         "wave",
         "stairs_up",
-        "stairs_down",
+        "stairs_up",
         "discrete",
         "discrete",
     )

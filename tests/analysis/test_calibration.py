@@ -1,0 +1,77 @@
+"""The curriculum calibration replay (issue 21, item 9) on the shipped checkpoint, at toy sizes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from legged_gait.analysis.calibration import (
+    CalibrationCfg,
+    calibrate,
+    report_markdown,
+    spread_levels,
+    terrain_summary_rows,
+)
+from legged_gait.robots.go1 import resource_path
+
+SHIPPED = resource_path("policies", "go1_gaits", "model.pt")
+# 1 s episodes, 0.5 s command segments, a 2-level grid: 2 whole segments per episode, every episode judged
+TOY = ["terrain.num_rows=2", "termination.episode_length_s=1.0", "commands.resample_time_s=0.5"]
+
+
+@pytest.fixture(scope="module")
+def report():
+    cfg = CalibrationCfg(num_envs=12, episodes=2, levels="spread", seed=1)
+    return calibrate(SHIPPED, cfg, task="go1_gaits", overrides=TOY, log=lambda m: None)
+
+
+def test_every_episode_and_segment_is_counted_once(report):
+    adaptive, common = 6, 6  # half of 12
+    episodes = sum(r["episodes"] for levels in report["terrain"].values() for r in levels)
+    assert episodes == adaptive * 2  # two whole episodes per adaptive world, none cut short
+    segments = sum(r["segments"] for r in report["segments"].values())
+    assert segments <= (adaptive + common) * 2 * 2  # a fall ends a segment early (judged), nothing else is lost
+    assert report["segments"]["fixed"]["segments"] == adaptive * 2 * 2  # the terrain group: 2 per episode
+    for r in report["segments"].values():
+        assert 0.0 <= r["pass_rate"] <= min(r["lin_ok_rate"], r["ang_ok_rate"]) <= 1.0
+    samples = report["segment_samples"]["fixed"]
+    assert len(samples) == report["segments"]["fixed"]["segments"]
+    mean_lin = sum(s[0] for s in samples) / len(samples)
+    assert mean_lin == pytest.approx(report["segments"]["fixed"]["mean_lin_error"], rel=1e-3)
+
+
+def test_levels_are_spread_and_curricula_frozen(report):
+    levels = {r["level"] for rows in report["terrain"].values() for r in rows}
+    assert levels == {0, 1}  # spread over both rows of the toy grid, and judged where they were put
+    for _, n, up, down, unjudged in terrain_summary_rows(report["terrain"]):
+        assert n > 0 and up + down + unjudged <= 1.0 + 1e-9
+    assert spread_levels(torch.tensor([False, True, True, True, False, True]), 3).tolist() == [0, 0, 1, 2, 0, 0]
+
+
+def test_style_probe_splits_in_and_out_of_range(report):
+    style = report["style"]
+    assert 0.9 < style["expert_accuracy"] <= 1.0  # the shipped discriminator knows its data
+    n = style["in_range"]["transitions"] + style["out_of_range"]["transitions"]
+    assert n > 0
+    for key in ("in_range", "out_of_range"):
+        r = style[key]
+        if r["transitions"]:
+            assert 0.0 <= r["style_reward"] <= 1.0 and 0.0 <= r["policy_accuracy"] <= 1.0
+
+
+def test_markdown_and_cli(report, tmp_path, capsys):
+    text = report_markdown(report)
+    assert "| fixed |" in text and "| stairs |" in text and "in range" in text
+    json.dumps(report)  # JSON-serialisable as written by the script
+    from legged_gait.scripts import calibrate as script
+
+    with pytest.raises(SystemExit) as e:
+        script.main(["--checkpoint", str(tmp_path / "missing.pt")])
+    assert e.value.code == 2
+    assert "--checkpoint" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        script.main(["--checkpoint", str(SHIPPED), "--num_envs", "1"])
+    assert e.value.code == 2
+    assert "calibration.num_envs" in capsys.readouterr().err
