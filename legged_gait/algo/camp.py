@@ -27,6 +27,8 @@ import torch
 import torch.nn as nn
 from rsl_rl.modules import MLP, EmpiricalNormalization
 
+from legged_gait.algo.optim import apply_impl, resolve_impl
+
 
 class Transitions(NamedTuple):
     """A batch of CAMP transitions."""
@@ -309,53 +311,71 @@ def _subset_mask(data, subset: str, path: Path) -> np.ndarray:
 
 
 class ReplayBuffer:
-    """Fixed-capacity ring buffer of policy transitions on ``device`` (insert/sample are batched, no host sync)."""
+    """Fixed-capacity ring buffer of policy transitions on ``device``; insert and sample are batched tensor code
+    without host syncs.
+
+    ``insert(batch, valid)`` writes the rows where ``valid (n,)`` is True contiguously at the cursor (a cumsum gives
+    each its slot; the others go to a scratch row past the end), so the kept rows need no boolean indexing and the
+    count of a masked insert never has to be known on the host. Cursor and fill level are device tensors
+    (``size``); ``len()`` reads the fill level (a host sync: for inspection and once per update, not per step).
+    """
 
     def __init__(self, capacity: int, state_dim: int, cond_dim: int, device: str | torch.device = "cpu") -> None:
         if capacity < 1:
             raise ValueError(f"replay buffer capacity must be >= 1, got {capacity}")
         self.capacity, self.device = capacity, device
-        self._data = Transitions(
-            torch.zeros(capacity, state_dim, device=device),
-            torch.zeros(capacity, state_dim, device=device),
-            torch.zeros(capacity, cond_dim, device=device),
+        # one scratch row at index `capacity`: the target of rows that are not kept
+        self._rows = Transitions(
+            torch.zeros(capacity + 1, state_dim, device=device),
+            torch.zeros(capacity + 1, state_dim, device=device),
+            torch.zeros(capacity + 1, cond_dim, device=device),
         )
-        self._next = 0
-        self._size = 0
+        self._data = Transitions(*(t[:capacity] for t in self._rows))
+        self._next = torch.zeros((), dtype=torch.long, device=device)
+        self.size = torch.zeros((), dtype=torch.long, device=device)
+        """Filled rows (0-dim long tensor on the device)."""
 
     def __len__(self) -> int:
-        return self._size
+        return int(self.size)
 
-    def insert(self, batch: Transitions) -> None:
-        """Write (n, .) rows at the cursor, overwriting the oldest; only the last ``capacity`` rows of a batch stay."""
+    def insert(self, batch: Transitions, valid: torch.Tensor | None = None) -> None:
+        """Write the rows of (n, .) ``batch`` where ``valid (n,)`` bool is True (all if None) at the cursor, in
+        order, overwriting the oldest; of more than ``capacity`` kept rows only the last ``capacity`` stay."""
         n = batch.state.shape[0]
         if n == 0:
             return
-        if n > self.capacity:
-            batch = Transitions(*(t[-self.capacity :] for t in batch))
-            n = self.capacity
-        idx = (self._next + torch.arange(n, device=self.device)) % self.capacity
-        for buf, rows in zip(self._data, batch):
-            buf[idx] = rows.to(buf.dtype)
-        self._next = (self._next + n) % self.capacity
-        self._size = min(self._size + n, self.capacity)
+        if valid is None:
+            valid = torch.ones(n, dtype=torch.bool, device=self.device)
+        valid = valid.to(self.device, torch.bool).reshape(n)
+        order = torch.cumsum(valid, dim=0)  # 1-based position of each kept row among the kept rows
+        count = order[-1]
+        keep = valid & (order > count - self.capacity)  # the newest `capacity` kept rows
+        slot = torch.where(keep, (self._next + order - 1) % self.capacity, torch.full_like(order, self.capacity))
+        for buf, rows in zip(self._rows, batch):
+            buf.index_copy_(0, slot, rows.to(buf.dtype))
+        self._next.copy_((self._next + count) % self.capacity)
+        self.size.copy_((self.size + count).clamp(max=self.capacity))
 
     def latest(self, n: int) -> Transitions:
-        """The ``n`` most recently inserted rows, oldest first (for inspection)."""
-        n = min(n, self._size)
+        """The ``n`` most recently inserted rows, oldest first (for inspection; reads the fill level)."""
+        n = min(n, len(self))
         idx = (self._next - n + torch.arange(n, device=self.device)) % self.capacity
         return Transitions(*(t[idx] for t in self._data))
 
-    def sample(self, batch_size: int) -> Transitions:
-        """Uniform batch (with replacement) from the filled part."""
-        if self._size == 0:
+    def sample(self, batch_size: int, check: bool = True) -> Transitions:
+        """Uniform batch (with replacement) from the filled part. ``check``: raise if the buffer is empty (a host
+        read of the fill level); without it an empty buffer gives its zero rows (the caller knows it has data)."""
+        if check and len(self) == 0:
             raise RuntimeError("replay buffer is empty")
-        idx = torch.randint(0, self._size, (batch_size,), device=self.device)
+        u = torch.rand(batch_size, device=self.device)
+        idx = torch.minimum((u * self.size).long(), (self.size - 1).clamp(min=0))
         return Transitions(*(t[idx] for t in self._data))
 
 
 class DiscriminatorTrainer:
-    """Owns the discriminator's Adam optimizer (L2 on trunk and logit layer) and performs one update."""
+    """Owns the discriminator's Adam optimizer (L2 on trunk and logit layer) and performs one update.
+
+    ``optimizer_impl``: torch's kernels for the Adam step (`legged_gait.algo.optim`; ``"auto"``: fused on CUDA)."""
 
     def __init__(
         self,
@@ -364,6 +384,7 @@ class DiscriminatorTrainer:
         weight_decay: float = 1e-3,
         logit_weight_decay: float = 1e-1,
         grad_penalty_coef: float = 10.0,
+        optimizer_impl: str = "auto",
     ) -> None:
         self.disc = disc
         self.grad_penalty_coef = grad_penalty_coef
@@ -374,6 +395,9 @@ class DiscriminatorTrainer:
             ],
             lr=learning_rate,
         )
+        device = next(disc.parameters()).device
+        self.optimizer_impl = resolve_impl(optimizer_impl, self.optimizer, device)
+        apply_impl(self.optimizer, self.optimizer_impl)
 
     def step(self, expert: Transitions, policy: Transitions) -> DiscriminatorLoss:
         """One Adam step on the loss, then fit the state normalizer on both batches; returns detached terms."""
@@ -390,3 +414,4 @@ class DiscriminatorTrainer:
     def load_state_dict(self, state: dict, strict: bool = True) -> None:
         self.disc.load_state_dict(state["discriminator"], strict=strict)
         self.optimizer.load_state_dict(state["optimizer"])
+        apply_impl(self.optimizer, self.optimizer_impl)  # the checkpoint's kernels may have been others

@@ -59,6 +59,7 @@ from legged_gait.algo.camp import (
 )
 from legged_gait.algo.config import CAMPCfg
 from legged_gait.algo.models import GaitActor
+from legged_gait.algo.optim import apply_impl, float_lr_groups, lr_accepts_tensor, resolve_impl
 from legged_gait.envs.spec import column_index
 from legged_gait.utils.config import from_dict
 
@@ -69,6 +70,17 @@ OBS_BASE_LIN_VEL = "base_lin_vel"
 EXTRA_TERMINAL_STATE = "camp_terminal_state"
 FRAMEWORKS = ("concurrent", "hrl")
 STEP_FREQ_INDEX = column_index("camp_cond", "f")  # the gait frequency f in g^p (0 = standing)
+PPO_STATS = ("value", "surrogate", "entropy", "estimator")
+DISC_STATS = {  # DiscriminatorLoss field -> loss-dict key
+    "total": "disc",
+    "lsgan": "disc_lsgan",
+    "grad_penalty": "disc_grad_penalty",
+    "expert_score": "disc_expert",
+    "policy_score": "disc_policy",
+    "accuracy": "disc_accuracy",
+    "expert_accuracy": "disc_accuracy_expert",
+    "policy_accuracy": "disc_accuracy_policy",
+}
 
 
 def weighted_mean(x: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
@@ -104,6 +116,8 @@ class CAMPPPO(PPO):
         estimator_loss_coef: float = 1.0,
         framework: str = "concurrent",
         hrl_phase1_iterations: int = 0,
+        optimizer_impl: str = "auto",
+        lr_schedule_on_device: bool = True,
         **ppo_kwargs,
     ) -> None:
         """Build PPO (``ppo_kwargs`` go to :class:`rsl_rl.algorithms.PPO`) and the CAMP parts.
@@ -114,6 +128,13 @@ class CAMPPPO(PPO):
                 loss is still logged as ``estimator``).
             framework: ``"concurrent"`` or ``"hrl"``.
             hrl_phase1_iterations: Updates in HRL phase 1 (ignored for ``"concurrent"``).
+            optimizer_impl: Kernels of the PPO and discriminator optimizer steps (`legged_gait.algo.optim`):
+                ``"auto"`` (fused Adam on CUDA; torch's default on the CPU, which is rsl-rl's), ``"fused"``,
+                ``"foreach"``, ``"default"``. The maths is the same.
+            lr_schedule_on_device: The adaptive-KL learning rate is computed on the device (float64, the same
+                operations as rsl-rl's host code, so the same rates) and read by a fused optimizer from there: no
+                host sync per mini-batch; ``learning_rate`` is refreshed once per update. False: rsl-rl's host
+                comparison per mini-batch.
         """
         if not isinstance(actor, GaitActor):
             raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
@@ -125,6 +146,13 @@ class CAMPPPO(PPO):
         if actor.is_recurrent or getattr(critic, "is_recurrent", False):
             raise NotImplementedError("CAMPPPO supports feed-forward models only")
         super().__init__(actor, critic, storage, **ppo_kwargs)
+        self.optimizer_impl = resolve_impl(optimizer_impl, self.optimizer, self.device)
+        apply_impl(self.optimizer, self.optimizer_impl)
+        self.lr_schedule_on_device = lr_schedule_on_device
+        self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
+        self._lr_opt = torch.tensor(self.learning_rate, dtype=torch.float32, device=self.device)  # what fused reads
+        self._lr_seen = self.learning_rate  # `learning_rate` as last published (an outside change restarts _lr)
+        self._bind_optimizer_lr()
         if hasattr(critic, "bind_latent"):
             critic.bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
 
@@ -149,6 +177,7 @@ class CAMPPPO(PPO):
             weight_decay=cfg.weight_decay,
             logit_weight_decay=cfg.logit_weight_decay,
             grad_penalty_coef=cfg.grad_penalty_coef,
+            optimizer_impl=optimizer_impl,
         )
         if self.is_multi_gpu:
             # average the discriminator's gradients over the ranks right before each of its optimizer steps
@@ -164,7 +193,8 @@ class CAMPPPO(PPO):
         self._prev_state: torch.Tensor | None = None
         self._prev_cond: torch.Tensor | None = None
         self._style_reward_sum = torch.zeros((), device=self.device)
-        self._style_reward_count = 0
+        self._style_reward_count = torch.zeros((), device=self.device)  # stepping transitions scored
+        self._disc_has_data = False  # decided once per update (a host read of the replay's fill level)
 
     # ------------------------------------------------------------------ groups and phases
     @property
@@ -221,14 +251,15 @@ class CAMPPPO(PPO):
             terminal = extras[EXTRA_TERMINAL_STATE].to(self.device)[ids]
             next_state = torch.where(done, terminal, obs[OBS_CAMP_STATE][ids])
             batch = Transitions(self._prev_state, next_state, self._prev_cond)  # type: ignore[arg-type]
-            # standing (f = 0, our addition to the paper's gaits) has no clip in the CAMP dataset: no style prior
-            stepping = (self._prev_cond[:, STEP_FREQ_INDEX] > 0).to(rewards.dtype)  # type: ignore[index]
-            r_style = style_reward(self.discriminator(*batch)) * stepping
+            # standing (f = 0, our addition to the paper's gaits) has no clip in the CAMP dataset: no style prior,
+            # and its transitions stay out of the replay (D would learn "standing = policy")
+            stepping = self._prev_cond[:, STEP_FREQ_INDEX] > 0  # type: ignore[index]
+            r_style = style_reward(self.discriminator(*batch)) * stepping.to(rewards.dtype)
             bonus = torch.zeros_like(rewards.reshape(-1)).index_add_(0, ids, r_style * self.style_reward_scale)
             rewards = rewards + bonus.view_as(rewards)
-            self.replay.insert(batch)
+            self.replay.insert(batch, valid=stepping)  # masked ring insert: no host sync
             self._style_reward_sum += r_style.sum()
-            self._style_reward_count += ids.numel()
+            self._style_reward_count += stepping.sum()
         super().process_env_step(obs, rewards, dones, extras)
 
     # ------------------------------------------------------------------ update
@@ -243,18 +274,21 @@ class CAMPPPO(PPO):
                 st.advantages, self.sample_weights(st.observations[OBS_GROUP], phase).unsqueeze(-1)
             )
 
-        ppo_sums: dict[str, torch.Tensor] = {}
-        disc_sums: dict[str, torch.Tensor] = {}
+        if self.learning_rate != self._lr_seen:  # set from outside since the last update
+            self._lr.fill_(self.learning_rate)
+            self._bind_optimizer_lr()
+        self._disc_has_data = self._replay_has_data()  # once per update, not per mini-batch
+        # loss statistics stay on the device: one transfer per update
+        ppo_sum = torch.zeros(len(PPO_STATS), device=self.device)
+        disc_sum = torch.zeros(len(DISC_STATS), device=self.device)
         num_disc_steps = 0
         for batch in st.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
             weights = self.sample_weights(batch.observations[OBS_GROUP], phase)
-            for key, value in self._ppo_step(batch, weights).items():
-                ppo_sums[key] = ppo_sums.get(key, 0.0) + value
+            ppo_sum += self._ppo_step(batch, weights)
             disc = self._discriminator_step()
             if disc is not None:
                 num_disc_steps += 1
-                for key, value in disc._asdict().items():
-                    disc_sums[key] = disc_sums.get(key, 0.0) + value
+                disc_sum += torch.stack(list(disc))
 
         obs = st.observations.flatten(0, 1)
         if phase != 2:  # phase 2 keeps the frozen skills' input statistics
@@ -263,23 +297,20 @@ class CAMPPPO(PPO):
         self.critic.update_normalization(obs)
 
         num_updates = self.num_learning_epochs * self.num_mini_batches
-        loss_dict = {key: float(value / num_updates) for key, value in ppo_sums.items()}
-        names = {
-            "total": "disc",
-            "lsgan": "disc_lsgan",
-            "grad_penalty": "disc_grad_penalty",
-            "expert_score": "disc_expert",
-            "policy_score": "disc_policy",
-            "accuracy": "disc_accuracy",
-            "expert_accuracy": "disc_accuracy_expert",
-            "policy_accuracy": "disc_accuracy_policy",
-        }
-        for key, value in disc_sums.items():
-            loss_dict[names[key]] = float(value / num_disc_steps)
-        if self._style_reward_count > 0:
-            loss_dict["style_reward"] = float(self._style_reward_sum / self._style_reward_count)
+        style = self._style_reward_sum / self._style_reward_count.clamp(min=1.0)
+        host = torch.cat(
+            [ppo_sum / num_updates, disc_sum / max(num_disc_steps, 1), style.reshape(1), self._style_reward_count[None]]
+        )
+        values = host.tolist()  # the one host sync of the update
+        loss_dict = dict(zip(PPO_STATS, values[: len(PPO_STATS)]))
+        if num_disc_steps:
+            loss_dict.update(zip(DISC_STATS.values(), values[len(PPO_STATS) : len(PPO_STATS) + len(DISC_STATS)]))
+        if values[-1] > 0:  # the mean style reward of the stepping transitions of this rollout
+            loss_dict["style_reward"] = values[-2]
+        if self._lr_on_device:
+            self.learning_rate = self._lr_seen = float(self._lr)  # exact (float64); the GPU is idle after .tolist()
         self._style_reward_sum.zero_()
-        self._style_reward_count = 0
+        self._style_reward_count.zero_()
         if phase is not None:
             loss_dict["hrl_phase"] = float(phase)
 
@@ -287,8 +318,9 @@ class CAMPPPO(PPO):
         self.learning_iteration += 1
         return loss_dict
 
-    def _ppo_step(self, batch: RolloutStorage.Batch, weights: torch.Tensor | None) -> dict[str, torch.Tensor]:
-        """One PPO gradient step on a mini-batch (parent's losses, optionally weighted) + the estimator loss."""
+    def _ppo_step(self, batch: RolloutStorage.Batch, weights: torch.Tensor | None) -> torch.Tensor:
+        """One PPO gradient step on a mini-batch (parent's losses, optionally weighted) + the estimator loss;
+        returns the detached losses in ``PPO_STATS`` order."""
         obs = batch.observations
         advantages = batch.advantages.squeeze(-1)  # type: ignore[union-attr]
         if self.normalize_advantage_per_mini_batch:
@@ -331,17 +363,32 @@ class CAMPPPO(PPO):
         nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
-        return {
-            "value": value_loss.detach(),
-            "surrogate": surrogate_loss.detach(),
-            "entropy": entropy_mean.detach(),
-            "estimator": estimator_loss.detach(),
-        }
+        return torch.stack([value_loss, surrogate_loss, entropy_mean, estimator_loss]).detach()  # PPO_STATS order
+
+    @property
+    def _lr_on_device(self) -> bool:
+        return self.lr_schedule_on_device and self.desired_kl is not None and self.schedule == "adaptive"
+
+    def _bind_optimizer_lr(self) -> None:
+        """Give the optimizer the schedule's rate: the device tensor itself where its kernels read one there (fused),
+        else a host float (free on the CPU, a sync on CUDA)."""
+        if not self._lr_on_device:
+            return
+        if lr_accepts_tensor(self.optimizer):
+            self._lr_opt.copy_(self._lr)
+            lr: float | torch.Tensor = self._lr_opt
+        else:
+            lr = float(self._lr)
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
 
     def _adapt_learning_rate(
         self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None
     ) -> None:
-        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples (and over the ranks)."""
+        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples (and over the ranks).
+
+        On the device (``lr_schedule_on_device``) the same comparisons and float64 arithmetic as rsl-rl's host code
+        give the same rates without reading the KL on the host."""
         if self.desired_kl is None or self.schedule != "adaptive":
             return
         with torch.inference_mode():
@@ -349,6 +396,17 @@ class CAMPPPO(PPO):
             if self.is_multi_gpu:
                 torch.distributed.all_reduce(kl_mean, op=torch.distributed.ReduceOp.SUM)
                 kl_mean /= self.gpu_world_size
+            if self.lr_schedule_on_device:
+                if self.gpu_global_rank == 0:
+                    lr = self._lr
+                    down = (lr / 1.5).clamp(min=1e-5)
+                    up = (lr * 1.5).clamp(max=1e-2)
+                    grow = (self.desired_kl / 2.0 > kl_mean) & (kl_mean > 0.0)
+                    lr.copy_(torch.where(kl_mean > self.desired_kl * 2.0, down, torch.where(grow, up, lr)))
+                if self.is_multi_gpu:
+                    torch.distributed.broadcast(self._lr, src=0)
+                self._bind_optimizer_lr()
+                return
             if self.gpu_global_rank == 0:
                 if kl_mean > self.desired_kl * 2.0:
                     self.learning_rate = max(1e-5, self.learning_rate / 1.5)
@@ -361,16 +419,21 @@ class CAMPPPO(PPO):
             for group in self.optimizer.param_groups:
                 group["lr"] = self.learning_rate
 
-    def _discriminator_step(self) -> DiscriminatorLoss | None:
+    def _replay_has_data(self) -> bool:
+        """Whether the replay holds a transition (on every rank: the discriminator step is collective)."""
         has_data = len(self.replay) > 0
-        if self.is_multi_gpu:  # the step is collective: all ranks step or none does
+        if self.is_multi_gpu:  # all ranks step or none does
             flag = torch.tensor(int(has_data), device=self.device)
             torch.distributed.all_reduce(flag, op=torch.distributed.ReduceOp.MIN)
             has_data = bool(flag.item())
-        if not has_data:
+        return has_data
+
+    def _discriminator_step(self) -> DiscriminatorLoss | None:
+        if not self._disc_has_data:
             return None
         batch_size = self.camp_cfg.batch_size
-        return self.disc_trainer.step(self.motion_data.sample(batch_size), self.replay.sample(batch_size))
+        policy = self.replay.sample(batch_size, check=False)  # non-empty: checked once per update
+        return self.disc_trainer.step(self.motion_data.sample(batch_size), policy)
 
     # ------------------------------------------------------------------ multi-GPU
     def broadcast_parameters(self) -> None:
@@ -412,13 +475,20 @@ class CAMPPPO(PPO):
     def save(self) -> dict:
         """PPO's dict + discriminator (with its state normalizer), its optimizer and the update counter."""
         saved = super().save()
+        float_lr_groups(saved["optimizer_state_dict"])  # a device learning rate is saved as the float rsl-rl saves
         saved["camp_state_dict"] = self.disc_trainer.state_dict()
+        float_lr_groups(saved["camp_state_dict"]["optimizer"])
         saved["camp_ppo_iteration"] = self.learning_iteration
         return saved
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         """PPO's load + the CAMP state (``load_cfg["discriminator"]``; all of it when ``load_cfg`` is None)."""
         load_iteration = super().load(loaded_dict, load_cfg, strict)
+        if load_cfg is None or load_cfg.get("optimizer"):  # the checkpoint's groups replaced ours
+            apply_impl(self.optimizer, self.optimizer_impl)
+            # as rsl-rl: the adaptive schedule goes on from `learning_rate` (the config's), not the checkpoint's rate
+            self._lr.fill_(self.learning_rate)
+            self._bind_optimizer_lr()
         if load_cfg is None or load_cfg.get("discriminator"):
             if "camp_state_dict" in loaded_dict:
                 self.disc_trainer.load_state_dict(loaded_dict["camp_state_dict"], strict=strict)

@@ -33,6 +33,9 @@ DEFAULT_CAMP_DATASET = CAMP_DATASET.relative_to(REPO_ROOT).as_posix()
 Activation = Literal["elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu", "swish", "mish"]
 ACTIVATIONS = get_args(Activation)
 
+OptimizerImpl = Literal["auto", "fused", "foreach", "default"]
+"""Kernels of an optimizer step (``legged_gait.algo.optim``): ``auto`` = fused on CUDA, torch's default on CPUs."""
+
 HiddenDims = Annotated[list[int], NonEmpty(), Gt(0)]
 """Hidden layer sizes of an MLP: a non-empty list of positive integers."""
 
@@ -126,6 +129,10 @@ class AlgorithmCfg:
     estimator_loss_coef: Annotated[float, Ge(0)] = 1.0  # 0: no estimator loss (no gradient, logged only)
     framework: Literal["concurrent", "hrl"] = "concurrent"
     hrl_phase1_iterations: Annotated[int, Ge(0)] = 25000
+    # speed only (the maths is the same): kernels of the PPO and discriminator optimizer steps, and the adaptive-KL
+    # learning rate kept on the device (no host sync per mini-batch; the same rates as rsl-rl's host code)
+    optimizer_impl: OptimizerImpl = "auto"
+    lr_schedule_on_device: bool = True
     camp: CAMPCfg = field(default_factory=CAMPCfg)
 
     def to_rsl_rl_dict(self) -> dict[str, Any]:

@@ -36,7 +36,10 @@ class SimCfg:
     nconmax: Annotated[int, Ge(8)] = 32  # contacts per world (pool of nconmax * num_envs)
     njmax: Annotated[int, Ge(32)] = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
-    graph_env_step: bool = True  # CUDA-graph the env's post-physics tensor code too (GPU only; training)
+    # CUDA-graph the env's post-physics tensor code too (GPU only; training): true (a failed capture is logged once to
+    # stdout and as the scalar Perf/env_step_graph = 0, and the run goes on eagerly), "required" (a failed capture, or
+    # a device without CUDA graphs, stops the run with the error), false (eager)
+    graph_env_step: Literal[True, False, "required"] = True
     # physics backend: "auto" (native MuJoCo on the CPU, mujoco-warp on CUDA), "mujoco" (CPU only) or "warp"
     backend: SimBackend = "auto"
 

@@ -57,6 +57,8 @@ from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, u
 __all__ = ["TERMINATION_CAUSES", "GaitEnv", "terrain_summary"]
 #: Eager env steps before the post-physics graph is captured (warms the allocator and lazy buffers).
 GRAPH_WARMUP_STEPS = 3
+#: ``extras["log"]`` key (TensorBoard scalar): 1 while the env step runs (or warms up to run) as a CUDA graph, 0 eager.
+GRAPH_FLAG_KEY = "Perf/env_step_graph"
 
 
 class GaitEnv(VecEnv):
@@ -185,23 +187,43 @@ class GaitEnv(VecEnv):
     def step(self, actions: Tensor) -> tuple[TensorDict, Tensor, Tensor, dict]:
         self._pre_physics(actions)
         self.sim.step()
-        if not self.use_env_graph:
-            return self._post_physics()
         if self._post_graphs is None:
-            if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
-                self._eager_steps += 1
-                return self._post_physics()
-            try:
-                self._capture_post_physics()
-            except RuntimeError as e:  # a capture-unsafe op: say so and run eagerly from here on
-                print(f"[GaitEnv] CUDA graph capture of the env step failed, running eagerly: {e}", file=sys.stderr)
-                self.use_env_graph, self._post_graphs = False, None
-                return self._post_physics()
+            if self.use_env_graph:
+                if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
+                    self._eager_steps += 1
+                else:
+                    self._capture_or_fall_back()
+            elif self.cfg.sim.graph_env_step == "required":
+                raise RuntimeError(
+                    f"sim.graph_env_step='required': the env step cannot be CUDA-graphed on device {self.device} "
+                    "(graphs need CUDA); use true or false there"
+                )
+        if self._post_graphs is None:
+            obs, rewards, dones, extras = self._post_physics()
+            extras["log"][GRAPH_FLAG_KEY] = 1.0 if self.use_env_graph else 0.0  # 1 during the warm-up steps
+            return obs, rewards, dones, extras
         update, observe = self._post_graphs
         update.replay()
         self.sim.forward(self._dones)
         observe.replay()
         return self._graph_outputs()
+
+    def _capture_or_fall_back(self) -> None:
+        """Capture the post-physics step; on failure say so once in the run's log (stdout) and in TensorBoard
+        (``Perf/env_step_graph`` = 0) and run eagerly from here on, or raise if ``sim.graph_env_step`` is
+        ``"required"``."""
+        try:
+            self._capture_post_physics()
+        except Exception as e:  # a capture-unsafe op (RuntimeError / torch.AcceleratorError), or anything else
+            self.use_env_graph, self._post_graphs, self._graph_out = False, None, None
+            why = f"CUDA graph capture of the env step failed: {type(e).__name__}: {e}"
+            if self.cfg.sim.graph_env_step == "required":
+                raise RuntimeError(f"sim.graph_env_step='required': {why}") from e
+            msg = f"[GaitEnv] WARNING: {why} -- running the env step eagerly (slower; {GRAPH_FLAG_KEY} = 0)"
+            print(msg, flush=True)  # the training log
+            print(msg, file=sys.stderr, flush=True)
+            return
+        print(f"[GaitEnv] env step captured as CUDA graphs after {self._eager_steps} eager steps", flush=True)
 
     def _pre_physics(self, actions: Tensor) -> None:
         """Actions -> PD targets and the external force (eager: a few kernels)."""
@@ -239,6 +261,7 @@ class GaitEnv(VecEnv):
         out_extras = {k: v.clone() for k, v in extras.items() if k != "log"}
         log_buf = extras["log_buffer"].clone()
         out_extras["log"] = {k: log_buf[i] for i, k in enumerate(self._log_keys)}
+        out_extras["log"][GRAPH_FLAG_KEY] = 1.0
         out_extras.pop("log_buffer")
         return obs.clone(), rewards.clone(), dones.clone(), out_extras
 

@@ -51,18 +51,25 @@ def native_steps_per_s(mjm: mujoco.MjModel, seconds: float = 3.0, per_cpu_s: boo
     return n / ((time.process_time() - c0) if per_cpu_s else (time.perf_counter() - t0))
 
 
-def _wrapper_step(sim, q0: torch.Tensor, u0: torch.Tensor, n_reset: int, gen: torch.Generator):
-    """One env-like step through the wrapper: ctrl write via the torch view, captured step, masked reset."""
+def _wrapper_step(sim, q0: torch.Tensor, u0: torch.Tensor, reset_fraction: float, ctrl_noise: float, gen):
+    """One env-like step through the wrapper: ctrl write via the torch view (``u0`` + ``ctrl_noise`` x N(0, 1); none
+    when 0), captured step, masked reset of a random ``reset_fraction`` of the worlds (none when 0). Each torch part is
+    the fewest kernels that do it (in-place ``out=`` writes), so what remains is the wrapper's own cost."""
     n, nu, nv, dev = sim.num_envs, sim.mjm.nu, sim.mjm.nv, sim.torch_device
     mask = torch.zeros(n, dtype=torch.bool, device=dev)
+    draw = torch.zeros(n, device=dev)
+    noise = torch.zeros(n, nu, device=dev)
     qpos, qvel = q0.expand(n, -1), torch.zeros(n, nv, device=dev)
 
     def one_step() -> None:
-        sim.ctrl.copy_(u0 + 0.05 * torch.randn(n, nu, device=dev, generator=gen))
+        if ctrl_noise > 0:
+            torch.randn(n, nu, device=dev, generator=gen, out=noise)
+            torch.add(u0, noise, alpha=ctrl_noise, out=sim.ctrl)
         sim.step()
-        mask.zero_()
-        mask[torch.randint(0, n, (n_reset,), device=dev, generator=gen)] = True
-        sim.reset_where(mask, qpos, qvel)
+        if reset_fraction > 0:
+            torch.rand(n, device=dev, generator=gen, out=draw)
+            torch.lt(draw, reset_fraction, out=mask)
+            sim.reset_where(mask, qpos, qvel)
 
     return one_step
 
@@ -75,6 +82,8 @@ def physics_benchmark(
     nconmax: int,
     njmax: int,
     backends: tuple[str, ...] = ("warp",),
+    reset_fraction: float = 0.01,
+    ctrl_noise: float = 0.05,
 ):
     from legged_gait.sim import BatchSim
     from legged_gait.sim.scene import go1_on_floor
@@ -93,9 +102,8 @@ def physics_benchmark(
             u0 = torch.tensor(mjm.key_ctrl[0], dtype=torch.float32, device=dev)
             zeros = torch.zeros(n, mjm.nv, device=dev)
             sim.reset_where(torch.ones(n, dtype=torch.bool, device=dev), q0.expand(n, -1), zeros, u0.expand(n, -1))
-            n_reset = max(1, n // 100)
             gen = torch.Generator(device=dev).manual_seed(0)
-            one_step = _wrapper_step(sim, q0, u0, n_reset, gen)
+            one_step = _wrapper_step(sim, q0, u0, reset_fraction, ctrl_noise, gen)
             for _ in range(10):
                 one_step()
             _sync(device)
@@ -111,6 +119,8 @@ def physics_benchmark(
                     "nworld": n,
                     "threads": getattr(sim, "nthread", 1),
                     "graph": bool(use_graph and sim.is_cuda),
+                    "reset_fraction": reset_fraction,
+                    "ctrl_noise": ctrl_noise,
                     "physics_steps_per_s": n * 4 * steps / dt,
                     "overflowed_worlds": int(sim.overflowed().sum()),
                     "cpu_util": cpu_util,
@@ -122,15 +132,8 @@ def physics_benchmark(
     return mjm, results
 
 
-def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: list[str], backend: str = "auto"):
-    from legged_gait.envs import make_env
-    from legged_gait.envs.legged_env import terrain_summary
-
-    t0 = time.perf_counter()
-    env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
-    build_s = time.perf_counter() - t0
-    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
-    for _ in range(20):
+def _time_env_steps(env, actions: torch.Tensor, device: str, warmup: int, steps: int) -> tuple[float, int]:
+    for _ in range(warmup):
         actions.normal_(0.0, 0.3)
         env.step(actions)
     _sync(device)
@@ -141,18 +144,51 @@ def env_benchmark(task: str, num_envs: int, device: str, steps: int, overrides: 
         _, _, _, extras = env.step(actions)
         overflow_total += extras["overflowed"].sum()
     _sync(device)
-    dt = time.perf_counter() - t0
-    return {
-        "task": task,
-        "backend": getattr(env.sim, "backend", "warp"),
-        "num_envs": num_envs,
-        "env_steps_per_s": num_envs * steps / dt,
-        "physics_steps_per_s": num_envs * steps * env.cfg.sim.decimation / dt,
-        "overflowed_world_steps": int(overflow_total),
-        "steps": steps,
-        "build_s_incl_compile": build_s,
-        **terrain_summary(env),
-    }
+    return time.perf_counter() - t0, int(overflow_total)
+
+
+def env_benchmark(
+    task: str,
+    num_envs: int,
+    device: str,
+    steps: int,
+    overrides: list[str],
+    backend: str = "auto",
+    graph_ab: bool = False,
+) -> list[dict]:
+    """Env steps/s with random actions; ``graph_ab`` (CUDA): the same env timed eagerly, then with the captured
+    post-physics graph (two rows: a clean A/B without a second build)."""
+    from legged_gait.envs import make_env
+    from legged_gait.envs.legged_env import terrain_summary
+
+    t0 = time.perf_counter()
+    env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
+    build_s = time.perf_counter() - t0
+    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
+    modes = [None]
+    if graph_ab and device.startswith("cuda"):
+        modes = [False, True]
+    rows = []
+    for graph in modes:
+        if graph is not None:
+            env.use_env_graph, env._eager_steps = graph, 0
+        dt, overflows = _time_env_steps(env, actions, device, 20, steps)
+        rows.append(
+            {
+                "task": task,
+                "backend": getattr(env.sim, "backend", "warp"),
+                "num_envs": num_envs,
+                "env_steps_per_s": num_envs * steps / dt,
+                "physics_steps_per_s": num_envs * steps * env.cfg.sim.decimation / dt,
+                "overflowed_world_steps": overflows,
+                "env_step_graph": getattr(env, "_post_graphs", None) is not None,  # the captured step ran
+                "steps": steps,
+                "build_s_incl_compile": build_s,
+                **terrain_summary(env),
+            }
+        )
+        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
 
 
 def profile_env(
@@ -200,7 +236,122 @@ def profile_env(
         "steps": steps,
         "syncs_per_step": syncs,
         "device_events_per_step": n_kernels / steps,
+        "env_step_graph": getattr(env, "_post_graphs", None) is not None,
     }
+
+
+def _synthetic_obs(num_envs: int, device: str, gen: torch.Generator):
+    """Random observations with every group of the env (``envs.spec.OBSERVATION_DIMS``): the first half of the envs
+    in the common group, 1 in 6 of those standing (f = 0), the rest stepping at 1-4 Hz."""
+    from tensordict import TensorDict
+
+    from legged_gait.envs.spec import OBSERVATION_DIMS, column_index
+
+    obs = {k: torch.randn(num_envs, d, generator=gen).to(device) for k, d in OBSERVATION_DIMS.items()}
+    ids = torch.arange(num_envs, device=device)
+    obs["group"] = (ids >= num_envs // 2).float().unsqueeze(-1)
+    f = 1.0 + 3.0 * torch.rand(num_envs, generator=gen).to(device)
+    obs["camp_cond"][:, column_index("camp_cond", "f")] = torch.where(ids % 6 == 0, torch.zeros_like(f), f)
+    return TensorDict(obs, batch_size=[num_envs], device=device)
+
+
+class _ShapeEnv:
+    """What rsl-rl's algorithm construction reads from an env."""
+
+    def __init__(self, num_envs: int, device: str) -> None:
+        self.num_envs, self.num_actions, self.device = num_envs, 12, device
+
+
+def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overrides: list[str], seed: int = 0):
+    """CAMPPPO of the go1_gaits train config (paper networks, CAMP on) with ``overrides`` (``algorithm.*`` keys of
+    `TrainCfg`), its storage filled by ``steps_per_env`` rollout steps of random observations (through ``act`` and
+    ``process_env_step``: style rewards, replay inserts) and the returns computed: ready for ``update()``."""
+    from legged_gait.algo.camp_ppo import CAMPPPO
+    from legged_gait.envs import task_configs
+
+    _, train_cfg = task_configs("go1_gaits", overrides=overrides)
+    train_cfg.runner.num_steps_per_env = steps_per_env
+    cfg = train_cfg.to_rsl_rl_dict()
+    cfg["multi_gpu"] = None
+    torch.manual_seed(seed)
+    gen = torch.Generator().manual_seed(seed)
+    alg = CAMPPPO.construct_algorithm(_synthetic_obs(num_envs, device, gen), _ShapeEnv(num_envs, device), cfg, device)
+    alg.train_mode()
+    with torch.inference_mode():
+        obs = _synthetic_obs(num_envs, device, gen)
+        for _ in range(steps_per_env):
+            alg.act(obs)
+            obs = _synthetic_obs(num_envs, device, gen)
+            rewards = torch.randn(num_envs, generator=gen).to(device)
+            dones = torch.rand(num_envs, generator=gen).to(device) < 0.02
+            extras = {"camp_terminal_state": obs["camp_state"].clone(), "time_outs": dones.float()}
+            alg.process_env_step(obs, rewards, dones, extras)
+        alg.compute_returns(obs)
+    return alg
+
+
+def _profile_counts(prof, cuda: bool) -> dict:
+    """Leaf torch ops (~ kernel launches on a GPU), host syncs and, on CUDA, device kernels of one profile."""
+    events = prof.events()
+    leaf = sum(
+        1
+        for e in events
+        if e.name.startswith("aten::") and not any(c.name.startswith("aten::") for c in e.cpu_children)
+    )
+    syncs = sum(1 for e in events if e.name in ("aten::_local_scalar_dense", "aten::nonzero"))
+    out = {"leaf_ops": leaf, "host_syncs": syncs}
+    if cuda:
+        out["cuda_kernels"] = sum(
+            1 for e in events if getattr(e, "device_type", None) == torch.autograd.DeviceType.CUDA
+        )
+    return out
+
+
+def learn_benchmark(
+    num_envs: int, steps_per_env: int, device: str, variants: dict[str, list[str]], repeats: int, top: int
+) -> list[dict]:
+    """Seconds per ``CAMPPPO.update()`` (PPO epochs x mini-batches, one discriminator step each) on a filled storage,
+    per variant (a list of config overrides), alternating the variants ``repeats`` times (noisy machines); then one
+    torch.profiler pass per variant: leaf ops, host syncs (and CUDA kernels) per update, top ops to stderr."""
+    from torch.profiler import ProfilerActivity, profile
+
+    cuda = device.startswith("cuda")
+    algs = {name: build_filled_algorithm(num_envs, steps_per_env, device, ov) for name, ov in variants.items()}
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    for alg in algs.values():  # warm-up (allocator, lazily made optimizer state, kernels)
+        alg.update()
+    for _ in range(repeats):
+        for name, alg in algs.items():
+            _sync(device)
+            t0 = time.perf_counter()
+            alg.update()
+            _sync(device)
+            times[name].append(time.perf_counter() - t0)
+    acts = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if cuda else [])
+    results = []
+    for name, alg in algs.items():
+        with profile(activities=acts) as prof:
+            losses = alg.update()
+            _sync(device)
+        key = "self_cuda_time_total" if cuda else "self_cpu_time_total"
+        print(f"--- learn variant {name}", file=sys.stderr)
+        print(prof.key_averages().table(sort_by=key, row_limit=top), file=sys.stderr)
+        t = sorted(times[name])
+        results.append(
+            {
+                "variant": name,
+                "overrides": variants[name],
+                "num_envs": num_envs,
+                "steps_per_env": steps_per_env,
+                "mini_batches_per_update": alg.num_learning_epochs * alg.num_mini_batches,
+                "s_per_update_median": t[len(t) // 2],
+                "s_per_update_all": t,
+                **_profile_counts(prof, cuda),
+                "losses": {k: float(v) for k, v in losses.items()},
+            }
+        )
+        print(json.dumps(results[-1]), file=sys.stderr, flush=True)
+    return results
 
 
 BACKEND_HELP = "BatchSim backends to run side by side (default: warp on CUDA, mujoco and warp on the CPU)"
@@ -217,6 +368,8 @@ def main(argv: list[str] | None = None) -> None:
     ph.add_argument("--nconmax", type=int, default=32)
     ph.add_argument("--njmax", type=int, default=160)
     ph.add_argument("--native_seconds", type=float, default=3.0)
+    ph.add_argument("--reset_fraction", type=float, default=0.01, help="worlds reset per step (0: none)")
+    ph.add_argument("--ctrl_noise", type=float, default=0.05, help="ctrl = key ctrl + this x N(0,1) (0: constant)")
     ph.add_argument("--backend", nargs="+", choices=["mujoco", "warp"], default=None, help=BACKEND_HELP)
     ev = sub.add_parser("env")
     ev.add_argument("--task", default="go1_gaits")
@@ -225,6 +378,7 @@ def main(argv: list[str] | None = None) -> None:
     ev.add_argument("--steps", type=int, default=200)
     ev.add_argument("--set", dest="overrides", nargs="*", default=[])
     ev.add_argument("--backend", nargs="+", choices=["mujoco", "warp"], default=None, help=BACKEND_HELP)
+    ev.add_argument("--graph_ab", action="store_true", help="CUDA: time the same env eagerly, then graph-captured")
     pr = sub.add_parser("profile", help="torch.profiler table of env steps (stderr) and host syncs per step")
     pr.add_argument("--task", default="go1_gaits_flat")
     pr.add_argument("--num_envs", type=int, default=4096)
@@ -233,7 +387,21 @@ def main(argv: list[str] | None = None) -> None:
     pr.add_argument("--top", type=int, default=40)
     pr.add_argument("--set", dest="overrides", nargs="*", default=[])
     pr.add_argument("--backend", choices=["auto", "mujoco", "warp"], default="auto")
-    for sp in (ph, ev, pr):
+    le = sub.add_parser("learn", help="seconds per CAMPPPO.update() on a filled storage, variants side by side")
+    le.add_argument("--num_envs", type=int, default=4096)
+    le.add_argument("--steps_per_env", type=int, default=24)
+    le.add_argument("--device", default="cuda:0")
+    le.add_argument("--repeats", type=int, default=5, help="timed updates per variant (alternating)")
+    le.add_argument("--top", type=int, default=25)
+    le.add_argument(
+        "--variant",
+        dest="variants",
+        action="append",
+        default=None,
+        help="NAME or NAME:override,override (train-config keys, e.g. 'rsl:algorithm.fused_optimizer=false'); "
+        "repeatable; default one variant 'default' with the task's config",
+    )
+    for sp in (ph, ev, pr, le):
         sp.add_argument("--torch_threads", type=int, default=None, help="torch.set_num_threads (default: torch's)")
     args = p.parse_args(argv)
     from legged_gait.utils.cli import CLIError, check_device, fail, quiet_warp, stdout_to_stderr
@@ -251,7 +419,7 @@ def main(argv: list[str] | None = None) -> None:
 def _run(args: argparse.Namespace) -> dict:
     if args.torch_threads is not None:
         torch.set_num_threads(args.torch_threads)
-    if args.mode != "profile" and args.backend is None:
+    if args.mode not in ("profile", "learn") and args.backend is None:
         args.backend = ["warp"] if args.device.startswith("cuda") else ["mujoco", "warp"]
 
     info = {"device": args.device, "torch": torch.__version__, "torch_threads": torch.get_num_threads()}
@@ -262,7 +430,15 @@ def _run(args: argparse.Namespace) -> dict:
     if args.mode == "physics":
         modes = {"on": [True], "off": [False], "both": [True, False]}[args.graph]
         mjm, results = physics_benchmark(
-            args.nworld, args.device, args.steps, modes, args.nconmax, args.njmax, tuple(args.backend)
+            args.nworld,
+            args.device,
+            args.steps,
+            modes,
+            args.nconmax,
+            args.njmax,
+            tuple(args.backend),
+            args.reset_fraction,
+            args.ctrl_noise,
         )
         native = native_steps_per_s(mjm, args.native_seconds)
         native_cpu = native_steps_per_s(mjm, args.native_seconds, per_cpu_s=True)
@@ -288,14 +464,22 @@ def _run(args: argparse.Namespace) -> dict:
             "native_mujoco_steps_per_cpu_s_1_thread": native_cpu,
             "results": results,
         }
+    elif args.mode == "learn":
+        variants = {}
+        for v in args.variants or ["default"]:
+            name, _, rest = v.partition(":")
+            variants[name] = [o for o in rest.split(",") if o]
+        res = learn_benchmark(args.num_envs, args.steps_per_env, args.device, variants, args.repeats, args.top)
+        out = {**info, "results": res}
     elif args.mode == "profile":
         res = profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top, args.backend)
         out = {**info, "results": [res]}
     else:
         results = [
-            env_benchmark(args.task, n, args.device, args.steps, args.overrides, b)
+            row
             for n in args.num_envs
             for b in args.backend
+            for row in env_benchmark(args.task, n, args.device, args.steps, args.overrides, b, args.graph_ab)
         ]
         out = {**info, "results": results}
     return out

@@ -232,9 +232,13 @@ class BatchSim:
         CUDA graph).
         """
         m = mask.unsqueeze(-1)
-        self.qpos.copy_(torch.where(m, qpos, self.qpos))
-        self.qvel.copy_(torch.where(m, qvel, self.qvel))
-        self.ctrl.copy_(torch.where(m, torch.zeros_like(self.ctrl) if ctrl is None else ctrl, self.ctrl))
+        # one kernel per array: where(out=) writes the views in place (no temporary and copy)
+        torch.where(m, qpos, self.qpos, out=self.qpos)
+        torch.where(m, qvel, self.qvel, out=self.qvel)
+        if ctrl is None:
+            self.ctrl.masked_fill_(m, 0.0)
+        else:
+            torch.where(m, ctrl, self.ctrl, out=self.ctrl)
         self.qacc_warmstart.masked_fill_(m, 0.0)
         self.qfrc_applied.masked_fill_(m, 0.0)
         self.xfrc_applied.masked_fill_(m.unsqueeze(-1), 0.0)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn as nn
+from torch.utils._python_dispatch import TorchDispatchMode
 
 from legged_gait.algo.camp import (
     ConditionalDiscriminator,
@@ -176,6 +177,51 @@ def test_replay_buffer_is_a_ring():
     torch.testing.assert_close(buf.latest(5).next_state, -buf.latest(5).state)
     buf.insert(rows([10, 11, 12, 13, 14, 15, 16]))  # larger than the capacity: the newest 5 stay
     assert buf.latest(5).state[:, 0].tolist() == [12.0, 13.0, 14.0, 15.0, 16.0]
+
+
+def test_replay_buffer_masked_insert_keeps_valid_rows_in_order_without_host_sync():
+    """The valid rows go contiguously to the cursor (wrapping), the others nowhere; the cursor and the fill level
+    stay on the device: no host read, no boolean indexing (data-dependent shapes) in insert or sample."""
+    buf = ReplayBuffer(capacity=6, state_dim=30, cond_dim=5)
+
+    def rows(values: list[float]) -> Transitions:
+        v = torch.tensor(values, dtype=torch.float32).unsqueeze(-1)
+        return Transitions(v.expand(-1, 30), -v.expand(-1, 30), v.expand(-1, 5))
+
+    with HostSyncSpy() as spy:
+        buf.insert(rows([1, 2, 3, 4]), valid=torch.tensor([True, False, True, False]))
+        buf.insert(rows([5, 6, 7, 8, 9]), valid=torch.tensor([True, True, False, True, True]))
+        buf.insert(rows([10, 11]), valid=torch.tensor([False, False]))  # nothing kept
+        sample = buf.sample(300, check=False)
+    assert not spy.seen, spy.seen
+    assert int(buf.size) == 6  # 2 + 4 kept rows
+    assert buf.latest(6).state[:, 0].tolist() == [1.0, 3.0, 5.0, 6.0, 8.0, 9.0]
+    assert set(sample.state[:, 0].tolist()) == {1.0, 3.0, 5.0, 6.0, 8.0, 9.0}
+    buf.insert(rows([20, 21, 22]), valid=torch.tensor([True, False, True]))  # wraps: overwrites the oldest two
+    assert buf.latest(6).state[:, 0].tolist() == [5.0, 6.0, 8.0, 9.0, 20.0, 22.0]
+    many = torch.arange(30.0).tolist()
+    buf.insert(rows(many), valid=torch.arange(30) % 2 == 1)  # 15 kept rows > capacity: the newest 6 stay
+    assert buf.latest(6).state[:, 0].tolist() == [19.0, 21.0, 23.0, 25.0, 27.0, 29.0]
+    torch.testing.assert_close(buf.latest(6).next_state, -buf.latest(6).state)
+
+
+class HostSyncSpy(TorchDispatchMode):
+    """Records the ops that read a tensor on the host or make data-dependent shapes (host syncs on a GPU)."""
+
+    SYNCING = ("_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique2")
+
+    def __init__(self):
+        super().__init__()
+        self.seen: list[str] = []
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        name = func._schema.name.split("::")[-1]
+        bool_index = name in ("index", "index_put", "index_put_") and any(
+            isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in (args[1] if len(args) > 1 else [])
+        )
+        if name in self.SYNCING or bool_index:
+            self.seen.append(name)
+        return func(*args, **(kwargs or {}))
 
 
 def test_trainer_step_updates_discriminator_and_fits_normalizer_on_expert_and_policy():

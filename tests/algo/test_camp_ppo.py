@@ -10,7 +10,7 @@ import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from legged_gait.algo.camp import discriminator_loss, style_reward
-from legged_gait.algo.camp_ppo import CAMPPPO, weighted_mean, weighted_standardize
+from legged_gait.algo.camp_ppo import CAMPPPO, STEP_FREQ_INDEX, weighted_mean, weighted_standardize
 from legged_gait.algo.runner import GaitRunner
 from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
@@ -97,6 +97,33 @@ def test_standing_envs_get_no_style_reward(dataset):
         bonus = stored - rewards - bootstrap
     assert bonus[0] == 0.0
     assert bonus[1] > 0.0
+
+
+def test_only_stepping_transitions_enter_the_replay_and_the_style_statistics(dataset):
+    """Standing (f = 0) has no expert clip: its transitions neither enter the replay (so D's policy scores and
+    accuracy are over stepping transitions only) nor count in the logged mean style reward."""
+    torch.manual_seed(0)
+    runner = make_runner(dataset)
+    env, alg = runner.env, runner.alg
+    n_common = NUM_ENVS // 2
+    standing = [0, 3, 5]  # common envs; the DummyEnv's camp_cond f column is its freq
+    env.freq[standing] = 0.0
+    with torch.inference_mode():
+        obs = env.get_observations()
+        actions = alg.act(obs)
+        obs_next, rewards, dones, extras = env.step(actions)
+        alg.process_env_step(obs_next, rewards, dones, extras)
+    stepping = [i for i in range(n_common) if i not in standing]
+    assert len(alg.replay) == len(stepping)
+    stored = alg.replay.latest(len(stepping))
+    torch.testing.assert_close(stored.state, obs["camp_state"][stepping])  # in env order, contiguous
+    assert bool((stored.cond[:, STEP_FREQ_INDEX] > 0).all())
+    with torch.no_grad():
+        expected_style = style_reward(alg.discriminator(*stored)).mean().item()
+    with torch.inference_mode():
+        alg.compute_returns(obs_next)
+    losses = alg.update()
+    assert losses["style_reward"] == pytest.approx(expected_style, rel=1e-5)
 
 
 def test_discriminator_loss_gradients_reach_only_the_discriminator(trained):

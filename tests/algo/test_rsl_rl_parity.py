@@ -167,7 +167,14 @@ def tiny_train_cfg(dataset, algorithm: str) -> dict:
     cfg["critic"].update(CRITIC)
     cfg["algorithm"]["camp_cfg"].update(camp_off_cfg(dataset), style_reward_weight=0.5)
     if algorithm == "ppo":
-        for key in ("camp_cfg", "estimator_loss_coef", "framework", "hrl_phase1_iterations"):
+        for key in (
+            "camp_cfg",
+            "estimator_loss_coef",
+            "framework",
+            "hrl_phase1_iterations",
+            "optimizer_impl",
+            "lr_schedule_on_device",
+        ):
             del cfg["algorithm"][key]
         cfg["algorithm"]["class_name"] = "rsl_rl.algorithms:PPO"
         distribution = ACTOR["distribution_cfg"]

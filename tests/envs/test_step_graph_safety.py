@@ -8,13 +8,22 @@ CUDA graphs, so these tests pin the two properties that capture needs, on the co
    addresses, so a buffer that is rebound (``self.x = torch.where(...)``) would silently stop updating;
 3. no tensor is made on the host inside it: ``torch.tensor(data, device=cuda)`` and a Python scalar where a tensor
    is expected (``torch.where(mask, x, 0.0)``) make a CPU tensor and copy it to the GPU, which capture refuses
-   ("Cannot copy between CPU and CUDA tensors during CUDA graph capture": it stopped the first H100 run's capture).
+   ("Cannot copy between CPU and CUDA tensors during CUDA graph capture": it stopped the first H100 run's capture);
+4. at the dispatcher, below Python: no op that reads a value on the host (``_local_scalar_dense``, also the ones C++
+   makes itself, e.g. ``torch.randint(0, tensor)`` or a tensor passed where an int is expected), no op with a
+   data-dependent output shape (``nonzero``, boolean-mask indexing, ``masked_select``, ``unique``,
+   ``repeat_interleave`` without ``output_size``), no random draw from a non-default generator (capture registers
+   only the default one), no Python or NumPy random number (a replay would repeat the captured value);
+5. the logging state is complete after the first step: a key first made during capture would be created by a kernel
+   that every replay re-runs (an EMA reset to NaN each step).
 """
 
 from __future__ import annotations
 
+import random
 import traceback
 
+import numpy as np
 import pytest
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
@@ -127,6 +136,78 @@ class _HostTensors(TorchDispatchMode):
             where = [f for f in traceback.extract_stack() if "legged_gait" in f.filename][-1:]
             self.seen.append(f"{name} at {where[0].filename.split('legged_gait/')[-1]}:{where[0].lineno}")
         return func(*args, **kwargs)
+
+
+class _CaptureUnsafe(TorchDispatchMode):
+    """Records, at the dispatcher, the ops that a CUDA graph capture refuses or would replay wrongly."""
+
+    HOST_READS = {"_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique2", "unique_dim", "multinomial"}
+
+    def __init__(self):
+        super().__init__()
+        self.seen: list[str] = []
+
+    def _record(self, what: str) -> None:
+        where = [f for f in traceback.extract_stack() if "legged_gait" in f.filename][-1:]
+        at = f"{where[0].filename.split('legged_gait/')[-1]}:{where[0].lineno}" if where else "?"
+        self.seen.append(f"{what} at {at}")
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        kwargs = kwargs or {}
+        name = func._schema.name.split("::")[-1]
+        if name in self.HOST_READS:
+            self._record(name)
+        elif name == "repeat_interleave" and kwargs.get("output_size") is None:
+            self._record("repeat_interleave without output_size")
+        elif name in ("index", "index_put", "index_put_", "_index_put_impl_") and len(args) > 1:
+            if any(isinstance(i, torch.Tensor) and i.dtype in (torch.bool, torch.uint8) for i in args[1] or []):
+                self._record(f"boolean-mask {name}")
+        if kwargs.get("generator") is not None:
+            self._record(f"{name} with its own generator")
+        return func(*args, **kwargs)
+
+
+def _no_host_random(monkeypatch):
+    def boom(name):
+        def f(*args, **kwargs):
+            raise AssertionError(f"host random number in the env step: {name}")
+
+        return f
+
+    for name in ("rand", "randn", "random", "uniform", "normal", "randint", "choice"):
+        if hasattr(np.random, name):
+            monkeypatch.setattr(np.random, name, boom(f"np.random.{name}"))
+    monkeypatch.setattr(np.random, "default_rng", boom("np.random.default_rng"))
+    monkeypatch.setattr(random, "random", boom("random.random"))
+    monkeypatch.setattr(random, "uniform", boom("random.uniform"))
+
+
+def test_post_physics_has_no_capture_unsafe_op_below_python(env, monkeypatch):
+    spy = _CaptureUnsafe()
+    resets = torch.zeros(6, dtype=torch.bool)
+    for _ in range(6):  # episodes of 5 steps: resets, resampling and curricula are inside the checked region
+        env._pre_physics(torch.zeros(6, 12))
+        env.sim.step()
+        with monkeypatch.context() as m:
+            _no_host_random(m)
+            with spy:
+                env._update_and_reset()
+            env.sim.forward(env._dones)
+            with spy:
+                _, _, done, _ = env._observe()
+        resets |= done
+    assert bool(resets.all())
+    assert not spy.seen, f"capture-unsafe ops in the step: {sorted(set(spy.seen))}"
+
+
+def test_logging_state_is_complete_after_the_first_step():
+    """What a captured step logs and keeps must exist before the capture (after the eager warm-up steps)."""
+    e = make_env("go1_gaits", num_envs=4, device="cpu", overrides=["sim.backend=warp", "terrain.num_rows=2"])
+    e.step(torch.zeros(4, 12))
+    ema, log = set(e._ema_state), set(e.extras["log"])
+    for _ in range(3):
+        e.step(torch.zeros(4, 12))
+        assert set(e._ema_state) == ema and set(e.extras["log"]) == log
 
 
 def test_post_physics_makes_no_tensor_from_host_data(env):

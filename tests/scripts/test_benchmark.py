@@ -36,3 +36,33 @@ def test_env_benchmark_counts_overflows(capsys):
     assert row["env_steps_per_s"] > 0
     assert row["physics_steps_per_s"] == row["env_steps_per_s"] * 4
     assert row["overflowed_world_steps"] == 0 and row["ngeom"] > 20
+
+
+def test_learn_benchmark_times_updates_of_each_variant(capsys):
+    benchmark.main(
+        [
+            "learn",
+            "--device",
+            "cpu",
+            "--num_envs",
+            "16",
+            "--steps_per_env",
+            "4",
+            "--repeats",
+            "1",
+            "--top",
+            "3",
+            "--variant",
+            "rsl:algorithm.optimizer_impl=default,algorithm.lr_schedule_on_device=false,algorithm.camp.batch_size=32",
+            "--variant",
+            "fast:algorithm.optimizer_impl=fused,algorithm.camp.batch_size=32",
+        ]
+    )
+    rows = _last_json(capsys.readouterr().out)["results"]
+    assert [r["variant"] for r in rows] == ["rsl", "fast"]
+    for row in rows:
+        assert row["s_per_update_median"] > 0 and row["mini_batches_per_update"] == 20
+        assert row["leaf_ops"] > 0 and row["host_syncs"] >= 1
+        assert {"value", "surrogate", "disc", "disc_accuracy_policy", "style_reward"} <= set(row["losses"])
+    # the device schedule reads the learning rate once per update, rsl-rl's compares the KL on the host per step
+    assert rows[1]["host_syncs"] < rows[0]["host_syncs"]
