@@ -1,7 +1,8 @@
 """CAMPPPO: rsl-rl PPO + conditional adversarial motion priors + the supervised velocity estimator.
 
 Per env step (batched, no host sync): the common group's transitions (s_t, s_{t+1} | g^p) are scored by the
-discriminator, r^s * style_reward_weight * dt is added to their reward, and they are pushed into the replay buffer.
+discriminator, r^s * style_reward_weight * dt is added to their reward (stepping gaits, f > 0), and the stepping
+transitions are pushed into the replay buffer (standing has no expert clip).
 s_t / g^p are the observations the action was taken from, s_{t+1} is the new ``camp_state`` except for envs done this
 step, which use ``extras["camp_terminal_state"]`` (the state before the reset).
 
@@ -149,9 +150,8 @@ class CAMPPPO(PPO):
         self.optimizer_impl = resolve_impl(optimizer_impl, self.optimizer, self.device)
         apply_impl(self.optimizer, self.optimizer_impl)
         self.lr_schedule_on_device = lr_schedule_on_device
-        self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
         self._lr_opt = torch.tensor(self.learning_rate, dtype=torch.float32, device=self.device)  # what fused reads
-        self._lr_seen = self.learning_rate  # `learning_rate` as last published (an outside change restarts _lr)
+        self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
         self._bind_optimizer_lr()
         if hasattr(critic, "bind_latent"):
             critic.bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
@@ -274,9 +274,6 @@ class CAMPPPO(PPO):
                 st.advantages, self.sample_weights(st.observations[OBS_GROUP], phase).unsqueeze(-1)
             )
 
-        if self.learning_rate != self._lr_seen:  # set from outside since the last update
-            self._lr.fill_(self.learning_rate)
-            self._bind_optimizer_lr()
         self._disc_has_data = self._replay_has_data()  # once per update, not per mini-batch
         # loss statistics stay on the device: one transfer per update
         ppo_sum = torch.zeros(len(PPO_STATS), device=self.device)
@@ -307,8 +304,6 @@ class CAMPPPO(PPO):
             loss_dict.update(zip(DISC_STATS.values(), values[len(PPO_STATS) : len(PPO_STATS) + len(DISC_STATS)]))
         if values[-1] > 0:  # the mean style reward of the stepping transitions of this rollout
             loss_dict["style_reward"] = values[-2]
-        if self._lr_on_device:
-            self.learning_rate = self._lr_seen = float(self._lr)  # exact (float64); the GPU is idle after .tolist()
         self._style_reward_sum.zero_()
         self._style_reward_count.zero_()
         if phase is not None:
@@ -364,6 +359,23 @@ class CAMPPPO(PPO):
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
         return torch.stack([value_loss, surrogate_loss, entropy_mean, estimator_loss]).detach()  # PPO_STATS order
+
+    @property
+    def learning_rate(self) -> float:
+        """The PPO learning rate (rsl-rl's attribute). With the device schedule it lives in a float64 device tensor
+        and reading it is a host sync (the runner reads it once per iteration to log it); setting it sets both."""
+        lr = self.__dict__.get("_lr")
+        if lr is not None and self._lr_on_device:
+            return float(lr)
+        return self.__dict__["_learning_rate"]
+
+    @learning_rate.setter
+    def learning_rate(self, value: float) -> None:
+        self.__dict__["_learning_rate"] = float(value)
+        lr = self.__dict__.get("_lr")
+        if lr is not None:
+            lr.fill_(float(value))
+            self._bind_optimizer_lr()
 
     @property
     def _lr_on_device(self) -> bool:
@@ -486,8 +498,7 @@ class CAMPPPO(PPO):
         load_iteration = super().load(loaded_dict, load_cfg, strict)
         if load_cfg is None or load_cfg.get("optimizer"):  # the checkpoint's groups replaced ours
             apply_impl(self.optimizer, self.optimizer_impl)
-            # as rsl-rl: the adaptive schedule goes on from `learning_rate` (the config's), not the checkpoint's rate
-            self._lr.fill_(self.learning_rate)
+            # as rsl-rl: the adaptive schedule goes on from `learning_rate`, not from the checkpoint's group rate
             self._bind_optimizer_lr()
         if load_cfg is None or load_cfg.get("discriminator"):
             if "camp_state_dict" in loaded_dict:

@@ -25,10 +25,12 @@ import json
 import os
 import sys
 import time
+import traceback
 
 import mujoco
 import numpy as np
 import torch
+from torch.utils._python_dispatch import TorchDispatchMode
 
 
 def _sync(device: str) -> None:
@@ -290,6 +292,25 @@ def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overr
     return alg
 
 
+class _DeviceSyncCounter(TorchDispatchMode):
+    """Counts, at the dispatcher, the host reads of tensor values that would wait for a GPU: ``.item()`` /
+    ``float()`` / ``bool()`` of a tensor (``_local_scalar_dense``) and data-dependent shapes (``nonzero``), except
+    those of torch's optimizers (their step counters live on the CPU unless fused or capturable)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.count = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        name = func._schema.name.split("::")[-1]
+        if name in ("_local_scalar_dense", "nonzero"):
+            frames = [f.filename for f in traceback.extract_stack()[:-1]]
+            inner = next((f for f in reversed(frames) if "torch/utils/_python_dispatch" not in f), "")
+            if "torch/optim" not in inner:
+                self.count += 1
+        return func(*args, **(kwargs or {}))
+
+
 def _profile_counts(prof, cuda: bool) -> dict:
     """Leaf torch ops (~ kernel launches on a GPU), host syncs and, on CUDA, device kernels of one profile."""
     events = prof.events()
@@ -298,8 +319,7 @@ def _profile_counts(prof, cuda: bool) -> dict:
         for e in events
         if e.name.startswith("aten::") and not any(c.name.startswith("aten::") for c in e.cpu_children)
     )
-    syncs = sum(1 for e in events if e.name in ("aten::_local_scalar_dense", "aten::nonzero"))
-    out = {"leaf_ops": leaf, "host_syncs": syncs}
+    out = {"leaf_ops": leaf}
     if cuda:
         out["cuda_kernels"] = sum(
             1 for e in events if getattr(e, "device_type", None) == torch.autograd.DeviceType.CUDA
@@ -333,6 +353,9 @@ def learn_benchmark(
         with profile(activities=acts) as prof:
             losses = alg.update()
             _sync(device)
+        with _DeviceSyncCounter() as counter:
+            alg.update()
+            _sync(device)
         key = "self_cuda_time_total" if cuda else "self_cpu_time_total"
         print(f"--- learn variant {name}", file=sys.stderr)
         print(prof.key_averages().table(sort_by=key, row_limit=top), file=sys.stderr)
@@ -347,6 +370,7 @@ def learn_benchmark(
                 "s_per_update_median": t[len(t) // 2],
                 "s_per_update_all": t,
                 **_profile_counts(prof, cuda),
+                "host_syncs": counter.count,
                 "losses": {k: float(v) for k, v in losses.items()},
             }
         )

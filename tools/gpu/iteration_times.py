@@ -38,7 +38,11 @@ def main() -> None:
             row[f"{key}_all"] = values
     graph = [ln.strip() for ln in text.splitlines() if "[GaitEnv]" in ln and "graph" in ln]
     row["env_step_graph_log"] = graph[:2]
-    errors = [ln.strip() for ln in text.splitlines() if "Error" in ln][-3:]
+    errors = [
+        ln.strip()
+        for ln in text.splitlines()
+        if ln.startswith("Traceback") or re.match(r"^[A-Za-z_.]*(Error|Exception|Interrupt)\b", ln.strip())
+    ][-3:]
     if errors:
         row["errors"] = errors
     print(json.dumps(row))

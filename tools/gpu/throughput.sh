@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 23 throughput measurement in ONE device call (<= 9 min), every figure on the same card. Run from the repo root
 # on the GPU machine with PYTHONPATH already set to the packages, .gpu/bare_physics.py (= shared/gpu/bare_physics.py)
-# carried along:   bash tools/gpu/throughput.sh [BUDGET_S=510]
+# carried along:   bash tools/gpu/throughput.sh [BUDGET_S=480]
 #
 # Stages, most important first; one is skipped when less than its estimate is left of the budget, and none runs past
 # it (timeout -s INT):
@@ -15,7 +15,7 @@
 # $OUT/profile_learn.txt, $OUT/profile_env.txt, $OUT/stages.txt (start, end, rc of each stage) and a summary on stdout.
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-BUDGET=${1:-510}; T0=$SECONDS
+BUDGET=${1:-480}; T0=$SECONDS
 export PYTHONUNBUFFERED=1 MUJOCO_GL=egl
 B=legged_gait/scripts/benchmark.py
 J="$OUT/bench.jsonl"
