@@ -303,10 +303,8 @@ class _DeviceSyncCounter(TorchDispatchMode):
 
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):
         name = func._schema.name.split("::")[-1]
-        if name in ("_local_scalar_dense", "nonzero"):
-            frames = [f.filename for f in traceback.extract_stack()[:-1]]
-            inner = next((f for f in reversed(frames) if "torch/utils/_python_dispatch" not in f), "")
-            if "torch/optim" not in inner:
+        if name in ("_local_scalar_dense", "is_nonzero", "item", "nonzero"):  # is_nonzero: bool() in inference mode
+            if not any("torch/optim" in f.filename for f in traceback.extract_stack()):
                 self.count += 1
         return func(*args, **(kwargs or {}))
 

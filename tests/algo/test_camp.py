@@ -208,7 +208,7 @@ def test_replay_buffer_masked_insert_keeps_valid_rows_in_order_without_host_sync
 class HostSyncSpy(TorchDispatchMode):
     """Records the ops that read a tensor on the host or make data-dependent shapes (host syncs on a GPU)."""
 
-    SYNCING = ("_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique2")
+    SYNCING = ("_local_scalar_dense", "is_nonzero", "item", "nonzero", "masked_select", "unique", "_unique2")
 
     def __init__(self):
         super().__init__()

@@ -141,7 +141,10 @@ class _HostTensors(TorchDispatchMode):
 class _CaptureUnsafe(TorchDispatchMode):
     """Records, at the dispatcher, the ops that a CUDA graph capture refuses or would replay wrongly."""
 
-    HOST_READS = {"_local_scalar_dense", "nonzero", "masked_select", "unique", "_unique2", "unique_dim", "multinomial"}
+    HOST_READS = {  # is_nonzero / item: bool() and .item() under inference mode (the rollout's) dispatch these
+        *("_local_scalar_dense", "is_nonzero", "item", "nonzero", "masked_select"),
+        *("unique", "_unique2", "unique_dim", "multinomial"),
+    }
 
     def __init__(self):
         super().__init__()
@@ -182,13 +185,16 @@ def _no_host_random(monkeypatch):
     monkeypatch.setattr(random, "uniform", boom("random.uniform"))
 
 
-def test_post_physics_has_no_capture_unsafe_op_below_python(env, monkeypatch):
+@pytest.mark.parametrize("inference", [True, False], ids=["rollout (inference mode)", "plain"])
+def test_post_physics_has_no_capture_unsafe_op_below_python(env, monkeypatch, inference):
+    """The rollout steps (and captures) the env under ``torch.inference_mode``, where ``bool(tensor)`` dispatches
+    ``is_nonzero`` instead of ``_local_scalar_dense``: both modes are checked."""
     spy = _CaptureUnsafe()
     resets = torch.zeros(6, dtype=torch.bool)
     for _ in range(6):  # episodes of 5 steps: resets, resampling and curricula are inside the checked region
-        env._pre_physics(torch.zeros(6, 12))
-        env.sim.step()
-        with monkeypatch.context() as m:
+        with torch.inference_mode(inference), monkeypatch.context() as m:
+            env._pre_physics(torch.zeros(6, 12))
+            env.sim.step()
             _no_host_random(m)
             with spy:
                 env._update_and_reset()

@@ -1,5 +1,5 @@
 """Per-iteration figures of a ``train.py`` log (rsl-rl's console block) as one JSON line:
-``python tools/gpu/iteration_times.py train.log NUM_ENVS [SKIP]``.
+``python tools/gpu/iteration_times.py train.log NUM_ENVS [NAME] [SKIP]``.
 
 Medians over the iterations after the first ``SKIP`` (default 2: kernel warm-up, graph capture) of steps/s,
 collection and learning seconds; the env-step graph line of the log ("captured" / "capture ... failed")."""
@@ -27,10 +27,11 @@ def parse(text: str) -> dict[str, list[float]]:
 
 def main() -> None:
     path, num_envs = sys.argv[1], int(sys.argv[2])
-    skip = int(sys.argv[3]) if len(sys.argv) > 3 else 2
+    name = sys.argv[3] if len(sys.argv) > 3 else str(num_envs)
+    skip = int(sys.argv[4]) if len(sys.argv) > 4 else 2
     text = open(path, errors="replace").read()
     series = parse(text)
-    row: dict = {"figure": f"train_{num_envs}", "num_envs": num_envs, "iterations": len(series["steps_per_s"])}
+    row: dict = {"figure": f"train_{name}", "num_envs": num_envs, "iterations": len(series["steps_per_s"])}
     for key, values in series.items():
         kept = values[skip:] or values
         if kept:

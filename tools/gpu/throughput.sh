@@ -10,7 +10,8 @@
 #   2 env eager vs graph-captured, the same env (go1_gaits_flat, go1_gaits at 4096)
 #   3 learning phase A/B at 4096 x 24: rsl-rl's optimizer kernels + host KL schedule vs fused + device schedule
 #   4 torch.profiler of the replayed env step (go1_gaits, 4096): $OUT/profile_env.txt
-#   5 end-to-end training at 4096 / 8192 / 16384 envs (go1_gaits, sim.graph_env_step=required)
+#   5 end-to-end training at 4096 / 8192 / 16384 envs (go1_gaits, sim.graph_env_step=required), then 4096 again
+#     with runner.check_for_nan=false
 # Writes $OUT/bench.jsonl (one JSON line per figure, "figure" names it), $OUT/<stage>.err, $OUT/train_<n>.log,
 # $OUT/profile_learn.txt, $OUT/profile_env.txt, $OUT/stages.txt (start, end, rc of each stage) and a summary on stdout.
 set -uo pipefail
@@ -18,7 +19,7 @@ OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 BUDGET=${1:-480}; T0=$SECONDS
 export PYTHONUNBUFFERED=1 MUJOCO_GL=egl
 B=legged_gait/scripts/benchmark.py
-J="$OUT/bench.jsonl"
+J="$OUT/bench.jsonl"; touch "$J"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/gpu.txt"
 
 left() { echo $((BUDGET - (SECONDS - T0))); }
@@ -57,17 +58,19 @@ run profile 50 120 python $B profile --task go1_gaits --num_envs 4096 --steps 10
 cp "$OUT/profile.err" "$OUT/profile_env.txt" 2>/dev/null
 
 # 5. training: a few iterations per size; the env-step graph is required (a failed capture stops the run, with why)
-for n in 4096 8192 16384; do
-  its=8; [[ $n == 16384 ]] && its=6
+# (last, if time is left: 4096 without rsl-rl's per-step NaN check, ~12 host syncs per env step)
+for run in 4096 8192 16384 4096_nonan; do
+  n=${run%%_*}; its=8; [[ $n == 16384 ]] && its=6
+  extra=(); [[ $run == *_nonan ]] && extra=(runner.check_for_nan=false)
   l=$(left)
-  if (( l < 70 )); then echo "skip train_$n ($l s left)" | tee -a "$OUT/stages.txt"; continue; fi
+  if (( l < 70 )); then echo "skip train_$run ($l s left)" | tee -a "$OUT/stages.txt"; continue; fi
   cap=$(( l < 150 ? l : 150 ))
-  echo "start train_$n at $((SECONDS - T0)) s" >> "$OUT/stages.txt"
+  echo "start train_$run at $((SECONDS - T0)) s" >> "$OUT/stages.txt"
   timeout -s INT -k 10 "$cap" python legged_gait/scripts/train.py --task go1_gaits --num_envs "$n" \
-    --max_iterations "$its" --log_root /tmp/tp_logs --run_name "tp$n" --set env.sim.graph_env_step=required \
-    > "$OUT/train_$n.log" 2>&1
-  echo "end train_$n at $((SECONDS - T0)) s (rc $?)" >> "$OUT/stages.txt"
-  python tools/gpu/iteration_times.py "$OUT/train_$n.log" "$n" >> "$J" 2>> "$OUT/stages.txt"
+    --max_iterations "$its" --log_root /tmp/tp_logs --run_name "tp$run" \
+    --set env.sim.graph_env_step=required "${extra[@]}" > "$OUT/train_$run.log" 2>&1
+  echo "end train_$run at $((SECONDS - T0)) s (rc $?)" >> "$OUT/stages.txt"
+  python tools/gpu/iteration_times.py "$OUT/train_$run.log" "$n" "$run" >> "$J" 2>> "$OUT/stages.txt"
 done
 nvidia-smi --query-gpu=memory.used --format=csv,noheader | sed 's/^/memory.used at the end: /' >> "$OUT/gpu.txt"
 echo "total $((SECONDS - T0)) s" | tee -a "$OUT/stages.txt"
