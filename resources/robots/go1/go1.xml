@@ -3,6 +3,10 @@
   (shared/reference/unitree_go1.md). Primitive geometry only, no meshes.
 
   Leg order in this file is the paper's: FL, FR, RL, RR (model order = paper order).
+  Left-right mirror symmetric (tests/envs/test_mirror.py): every right-leg body is the mirror image of its left twin
+  (the reference gives the left legs' COMs, y flipped for the right legs), and the trunk is the reference's trunk
+  averaged with its mirror image (its COM 2 mm left of the sagittal plane and its small products of inertia
+  dropped; the trunk COM randomization of +-3 cm covers them). See docs/training.md "Left-right symmetry".
   Frames: x forward, y left, z up. Units: SI, radians.
   Actuation: position actuators with the paper's PD gains (kp 20, kv 0.5) and the motor torque limits
   as force ranges, so PD runs inside every physics substep (200 Hz).
@@ -53,8 +57,10 @@
   <worldbody>
     <body name="trunk" pos="0 0 0.33" childclass="go1">
       <freejoint name="root"/>
-      <inertial pos="0.0223 0.002 -0.0005" quat="-0.00342088 0.705204 0.000106698 0.708996" mass="5.204"
-                diaginertia="0.0716565 0.0630105 0.0168101"/>
+      <!-- the reference's trunk (COM y 0.002, inertia quat -0.00342088 0.705204 0.000106698 0.708996, diag 0.0716565
+           0.0630105 0.0168101) averaged with its mirror image: COM y 0, products of inertia ixy = iyz = 0 -->
+      <inertial pos="0.0223 0 -0.0005" mass="5.204"
+                fullinertia="0.016812826 0.063009547 0.071654727 0 -0.000294553 0"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
       <geom name="trunk_box" class="collision_trunk" type="box" size="0.125 0.04 0.057"/>
       <geom name="head_box" class="collision_trunk" type="box" size="0.005 0.06 0.05" pos="0.25 0 0"/>
@@ -89,7 +95,7 @@
           <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="FR_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="FR_calf" pos="0 0 -0.213">
-            <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
+            <inertial pos="0.00429862 -0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="FR_calf_joint" class="calf"/>
             <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="FR_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
@@ -127,7 +133,7 @@
           <geom class="visual" type="capsule" size="0.018" fromto="0 0 0 0 0 -0.213"/>
           <geom name="RR_thigh_geom" class="collision_link" type="capsule" size="0.015" fromto="-0.02 0 0 -0.01 0 -0.18"/>
           <body name="RR_calf" pos="0 0 -0.213">
-            <inertial pos="0.00429862 0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
+            <inertial pos="0.00429862 -0.000976676 -0.146197" mass="0.195862" diaginertia="0.00149767 0.00148468 3.58427e-05"/>
             <joint name="RR_calf_joint" class="calf"/>
             <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.213"/>
             <geom name="RR_calf_geom" class="collision_link" type="capsule" size="0.01" fromto="0.005 0 -0.02 0.015 0 -0.13"/>
