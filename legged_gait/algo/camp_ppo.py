@@ -36,7 +36,10 @@ ranks because their ``update`` all-reduces the batch count, mean and variance wh
 initialized: every rank adds the pooled statistics of all ranks' batches. Each rank's losses are means over its own
 mini-batch, so the averaged gradient is that of the mean of the ranks' losses (equal shares of envs per rank).
 
-Not supported (raised at construction): recurrent models, RND, symmetry augmentation.
+Left-right symmetry (``algorithm.symmetry``, off by default): rsl-rl's mirror loss on every PPO mini-batch
+(:meth:`_mirror_loss`); rsl-rl's symmetry data augmentation is not supported.
+
+Not supported (raised at construction): recurrent models, RND, symmetry data augmentation.
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
-from rsl_rl.utils import reduce_gradients_in_buckets
+from rsl_rl.utils import reduce_gradients_in_buckets, resolve_callable
 from tensordict import TensorDict
 
 from legged_gait.algo.camp import (
@@ -119,12 +122,13 @@ class CAMPPPO(PPO):
             raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
         if framework not in FRAMEWORKS:
             raise ValueError(f"framework {framework!r} is not allowed; choose one of {list(FRAMEWORKS)}")
-        for key in ("rnd_cfg", "symmetry_cfg"):
-            if ppo_kwargs.get(key):
-                raise NotImplementedError(f"CAMPPPO does not support {key}")
+        if ppo_kwargs.get("rnd_cfg"):
+            raise NotImplementedError("CAMPPPO does not support rnd_cfg")
+        symmetry_cfg = ppo_kwargs.pop("symmetry_cfg", None)  # the mirror loss only, see _mirror_loss
         if actor.is_recurrent or getattr(critic, "is_recurrent", False):
             raise NotImplementedError("CAMPPPO supports feed-forward models only")
         super().__init__(actor, critic, storage, **ppo_kwargs)
+        self._init_mirror_loss(symmetry_cfg)
         if hasattr(critic, "bind_latent"):
             critic.bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
 
@@ -323,6 +327,9 @@ class CAMPPPO(PPO):
                 # a coefficient of 0 turns the loss off: no term, so the estimator gets no gradient (None, as in
                 # rsl-rl's PPO) rather than a zero one, which Adam would still count and AdamW would decay
                 loss = loss + self.estimator_loss_coef * estimator_loss
+            if self.mirror_loss_coef > 0.0:  # left-right symmetry (after everything read from the actor's pass)
+                mirror_loss = self._mirror_loss(obs, self.actor.output_mean, weights)
+                loss = loss + self.mirror_loss_coef * mirror_loss
 
         self.optimizer.zero_grad()
         loss.backward()
@@ -331,12 +338,36 @@ class CAMPPPO(PPO):
         nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
-        return {
+        out = {
             "value": value_loss.detach(),
             "surrogate": surrogate_loss.detach(),
             "entropy": entropy_mean.detach(),
             "estimator": estimator_loss.detach(),
         }
+        if self.mirror_loss_coef > 0.0:
+            out["mirror"] = mirror_loss.detach()
+        return out
+
+    # ------------------------------------------------------------------ left-right symmetry (issue 21, item 11)
+    def _init_mirror_loss(self, symmetry_cfg: dict | None) -> None:
+        """Mirror loss of rsl-rl's ``symmetry_cfg`` (``algorithm.symmetry``): ``use_mirror_loss`` with its
+        ``mirror_loss_coeff`` and ``data_augmentation_func``; data augmentation is not supported."""
+        cfg = dict(symmetry_cfg or {})
+        if cfg.get("use_data_augmentation"):
+            raise NotImplementedError("CAMPPPO supports the symmetry mirror loss, not data augmentation")
+        self.mirror_loss_coef = float(cfg.get("mirror_loss_coeff", 0.0)) if cfg.get("use_mirror_loss") else 0.0
+        self._mirror_env = cfg.get("env")
+        func = cfg.get("data_augmentation_func") or "legged_gait.envs.mirror:augment_mirror"
+        self._mirror_func = resolve_callable(func) if self.mirror_loss_coef > 0.0 else None
+
+    def _mirror_loss(self, obs: TensorDict, mean_actions: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
+        """(weighted) mean over the batch of ||mu(M_o o) - M_a mu(o)||^2 / 12, the target detached (Mittal et al.
+        2024, rsl-rl's mirror loss): the actor's deterministic pass on the mirrored observations."""
+        b = obs.batch_size[0]
+        obs_aug, _ = self._mirror_func(env=self._mirror_env, obs=obs, actions=None)  # type: ignore[misc]
+        _, act_aug = self._mirror_func(env=self._mirror_env, obs=None, actions=mean_actions.detach())  # type: ignore[misc]
+        err = (self.actor(obs_aug[b:]) - act_aug[b:]).square().mean(dim=-1)
+        return weighted_mean(err, weights)
 
     def _adapt_learning_rate(
         self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None

@@ -105,6 +105,31 @@ class CAMPCfg:
 
 
 @dataclass
+class SymmetryCfg:
+    """Left-right symmetry of the actor (issue 21, item 11; docs/training.md "Left-right symmetry"): off by default.
+
+    The MDP is mirror symmetric (tests/envs/test_mirror.py), but PPO need not find a symmetric gait: both shipped
+    policies keep the rear-right foot down longest. ``mirror_loss_coef > 0`` adds Mittal et al.'s (ICRA 2024) mirror
+    loss ``coef * MSE(mu(M_o o), M_a mu(o))`` to the PPO loss (mu the actor's mean action, the target detached) on
+    every mini-batch; ``data_augmentation_func`` gives ``M_o``, ``M_a`` with rsl-rl's symmetry signature.
+    """
+
+    mirror_loss_coef: Annotated[float, Ge(0)] = 0.0  # 0: off (no extra forward pass)
+    data_augmentation_func: Annotated[str, NonEmpty()] = "legged_gait.envs.mirror:augment_mirror"
+
+    def to_rsl_rl_dict(self) -> dict[str, Any] | None:
+        """rsl-rl's ``symmetry_cfg`` (mirror loss only), or None when off."""
+        if self.mirror_loss_coef == 0.0:
+            return None
+        return {
+            "data_augmentation_func": self.data_augmentation_func,
+            "use_data_augmentation": False,
+            "use_mirror_loss": True,
+            "mirror_loss_coeff": self.mirror_loss_coef,
+        }
+
+
+@dataclass
 class AlgorithmCfg:
     """PPO (legged_gym/rsl-rl defaults), CAMP, estimator loss and the training framework."""
 
@@ -127,10 +152,13 @@ class AlgorithmCfg:
     framework: Literal["concurrent", "hrl"] = "concurrent"
     hrl_phase1_iterations: Annotated[int, Ge(0)] = 25000
     camp: CAMPCfg = field(default_factory=CAMPCfg)
+    symmetry: SymmetryCfg = field(default_factory=SymmetryCfg)
 
     def to_rsl_rl_dict(self) -> dict[str, Any]:
         d = to_dict(self)
         d["camp_cfg"] = d.pop("camp")
+        d.pop("symmetry")
+        d["symmetry_cfg"] = self.symmetry.to_rsl_rl_dict()
         return d
 
 
