@@ -21,6 +21,8 @@ key             shape / dtype      content
                                    trunk origin in the base frame (= its average over the clip)
 ``base_height`` (C,) f32           (optional) target trunk height of the optimization, m
 ``paper``       (C,) bool          (optional) the clip is one of the paper's table clips (``--subset paper``)
+``source_clip`` (C,) int64         (optional) index of the clip in the trajectory-optimization file it was
+                                   tracked from (``legged_gait.motion.tracking``)
 ``fps``         () int64           50
 ``joint_names`` (12,) str          ``legged_gait.robots.go1.JOINT_NAMES``
 ==============  =================  ========================================================================
@@ -62,11 +64,17 @@ BASE_LIN_VEL = slice(24, 27)
 BASE_ANG_VEL = slice(27, 30)
 
 REQUIRED_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", "fps", "joint_names")
-OPTIONAL_KEYS = ("command", "base_height", "paper")
+OPTIONAL_KEYS = ("command", "base_height", "paper", "source_clip")
 PER_CLIP_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", *OPTIONAL_KEYS)
 DATASET_SUBSETS = ("all", "paper")
 PAPER_SPEED = 0.5  # m/s, forward speed of the paper's table clips
 PAPER_HEIGHT = 0.30  # m, trunk height of the paper's table clips
+# speed check (``command`` present): a clip's mean base-frame planar velocity (v_x, v_y) over its transitions must be
+# within SPEED_TOLERANCE x |command_xy|, at least SPEED_FLOOR m/s (clips stepping in place), of the command's
+SPEED_TOLERANCE = 0.10
+SPEED_FLOOR = 0.05  # m/s
+# joint positions may pass the joint range by this much (MuJoCo's soft joint limits in the simulated clips)
+LIMIT_TOLERANCE = 0.02  # rad
 
 
 def gait_params(name: str, freq: float) -> np.ndarray:
@@ -155,11 +163,25 @@ def stack_clips(clips: list[dict], fps: int = FPS) -> dict[str, np.ndarray]:
     }
 
 
-def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) -> None:
+def speed_errors(data: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Per clip (C,): the distance of the mean base-frame planar velocity (over the transitions' first states) to
+    the command's (v_x, v_y) in m/s, and what the speed check allows (``SPEED_TOLERANCE`` x |command_xy|, at least
+    ``SPEED_FLOOR``)."""
+    states = np.asarray(data["states"], dtype=np.float64)
+    mean = states[:, :-1, BASE_LIN_VEL][..., :2].mean(axis=1)
+    command = np.asarray(data["command"], dtype=np.float64)[:, :2]
+    allowed = np.maximum(SPEED_TOLERANCE * np.linalg.norm(command, axis=1), SPEED_FLOOR)
+    return np.linalg.norm(mean - command, axis=1), allowed
+
+
+def validate_camp_dataset(
+    data: dict[str, np.ndarray], limit_tol: float = LIMIT_TOLERANCE, check_speed: bool = True
+) -> None:
     """Raise ``ValueError`` listing every problem: missing keys, inconsistent shapes, non-finite values, wrong
     joint names, non-unit quaternions, gait parameters out of range, joint positions outside the limits
     (by more than ``limit_tol`` rad); of the optional keys (:data:`OPTIONAL_KEYS`, checked when present): shapes,
-    finite values, ``command[:, 0]`` equal to ``speed``, ``base_height`` in (0, 0.5) m, ``paper`` boolean."""
+    finite values, ``command[:, 0]`` equal to ``speed``, ``base_height`` in (0, 0.5) m, ``paper`` boolean, and
+    (``check_speed``) every clip's base speed within the speed check (:func:`speed_errors`) of its command."""
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:
         raise ValueError(f"CAMP dataset misses keys {missing}")
@@ -178,7 +200,7 @@ def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) 
         "fps": (),
         "joint_names": (len(JOINT_NAMES),),
     }
-    optional = {"command": (clips, 3), "base_height": (clips,), "paper": (clips,)}
+    optional = {"command": (clips, 3), "base_height": (clips,), "paper": (clips,), "source_clip": (clips,)}
     expected.update({k: s for k, s in optional.items() if k in data})
     problems += [f"{k} has shape {data[k].shape}, expected {s}" for k, s in expected.items() if data[k].shape != s]
     if problems:
@@ -208,6 +230,18 @@ def validate_camp_dataset(data: dict[str, np.ndarray], limit_tol: float = 1e-6) 
     margin = joint_limit_margin(states[..., JOINT_POS]).min(initial=np.inf)
     if margin < -limit_tol:
         problems.append(f"joint positions outside the limits by {-margin:.4f} rad")
+    if check_speed and "command" in data and not problems:
+        err, allowed = speed_errors(data)
+        bad = np.flatnonzero(err > allowed)
+        if bad.size:
+            c = int(bad[0])
+            mean = np.asarray(data["states"][c, :-1, BASE_LIN_VEL][:, :2], dtype=np.float64).mean(0)
+            which = f"{bad.size} clip(s), first clip {c}: " if len(err) > 1 else ""
+            problems.append(
+                f"base speed off the command by more than {100 * SPEED_TOLERANCE:g} % (at least {SPEED_FLOOR:g} m/s): "
+                f"{which}mean (v_x, v_y) {np.round(mean, 3).tolist()} m/s vs command "
+                f"{np.round(np.asarray(data['command'][c, :2], dtype=np.float64), 3).tolist()}"
+            )
     if problems:
         raise ValueError("; ".join(problems))
 
@@ -255,27 +289,44 @@ def condition_grid(data: dict[str, np.ndarray]) -> dict[str, list[tuple[float, f
     return {k: sorted(v) for k, v in grid.items()}
 
 
-def save_camp_dataset(path: str | Path, data: dict[str, np.ndarray]) -> None:
-    """Validate ``data`` and write it as a deflate-compressed ``.npz`` (one ``KEY.npy`` entry per array).
+def round_mantissa(values: np.ndarray, bits: int) -> np.ndarray:
+    """float32 copy of ``values`` rounded to ``bits`` mantissa bits (relative error <= 2^-(bits+1)); the zeroed
+    low bits let the file's compressor store simulated (non-repeating) clips in about half the bytes."""
+    out = np.array(values, dtype=np.float32)
+    drop = 23 - int(bits)
+    if drop > 0:
+        raw = out.view(np.uint32)
+        raw += np.uint32(1 << (drop - 1))
+        raw &= np.uint32((0xFFFFFFFF >> drop) << drop)
+    return out
+
+
+def save_camp_dataset(
+    path: str | Path, data: dict[str, np.ndarray], compression: int = zipfile.ZIP_DEFLATED, check_speed: bool = True
+) -> None:
+    """Validate ``data`` (:func:`validate_camp_dataset`, ``check_speed``) and write it as a compressed ``.npz`` (one
+    ``KEY.npy`` entry per array; ``compression`` a ``zipfile`` method, ``np.load`` reads deflate and LZMA alike).
 
     Zip entries carry a fixed timestamp, so the same arrays always give the same bytes.
     """
-    validate_camp_dataset(data)
+    validate_camp_dataset(data, check_speed=check_speed)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+    with zipfile.ZipFile(tmp, "w", compression=compression) as zf:
         for key in sorted(data):
             info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
+            info.compress_type = compression
             with zf.open(info, "w", force_zip64=True) as f:
                 np.lib.format.write_array(f, np.asarray(data[key]), allow_pickle=False)
     tmp.replace(path)
 
 
-def load_camp_dataset(path: str | Path = CAMP_DATASET) -> dict[str, np.ndarray]:
-    """Load and validate a CAMP dataset file; returns a dict of numpy arrays (keys as in the module docstring)."""
+def load_camp_dataset(path: str | Path = CAMP_DATASET, check_speed: bool = True) -> dict[str, np.ndarray]:
+    """Load and validate a CAMP dataset file (``check_speed``: see :func:`validate_camp_dataset`; off for a
+    trajectory-optimization source file, whose speeds the tracking stage sets); returns a dict of numpy arrays
+    (keys as in the module docstring)."""
     with np.load(path, allow_pickle=False) as f:
         data = {k: f[k] for k in f.files}
-    validate_camp_dataset(data)
+    validate_camp_dataset(data, check_speed=check_speed)
     return data

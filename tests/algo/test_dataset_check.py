@@ -42,7 +42,7 @@ def _scaled_velocities(s):
     [
         ("nan", {"states": _nan_half}, r"clip 0 \(walking\): states has non-finite values \(and \d+ more bad clip"),
         ("inf", {"states": _one_inf}, r"clip 6 \(pronking\): states has non-finite values"),
-        ("scaled", {"states": _scaled_velocities}, r"clip 8 \(bounding\): joint velocities up to .* wrong units"),
+        ("scaled", {"states": _scaled_velocities}, r"clip 8 \(bounding\): .*joint velocities up to .* wrong units"),
         ("missing", {"fps": None, "grf": None}, r"misses keys \['grf', 'fps'\]"),
         ("fps", {"fps": lambda f: np.array(100)}, r"fps is 100, expected 50"),
     ],
@@ -52,6 +52,22 @@ def test_corrupt_dataset_fails_on_load_naming_file_and_clip(tmp_path, name, chan
     with pytest.raises(ValueError, match=message) as e:
         MotionDataset(path, expected_fps=50.0)
     assert str(e.value).startswith(f"{path}: ") and "\n" not in str(e.value)
+
+
+def _one_clip_too_fast(command):
+    command[5, 0] = command[5, 0] * 1.2 + 0.06  # 20 % + 6 cm/s faster than the clip moves
+    return command
+
+
+def test_a_clip_off_its_command_speed_fails_naming_the_clip(tmp_path):
+    """The speed check: a clip whose mean base-frame speed is off its command by more than 10 % (at least 5 cm/s)."""
+    path = corrupt_copy(tmp_path, "speed", command=_one_clip_too_fast)
+    data = dict(np.load(path))
+    data["speed"] = data["command"][:, 0].copy()
+    np.savez(path, **data)
+    with pytest.raises(ValueError, match=r"clip 5 \(\w+\): base speed off the command by more than 10 %") as e:
+        MotionDataset(path, expected_fps=50.0)
+    assert str(e.value).startswith(f"{path}: ")
 
 
 def test_shipped_and_bare_files_load(tmp_path):

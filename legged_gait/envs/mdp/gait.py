@@ -48,14 +48,15 @@ CONDITION_SAMPLING: tuple[str, ...] = ("grid", "uniform")
 
 # (phi_stance, f [Hz]) conditions of the committed CAMP dataset per gait (resources/robots/go1/camp_dataset.npz,
 # legged_gait.motion.dataset.condition_grid; tests/envs/test_gait.py checks that the two agree): the generator's
-# grid phi_stance x f minus the conditions it found infeasible (docs/motion/summary.md gives the reasons)
+# grid phi_stance x f minus the conditions without a clip, those the trajectory optimization found infeasible
+# (docs/motion/trajopt_summary.md) and those the simulated Go1 could not track (docs/motion/summary.md)
 _GRID_STANCE = (0.25, 0.375, 0.5, 0.625, 0.75)
 _GRID_FREQ = (1.0, 2.0, 3.0, 4.0)
 _INFEASIBLE: dict[str, tuple[tuple[float, float], ...]] = {
     "walk": ((0.25, 1.0),),
     "trot": ((0.25, 1.0),),
-    "pace": (),
-    "pronk": ((0.25, 1.0), (0.25, 2.0), (0.375, 1.0), (0.5, 1.0), (0.625, 1.0)),
+    "pace": ((0.25, 1.0),),
+    "pronk": ((0.25, 1.0), (0.25, 2.0), (0.25, 3.0), (0.375, 1.0), (0.375, 2.0), (0.5, 1.0), (0.5, 2.0), (0.625, 1.0)),
     "bound": ((0.25, 1.0), (0.25, 2.0), (0.25, 3.0), (0.375, 1.0)),
 }
 CAMP_CONDITION_GRID: dict[str, tuple[tuple[float, float], ...]] = {

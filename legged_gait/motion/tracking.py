@@ -1,0 +1,809 @@
+"""Track CAMP reference clips with the simulated Go1 and record what the robot really does.
+
+The trajectory-optimization clips (``legged_gait.motion.trajopt``: a single rigid body with massless legs) are
+not states the PD-actuated multibody necessarily reaches. :func:`track_clip` drives the project's MuJoCo model
+(``resources/robots/go1/go1.xml`` on a flat floor, 200 Hz physics) *only* through what a policy can do: a PD
+target per joint, held for one policy step (50 Hz, decimation 4), inside the policy's action band
+``target = NOMINAL_JOINT_POS + ACTION_SCALE * a`` with ``|a| <= TrackingCfg.action_bound`` (the env's
+``_pre_physics`` mapping, then the actuators' ctrlrange, Kp 20 / Kd 0.5 and torque limits of the model).
+The recorded states are those of the unassisted robot; a clip is kept only if they follow its reference
+within :class:`TrackingCfg`'s tolerances (:func:`tracking_problems`).
+
+Controller (a state feedback at 50 Hz, so "a policy could do it"; the reference is the clip, periodic over its
+2 s, its world pose continued by the clip's cycle map):
+
+* feed-forward: whole-body inverse dynamics of the reference (MuJoCo ``mj_inverse`` without contacts, with
+  the legs' real masses and the rotors' armature) gives per frame the joint torques ``tau_free`` and the base
+  wrench ``w_ff`` the ground must supply; at every step it is distributed (damped least squares, friction
+  pyramid) over the supporting feet, those on the ground that are scheduled in stance or touched down early
+  (after ``early_touchdown`` of their swing), and enters the joints as ``-J^T f``;
+* base feedback: a PD wrench on the whole-body COM position / velocity and the trunk attitude / angular velocity
+  errors to the reference (composite inertia of ``trajopt.composite_rigid_body``), added to ``w_ff`` before the
+  distribution;
+* stance legs: joint targets by inverse kinematics that put the base at its reference height and attitude over
+  the foot *where it stands* (no target that asks a planted foot to slide); swing legs: the reference foot path
+  in the base frame plus a capture-point step correction ``raibert_gain (v - v_ref) + step_position_gain
+  (p - p_ref)`` of the COM, growing over the swing;
+* a torque ``tau`` is turned into a PD target as ``q_target = q_des + (tau + Kd qd_des) / Kp`` with ``q_des``,
+  ``qd_des`` taken half a policy step ahead (the target is held for the step), then clipped to the band (and
+  ``target_limit_margin`` inside the joint range).
+
+The closed loop is sensitive to its settings; :func:`track_dataset` tries a clip with the settings of
+:data:`TRACKING_VARIANTS`, then with seeded random ones (:func:`random_variant`), and keeps the first recording
+that passes. The reference's base-frame velocity is shifted so that its mean is the clip's command
+(``ClipReference.velocity_offset``): the recording moves at the command, which the dataset's speed check asks.
+
+No external force acts on the robot at any time: the recorded states are what the PD robot does under targets a
+policy could send.
+
+Run: ``lead_in_s`` (whole gait cycles, so the recorded window starts at phase 0 of the clip) from the clip's
+first frame, then ``record_s`` = 2 s recorded at 50 Hz (101 frames).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import pickle
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated
+
+import mujoco
+import numpy as np
+
+from legged_gait.motion.dataset import (
+    BASE_ANG_VEL,
+    BASE_LIN_VEL,
+    FPS,
+    JOINT_POS,
+    JOINT_VEL,
+    LIMIT_TOLERANCE,
+    SPEED_TOLERANCE,
+    STATE_DIM,
+    leg_phases,
+    speed_errors,
+    stance_mask,
+)
+from legged_gait.motion.kinematics import (
+    feet_world_to_base,
+    joint_limit_margin,
+    leg_fk,
+    leg_ik,
+    leg_jacobian,
+    quat_to_rotmat,
+)
+from legged_gait.motion.trajopt import GRAVITY, composite_rigid_body
+from legged_gait.robots import go1
+from legged_gait.sim.scene import add_floor, load_robot_spec
+from legged_gait.utils.config import Ge, Gt, Le, ensure_checked
+
+DECIMATION = int(round(go1.POLICY_DT / go1.PHYSICS_DT))  # physics steps per policy step (4)
+VELOCITY_LIMITS = np.array([go1.VELOCITY_LIMIT[j] for _ in go1.LEG_NAMES for j in go1.JOINT_TYPES])  # rad/s
+
+
+@dataclass(frozen=True)
+class TrackingCfg:
+    """Tracking controller, run length and acceptance tolerances (SI units)."""
+
+    # policy interface: |a| <= action_bound (the actor's tanh output is in (-1, 1))
+    action_bound: Annotated[float, Gt(0)] = 1.0
+    target_limit_margin: Annotated[float, Ge(0)] = 0.05  # rad, targets kept this far inside the joint range
+    # run
+    lead_in_s: Annotated[float, Ge(0)] = 1.0  # s before the recorded window (rounded up to whole cycles)
+    record_s: Annotated[float, Gt(0)] = 2.0  # s recorded (101 frames at 50 Hz)
+    floor_friction: Annotated[float, Gt(0)] = 0.8
+    # perturbation of the start state (uniform, per joint / per axis; 0: the reference's first frame exactly)
+    init_joint_noise: Annotated[float, Ge(0)] = 0.0  # rad
+    init_velocity_noise: Annotated[float, Ge(0)] = 0.0  # m/s of the trunk, rad/s of the joints / 10
+    # base feedback (per unit mass / composite inertia): stiffness 1/s^2, damping 1/s
+    kp_height: Annotated[float, Ge(0)] = 300.0
+    kd_height: Annotated[float, Ge(0)] = 30.0
+    kp_planar: Annotated[float, Ge(0)] = 30.0
+    kd_planar: Annotated[float, Ge(0)] = 12.0
+    max_planar_error: Annotated[float, Gt(0)] = 0.05  # m, xy position error clipped to this
+    kp_attitude: Annotated[float, Ge(0)] = 600.0  # roll, pitch
+    kd_attitude: Annotated[float, Ge(0)] = 50.0
+    kp_yaw: Annotated[float, Ge(0)] = 30.0
+    kd_yaw: Annotated[float, Ge(0)] = 8.0
+    force_damping: Annotated[float, Gt(0)] = 1e-3  # damped least squares of the force distribution
+    friction: Annotated[float, Gt(0)] = 0.6  # friction pyramid of the distributed forces
+    max_normal_force: Annotated[float, Gt(0)] = 200.0  # N per foot
+    contact_height: Annotated[float, Gt(0)] = 0.01  # m: a foot below this (sphere bottom) counts as on the ground
+    raibert_gain: Annotated[float, Ge(0)] = 0.15  # s, step correction per m/s of velocity error
+    step_position_gain: Annotated[float, Ge(0)] = 0.5  # step correction per m of COM position error
+    max_step_correction: Annotated[float, Ge(0)] = 0.08  # m
+    early_touchdown: Annotated[float, Ge(0)] = 0.5  # a foot down after this share of its swing supports (1: never)
+    stance_ik: bool = True  # stance-leg targets by IK over the planted foot (False: the reference joint angles)
+    # acceptance (recorded window vs the reference clip)
+    max_joint_rms: Annotated[float, Gt(0)] = 0.15  # rad, RMS joint-position error over joints and frames
+    max_height_error: Annotated[float, Gt(0)] = 0.04  # m, mean |trunk height error|
+    max_attitude_error: Annotated[float, Gt(0)] = 0.10  # rad, RMS roll / pitch error
+    # (the base speed must pass the dataset's speed check, legged_gait.motion.dataset.speed_errors)
+    yaw_rate_tolerance: Annotated[float, Gt(0)] = 0.15  # rad/s, or 10 % of omega_z if larger
+    min_contact_match: Annotated[float, Ge(0), Le(1)] = 0.8  # fraction of (frame, foot) where contact = schedule
+    min_trunk_clearance: Annotated[float, Ge(0)] = 0.03  # m, lowest trunk point above the ground
+
+
+@dataclass
+class ClipReference:
+    """One dataset clip as a tracking reference: MuJoCo ``qpos`` (F, 19), ``qvel`` (F, 18), ``qacc`` (F, 18) of
+    its frames (free joint: world position, quaternion, world linear velocity, body angular velocity), the
+    gait parameters (5,), command (3,) and base height; frames 0 .. F-1 span whole cycles, frame F-1 is frame 0
+    moved by the cycle map G(p) = Rz(``cycle_yaw``) (p - ``cycle_from``) + ``cycle_to``. The base velocity (and the
+    path with it) carries ``velocity_offset`` (base frame): the clip's base-frame planar velocity shifted so that
+    its mean is the command's."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc: np.ndarray
+    gait_params: np.ndarray
+    command: np.ndarray
+    base_height: float
+    name: str = ""
+    cycle_yaw: float = 0.0
+    cycle_from: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    cycle_to: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    velocity_offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, base frame
+
+    @property
+    def period(self) -> int:
+        """Frames per repetition of the clip (F - 1)."""
+        return self.qpos.shape[0] - 1
+
+    @classmethod
+    def from_dataset(cls, data: dict[str, np.ndarray], clip: int) -> ClipReference:
+        """The reference of clip ``clip`` of a dataset dict (``legged_gait.motion.dataset`` format)."""
+        states = np.asarray(data["states"][clip], dtype=np.float64)
+        base_pos = np.asarray(data["base_pos"][clip], dtype=np.float64)
+        base_quat = np.asarray(data["base_quat"][clip], dtype=np.float64)
+        base_quat /= np.linalg.norm(base_quat, axis=-1, keepdims=True)
+        rot = quat_to_rotmat(base_quat)
+        qpos = np.concatenate([base_pos, base_quat, states[:, JOINT_POS]], axis=1)
+        vel_w = np.einsum("fij,fj->fi", rot, states[:, BASE_LIN_VEL])
+        qvel = np.concatenate([vel_w, states[:, BASE_ANG_VEL], states[:, JOINT_VEL]], axis=1)
+        command = data["command"][clip] if "command" in data else np.array([data["speed"][clip], 0.0, 0.0])
+        # the base-frame planar velocity shifted so that its mean is the command's (the clip's world path keeps its
+        # displacement, but a heading that swings with the sideways velocity can bias the base-frame mean)
+        offset = np.zeros(3)
+        offset[:2] = np.asarray(command[:2]) - states[:-1, BASE_LIN_VEL][:, :2].mean(0)
+        states = states.copy()
+        states[:, BASE_LIN_VEL] += offset
+        vel_w = np.einsum("fij,fj->fi", rot, states[:, BASE_LIN_VEL])
+        shift = np.einsum("fij,j->fi", rot, offset)
+        qpos[:, :3] += np.concatenate([np.zeros((1, 3)), np.cumsum(0.5 * (shift[1:] + shift[:-1]), 0) / FPS])
+        qvel[:, :3] = vel_w
+        qacc = _periodic_acceleration(states, rot)
+        height = float(data["base_height"][clip]) if "base_height" in data else float(base_pos[:, 2].mean())
+        yaw = _yaw(base_quat)
+        return cls(
+            qpos=qpos,
+            qvel=qvel,
+            qacc=qacc,
+            gait_params=np.asarray(data["gait_params"][clip], dtype=np.float64),
+            command=np.asarray(command, dtype=np.float64),
+            base_height=height,
+            name=str(data["gait_names"][clip]),
+            cycle_yaw=float(yaw[-1] - yaw[0]),
+            cycle_from=base_pos[0].copy(),
+            cycle_to=qpos[-1, :3].copy(),
+            velocity_offset=offset,
+        )
+
+    def at(self, step: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """(qpos (19,), qvel (18,), frame index) of the reference at policy step ``step`` >= 0 (the clip
+        repeated, its world pose moved by the cycle map once per repetition)."""
+        reps, frame = divmod(int(step), self.period)
+        qpos, qvel = self.qpos[frame].copy(), self.qvel[frame].copy()
+        rot = _rot_z(self.cycle_yaw)
+        turn = np.array([np.cos(self.cycle_yaw / 2), 0.0, 0.0, np.sin(self.cycle_yaw / 2)])
+        for _ in range(reps):  # G(p) = Rz(dpsi) (p - p_0) + p_{F-1}
+            qpos[:3] = rot @ (qpos[:3] - self.cycle_from) + self.cycle_to
+            qpos[3:7] = _quat_mul(turn, qpos[3:7])
+            qvel[:3] = rot @ qvel[:3]
+        return qpos, qvel, frame
+
+    def turn(self, step: int) -> np.ndarray:
+        """(3, 3) rotation of world vectors of the clip's frames (forces, offsets) at policy step ``step``: the cycle
+        map's yaw, once per completed repetition."""
+        return _rot_z(self.cycle_yaw * (int(step) // self.period))
+
+
+def _yaw(quat: np.ndarray) -> np.ndarray:
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    return np.unwrap(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, a, b)
+    return out
+
+
+def _periodic_acceleration(states: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """(F, 18) generalized accelerations of a clip by central differences of its velocities at 50 Hz (the CAMP
+    state repeats after F - 1 frames): world linear acceleration d(R v_b)/dt = R (dv_b/dt + omega x v_b), body
+    angular and joint accelerations."""
+    period = states.shape[0] - 1
+    s = states[:period]
+    vel = np.concatenate([s[:, BASE_LIN_VEL], s[:, BASE_ANG_VEL], s[:, JOINT_VEL]], axis=1)
+    dvel = (np.roll(vel, -1, axis=0) - np.roll(vel, 1, axis=0)) * (FPS / 2.0)
+    acc = np.empty_like(vel)
+    acc[:, :3] = np.einsum("fij,fj->fi", rot[:period], dvel[:, :3] + np.cross(vel[:, 3:6], vel[:, :3]))
+    acc[:, 3:] = dvel[:, 3:]
+    return np.concatenate([acc, acc[:1]], axis=0)
+
+
+class Go1Sim:
+    """The Go1 model on a flat floor (``load_robot_spec`` + ``add_floor``), a contact-free copy for inverse
+    dynamics, and the ids the tracker reads."""
+
+    def __init__(self, friction: float = 0.8) -> None:
+        spec = load_robot_spec()
+        add_floor(spec, friction=friction)
+        self.model = spec.compile()
+        self.inverse_model = spec.compile()
+        self.inverse_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        m = self.model
+        self.trunk = m.body("trunk").id
+        self.foot_geoms = np.array([m.geom(name).id for name in go1.FOOT_NAMES])
+        self.foot_bodies = np.array([m.geom_bodyid[g] for g in self.foot_geoms])
+        self.trunk_geoms = np.flatnonzero(m.geom_bodyid == self.trunk)
+        self.foot_force = [m.sensor(f"{name}_force").adr[0] for name in go1.FOOT_NAMES]
+        others = [f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")] + ["trunk_contact"]
+        self.body_contacts = np.concatenate([m.sensor(name).adr[0] + np.arange(3) for name in others])
+        self.mass = float(m.body_subtreemass[self.trunk])
+        self.ctrl_low = m.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_high = m.actuator_ctrlrange[:, 1].copy()
+
+    def contact_jacobian(self, model: mujoco.MjModel, data: mujoco.MjData, leg: int) -> np.ndarray:
+        """(3, nv) translational Jacobian of the bottom point of a foot sphere (the contact point on flat ground)."""
+        point = data.geom_xpos[self.foot_geoms[leg]].copy()
+        point[2] -= go1.FOOT_RADIUS
+        jac = np.zeros((3, model.nv))
+        mujoco.mj_jac(model, data, jac, None, point, int(self.foot_bodies[leg]))
+        return jac
+
+
+@dataclass
+class Feedforward:
+    """Whole-body inverse dynamics of a reference, per frame: joint torques without contact ``tau_free`` (F, 12),
+    the base generalized force the ground must supply ``wrench`` (F, 6) (world force, body torque) and its
+    distribution over the scheduled stance feet ``forces`` (F, 4, 3) (world, N), ``residual`` (F, 6) the part no
+    stance foot can supply (flight, or a moment about a line of two feet)."""
+
+    tau_free: np.ndarray
+    wrench: np.ndarray
+    forces: np.ndarray
+    residual: np.ndarray
+    com_offset: np.ndarray  # (F, 3) whole-body COM minus the trunk origin, world frame, m
+    com_vel_offset: np.ndarray  # (F, 3) COM velocity minus the trunk origin's, world frame, m/s
+
+
+def distribute_forces(
+    jac_base: np.ndarray, wrench: np.ndarray, prior: np.ndarray, cfg: TrackingCfg
+) -> tuple[np.ndarray, np.ndarray]:
+    """Foot forces (n, 3) whose generalized base force ``jac_base.T @ f`` (``jac_base`` (3n, 6)) is closest to
+    ``wrench`` (6,), damped towards ``prior`` (n, 3), clipped to the friction pyramid and the normal-force
+    limit. Returns (forces, residual wrench (6,))."""
+    n = prior.shape[0]
+    a = jac_base.T  # (6, 3n)
+    weight = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0])  # torques (N m) count more than forces (N)
+    h = (a.T * weight) @ a + cfg.force_damping * np.eye(3 * n)
+    f = np.linalg.solve(h, (a.T * weight) @ wrench + cfg.force_damping * prior.reshape(-1)).reshape(n, 3)
+    f[:, 2] = np.clip(f[:, 2], 0.0, cfg.max_normal_force)
+    tangential = np.linalg.norm(f[:, :2], axis=1)
+    limit = cfg.friction * f[:, 2]
+    over = tangential > limit
+    f[over, :2] *= (limit[over] / tangential[over])[:, None]
+    return f, wrench - a @ f.reshape(-1)
+
+
+def inverse_dynamics(sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg) -> Feedforward:
+    """:class:`Feedforward` of ``ref`` (frames of one repetition; the last equals the first)."""
+    model = sim.inverse_model
+    data = mujoco.MjData(model)
+    frames = ref.qpos.shape[0]
+    stance = stance_mask(np.arange(frames) / FPS, ref.gait_params)
+    tau = np.zeros((frames, 12))
+    wrench = np.zeros((frames, 6))
+    forces = np.zeros((frames, 4, 3))
+    residual = np.zeros((frames, 6))
+    com = np.zeros((frames, 3))
+    com_vel = np.zeros((frames, 3))
+    for k in range(frames):
+        data.qpos[:], data.qvel[:], data.qacc[:] = ref.qpos[k], ref.qvel[k], ref.qacc[k]
+        mujoco.mj_inverse(model, data)
+        mujoco.mj_subtreeVel(model, data)
+        com[k] = data.subtree_com[sim.trunk] - ref.qpos[k, :3]
+        com_vel[k] = data.subtree_linvel[sim.trunk] - ref.qvel[k, :3]
+        qfrc = data.qfrc_inverse.copy()
+        wrench[k], tau[k] = qfrc[:6], qfrc[6:]
+        legs = np.flatnonzero(stance[k])
+        if legs.size == 0:
+            residual[k] = qfrc[:6]
+            continue
+        jac = np.concatenate([sim.contact_jacobian(model, data, leg) for leg in legs])
+        prior = np.tile([0.0, 0.0, sim.mass * GRAVITY / legs.size], (legs.size, 1))
+        f, residual[k] = distribute_forces(jac[:, :6], qfrc[:6], prior, cfg)
+        forces[k, legs] = f
+    return Feedforward(tau, wrench, forces, residual, com, com_vel)
+
+
+def _rotation_error(rot_des: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """World-frame rotation vector e with rot_des = exp(e) rot."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, (rot_des @ rot.T).reshape(-1))
+    vec = np.empty(3)
+    mujoco.mju_quat2Vel(vec, quat, 1.0)
+    return vec
+
+
+def _rotvec_to_mat(vec: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(vec))
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    if angle > 1e-12:
+        quat = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * vec / angle])
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, quat)
+    return mat.reshape(3, 3)
+
+
+def _clip_norm(vec: np.ndarray, limit: float) -> np.ndarray:
+    norm = float(np.linalg.norm(vec))
+    return vec * (limit / norm) if norm > limit else vec
+
+
+class TrackingController:
+    """PD targets (12,) at each policy step from the simulated state (see the module docstring)."""
+
+    def __init__(self, sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg) -> None:
+        self.sim, self.ref, self.cfg = sim, ref, cfg
+        self.ff = inverse_dynamics(sim, ref, cfg)
+        _, _, inertia = composite_rigid_body()
+        self.inertia = inertia
+        band = cfg.action_bound * go1.ACTION_SCALE
+        self.low = np.maximum(go1.NOMINAL_JOINT_POS - band, sim.ctrl_low + cfg.target_limit_margin)
+        self.high = np.minimum(go1.NOMINAL_JOINT_POS + band, sim.ctrl_high - cfg.target_limit_margin)
+        self.saturated = 0  # joint-steps whose target hit the band
+        self.steps = 0
+
+    def feedback_wrench(
+        self,
+        data: mujoco.MjData,
+        qpos_ref: np.ndarray,
+        qvel_ref: np.ndarray,
+        com_ref: np.ndarray,
+        com_vel_ref: np.ndarray,
+    ) -> np.ndarray:
+        """(6,) PD wrench (world force, body torque) towards the reference COM position / velocity and the
+        reference attitude / body angular velocity."""
+        cfg, sim = self.cfg, self.sim
+        rot = data.xmat[sim.trunk].reshape(3, 3)
+        rot_ref = quat_to_rotmat(qpos_ref[3:7])
+        e_pos = com_ref - data.subtree_com[sim.trunk]
+        e_pos[:2] = _clip_norm(e_pos[:2], cfg.max_planar_error)
+        e_vel = com_vel_ref - data.subtree_linvel[sim.trunk]
+        kp = np.array([cfg.kp_planar, cfg.kp_planar, cfg.kp_height])
+        kd = np.array([cfg.kd_planar, cfg.kd_planar, cfg.kd_height])
+        force = sim.mass * (kp * e_pos + kd * e_vel)
+        e_rot = rot.T @ _rotation_error(rot_ref, rot)  # body frame
+        e_omega = qvel_ref[3:6] - data.qvel[3:6]
+        kp = np.array([cfg.kp_attitude, cfg.kp_attitude, cfg.kp_yaw])
+        kd = np.array([cfg.kd_attitude, cfg.kd_attitude, cfg.kd_yaw])
+        torque = self.inertia @ (kp * e_rot + kd * e_omega)
+        return np.concatenate([force, torque])
+
+    def targets(self, data: mujoco.MjData, step: int) -> tuple[np.ndarray, np.ndarray]:
+        """(PD targets (12,), the base wrench (6,) the feet cannot supply) for policy step ``step`` from the state
+        in ``data`` (its ``subtree_com`` / ``subtree_linvel`` current: ``mj_subtreeVel`` after the step)."""
+        sim, ref, cfg, ff = self.sim, self.ref, self.cfg, self.ff
+        qpos0, qvel0, k0 = ref.at(step)
+        qpos1, qvel1, k1 = ref.at(step + 1)
+        turn0, turn1 = ref.turn(step), ref.turn(step + 1)
+        t_mid = (step + 0.5) / FPS
+        # reference half a step ahead (cubic Hermite midpoint of the joints, linear for the base)
+        dt = 1.0 / FPS
+        q_mid = 0.5 * (qpos0[7:] + qpos1[7:]) + dt / 8.0 * (qvel0[6:] - qvel1[6:])
+        qd_mid = 0.5 * (qvel0[6:] + qvel1[6:])
+        base_mid = 0.5 * (qpos0[:3] + qpos1[:3])
+        rot0 = quat_to_rotmat(qpos0[3:7])
+        rot_mid = _rotvec_to_mat(0.5 * _rotation_error(quat_to_rotmat(qpos1[3:7]), rot0)) @ rot0
+        vel_mid = 0.5 * (qvel0[:6] + qvel1[:6])
+        tau_free = 0.5 * (ff.tau_free[k0] + ff.tau_free[k1])
+        wrench_ff = 0.5 * (ff.wrench[k0] + ff.wrench[k1])
+        wrench_ff[:3] = 0.5 * (turn0 @ ff.wrench[k0, :3] + turn1 @ ff.wrench[k1, :3])
+        prior_all = 0.5 * (ff.forces[k0] @ turn0.T + ff.forces[k1] @ turn1.T)
+        com_ref = qpos0[:3] + turn0 @ ff.com_offset[k0]
+        com_vel_ref = qvel0[:3] + turn0 @ ff.com_vel_offset[k0]
+
+        wrench_fb = self.feedback_wrench(data, qpos0, qvel0, com_ref, com_vel_ref)
+        scheduled = stance_mask(np.array(t_mid), ref.gait_params)
+        foot_z = data.geom_xpos[sim.foot_geoms, 2] - go1.FOOT_RADIUS
+        phase = leg_phases(np.array(t_mid), ref.gait_params)
+        stance_ratio = ref.gait_params[3]
+        progress = np.clip((phase - stance_ratio) / (1.0 - stance_ratio), 0.0, 1.0)  # of the swing, 0 in stance
+        # support: a scheduled stance foot on the ground, or one that touched down early (second half of its swing)
+        late = ~scheduled & (progress > cfg.early_touchdown) if cfg.early_touchdown < 1.0 else np.zeros(4, dtype=bool)
+        stance = (scheduled | late) & (foot_z < cfg.contact_height)
+        legs = np.flatnonzero(stance)
+        tau = tau_free.copy()
+        residual = wrench_ff + wrench_fb
+        if legs.size:
+            jac = np.concatenate([sim.contact_jacobian(sim.model, data, leg) for leg in legs])
+            forces, residual = distribute_forces(jac[:, :6], wrench_ff + wrench_fb, prior_all[legs], cfg)
+            tau -= jac[:, 6:].T @ forces.reshape(-1)
+
+        q_des, qd_des = q_mid.copy(), qd_mid.copy()
+        base_pos, rot = data.qpos[:3].copy(), data.xmat[sim.trunk].reshape(3, 3).copy()
+        if cfg.stance_ik and legs.size:
+            # the base pose to reach over the planted feet: current pose moved towards the reference (clipped)
+            pos_des = base_pos + _clip_norm(base_mid - base_pos, 0.02)
+            rot_des = _rotvec_to_mat(_clip_norm(_rotation_error(rot_mid, rot), 0.1)) @ rot
+            quat_des = np.empty(4)
+            mujoco.mju_mat2Quat(quat_des, rot_des.reshape(-1))
+            feet_w = data.geom_xpos[sim.foot_geoms[legs]].copy()
+            feet_b = feet_world_to_base(pos_des, quat_des, feet_w)
+            v_b = rot_des.T @ vel_mid[:3]
+            omega_b = vel_mid[3:6]
+            for j, leg in enumerate(legs):
+                sl = slice(3 * leg, 3 * leg + 3)
+                q_leg, _ = leg_ik(feet_b[j], leg)
+                q_des[sl] = q_leg
+                # the foot fixed in the world while the base moves with the reference twist
+                dp_b = -v_b - np.cross(omega_b, feet_b[j])
+                jac_leg = leg_jacobian(q_leg, leg)
+                qd_des[sl] = np.linalg.solve(jac_leg.T @ jac_leg + 1e-6 * np.eye(3), jac_leg.T @ dp_b)
+        swing = np.flatnonzero(~stance)
+        if swing.size:
+            v_err_b = rot.T @ (data.subtree_linvel[sim.trunk] - com_vel_ref)
+            p_err_b = rot.T @ (data.subtree_com[sim.trunk] - com_ref)
+            step_fix = cfg.raibert_gain * v_err_b[:2] + cfg.step_position_gain * p_err_b[:2]
+            step_fix = _clip_norm(step_fix, cfg.max_step_correction)
+            for leg in swing:
+                if not scheduled[leg]:
+                    sl = slice(3 * leg, 3 * leg + 3)
+                    p = leg_fk(q_mid[sl], leg)
+                    p[:2] += progress[leg] * step_fix
+                    q_des[sl], _ = leg_ik(p, leg)
+        target = q_des + (tau + go1.KD * qd_des) / go1.KP
+        clipped = np.clip(target, self.low, self.high)
+        self.saturated += int(np.sum(clipped != target))
+        self.steps += 1
+        return clipped, residual
+
+
+@dataclass
+class TrackedClip:
+    """What the simulated robot did in the recorded window: the clip's arrays in the dataset format (F frames)
+    plus the tracking figures (:func:`tracking_metrics`)."""
+
+    states: np.ndarray  # (F, 30)
+    base_pos: np.ndarray  # (F, 3)
+    base_quat: np.ndarray  # (F, 4)
+    grf: np.ndarray  # (F, 4, 3) force of the ground on each foot, world frame, N
+    contact: np.ndarray  # (F, 4) bool, foot on the ground
+    trunk_clearance: float  # m, lowest point of the trunk geoms in the window
+    body_contact: bool  # a thigh, calf or the trunk touched the ground in the window
+    saturation: float  # fraction of joint targets clipped to the action band (whole run)
+    actions: np.ndarray  # (steps, 12) every action a = (target - nominal) / scale sent, lead-in included
+    start: int  # policy steps before the recorded window (frame 0 = the state after ``start`` actions)
+    metrics: dict = field(default_factory=dict)
+
+
+def _trunk_lowest(sim: Go1Sim, data: mujoco.MjData) -> float:
+    m = sim.model
+    geoms = sim.trunk_geoms
+    rot_z = data.geom_xmat[geoms].reshape(-1, 3, 3)[:, 2, :]
+    center, half = m.geom_aabb[geoms, :3], m.geom_aabb[geoms, 3:]
+    return float(np.min(data.geom_xpos[geoms, 2] + np.sum(rot_z * center, 1) - np.sum(np.abs(rot_z) * half, 1)))
+
+
+def lead_in_steps(ref: ClipReference, cfg: TrackingCfg) -> int:
+    """Policy steps before the recorded window: ``lead_in_s`` rounded up to whole cycles of the gait (so that
+    frame j of the window is at the gait phase of the reference's frame j)."""
+    cycle = FPS / float(ref.gait_params[4])  # steps per cycle
+    cycles = int(np.ceil(cfg.lead_in_s * FPS / cycle - 1e-9))
+    return int(round(cycles * cycle))
+
+
+def track_clip(sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg, seed: int = 0) -> TrackedClip:
+    """Simulate the robot tracking ``ref`` from its first frame (perturbed by ``cfg``'s start noise, drawn from
+    ``seed``); record ``record_s`` after the lead-in."""
+    ensure_checked(cfg)
+    model = sim.model
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = ref.qpos[0], ref.qvel[0]
+    if cfg.init_joint_noise or cfg.init_velocity_noise:
+        rng = np.random.default_rng(seed)
+        data.qpos[7:] += rng.uniform(-cfg.init_joint_noise, cfg.init_joint_noise, 12)
+        data.qvel[:3] += rng.uniform(-cfg.init_velocity_noise, cfg.init_velocity_noise, 3)
+        data.qvel[6:] += rng.uniform(-10 * cfg.init_velocity_noise, 10 * cfg.init_velocity_noise, 12)
+    mujoco.mj_forward(model, data)
+    mujoco.mj_subtreeVel(model, data)
+    controller = TrackingController(sim, ref, cfg)
+    start = lead_in_steps(ref, cfg)
+    frames = int(round(cfg.record_s * FPS)) + 1
+    total = start + frames - 1
+    out = {
+        "states": np.zeros((frames, STATE_DIM)),
+        "base_pos": np.zeros((frames, 3)),
+        "base_quat": np.zeros((frames, 4)),
+        "grf": np.zeros((frames, 4, 3)),
+        "contact": np.zeros((frames, 4), dtype=bool),
+    }
+    actions = np.zeros((total, 12))
+    clearance, body_contact = np.inf, False
+
+    def record(j: int) -> None:
+        rot = data.xmat[sim.trunk].reshape(3, 3)
+        out["states"][j, JOINT_POS] = data.qpos[7:]
+        out["states"][j, JOINT_VEL] = data.qvel[6:]
+        out["states"][j, BASE_LIN_VEL] = rot.T @ data.qvel[:3]
+        out["states"][j, BASE_ANG_VEL] = data.qvel[3:6]
+        out["base_pos"][j] = data.qpos[:3]
+        out["base_quat"][j] = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
+        grf = np.stack([-data.sensordata[a : a + 3] for a in sim.foot_force])
+        out["grf"][j] = grf
+        out["contact"][j] = grf[:, 2] > 1.0
+
+    for step in range(total):
+        if step >= start:
+            record(step - start)
+        target, _ = controller.targets(data, step)
+        data.ctrl[:] = target
+        actions[step] = (target - go1.NOMINAL_JOINT_POS) / go1.ACTION_SCALE
+        for _ in range(DECIMATION):
+            mujoco.mj_step(model, data)
+            mujoco.mj_subtreeVel(model, data)
+            if step >= start:
+                clearance = min(clearance, _trunk_lowest(sim, data))
+                body_contact |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
+    record(frames - 1)
+    return TrackedClip(
+        **out,
+        trunk_clearance=float(clearance),
+        body_contact=body_contact,
+        saturation=controller.saturated / max(12 * controller.steps, 1),
+        actions=actions,
+        start=start,
+    )
+
+
+def _roll_pitch(quat: np.ndarray) -> np.ndarray:
+    rot = quat_to_rotmat(quat)
+    return np.stack([np.arctan2(rot[..., 2, 1], rot[..., 2, 2]), -np.arcsin(np.clip(rot[..., 2, 0], -1, 1))], -1)
+
+
+def tracking_metrics(tracked: TrackedClip, ref: ClipReference) -> dict[str, float]:
+    """Errors of the recorded window against the reference's frames at the same phase (frame j <-> j)."""
+    frames = tracked.states.shape[0]
+    idx = np.arange(frames) % ref.period
+    q_ref = ref.qpos[idx, 7:]
+    err_q = tracked.states[:, JOINT_POS] - q_ref
+    err_h = tracked.base_pos[:, 2] - ref.qpos[idx, 2]
+    err_rp = _roll_pitch(tracked.base_quat) - _roll_pitch(ref.qpos[idx, 3:7])
+    mean_v = tracked.states[:-1, BASE_LIN_VEL].mean(0)
+    mean_wz = float(tracked.states[:-1, 29].mean())
+    schedule = stance_mask(np.arange(frames) / FPS, ref.gait_params)
+    cmd = ref.command
+    return {
+        "joint_rms": float(np.sqrt(np.mean(err_q**2))),
+        "height_error": float(np.abs(err_h).mean()),
+        "attitude_error": float(np.sqrt(np.mean(err_rp**2))),
+        "mean_vx": float(mean_v[0]),
+        "mean_vy": float(mean_v[1]),
+        "mean_wz": mean_wz,
+        "speed_error": float(np.linalg.norm(mean_v[:2] - cmd[:2])),
+        "yaw_rate_error": float(abs(mean_wz - cmd[2])),
+        "contact_match": contact_match(tracked.contact, schedule),
+        "trunk_clearance": tracked.trunk_clearance,
+        "body_contact": tracked.body_contact,
+        "joint_margin": float(joint_limit_margin(tracked.states[:, JOINT_POS]).min()),
+        "max_action": float(np.abs(tracked.actions[tracked.start :]).max()),
+        "joint_speed": float(np.max(np.abs(tracked.states[:, JOINT_VEL]) / VELOCITY_LIMITS)),
+        "saturation": tracked.saturation,
+    }
+
+
+def contact_match(contact: np.ndarray, schedule: np.ndarray) -> float:
+    """Fraction of (frame, foot) where the foot's contact (F, 4) is the schedule's (F, 4), over the frames that are
+    not next to a scheduled touch-down or lift-off of that foot (at 50 Hz a transition is only known to a frame)."""
+    steady = np.ones_like(schedule)
+    steady[1:] &= schedule[1:] == schedule[:-1]
+    steady[:-1] &= schedule[:-1] == schedule[1:]
+    return float(np.mean(contact[steady] == schedule[steady]))
+
+
+def _planar_state(mean_v: np.ndarray) -> np.ndarray:
+    """(C, 2, 30) two-frame states whose first frame carries the planar velocities ``mean_v`` (C, 2)."""
+    states = np.zeros((mean_v.shape[0], 2, STATE_DIM))
+    states[:, 0, BASE_LIN_VEL.start : BASE_LIN_VEL.start + 2] = mean_v
+    return states
+
+
+def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: TrackingCfg) -> list[str]:
+    """Why a tracked clip is rejected (empty: kept)."""
+    out = []
+    checks = [
+        (metrics["trunk_clearance"] >= cfg.min_trunk_clearance, f"trunk {metrics['trunk_clearance']:.3f} m high"),
+        (not metrics["body_contact"], "a thigh, calf or the trunk touched the ground"),
+        (metrics["joint_rms"] <= cfg.max_joint_rms, f"joint RMS error {metrics['joint_rms']:.3f} rad"),
+        (metrics["height_error"] <= cfg.max_height_error, f"height error {metrics['height_error']:.3f} m"),
+        (metrics["attitude_error"] <= cfg.max_attitude_error, f"roll/pitch error {metrics['attitude_error']:.3f} rad"),
+        (metrics["contact_match"] >= cfg.min_contact_match, f"contact schedule match {metrics['contact_match']:.2f}"),
+        (metrics["joint_margin"] >= -LIMIT_TOLERANCE, f"joint limit exceeded by {-metrics['joint_margin']:.3f} rad"),
+        (metrics["joint_speed"] <= 1.0, f"joint speed {metrics['joint_speed']:.2f} x the motor's limit"),
+    ]
+    out += [msg for ok, msg in checks if not ok]
+    mean_v = np.array([[metrics["mean_vx"], metrics["mean_vy"]]])
+    err, allowed = speed_errors({"states": _planar_state(mean_v), "command": ref.command[None]})
+    if err[0] > allowed[0]:
+        out.append(
+            f"base speed ({metrics['mean_vx']:+.3f}, {metrics['mean_vy']:+.3f}) m/s off the command "
+            f"({ref.command[0]:+.3f}, {ref.command[1]:+.3f}) by {err[0]:.3f} m/s (> {allowed[0]:.3f})"
+        )
+    allowed_wz = max(cfg.yaw_rate_tolerance, SPEED_TOLERANCE * abs(float(ref.command[2])))
+    if metrics["yaw_rate_error"] > allowed_wz:
+        out.append(f"yaw rate {metrics['mean_wz']:+.3f} rad/s off the command {ref.command[2]:+.3f}")
+    return out
+
+
+#: Controller settings tried in turn for a clip until one passes :func:`tracking_problems` (overrides of
+#: :class:`TrackingCfg`; the closed loop is sensitive to them, so a clip that one setting loses another may keep).
+TRACKING_VARIANTS: tuple[dict, ...] = (
+    {},
+    {"kp_attitude": 300.0, "kd_attitude": 30.0},
+    {"early_touchdown": 0.3},
+    {"target_limit_margin": 0.02},
+    {"step_position_gain": 0.3, "raibert_gain": 0.2},
+    {"stance_ik": False},
+    {"kp_attitude": 300.0, "kd_attitude": 30.0, "target_limit_margin": 0.02, "lead_in_s": 1.5},
+)
+
+
+#: ranges of the seeded random controller settings tried after :data:`TRACKING_VARIANTS` (``track_dataset``'s
+#: ``random_tries``): gains scaled log-uniformly by 1/2 .. 2 from the defaults, the rest uniform in these bounds
+RANDOM_GAINS = ("kp_height", "kd_height", "kp_planar", "kd_planar", "kp_attitude", "kd_attitude", "kp_yaw", "kd_yaw")
+RANDOM_RANGES = {
+    "raibert_gain": (0.0, 0.3),
+    "step_position_gain": (0.0, 1.0),
+    "early_touchdown": (0.2, 0.8),
+    "target_limit_margin": (0.0, 0.08),
+    "lead_in_s": (0.5, 2.0),
+    "max_step_correction": (0.04, 0.14),
+}
+
+
+def _clip_seed(ref: ClipReference) -> int:
+    """Seed of a clip's random settings from its condition, command and height (not its index in a file)."""
+    key = np.concatenate([ref.gait_params, ref.command, [ref.base_height]]).astype(np.float32).tobytes()
+    return int.from_bytes(hashlib.sha1(key).digest()[:8], "little")
+
+
+def random_variant(rng: np.random.Generator, cfg: TrackingCfg) -> dict:
+    """One random controller setting (overrides of ``cfg``) from :data:`RANDOM_GAINS` / :data:`RANDOM_RANGES`."""
+    out: dict = {k: float(getattr(cfg, k) * 2.0 ** rng.uniform(-1.0, 1.0)) for k in RANDOM_GAINS}
+    out.update({k: float(rng.uniform(*bounds)) for k, bounds in RANDOM_RANGES.items()})
+    out["stance_ik"] = bool(rng.random() < 0.7)
+    return out
+
+
+@dataclass
+class TrackingRow:
+    """The outcome for one source clip: its index, the variant that was kept (or the last one tried), metrics
+    and problems (empty: kept)."""
+
+    clip: int
+    name: str
+    gait_params: np.ndarray
+    command: np.ndarray
+    base_height: float
+    paper: bool
+    variant: int  # index into the settings tried: TRACKING_VARIANTS, then the random ones
+    setting: dict  # the overrides of that setting
+    metrics: dict
+    problems: list[str]
+    tracked: TrackedClip | None = None
+
+
+def track_dataset(
+    data: dict[str, np.ndarray],
+    cfg: TrackingCfg = TrackingCfg(),
+    variants: tuple[dict, ...] = TRACKING_VARIANTS,
+    clips: np.ndarray | None = None,
+    log=None,
+    random_tries: int = 0,
+    cache: Path | None = None,
+) -> list[TrackingRow]:
+    """Track every clip of ``data`` (or the indices ``clips``) with ``cfg`` and, if rejected, each of
+    ``variants`` (overrides of ``cfg``) in turn, then up to ``random_tries`` settings of :func:`random_variant`
+    (seeded by the clip's condition, command and height, so a run is reproducible); one :class:`TrackingRow` per
+    clip (``tracked`` set for kept clips). ``cache``: a folder keeping each (clip, setting) outcome, keyed by
+    the clip's arrays and the setting, so an interrupted or extended run resumes (delete it after changing the
+    controller's code)."""
+    from dataclasses import replace
+
+    sim = Go1Sim(cfg.floor_friction)
+    rows = []
+    idx = np.arange(len(data["gait_names"])) if clips is None else np.asarray(clips)
+    for n, c in enumerate(idx):
+        ref = ClipReference.from_dataset(data, int(c))
+        rng = np.random.default_rng(_clip_seed(ref))
+        tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
+        for k, overrides in enumerate(tries):
+            chosen = k
+            setting = replace(cfg, **overrides)
+            path = None
+            if cache is not None:
+                key = hashlib.sha1(ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode()).hexdigest()[:20]
+                path = Path(cache) / f"{key}.pkl"
+            if path is not None and path.is_file():
+                tracked = pickle.loads(path.read_bytes())[0]
+            else:
+                tracked = track_clip(sim, ref, setting)
+                if path is not None:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    path.write_bytes(pickle.dumps((tracked,)))
+            metrics = tracking_metrics(tracked, ref)
+            problems = tracking_problems(metrics, ref, setting)
+            if not problems:
+                break
+        paper = bool(data["paper"][c]) if "paper" in data else False
+        rows.append(
+            TrackingRow(
+                int(c),
+                ref.name,
+                ref.gait_params,
+                ref.command,
+                ref.base_height,
+                paper,
+                chosen,
+                overrides,
+                metrics,
+                problems,
+                None if problems else tracked,
+            )
+        )
+        if log is not None:
+            log(
+                f"clip {n + 1}/{len(idx)} ({c}, {ref.name}): "
+                f"{'kept' if not problems else problems[0]} (variant {chosen})"
+            )
+    return rows
+
+
+#: mantissa bits kept per stored array (``legged_gait.motion.dataset.round_mantissa``): relative error 1.2e-4 of
+#: the CAMP state, 7.6e-6 of the trunk position (0.04 mm at 5 m), 3e-5 of the quaternion, 2e-3 of the forces
+STORED_MANTISSA_BITS = {"states": 12, "base_pos": 16, "base_quat": 14, "grf": 8}
+
+
+def tracked_dataset(rows: list[TrackingRow], source: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The kept clips of ``rows`` (in order) as a dataset dict in the file format (``legged_gait.motion.dataset``):
+    simulated states, trunk pose and foot forces (rounded, :data:`STORED_MANTISSA_BITS`), the source clip's gait
+    parameters, name, command, trunk height and paper flag, and ``source_clip``."""
+    from legged_gait.motion.dataset import round_mantissa
+
+    kept = [r for r in rows if r.tracked is not None]
+    if not kept:
+        raise ValueError("tracked_dataset: no clip was kept")
+    arrays = {k: np.stack([getattr(r.tracked, k) for r in kept]) for k in STORED_MANTISSA_BITS}
+    arrays = {k: round_mantissa(v, STORED_MANTISSA_BITS[k]) for k, v in arrays.items()}
+    quat = arrays["base_quat"].astype(np.float64)
+    arrays["base_quat"] = round_mantissa(quat / np.linalg.norm(quat, axis=-1, keepdims=True), 14)
+    return {
+        **arrays,
+        "gait_params": np.stack([r.gait_params for r in kept]).astype(np.float32),
+        "gait_names": np.array([r.name for r in kept]),
+        "speed": np.array([r.command[0] for r in kept], dtype=np.float32),
+        "command": np.stack([r.command for r in kept]).astype(np.float32),
+        "base_height": np.array([r.base_height for r in kept], dtype=np.float32),
+        "paper": np.array([r.paper for r in kept], dtype=bool),
+        "source_clip": np.array([r.clip for r in kept], dtype=np.int64),
+        "fps": np.array(FPS, dtype=np.int64),
+        "joint_names": np.array(go1.JOINT_NAMES),
+    }

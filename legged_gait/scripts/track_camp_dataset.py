@@ -1,0 +1,346 @@
+"""Make the CAMP dataset reachable: track every trajectory-optimization clip with the simulated Go1 and keep what
+the robot really does (``legged_gait.motion.tracking``).
+
+Input: the trajectory-optimization file (``--source``, written by ``legged_gait.scripts.generate_camp_dataset``,
+default ``build/camp_trajopt.npz``). Per clip the tracker drives the MuJoCo Go1 through PD targets at 50 Hz inside
+the policy's action band, records 2 s after a lead-in and checks the recording against the clip
+(``tracking_problems``); a rejected clip is tried again with each controller variant of ``TRACKING_VARIANTS`` and
+dropped if none passes. Output: the dataset of the kept clips (``--out``, default the shipped
+``resources/robots/go1/camp_dataset.npz``: simulated CAMP states, trunk pose and foot forces, the source clip's
+condition, command and height), its summary (``--docs``/summary.md, with the dropped clips and why) and
+``grid_coverage.png`` (kept clips per condition). Exit code 1 if a paper clip is dropped.
+
+    python -m legged_gait.scripts.generate_camp_dataset                 # the source (~37 min), build/camp_trajopt.npz
+    python -m legged_gait.scripts.track_camp_dataset                    # the shipped dataset (~30 min, 2 cores)
+    python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from legged_gait.motion.dataset import (
+    ENV_GAIT_NAMES,
+    JOINT_POS,
+    load_camp_dataset,
+    save_camp_dataset,
+    speed_errors,
+    stance_mask,
+)
+from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, TrackingRow, track_dataset, tracked_dataset
+from legged_gait.robots.go1 import CAMP_DATASET, NOMINAL_JOINT_POS, REPO_ROOT
+
+TRAJOPT_DATASET = REPO_ROOT / "build" / "camp_trajopt.npz"
+RANDOM_TRIES = 12
+DOCS_MOTION = REPO_ROOT / "docs" / "motion"
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--source", type=Path, default=TRAJOPT_DATASET, help="trajectory-optimization clips (.npz)")
+    parser.add_argument("--out", type=Path, default=CAMP_DATASET, help="output dataset (.npz)")
+    parser.add_argument("--docs", type=Path, default=DOCS_MOTION, help="folder for summary.md and grid_coverage.png")
+    parser.add_argument("--clips", type=int, nargs="+", default=None, help="source clip indices (default: all)")
+    parser.add_argument("--no-variants", action="store_true", help="one controller setting only (TrackingCfg)")
+    parser.add_argument("--rows", type=Path, default=None, help="also write the per-clip outcomes here (.json)")
+    parser.add_argument(
+        "--random-tries", type=int, default=RANDOM_TRIES, help="seeded random settings tried after the variants"
+    )
+    parser.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (resumable runs)")
+    return parser.parse_args(argv)
+
+
+def display_path(path: Path) -> str:
+    path = path.resolve()
+    return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
+
+
+def mean_stance_pose(states: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """(12,) mean joint positions over the scheduled stance frames of each leg, clips (C, F, 30), params (C, 5)."""
+    frames = states.shape[1]
+    total, count = np.zeros(12), np.zeros(12)
+    for s, p in zip(states, params):
+        stance = np.repeat(stance_mask(np.arange(frames) / 50.0, p), 3, axis=1)  # (F, 12)
+        total += (s[:, JOINT_POS] * stance).sum(0)
+        count += stance.sum(0)
+    return total / np.maximum(count, 1)
+
+
+def pose_table(source: dict, data: dict) -> list[str]:
+    """Markdown lines: mean stance pose of the source and the tracked clips by trunk height, against the nominal."""
+    legs = {"front": [0, 3], "rear": [6, 9]}
+    lines = [
+        "| clips | trunk height [m] | n | front hip / thigh / calf [rad] | rear hip / thigh / calf [rad] |",
+        "|---|---|---|---|---|",
+    ]
+
+    def row(label, height, sel, d):
+        pose = mean_stance_pose(d["states"][sel], d["gait_params"][sel])
+        cells = []
+        for idx in legs.values():
+            hip = np.mean([abs(pose[i]) for i in idx])
+            thigh = np.mean([pose[i + 1] for i in idx])
+            calf = np.mean([pose[i + 2] for i in idx])
+            cells.append(f"{hip:.2f} / {thigh:.2f} / {calf:.2f}")
+        lines.append(f"| {label} | {height} | {int(sel.sum())} | " + " | ".join(cells) + " |")
+
+    n = NOMINAL_JOINT_POS
+    lines.append(
+        f"| `NOMINAL_JOINT_POS` | - | - | {abs(n[0]):.2f} / {n[1]:.2f} / {n[2]:.2f} | "
+        f"{abs(n[6]):.2f} / {n[7]:.2f} / {n[8]:.2f} |"
+    )
+    for height in sorted({round(float(h), 2) for h in data["base_height"]}):
+        for label, d in (("trajectory optimization", source), ("tracked (this file)", data)):
+            sel = np.abs(d["base_height"] - height) < 1e-3
+            if label.startswith("trajectory"):
+                sel &= np.isin(np.arange(len(sel)), data["source_clip"])
+            row(label, f"{height:g}", sel, d)
+    row("tracked, all heights", "all", np.ones(len(data["base_height"]), dtype=bool), data)
+    return lines
+
+
+def condition_rows(rows: list[TrackingRow]) -> list[dict]:
+    """Per (gait, phi_stance, f): clips in the source, kept, and the dropped clips."""
+    out: dict[tuple, dict] = {}
+    for r in rows:
+        key = (r.name, round(float(r.gait_params[3]), 4), round(float(r.gait_params[4]), 4))
+        empty = {"gait": r.name, "stance": key[1], "freq": key[2], "source": 0, "kept": [], "dropped": []}
+        c = out.setdefault(key, empty)
+        c["source"] += 1
+        (c["dropped"] if r.problems else c["kept"]).append(r)
+    return list(out.values())
+
+
+def plot_coverage(conditions: list[dict], path: Path) -> None:
+    """One panel per gait: kept / source clips per (phi_stance, f) condition (x: none kept)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(c["gait"] for c in conditions))
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
+    for ax, name in zip(axes[0], names):
+        for c in (c for c in conditions if c["gait"] == name):
+            frac = len(c["kept"]) / max(c["source"], 1)
+            if c["kept"]:
+                sc = ax.scatter(c["stance"], c["freq"], c=[frac], vmin=0, vmax=1, s=300, cmap="viridis")
+                ax.annotate(
+                    f"{len(c['kept'])}/{c['source']}",
+                    (c["stance"], c["freq"]),
+                    ha="center",
+                    va="center",
+                    color="w",
+                    fontsize=7,
+                )
+            else:
+                ax.scatter(c["stance"], c["freq"], marker="x", color="tab:red", s=80)
+        ax.set_title(name)
+        ax.set_xlabel("phi_stance")
+        ax.set_xlim(0.18, 0.82)
+        ax.set_ylim(0.5, 4.5)
+    axes[0][0].set_ylabel("f [Hz]")
+    if any(c["kept"] for c in conditions):
+        fig.colorbar(sc, ax=axes[0].tolist(), label="kept / source clips", shrink=0.8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80, bbox_inches="tight", metadata={"Software": None})
+    plt.close(fig)
+
+
+def _stats(rows: list[TrackingRow], key: str) -> str:
+    v = np.array([r.metrics[key] for r in rows], dtype=np.float64)
+    return f"{np.median(v):.3f} / {np.percentile(v, 95):.3f} / {v.max():.3f}"
+
+
+def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, command: str, minutes: float) -> str:
+    cfg = TrackingCfg()
+    kept = [r for r in rows if not r.problems]
+    dropped = [r for r in rows if r.problems]
+    names = list(dict.fromkeys(str(n) for n in source["gait_names"]))
+    counts = ", ".join(f"{n} {sum(r.name == n for r in kept)}/{sum(r.name == n for r in rows)}" for n in names)
+    variants = {}
+    for r in kept:
+        variants[r.variant] = variants.get(r.variant, 0) + 1
+    conditions = condition_rows(rows)
+    size = args.out.stat().st_size if args.out.is_file() else 0
+    err, allowed = speed_errors(data)
+    lines = [
+        "# CAMP dataset: the simulated Go1 tracking the trajectory-optimization clips",
+        "",
+        f"Generated by `{command}` from `{display_path(args.source)}` (the trajectory-optimization clips of"
+        " `python -m legged_gait.scripts.generate_camp_dataset`, summary in `trajopt_summary.md`) ->"
+        f" `{display_path(args.out)}` ({len(kept)} of {len(rows)} clips kept x {data['states'].shape[1]} frames at"
+        f" 50 Hz, {size / 1e6:.1f} MB; kept/source per gait: {counts}). This run: {minutes:.0f} min; from scratch"
+        " (no `--cache`) the 777 clips take about 34 min in one process (CPU, 2-core dev machine shared with other"
+        " jobs, 2026-12-17).",
+        "",
+        "## What the clips are",
+        "",
+        "Each clip is what the MuJoCo Go1 (`resources/robots/go1/go1.xml`, flat floor, friction"
+        f" {cfg.floor_friction:g}, 200 Hz physics) did while `legged_gait.motion.tracking` tracked the trajectory-"
+        "optimization clip of the same condition g^p, command and trunk height. The robot is driven only as a"
+        " policy drives it: one PD target per joint per 50 Hz step (Kp 20 / Kd 0.5 actuators, torque limits of the"
+        " model), `target = NOMINAL_JOINT_POS + ACTION_SCALE * a` with |a| <= 1 (the actor's tanh range; the"
+        " env's `_pre_physics` mapping), and no external force at any time. The controller is a state feedback"
+        " (whole-body inverse-dynamics feed-forward of the clip, stance-force distribution with a base PD wrench,"
+        " stance legs by IK over the planted feet, swing feet with a capture-point step correction; module"
+        f" docstring). Recorded: 2 s after a lead-in of >= {cfg.lead_in_s:g} s (whole gait cycles), states, trunk"
+        " pose and the foot contact forces of the simulation, stored with 12 mantissa bits (relative 1.2e-4; the"
+        " trunk position with 16, the forces with 8) so the non-repeating simulated clips fit in a few MB (LZMA).",
+        "",
+        "A clip is kept if its recording follows the clip: joint RMS error <="
+        f" {cfg.max_joint_rms:g} rad, mean trunk height error <= {100 * cfg.max_height_error:g} cm, RMS roll/pitch"
+        f" error <= {cfg.max_attitude_error:g} rad, contact = schedule on >= {100 * cfg.min_contact_match:g} % of"
+        " the (frame, foot) pairs away from a scheduled touch-down / lift-off, mean base-frame (v_x, v_y) within"
+        " 10 % of the command (at least 0.05 m/s: the dataset's speed check), yaw rate within"
+        f" max({cfg.yaw_rate_tolerance:g} rad/s, 10 %), trunk >= {100 * cfg.min_trunk_clearance:g} cm above the"
+        " ground, no thigh, calf or trunk contact, joints inside their range (up to 0.02 rad of MuJoCo's soft"
+        " limit) and below the motors' speed limits. A rejected clip is retried with the other controller settings"
+        " of `TRACKING_VARIANTS`"
+        f" ({len(TRACKING_VARIANTS)} in all), then with up to {args.random_tries} seeded random settings"
+        " (`random_variant`: gains x 1/2 .. 2, step correction, touch-down and lead-in ranges); kept clips by the"
+        " setting that passed (#0 the default, #1-6 the variants, #7+ random): "
+        + ", ".join(f"#{k} {v}" for k, v in sorted(variants.items()))
+        + ".",
+        "",
+        "Tracking of the kept clips (median / 95th percentile / max): "
+        f"joint RMS error {_stats(kept, 'joint_rms')} rad, trunk height error {_stats(kept, 'height_error')} m,"
+        f" roll/pitch RMS error {_stats(kept, 'attitude_error')} rad, speed error {_stats(kept, 'speed_error')} m/s,"
+        f" contact match {_stats(kept, 'contact_match')}, largest |a| {_stats(kept, 'max_action')}, share of"
+        f" targets at the band's edge {_stats(kept, 'saturation')}. Speed check of the file: largest error"
+        f" {err.max():.3f} m/s (allowed {allowed[np.argmax(err)]:.3f} for that clip); the two pacing clips of issue"
+        " 24 (source clips 346, 355) "
+        + ", ".join(
+            f"{r.clip}: "
+            + (
+                f"kept at ({r.metrics['mean_vx']:+.2f}, {r.metrics['mean_vy']:+.2f}) m/s for a command of"
+                f" ({r.command[0]:+.2f}, {r.command[1]:+.2f})"
+                if not r.problems
+                else f"dropped ({r.problems[0]})"
+            )
+            for r in rows
+            if r.clip in (346, 355)
+        )
+        + ".",
+        "",
+        "## Nominal pose and the clips' stance pose",
+        "",
+        "Mean joint positions over the scheduled stance frames (hip as |q|, legs of a pair averaged), per trunk"
+        " height, of the trajectory-optimization clips that were kept and of their tracked recordings, against"
+        " `go1.NOMINAL_JOINT_POS` (unchanged: the shipped checkpoint depends on it). The optimization places the"
+        " feet at the nominal pose's foot xy (`trajopt.nominal_feet`), so the stance pose differs from the nominal"
+        " by the knee bend its trunk height needs (the nominal pose stands the trunk at 0.33 m with straight PD"
+        " targets, 0.27 m once the soft PD sags); the tracked clips keep that, plus the PD robot's own sag.",
+        "",
+        *pose_table(source, data),
+        "",
+        "## Conditions",
+        "",
+        "`grid_coverage.png`: kept / source clips per (phi_stance, f). A condition with no kept clip is left out of"
+        " the env's condition grid (`legged_gait.envs.mdp.gait._INFEASIBLE`).",
+        "",
+        "| gait | stance | f [Hz] | source | kept | v_x kept [m/s] | dropped source clips |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in conditions:
+        vx = [r.command[0] for r in c["kept"]]
+        span = f"{min(vx):+.2f} .. {max(vx):+.2f}" if vx else "-"
+        reasons = ", ".join(str(r.clip) for r in c["dropped"]) or "-"
+        lines.append(
+            f"| {c['gait']} | {c['stance']:g} | {c['freq']:g} | {c['source']} | {len(c['kept'])} | {span} | {reasons} |"
+        )
+    lines += [
+        "",
+        f"## Dropped clips ({len(dropped)})",
+        "",
+        "| source clip | gait | stance | f [Hz] | command (v_x, v_y, w_z) | trunk [m] | first problems (last try) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in dropped:
+        cmd = ", ".join(f"{v:+.2f}" for v in r.command)
+        lines.append(
+            f"| {r.clip} | {r.name} | {r.gait_params[3]:g} | {r.gait_params[4]:g} | ({cmd}) | {r.base_height:.2f} |"
+            f" {'; '.join(r.problems[:2])}{'; ...' if len(r.problems) > 2 else ''} |"
+        )
+    lines.append("")
+    return "\n".join(lines)
+
+
+def infeasible_conditions(rows: list[TrackingRow]) -> dict[str, list[tuple[float, float]]]:
+    """Per env gait name: the (phi_stance, f) conditions of the source without a kept clip."""
+    out: dict[str, list[tuple[float, float]]] = {}
+    for c in condition_rows(rows):
+        if not c["kept"]:
+            out.setdefault(ENV_GAIT_NAMES[c["gait"]], []).append((c["stance"], c["freq"]))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    start = time.perf_counter()
+
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - start:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    source = load_camp_dataset(args.source, check_speed=False)
+    variants = ({},) if args.no_variants else TRACKING_VARIANTS
+    clips = None if args.clips is None else np.array(args.clips)
+    rows = track_dataset(source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache)
+    if not any(not r.problems for r in rows):
+        print("no clip was kept", file=sys.stderr)
+        return 1
+    data = tracked_dataset(rows, source)
+    save_camp_dataset(args.out, data, compression=zipfile.ZIP_LZMA)
+    argv_shown = list(argv if argv is not None else sys.argv[1:])
+    if "--cache" in argv_shown:  # where the cache lives does not change the output
+        i = argv_shown.index("--cache")
+        del argv_shown[i : i + 2]
+    command = " ".join(["python -m legged_gait.scripts.track_camp_dataset", *argv_shown]).strip()
+    minutes = (time.perf_counter() - start) / 60
+    args.docs.mkdir(parents=True, exist_ok=True)
+    (args.docs / "summary.md").write_text(summary_markdown(rows, source, data, args, command, minutes))
+    plot_coverage(condition_rows(rows), args.docs / "grid_coverage.png")
+    if args.rows is not None:
+        args.rows.parent.mkdir(parents=True, exist_ok=True)
+        args.rows.write_text(
+            json.dumps(
+                [
+                    {
+                        "clip": r.clip,
+                        "gait": r.name,
+                        "gait_params": np.asarray(r.gait_params).tolist(),
+                        "command": np.asarray(r.command).tolist(),
+                        "base_height": r.base_height,
+                        "variant": r.variant,
+                        "metrics": r.metrics,
+                        "problems": r.problems,
+                    }
+                    for r in rows
+                ],
+                indent=1,
+            )
+        )
+    kept = sum(not r.problems for r in rows)
+    log(
+        f"wrote {display_path(args.out)}: {kept}/{len(rows)} clips kept; infeasible conditions: "
+        f"{infeasible_conditions(rows)}"
+    )
+    lost = [r for r in rows if r.paper and r.problems]
+    if lost:
+        print(
+            "paper clips dropped: " + ", ".join(f"{r.clip} {r.name} {r.gait_params[4]:g} Hz" for r in lost),
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

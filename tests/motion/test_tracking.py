@@ -1,0 +1,147 @@
+"""Tracking a CAMP clip with the simulated Go1: only policy actions drive the robot, the recording is reproducible
+from them, follows its clip, and a clip the robot cannot follow is rejected. Small: one clip, 0.4 s lead-in."""
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from legged_gait.motion.dataset import FPS, load_camp_dataset, paper_mask, speed_errors
+from legged_gait.motion.tracking import (
+    ClipReference,
+    Go1Sim,
+    TrackingCfg,
+    inverse_dynamics,
+    track_clip,
+    track_dataset,
+    tracked_dataset,
+    tracking_metrics,
+    tracking_problems,
+)
+from legged_gait.motion.trajopt import GRAVITY
+from legged_gait.robots import go1
+from legged_gait.utils.config import ConfigError, ensure_checked
+
+SHORT = TrackingCfg(lead_in_s=0.4, record_s=1.0)
+
+
+@pytest.fixture(scope="module")
+def data():
+    return load_camp_dataset()
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Go1Sim()
+
+
+@pytest.fixture(scope="module")
+def trot(data):
+    """The paper's trotting clip at 4 Hz (0.5 m/s)."""
+    paper = np.flatnonzero(paper_mask(data))
+    c = next(i for i in paper if data["gait_names"][i] == "trotting" and data["gait_params"][i, 4] == 4.0)
+    return ClipReference.from_dataset(data, int(c))
+
+
+@pytest.fixture(scope="module")
+def tracked(sim, trot):
+    return track_clip(sim, trot, SHORT)
+
+
+def test_only_policy_actions_drive_the_robot(sim, trot, tracked):
+    """Replaying the recorded actions open loop (target = nominal + scale * a, nothing else) from the clip's first
+    frame reproduces the recorded window; every action is inside the policy's band."""
+    assert np.abs(tracked.actions).max() <= SHORT.action_bound + 1e-9
+    assert tracked.start == lead_steps(trot, SHORT) and tracked.states.shape == (int(SHORT.record_s * FPS) + 1, 30)
+    model = sim.model
+    mjd = mujoco.MjData(model)
+    mjd.qpos[:], mjd.qvel[:] = trot.qpos[0], trot.qvel[0]
+    mujoco.mj_forward(model, mjd)
+    replay = []
+    for step, action in enumerate(tracked.actions):
+        if step >= tracked.start:
+            replay.append(np.concatenate([mjd.qpos[7:], mjd.qvel[6:]]))
+        mjd.ctrl[:] = go1.NOMINAL_JOINT_POS + go1.ACTION_SCALE * action
+        for _ in range(4):
+            mujoco.mj_step(model, mjd)
+    replay.append(np.concatenate([mjd.qpos[7:], mjd.qvel[6:]]))
+    np.testing.assert_allclose(np.array(replay), tracked.states[:, :24], atol=1e-6)
+    assert np.all(mjd.xfrc_applied == 0.0)
+
+
+def lead_steps(ref, cfg):
+    from legged_gait.motion.tracking import lead_in_steps
+
+    return lead_in_steps(ref, cfg)
+
+
+def test_tracked_clip_follows_its_reference(trot, tracked):
+    metrics = tracking_metrics(tracked, trot)
+    assert tracking_problems(metrics, trot, SHORT) == []
+    assert metrics["joint_rms"] < 0.1 and metrics["height_error"] < 0.02 and metrics["contact_match"] > 0.85
+    assert metrics["mean_vx"] == pytest.approx(0.5, abs=0.05)
+    # the recorded window starts at the reference's phase 0: its contacts follow the schedule from frame 0
+    assert tracked.contact[0].tolist() == tracked.contact[int(FPS / trot.gait_params[4])].tolist()
+
+
+def test_a_clip_the_robot_cannot_follow_is_rejected(sim, data, trot):
+    """The same clip with its trunk 12 cm higher (legs too short for it): rejected, the reason named."""
+    lifted = replace(trot, qpos=trot.qpos.copy(), cycle_from=trot.cycle_from + [0, 0, 0.12])
+    lifted.qpos[:, 2] += 0.12
+    lifted.cycle_to = trot.cycle_to + [0, 0, 0.12]
+    tracked = track_clip(sim, lifted, SHORT)
+    problems = tracking_problems(tracking_metrics(tracked, lifted), lifted, SHORT)
+    assert any("height error" in p for p in problems), problems
+
+
+def test_reference_repeats_under_the_cycle_map(trot):
+    """Step P + k of the reference is frame k moved by the cycle map (yaw ``cycle_yaw`` about the first frame, then
+    to the last frame), same joints and base-frame velocity; the mean base-frame velocity is the command's."""
+    p = trot.period
+    c, s = np.cos(trot.cycle_yaw), np.sin(trot.cycle_yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    for k in (0, 7, p - 1):
+        qpos, qvel, frame = trot.at(p + k)
+        assert frame == k
+        np.testing.assert_allclose(qpos[:3], rot @ (trot.qpos[k, :3] - trot.cycle_from) + trot.cycle_to, atol=1e-9)
+        np.testing.assert_allclose(qpos[7:], trot.qpos[k, 7:], atol=1e-12)
+        np.testing.assert_allclose(_rot(qpos[3:7]), rot @ _rot(trot.qpos[k, 3:7]), atol=1e-9)
+        np.testing.assert_allclose(qvel[3:], trot.qvel[k, 3:], atol=1e-12)
+        np.testing.assert_allclose(qvel[:3], rot @ trot.qvel[k, :3], atol=1e-9)
+    assert abs(trot.cycle_yaw) < 0.05  # a straight clip
+    body_v = np.einsum("fji,fj->fi", _rot(trot.qpos[:-1, 3:7]), trot.qvel[:-1, :3]).mean(0)
+    np.testing.assert_allclose(body_v[:2], trot.command[:2], atol=1e-6)
+
+
+def _rot(quat):
+    from legged_gait.motion.kinematics import quat_to_rotmat
+
+    return quat_to_rotmat(quat)
+
+
+def test_inverse_dynamics_carries_the_weight(sim, trot):
+    """Over a cycle the ground supplies the robot's weight; the stance feet's forces supply the base wrench."""
+    ff = inverse_dynamics(sim, trot, TrackingCfg())
+    assert ff.wrench[:-1, 2].mean() == pytest.approx(sim.mass * GRAVITY, rel=0.05)
+    assert np.abs(ff.forces[:-1, :, 2].sum(1).mean() - sim.mass * GRAVITY) < 0.1 * sim.mass * GRAVITY
+    assert np.all(ff.forces[..., 2] >= 0.0)
+
+
+def test_track_dataset_keeps_and_stores_clips(data, trot):
+    """track_dataset on two clips: kept clips come back in the file format, with their source index, and pass the
+    dataset's speed check."""
+    clips = np.array([0, 2])
+    rows = track_dataset(data, replace(SHORT, lead_in_s=0.5), variants=({},), clips=clips)
+    kept = [r for r in rows if not r.problems]
+    assert [r.clip for r in rows] == clips.tolist() and kept
+    out = tracked_dataset(rows, data)
+    assert out["states"].shape == (len(kept), int(SHORT.record_s * FPS) + 1, 30)
+    assert out["source_clip"].tolist() == [r.clip for r in kept]
+    err, allowed = speed_errors(out)
+    assert np.all(err <= allowed)
+
+
+def test_config_errors_name_the_field():
+    with pytest.raises(ConfigError, match="max_joint_rms"):
+        ensure_checked(TrackingCfg(max_joint_rms=-1.0))
