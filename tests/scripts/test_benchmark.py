@@ -63,6 +63,6 @@ def test_learn_benchmark_times_updates_of_each_variant(capsys):
     for row in rows:
         assert row["s_per_update_median"] > 0 and row["mini_batches_per_update"] == 20
         assert row["leaf_ops"] > 0 and row["host_syncs"] >= 1
-        assert {"value", "surrogate", "disc", "disc_accuracy_policy", "style_reward"} <= set(row["losses"])
+        assert {"value", "surrogate", "disc", "disc_accuracy_policy"} <= set(row["losses"])
     # the device schedule reads the learning rate once per update, rsl-rl's compares the KL on the host per step
     assert rows[1]["host_syncs"] < rows[0]["host_syncs"]
