@@ -287,3 +287,50 @@ def test_configure_multi_gpu_on_cuda_matches_rsl_rl(monkeypatch, case):
         outcomes.append((vars(runner), list(calls), error))
     assert outcomes[1] == outcomes[0]
     assert (outcomes[0][2] is None) == (case in ("single process", "rank 1 of 2"))
+
+
+def test_fused_optimizers_and_the_device_lr_schedule_keep_the_learning_maths(dataset):
+    """What CUDA runs by default (fused Adam for PPO and D, the adaptive-KL rate kept on the device) against rsl-rl's
+    path (per-tensor Adam, the KL compared on the host), on the CPU: the same rates bit for bit, parameters and
+    discriminator equal to float rounding."""
+    env_a, env_b = DummyEnv(NUM_ENVS, seed=3), DummyEnv(NUM_ENVS, seed=3)
+    obs_a, obs_b = env_a.get_observations(), env_b.get_observations()
+    torch.manual_seed(0)
+    actor = GaitActor(obs_a, OBS_GROUPS, "actor", env_a.num_actions, **ACTOR)
+    critic = GaitCritic(obs_a, OBS_GROUPS, "critic", 1, **CRITIC)
+    algs = []
+    for impl, on_device in (("default", False), ("fused", True)):
+        storage = RolloutStorage("rl", NUM_ENVS, NUM_STEPS, obs_a, [env_a.num_actions], "cpu")
+        torch.manual_seed(1)  # the discriminator's initial weights
+        alg = CAMPPPO(
+            copy.deepcopy(actor),
+            copy.deepcopy(critic),
+            storage,
+            camp_cfg={**camp_off_cfg(dataset), "style_reward_weight": 0.5},
+            optimizer_impl=impl,
+            lr_schedule_on_device=on_device,
+            **PPO_CASES["defaults"],
+        )
+        alg.train_mode()
+        algs.append(alg)
+    rsl, fast = algs
+    assert fast.optimizer.param_groups[0]["fused"] and torch.is_tensor(fast.optimizer.param_groups[0]["lr"])
+    assert not rsl.optimizer.param_groups[0]["fused"] and isinstance(rsl.optimizer.param_groups[0]["lr"], float)
+    rates = []
+    for it in range(ITERATIONS):
+        obs_a = rollout(rsl, env_a, obs_a, seed=10 + it)
+        obs_b = rollout(fast, env_b, obs_b, seed=10 + it)
+        torch.manual_seed(20 + it)
+        losses_a = rsl.update()
+        torch.manual_seed(20 + it)
+        losses_b = fast.update()
+        assert fast.learning_rate == rsl.learning_rate  # the same schedule, float64 on the device
+        rates.append(rsl.learning_rate)
+        for key in ("value", "surrogate", "disc"):
+            assert losses_b[key] == pytest.approx(losses_a[key], rel=1e-3, abs=1e-5), key
+    assert rates[-1] != PPO_CASES["defaults"].get("learning_rate", 1e-3)  # the schedule acted
+    for a, b in ((rsl.actor, fast.actor), (rsl.critic, fast.critic), (rsl.discriminator, fast.discriminator)):
+        for (name, pa), pb in zip(a.state_dict().items(), b.state_dict().values()):
+            torch.testing.assert_close(pb, pa, rtol=1e-4, atol=1e-6, msg=lambda m, n=name: f"{n}: {m}")
+    saved = fast.save()["optimizer_state_dict"]["param_groups"][0]["lr"]
+    assert isinstance(saved, float) and saved == pytest.approx(fast.learning_rate, rel=1e-6)  # checkpoints: a float
