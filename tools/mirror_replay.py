@@ -90,12 +90,12 @@ def main(argv=None) -> list[dict]:
     freq = np.array([s.freq for s in specs[:n_real]])
     fid = gait_fidelity(c, freq, env.dt, valid=valid, max_gap=0)
     w = valid.astype(np.float64)
-    cnt = w.sum(1).clip(min=1)
 
-    def mean(x):
-        return (torch.stack(x, 1)[:n_real].numpy() * (w if x[0].dim() == 1 else w[..., None])).sum(1) / (
-            cnt if x[0].dim() == 1 else cnt[:, None]
-        )
+    def mean(series: list[torch.Tensor]) -> np.ndarray:
+        """Per world: the mean over its valid steps of a per-step (N, ...) series."""
+        a = torch.stack(series, 1)[:n_real].numpy()
+        ww = w.reshape(w.shape + (1,) * (a.ndim - 2))
+        return (a * ww).sum(1) / ww.sum(1).clip(min=1)
 
     yaw_m, vel_m, rew_m = mean(yaw), mean(vel), mean(rew)
     rows = []
@@ -113,7 +113,11 @@ def main(argv=None) -> list[dict]:
                         "fell": int((~al[sel, -1]).sum()),
                         "duty": np.nanmean(fid.duty[sel], 0).round(3).tolist(),
                         "touchdowns_per_s": np.nanmean(fid.step_freq[sel], 0).round(2).tolist(),
-                        "offsets": circular_mean(fid.offsets[sel], axis=0)[0].round(3).tolist(),
+                        "offsets": circular_mean(
+                            np.nan_to_num(fid.offsets[sel]), axis=0, weights=np.isfinite(fid.offsets[sel])
+                        )[0]
+                        .round(3)
+                        .tolist(),
                         "yaw_rate": round(float(yaw_m[sel].mean()), 3),
                         "v_x": round(float(vel_m[sel, 0].mean()), 3),
                         "v_y": round(float(vel_m[sel, 1].mean()), 3),

@@ -3,9 +3,9 @@
 Pairs of worlds of one env hold a hand-made state, command and gait and their left-right mirror; stepped with mirrored
 actions, the observations mirror (every group, column by column), every reward term is unchanged and the physics stays
 mirrored. Randomization and noise are off, the backend is native MuJoCo on the CPU. The symmetric model makes the
-mirrored worlds agree to float rounding (MuJoCo's own arithmetic is mirror-exact here); the model's former asymmetries
-(right calves' COM not mirrored, trunk COM 2 mm left) broke the physics check by 1e-4 rad after one step and 3e-2 rad
-after ten.
+mirrored worlds agree to float rounding (qpos and qvel bitwise: MuJoCo's arithmetic is mirror-exact here); each of the
+model's former asymmetries (right calves' COM not mirrored, trunk COM 2 mm left, trunk products of inertia) failed it
+at the initial state's foot forces (0.001-0.024 N), and they moved the joints 3e-2 rad apart in ten random steps.
 """
 
 import math
@@ -233,7 +233,7 @@ def _set_mirrored_pairs(env, g: torch.Generator) -> tuple[torch.Tensor, torch.Te
 
     q = env.home_qpos.expand(n, -1).clone()
     q[src, 0:2] = u(k, 2, a=0.5)
-    q[src, 2] = 0.31 + u(k, a=0.01)  # feet pressed into the floor: every foot force is nonzero
+    q[src, 2] = 0.31 + u(k, a=0.01)  # feet pressed into the floor: most feet loaded
     q[src, 3:7] = _quat_from_rpy(u(k, 3, a=0.15))
     q[src, 7:] += u(k, 12, a=0.15)
     v = torch.zeros(n, env.mjm.nv)
