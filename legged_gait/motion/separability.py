@@ -42,7 +42,7 @@ class ClassifierCfg:
     """The classifier and its training (Adam, binary cross-entropy, balanced batches)."""
 
     hidden_dims: Annotated[tuple[int, ...], Gt(0)] = (256, 256)
-    steps: Annotated[int, Ge(1)] = 3000
+    steps: Annotated[int, Ge(1)] = 2000
     batch_size: Annotated[int, Ge(2)] = 512  # per class
     learning_rate: Annotated[float, Gt(0)] = 1e-3
     weight_decay: Annotated[float, Ge(0)] = 1e-4

@@ -17,7 +17,7 @@ dataset's ``source_clip``):
 Also the figures of issue 24 for the three sets (mean front thigh / rear calf in stance, roll-rate spread, mean
 per-step joint-velocity change). Writes ``--json`` and the figure ``--figure`` (default docs/motion/motion_gap.png).
 
-    python -m legged_gait.scripts.motion_gap --json docs/motion/motion_gap.json      # ~20 min on 2 CPU cores
+    python -m legged_gait.scripts.motion_gap --json docs/motion/motion_gap.json      # ~35 min on one CPU core
 """
 
 from __future__ import annotations
@@ -106,7 +106,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dataset", type=Path, default=CAMP_DATASET)
     parser.add_argument("--checkpoint", type=Path, default=POLICIES_DIR / "go1_gaits" / "model.pt")
     parser.add_argument("--steps", type=int, default=ClassifierCfg.steps, help="classifier training steps")
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (more is slower on a busy machine)")
+    parser.add_argument(
+        "--rollouts", type=Path, default=None, help="cache of the re-tracked and policy states (.npz; reused if there)"
+    )
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--figure", type=Path, default=DOCS_FIGURE)
     args = parser.parse_args(argv)
@@ -123,12 +126,20 @@ def main(argv: list[str] | None = None) -> int:
     to_states = source["states"][data["source_clip"]]
     params, names = data["gait_params"], data["gait_names"]
     cfg = ClassifierCfg(steps=args.steps)
-    log("re-tracking the tracked clips")
-    again, again_valid = retrack(data, log=log)
-    log("policy rollouts")
-    from legged_gait.motion.policy_clips import policy_clips
+    if args.rollouts is not None and args.rollouts.is_file():
+        with np.load(args.rollouts) as f:
+            keys = ("again", "again_valid", "policy", "policy_valid")
+            again, again_valid, policy, policy_valid = (f[k] for k in keys)
+    else:
+        log("re-tracking the tracked clips")
+        again, again_valid = retrack(data, log=log)
+        log("policy rollouts")
+        from legged_gait.motion.policy_clips import policy_clips
 
-    policy, policy_valid = policy_clips(args.checkpoint, data)
+        policy, policy_valid = policy_clips(args.checkpoint, data)
+        if args.rollouts is not None:
+            args.rollouts.parent.mkdir(parents=True, exist_ok=True)
+            np.savez(args.rollouts, again=again, again_valid=again_valid, policy=policy, policy_valid=policy_valid)
     pairs = {
         "before: optimization clips vs the robot tracking them": (to_states, data["states"], None),
         "after: tracked clips vs the robot tracking them": (data["states"], again, again_valid),
