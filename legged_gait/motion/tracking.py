@@ -102,7 +102,7 @@ class TrackingCfg:
     kd_planar: Annotated[float, Ge(0)] = 12.0
     max_planar_error: Annotated[float, Gt(0)] = 0.05  # m, xy position error clipped to this
     kp_attitude: Annotated[float, Ge(0)] = 600.0  # roll, pitch
-    kd_attitude: Annotated[float, Ge(0)] = 50.0
+    kd_attitude: Annotated[float, Ge(0)] = 20.0  # 50 rocks the trunk at 25 Hz (the 50 Hz loop's Nyquist rate)
     kp_yaw: Annotated[float, Ge(0)] = 30.0
     kd_yaw: Annotated[float, Ge(0)] = 8.0
     force_damping: Annotated[float, Gt(0)] = 1e-3  # damped least squares of the force distribution
@@ -114,6 +114,9 @@ class TrackingCfg:
     max_step_correction: Annotated[float, Ge(0)] = 0.08  # m
     early_touchdown: Annotated[float, Ge(0)] = 0.5  # a foot down after this share of its swing supports (1: never)
     stance_ik: bool = True  # stance-leg targets by IK over the planted foot (False: the reference joint angles)
+    # the stance IK's base goal: the current pose moved towards the reference by at most this much
+    pose_step: Annotated[float, Gt(0)] = 0.02  # m
+    pose_rotation_step: Annotated[float, Gt(0)] = 0.1  # rad
     # acceptance (recorded window vs the reference clip)
     max_joint_rms: Annotated[float, Gt(0)] = 0.15  # rad, RMS joint-position error over joints and frames
     max_height_error: Annotated[float, Gt(0)] = 0.04  # m, mean |trunk height error|
@@ -442,8 +445,8 @@ class TrackingController:
         base_pos, rot = data.qpos[:3].copy(), data.xmat[sim.trunk].reshape(3, 3).copy()
         if cfg.stance_ik and legs.size:
             # the base pose to reach over the planted feet: current pose moved towards the reference (clipped)
-            pos_des = base_pos + _clip_norm(base_mid - base_pos, 0.02)
-            rot_des = _rotvec_to_mat(_clip_norm(_rotation_error(rot_mid, rot), 0.1)) @ rot
+            pos_des = base_pos + _clip_norm(base_mid - base_pos, cfg.pose_step)
+            rot_des = _rotvec_to_mat(_clip_norm(_rotation_error(rot_mid, rot), cfg.pose_rotation_step)) @ rot
             quat_des = np.empty(4)
             mujoco.mju_mat2Quat(quat_des, rot_des.reshape(-1))
             feet_w = data.geom_xpos[sim.foot_geoms[legs]].copy()
@@ -657,12 +660,13 @@ def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: Tracki
 #: :class:`TrackingCfg`; the closed loop is sensitive to them, so a clip that one setting loses another may keep).
 TRACKING_VARIANTS: tuple[dict, ...] = (
     {},
-    {"kp_attitude": 300.0, "kd_attitude": 30.0},
+    {"kp_attitude": 300.0, "kd_attitude": 15.0},
     {"early_touchdown": 0.3},
     {"target_limit_margin": 0.02},
     {"step_position_gain": 0.3, "raibert_gain": 0.2},
     {"stance_ik": False},
-    {"kp_attitude": 300.0, "kd_attitude": 30.0, "target_limit_margin": 0.02, "lead_in_s": 1.5},
+    {"kp_attitude": 300.0, "kd_attitude": 15.0, "target_limit_margin": 0.02, "lead_in_s": 1.5},
+    {"kd_attitude": 50.0},  # stiff attitude damping: rocks the trunk faster, but holds narrow single-leg stances
 )
 
 
@@ -745,7 +749,7 @@ def track_dataset(
             if path is not None and path.is_file():
                 tracked = pickle.loads(path.read_bytes())[0]
             else:
-                tracked = track_clip(sim, ref, setting)
+                tracked = track_clip(sim, ref, setting, seed=int(c))
                 if path is not None:
                     path.parent.mkdir(parents=True, exist_ok=True)
                     path.write_bytes(pickle.dumps((tracked,)))

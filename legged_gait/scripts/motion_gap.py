@@ -8,8 +8,9 @@ dataset's ``source_clip``):
 * before, dataset vs the simulated robot tracking it: the optimization clips vs the tracked recordings (what the PD
   robot does when driven towards them, i.e. the tracked dataset itself);
 * after, dataset vs the simulated robot tracking it: the tracked clips vs a second tracking run *of the tracked
-  clips*, from a perturbed start (joints +-0.05 rad, trunk velocity +-0.1 m/s, joint velocities +-1 rad/s) and
-  without lead-in: the dataset is reachable if a fresh attempt reproduces it;
+  clips* (the same procedure, ``track_dataset``), from a perturbed start (joints +-0.05 rad, trunk velocity
+  +-0.1 m/s, joint velocities +-1 rad/s): the dataset is reachable if a fresh attempt reproduces it (clips whose
+  re-tracking fails the tracking checks are left out of both sets);
 * the shipped policy (``--checkpoint``) run under each kept clip's condition, command and trunk height
   (``legged_gait.motion.policy_clips``: its in-range transitions) vs the optimization clips (before) and vs the
   tracked clips (after).
@@ -26,7 +27,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -34,28 +34,26 @@ import torch
 
 from legged_gait.motion.dataset import BASE_ANG_VEL, JOINT_VEL, load_camp_dataset
 from legged_gait.motion.separability import ClassifierCfg, separability
-from legged_gait.motion.tracking import ClipReference, Go1Sim, TrackingCfg, track_clip
+from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, track_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, POLICIES_DIR, REPO_ROOT
-from legged_gait.scripts.track_camp_dataset import TRAJOPT_DATASET, mean_stance_pose
+from legged_gait.scripts.track_camp_dataset import RANDOM_TRIES, TRAJOPT_DATASET, mean_stance_pose
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "motion_gap.png"
-#: the second tracking run of the "after" test: from a perturbed start, recorded from the clip's first frame
-RETRACK = TrackingCfg(lead_in_s=0.0, init_joint_noise=0.05, init_velocity_noise=0.1)
+#: the second tracking run of the "after" test: the same procedure as the dataset's (controller settings tried in
+#: turn, the recording checked against the clip), from a perturbed start
+RETRACK = TrackingCfg(init_joint_noise=0.05, init_velocity_noise=0.1)
 
 
 def retrack(data: dict[str, np.ndarray], cfg: TrackingCfg = RETRACK, log=None) -> tuple[np.ndarray, np.ndarray]:
-    """(states (C, F, 30), valid (C,)): the simulated robot tracking every clip of ``data`` once more (seed = clip
-    index); invalid where it fell (trunk below ``cfg.min_trunk_clearance`` or a thigh / calf / trunk contact)."""
-    sim = Go1Sim(cfg.floor_friction)
+    """(states (C, F, 30), valid (C,)): the simulated robot tracking every clip of ``data`` once more with
+    ``track_dataset`` (its variants and random settings, from ``cfg``'s perturbed start); valid where a recording
+    passed the tracking checks against the clip."""
+    rows = track_dataset(data, cfg, TRACKING_VARIANTS, log=log, random_tries=RANDOM_TRIES)
     states = np.zeros_like(data["states"], dtype=np.float32)
     valid = np.zeros(len(states), dtype=bool)
-    for c in range(len(states)):
-        setting = replace(cfg, record_s=(states.shape[1] - 1) / 50)
-        tracked = track_clip(sim, ClipReference.from_dataset(data, c), setting, c)
-        states[c] = tracked.states
-        valid[c] = tracked.trunk_clearance >= cfg.min_trunk_clearance and not tracked.body_contact
-        if log is not None and (c + 1) % 100 == 0:
-            log(f"re-tracked {c + 1}/{len(states)} clips")
+    for c, row in enumerate(rows):
+        if row.tracked is not None:
+            states[c], valid[c] = row.tracked.states, True
     return states, valid
 
 

@@ -206,7 +206,7 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
         " of `TRACKING_VARIANTS`"
         f" ({len(TRACKING_VARIANTS)} in all), then with up to {args.random_tries} seeded random settings"
         " (`random_variant`: gains x 1/2 .. 2, step correction, touch-down and lead-in ranges); kept clips by the"
-        " setting that passed (#0 the default, #1-6 the variants, #7+ random): "
+        " setting that passed (#0 the default, #1-7 the variants, #8+ random): "
         + ", ".join(f"#{k} {v}" for k, v in sorted(variants.items()))
         + ".",
         "",

@@ -39,13 +39,13 @@ def _stance_targets(height: float) -> tuple[np.ndarray, np.ndarray]:
 def test_camp_clips_need_no_action_beyond_one():
     """The CAMP clips lie inside the tanh range (|a| < 1) of the action band: the simulated Go1 recorded them under
     PD targets with |a| <= 1 (``legged_gait.motion.tracking``, tests/motion/test_tracking.py), so only where the
-    dynamics overshoot a target does a joint angle leave the band (5.7e-5 of the committed samples, a hip pressed
-    to its joint limit at most)."""
+    dynamics overshoot a target does a joint angle leave the band (4.9e-5 of the committed samples, |a| = 1.26 at
+    most)."""
     data = load_camp_dataset()
     q = data["states"][..., :12]
     a = np.abs(q - go1.NOMINAL_JOINT_POS) / go1.ACTION_SCALE
     assert (a > 1.0).mean() < 1e-4, f"{(a > 1.0).mean():.1e} of the joint angles outside |a| < 1"
-    assert a.max() < 1.7, f"max |a| = {a.max():.2f} at joint {a.max(axis=(0, 1)).argmax()}"
+    assert a.max() < 1.5, f"max |a| = {a.max():.2f} at joint {a.max(axis=(0, 1)).argmax()}"
 
 
 @pytest.mark.parametrize("height", [0.1, 0.4])

@@ -3,8 +3,8 @@
 clearly above policy-like negatives, and does not penalise speed itself. Small: two gaits, a small network.
 
 On the tracked (simulated) clips the noisy negatives (0.5 x the state std) come closer to the expert than on the
-optimization's clips (their own motion varies from cycle to cycle): 0.17 - 0.2 below it here, the time-shifted and
-other-gait negatives 0.38 - 0.45 below."""
+optimization's clips (their own motion varies from cycle to cycle): 0.18 below it here, the time-shifted and
+other-gait negatives 0.44 and 0.49 below."""
 
 import numpy as np
 import pytest
