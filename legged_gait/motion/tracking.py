@@ -250,6 +250,8 @@ class Go1Sim:
         add_floor(spec, friction=friction)
         self.model = spec.compile()
         self.inverse_model = spec.compile()
+        # identifies the model in the tracking cache: a changed mass, inertia or geometry invalidates it
+        self.fingerprint = hashlib.sha1(spec.to_xml().encode()).hexdigest()[:12]
         self.inverse_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         m = self.model
         self.trunk = m.body("trunk").id
@@ -728,7 +730,7 @@ def track_dataset(
     ``variants`` (overrides of ``cfg``) in turn, then up to ``random_tries`` settings of :func:`random_variant`
     (seeded by the clip's condition, command and height, so a run is reproducible); one :class:`TrackingRow` per
     clip (``tracked`` set for kept clips). ``cache``: a folder keeping each (clip, setting) outcome, keyed by
-    the clip's arrays and the setting, so an interrupted or extended run resumes (delete it after changing the
+    the clip's arrays, the setting and the robot model, so an interrupted or extended run resumes (delete it after changing the
     controller's code)."""
     from dataclasses import replace
 
@@ -744,7 +746,9 @@ def track_dataset(
             setting = replace(cfg, **overrides)
             path = None
             if cache is not None:
-                key = hashlib.sha1(ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode()).hexdigest()[:20]
+                key = hashlib.sha1(
+                    ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode() + sim.fingerprint.encode()
+                ).hexdigest()[:20]
                 path = Path(cache) / f"{key}.pkl"
             if path is not None and path.is_file():
                 tracked = pickle.loads(path.read_bytes())[0]
