@@ -34,7 +34,7 @@ terrain:
   - wave
   - wave
   - stairs_up
-  - stairs_down
+  - stairs_up
   - discrete
   - discrete
   cols_per_kind: 1
@@ -79,9 +79,8 @@ terrain:
 terrain_curriculum:
   enabled: false
   max_init_level: 0
-  up_lin_track: 0.35
   up_distance_frac: 0.8
-  down_lin_track: 0.1
+  promote_distance: null
   down_distance_frac: 0.5
   min_command_distance: 2.0
   agile_switch: true
@@ -187,8 +186,6 @@ gait:
       - 4.0
     pace:
     - - 0.25
-      - 1.0
-    - - 0.25
       - 2.0
     - - 0.25
       - 3.0
@@ -228,17 +225,11 @@ gait:
       - 4.0
     pronk:
     - - 0.25
-      - 3.0
-    - - 0.25
       - 4.0
-    - - 0.375
-      - 2.0
     - - 0.375
       - 3.0
     - - 0.375
       - 4.0
-    - - 0.5
-      - 2.0
     - - 0.5
       - 3.0
     - - 0.5
@@ -319,8 +310,10 @@ commands:
   - -1.0
   - 1.0
   curriculum: true
-  lin_threshold: 0.35
-  ang_threshold: 0.25
+  lin_error_threshold: 0.24
+  ang_error_threshold: 0.3
+  adaptive_heading: true
+  heading_stiffness: 0.5
   neighbor_cells: 1
   weight_step: 0.2
   small_command_threshold: 0.2
@@ -331,11 +324,19 @@ rewards:
       common_only: false
       sigma: 0.15
       squared: false
+      start_sigma: 0.25
+      anneal_steps:
+      - 7200
+      - 24000
     tracking_ang_vel:
       weight: 0.5
       common_only: false
       sigma: 0.15
       squared: false
+      start_sigma: 0.25
+      anneal_steps:
+      - 7200
+      - 24000
     torques:
       weight: -0.0001
       common_only: false
@@ -370,7 +371,7 @@ noise:
   ang_vel: 0.2
   dof_pos: 0.01
   dof_vel: 1.5
-  height_scan: 0.1
+  height_scan: 0.0
 domain_rand:
   enabled: true
   friction_range:
@@ -392,6 +393,7 @@ domain_rand:
   ext_force_point_range:
   - -0.1
   - 0.1
+  fixed_foot_friction: null
 termination:
   episode_length_s: 20.0
   trunk_contact_force: 1.0

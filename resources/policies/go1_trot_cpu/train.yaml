@@ -4,7 +4,7 @@ runner:
   max_iterations: 600
   save_interval: 25
   experiment_name: go1_gaits
-  run_name: cpu_trot
+  run_name: cpu_trot_resumed
   logger: tensorboard
   check_for_nan: true
   save_on_interrupt: true
@@ -39,6 +39,8 @@ algorithm:
   estimator_loss_coef: 1.0
   framework: concurrent
   hrl_phase1_iterations: 25000
+  optimizer_impl: auto
+  lr_schedule_on_device: true
   camp:
     dataset_path: resources/robots/go1/camp_dataset.npz
     dataset_subset: all
@@ -55,6 +57,9 @@ algorithm:
     replay_buffer_size: 20000
     batch_size: 256
     state_normalization: true
+  symmetry:
+    mirror_loss_coef: 5.0
+    data_augmentation_func: legged_gait.envs.mirror:augment_mirror
 actor:
   class_name: legged_gait.algo.models:GaitActor
   stm_hidden_dims:
