@@ -114,9 +114,14 @@ class VideoRecorder:
                 scene.ngeom += 1
 
     def frame_from_qpos(self, qpos: np.ndarray) -> np.ndarray:
-        """Copy ``qpos (nq,)`` into the recorder's data, run kinematics and render one frame."""
+        """Copy ``qpos (nq,)`` into the recorder's data, run kinematics and render one frame.
+
+        ``mj_comPos`` after ``mj_kinematics``: the tracking camera looks at ``data.subtree_com`` of its body, which
+        kinematics alone leaves at its old value (the camera would stay where the robot started).
+        """
         self.data.qpos[:] = qpos
         self._mj.mj_kinematics(self.model, self.data)
+        self._mj.mj_comPos(self.model, self.data)
         return self.frame()
 
     def close(self) -> Path:
