@@ -29,6 +29,9 @@ setup(
         "motion": ["casadi>=3.6"],
         # plots, video, t-SNE of the latent space
         "viz": ["matplotlib>=3.7", "imageio>=2.30", "imageio-ffmpeg>=0.5", "scikit-learn>=1.3"],
+        # the deployable policy.onnx in sim2sim.py (onnxruntime is ~80 MB installed: not part of dev / the CI set-up;
+        # the test that runs policy.onnx skips without it)
+        "onnx": ["onnxruntime>=1.17"],
         "dev": [
             "pytest>=8",
             "ruff>=0.5",

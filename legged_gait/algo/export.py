@@ -18,7 +18,6 @@ normalization is inside. Joint targets are ``nominal_joint_pos + action_scale * 
 
 from __future__ import annotations
 
-import json
 import os
 import warnings
 from collections.abc import Sequence
@@ -31,6 +30,7 @@ import torch.nn as nn
 from legged_gait.algo.models import DeployableGaitPolicy, GaitActor
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, ObsGroup
 from legged_gait.robots import go1
+from legged_gait.utils.cli import json_text
 
 ONNX_OPSET = 18
 
@@ -125,6 +125,34 @@ def load_program(path: str | os.PathLike) -> nn.Module:
     return torch.export.load(os.fspath(path)).module()
 
 
+class OnnxPolicy:
+    """The ``.onnx`` of :func:`export_policy` in onnxruntime (CPU), called like the other exports:
+    ``(history, command, gait, mode)`` float32 tensors (B, ...) -> actions (B, 12) tensor.
+
+    Needs the optional package ``onnxruntime`` (``pip install 'legged_gait[onnx]'``); ImportError without it."""
+
+    def __init__(self, path: str | os.PathLike):
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = 1  # one robot, one small MLP per step: threads cost more than they give
+        options.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(os.fspath(path), options, providers=["CPUExecutionProvider"])
+        self.input_names = [i.name for i in self.session.get_inputs()]
+        self.output_name = self.session.get_outputs()[0].name
+
+    def __call__(self, *inputs: torch.Tensor) -> torch.Tensor:
+        if len(inputs) != len(self.input_names):
+            raise ValueError(f"the ONNX policy takes {self.input_names}, got {len(inputs)} inputs")
+        feed = {n: x.detach().cpu().numpy().astype("float32") for n, x in zip(self.input_names, inputs)}
+        return torch.from_numpy(self.session.run([self.output_name], feed)[0])
+
+
+def load_onnx(path: str | os.PathLike) -> OnnxPolicy:
+    """The exported ``.onnx`` policy as a callable (see :class:`OnnxPolicy`)."""
+    return OnnxPolicy(path)
+
+
 def _export_torchscript(policy: DeployableGaitPolicy, path: Path) -> None:
     with warnings.catch_warnings():  # torch 2.13 deprecates TorchScript; the file is kept for existing users
         warnings.simplefilter("ignore", (DeprecationWarning, FutureWarning))
@@ -186,5 +214,5 @@ def export_policy(
         meta["files"]["deploy"] = Path(paths["pt2"] or paths["jit"] or "").name or None
     if not any(paths[k] for k in ("jit", "pt2", "onnx")):
         raise RuntimeError(f"export failed in every format: {paths}")
-    Path(paths["json"]).write_text(json.dumps(meta, indent=2))  # type: ignore[arg-type]
+    Path(paths["json"]).write_text(json_text(meta, indent=2))
     return paths

@@ -18,6 +18,7 @@ one mid-run change of an env's worlds.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,14 +83,28 @@ def parse_schedule(text: str) -> list[Segment]:
     return segs
 
 
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _read_stdin(prompt: str) -> str:
+    """One line of stdin, the prompt on stderr (stdout stays the tool's result); EOFError at the end of input."""
+    print(prompt, end="", file=sys.stderr, flush=True)
+    line = sys.stdin.readline()
+    if not line:
+        raise EOFError
+    return line.rstrip("\n")
+
+
 def interactive_segments(
     first: Iterable[Segment],
     default_duration: float,
-    read: Callable[[str], str] = input,
-    write: Callable[[str], None] = print,
+    read: Callable[[str], str] = _read_stdin,
+    write: Callable[[str], None] = _stderr,
 ) -> Iterator[Segment]:
-    """The segments of ``first``, then one per line read from ``read`` (stdin by default) until an empty line, ``q``
-    or end of input; a line is ``gait[@f][:seconds]`` (``default_duration`` if no seconds are given)."""
+    """The segments of ``first``, then one per line read from ``read`` (stdin, prompt on stderr, by default) until an
+    empty line, ``q`` or end of input; a line is ``gait[@f][:seconds]`` (``default_duration`` if no seconds are
+    given); a bad line is reported through ``write`` (stderr) and skipped."""
     yield from first
     prompt = f"next gait {list(SEGMENT_GAITS)}[@f][:seconds] (empty or q to stop): "
     while True:
@@ -162,13 +177,13 @@ def run_play(
     video=None,
     video_every: int = 1,
     contact_threshold: float = 1.0,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] = _stderr,
 ) -> PlayTrace:
     """Run ``segments`` on every world of ``env`` with ``actor`` (all worlds get the same gait and command).
 
     ``command`` (v_x, v_y, omega_z) applies to stepping and adaptive segments, standing gets zero. ``video``: a
     :class:`~legged_gait.analysis.render.VideoRecorder` of ``env.mjm`` fed world 0's qpos every ``video_every``
-    steps. Returns world 0's :class:`PlayTrace`.
+    steps. ``log``: progress lines (default stderr). Returns world 0's :class:`PlayTrace`.
     """
     dev, n, dt = env.device, env.num_envs, env.dt
     obs = env.get_observations()

@@ -170,8 +170,10 @@ class Sim2SimResult:
     video: str | None = None
 
     def to_dict(self) -> dict:
-        d = asdict(self)
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+        """The fields; non-finite numbers (nothing scored) as None: strict JSON (`legged_gait.utils.cli.jsonable`)."""
+        from legged_gait.utils.cli import jsonable
+
+        return jsonable(asdict(self))
 
 
 def load_policy(path: str | Path) -> torch.jit.ScriptModule:

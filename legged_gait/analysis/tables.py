@@ -15,6 +15,8 @@ import math
 from pathlib import Path
 
 from legged_gait.analysis.conditions import GAIT_LABELS, agile_conditions, agile_label, robust_conditions
+from legged_gait.utils.cli import json_text
+from legged_gait.utils.cli import jsonable as _jsonable
 
 NA = "N/A"
 AGILE_TITLE = "Agile locomotion test for following longitudinal velocity commands (tracking error [RMSE, m/s])"
@@ -159,18 +161,5 @@ def write_evaluation(out: Path, results: dict, settings) -> dict[str, str]:
     return files
 
 
-def _jsonable(x):
-    """NaN/inf -> None, tuples -> lists, numpy scalars -> Python, recursively."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    if hasattr(x, "item") and not isinstance(x, str):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def write_json(path: Path, data: dict) -> None:
-    Path(path).write_text(json.dumps(_jsonable(data), indent=1, allow_nan=False))
+    Path(path).write_text(json_text(data))

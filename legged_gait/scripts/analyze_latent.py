@@ -13,7 +13,6 @@ files) is one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from legged_gait.utils.cli import (
@@ -22,6 +21,7 @@ from legged_gait.utils.cli import (
     check_checkpoint,
     check_device,
     fail,
+    json_text,
     quiet_warp,
     stdout_to_stderr,
 )
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> dict:
             device=device,
             seed=args.seed,
         )
-    print(json.dumps({"iteration": it, **files}, indent=1))
+    print(json_text({"iteration": it, **files}))
     return files
 
 

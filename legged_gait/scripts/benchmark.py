@@ -28,9 +28,10 @@ import time
 import traceback
 
 import mujoco
-import numpy as np
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
+
+from legged_gait.utils.cli import json_text
 
 
 def _sync(device: str) -> None:
@@ -435,7 +436,7 @@ def main(argv: list[str] | None = None) -> None:
     quiet_warp()
     with stdout_to_stderr():
         out = _run(args)
-    print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+    print(json_text(out, default=str))
 
 
 def _run(args: argparse.Namespace) -> dict:

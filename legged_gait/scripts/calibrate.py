@@ -14,12 +14,11 @@ on one CPU core.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
 
-from legged_gait.utils.cli import CLIError, check_checkpoint, check_device, fail, quiet_warp
+from legged_gait.utils.cli import CLIError, check_checkpoint, check_device, fail, json_text, quiet_warp
 from legged_gait.utils.config import ConfigError
 
 
@@ -90,8 +89,8 @@ def main(argv: list[str] | None = None) -> dict:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "calibration.md").write_text(text)
-        (out / "calibration.json").write_text(json.dumps(report, indent=1))
-    print(json.dumps(report, indent=1) if args.json else text, end="")
+        (out / "calibration.json").write_text(json_text(report))
+    print(json_text(report) if args.json else text, end="")
     return report
 
 

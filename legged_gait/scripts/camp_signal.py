@@ -28,7 +28,7 @@ group's ranges (f in [1, 4] Hz, phi_stance in [0.25, 0.75]; what issue 13 measur
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +40,7 @@ import torch
 from legged_gait.algo.camp import ConditionalDiscriminator, DiscriminatorTrainer, Transitions, style_reward
 from legged_gait.motion.dataset import BASE_LIN_VEL, load_camp_dataset, paper_mask
 from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
+from legged_gait.utils.cli import json_text
 from legged_gait.utils.config import Ge, Gt, ensure_checked
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "camp_signal.png"
@@ -313,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
 
     def log(msg: str) -> None:
-        print(f"[{time.perf_counter() - start:6.0f} s] {msg}", flush=True)
+        print(f"[{time.perf_counter() - start:6.0f} s] {msg}", file=sys.stderr, flush=True)
 
     data = load_camp_dataset(args.dataset)
     result, base = run(data, cfg, baseline=not args.no_baseline, log=log)
@@ -340,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
         plot(result, base, args.figure)
         print(f"figure: {args.figure}")
     if args.json is not None:
-        args.json.write_text(json.dumps({"result": result, "baseline": base}, indent=1))
+        args.json.write_text(json_text({"result": result, "baseline": base}))
     return 0
 
 

@@ -23,6 +23,7 @@ from legged_gait.utils.cli import (
     check_checkpoint,
     check_plain_name,
     fail,
+    json_text,
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError
@@ -63,8 +64,8 @@ def main(argv: list[str] | None = None) -> dict:
         paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
     meta = json.loads(Path(paths["json"]).read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}
-    Path(paths["json"]).write_text(json.dumps(meta, indent=2))
-    print(json.dumps(paths, indent=1))
+    Path(paths["json"]).write_text(json_text(meta, indent=2))
+    print(json_text(paths))
     print(f"[export_policy] deploy {meta['files']['deploy']} (see {Path(paths['json']).name})", file=sys.stderr)
     return paths
 

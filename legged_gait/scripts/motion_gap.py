@@ -24,7 +24,6 @@ per-step joint-velocity change). Writes ``--json`` and the figure ``--figure`` (
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -37,6 +36,7 @@ from legged_gait.motion.separability import ClassifierCfg, separability
 from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, track_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, POLICIES_DIR, REPO_ROOT
 from legged_gait.scripts.track_camp_dataset import RANDOM_TRIES, TRAJOPT_DATASET, mean_stance_pose
+from legged_gait.utils.cli import json_text
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "motion_gap.png"
 #: the second tracking run of the "after" test: the same procedure as the dataset's (controller settings tried in
@@ -158,9 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     ):
         results["figures"][label] = issue_figures(states, params, valid)
     results["minutes"] = (time.perf_counter() - start) / 60
-    print(json.dumps(results, indent=1))
+    print(json_text(results))
     if args.json is not None:
-        args.json.write_text(json.dumps(results, indent=1))
+        args.json.write_text(json_text(results))
     plot(results, args.figure)
     return 0
 

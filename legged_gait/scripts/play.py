@@ -1,28 +1,30 @@
 """Play a checkpoint with a gait / command schedule: smooth latent transitions, MP4 video, gait and velocity plots.
 
     python legged_gait/scripts/play.py --checkpoint logs/go1_gaits/<run>/model_5000.pt \\
-        --schedule "walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2" --command 1,0,0 --freq 2 \\
-        --video play.mp4 --plots play_plots/
+        --schedule "walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2" --command 1,0,0 --freq 2 --video --plots
     python legged_gait/scripts/play.py --checkpoint C.pt --terrain stairs:0.1 --schedule "adaptive:8" --command 0.4,0,0
     python legged_gait/scripts/play.py --checkpoint C.pt --schedule "trot:2" --interactive   # then type gaits
 
 Schedule items are ``gait[@f]:seconds`` (gaits: walk trot pace pronk bound standing adaptive). Between segments z_t
 is slerped over ``--transition_s`` (see ``legged_gait.analysis.play``). ``--interactive`` reads further items from
 stdin after the schedule (empty line or q stops). The video tracks world 0 with MuJoCo's offscreen renderer
-(``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA). Evaluation settings: no domain randomization, pushes or
+(``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA; chosen before mujoco is imported). ``--video`` and
+``--plots`` without a value write ``logs/play/play.mp4`` and ``logs/play/`` under the working directory. Evaluation
+settings: no domain randomization, pushes or
 observation noise. ``--terrain`` puts the robot on a test track (flat, rough:A [m], stairs:H [m], slope:DEG)
 instead of the task's terrain.
 
 The env is the run's: ``env.yaml`` beside the checkpoint (as ``evaluate.py`` does), so a run trained with
 ``--set env.*`` is played in its own env; ``--task`` only gives the configs of a checkpoint without ``env.yaml``.
-The JSON result is the only thing on stdout (progress and library messages go to stderr). Bad input (device,
-checkpoint, schedule, command, terrain, the run's YAML files) is one line on stderr and exit code 2.
+The JSON result is the only thing on stdout (progress, the interactive prompt and library messages go to stderr).
+Bad input (device, checkpoint, schedule, command, frequency and height outside the run's trained ranges or not
+finite, terrain, an output path that cannot be written, the run's YAML files) is one line on stderr and exit
+code 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from legged_gait.utils.cli import (
@@ -31,11 +33,20 @@ from legged_gait.utils.cli import (
     check_checkpoint,
     check_device,
     check_extra,
+    check_number,
+    check_output_dir,
+    check_output_file,
     fail,
+    json_text,
+    parse_numbers,
     quiet_warp,
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError
+
+DEFAULT_VIDEO = "logs/play/play.mp4"
+"""``--video`` without a path; relative to the working directory (``logs/`` is where runs go too)."""
+DEFAULT_PLOTS = "logs/play"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -49,11 +60,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--transition_s", type=float, default=0.5, help="slerp time between segment latents [s]")
     p.add_argument("--num_envs", type=int, default=1, help="worlds (the env builds at least 2; world 0 is shown)")
     p.add_argument("--terrain", default=None, help="test track: flat | rough:A | stairs:H | slope:DEG")
-    p.add_argument("--video", default=None, help="MP4 output path")
+    p.add_argument(
+        "--video", nargs="?", const=DEFAULT_VIDEO, default=None, help=f"MP4 output path (no value: {DEFAULT_VIDEO})"
+    )
     p.add_argument("--video_fps", type=float, default=50.0, help="<= 50 (one frame every k policy steps)")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--video_height", type=int, default=480)
-    p.add_argument("--plots", default=None, help="directory for gait_diagram.png, velocity_tracking.png, trace.npz")
+    p.add_argument(
+        "--plots",
+        nargs="?",
+        const=DEFAULT_PLOTS,
+        default=None,
+        help=f"directory for gait_diagram.png, velocity_tracking.png, trace.npz (no value: {DEFAULT_PLOTS})",
+    )
     p.add_argument("--interactive", action="store_true", help="read more gait items from stdin after the schedule")
     p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
     return p.parse_args(argv)
@@ -78,18 +97,44 @@ def resolve_env_cfg(args: argparse.Namespace, duration_s: float, test_track: boo
     )
 
 
+def check_play_inputs(args: argparse.Namespace, cfg, segments=()) -> tuple[float, float, float]:
+    """The command (v_x, v_y, omega_z) if it, ``--freq``, ``--height`` and the schedule's ``@f`` are finite and inside
+    the ranges the run was trained on (``cfg``: its env config: ``commands.vx_limits / vy_range / wz_limits``,
+    ``gait.freq_range / height_range``), else :class:`CLIError`."""
+    command = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    c, g = cfg.commands, cfg.gait
+    why = "the run's commands.{} (env.yaml)"
+    for name, v, (lo, hi), key in zip(
+        ("vx", "vy", "wz"), command, (c.vx_limits, c.vy_range, c.wz_limits), ("vx_limits", "vy_range", "wz_limits")
+    ):
+        check_number(v, f"--command {name}", lo, hi, " rad/s" if name == "wz" else " m/s", why.format(key))
+    check_number(args.freq, "--freq", *g.freq_range, " Hz", "the run's gait.freq_range (env.yaml)")
+    for seg in segments:
+        if seg.freq is not None:
+            check_number(seg.freq, f"--schedule {seg.gait}@", *g.freq_range, " Hz", "the run's gait.freq_range")
+    check_number(args.height, "--height", *g.height_range, " m", "the run's gait.height_range (env.yaml)")
+    check_number(args.transition_s, "--transition_s", 0.0, None, " s")
+    return command
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from pathlib import Path
 
+    try:
+        device = check_device(args.device)  # torch only: mujoco is not imported yet
+    except CLIError as e:
+        fail("play", e)
     from legged_gait.analysis.render import default_gl_backend
 
+    default_gl_backend(device)  # before anything imports mujoco (the env, the policy's configs)
     try:
-        device = check_device(args.device)
         if args.video:
             check_extra("--video", "imageio")
+            check_output_file(args.video, "--video")
         if args.plots:
             check_extra("--plots", "matplotlib")
+            check_output_dir(args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
         from legged_gait.algo.policy_io import run_train_cfg
         from legged_gait.analysis.play import interactive_segments, parse_schedule, run_play, write_plots
@@ -97,35 +142,30 @@ def main(argv: list[str] | None = None) -> dict:
         train_cfg = run_train_cfg(args.checkpoint)
         check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
         segments = parse_schedule(args.schedule)
-        try:
-            command = tuple(float(x) for x in args.command.split(","))
-        except ValueError:
-            command = ()
-        if len(command) != 3:
-            raise CLIError(f"--command: expected vx,vy,wz (three numbers), got {args.command!r}")
+        parse_numbers(args.command, "--command", ("vx", "vy", "wz"))  # its form, before the configs are read
         if args.video_fps <= 0 or args.num_envs < 1:
             raise CLIError("--video_fps must be > 0 and --num_envs >= 1")
         total = sum(s.duration_s for s in segments)
         duration = 3600.0 if args.interactive else total
         terrain = parse_terrain(args.terrain) if args.terrain else None
         cfg = resolve_env_cfg(args, duration, test_track=terrain is not None)
+        command = check_play_inputs(args, cfg, segments)
     except (CLIError, ConfigError, ValueError) as e:
         fail("play", e)
     has_run_env = (Path(args.checkpoint).parent / "env.yaml").is_file()
     source = "the run's env.yaml" if has_run_env else f"task {args.task}'s defaults (no env.yaml beside it)"
     del ckpt
-    default_gl_backend(device)
     quiet_warp()
     from legged_gait.algo.policy_io import load_actor
     from legged_gait.analysis.rollout import make_eval_env
 
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
     with stdout_to_stderr():
         env = make_eval_env(cfg, terrain, device=device)
         actor, it = load_actor(args.checkpoint, device, train_cfg=train_cfg)
-    print(
-        f"[play] {args.checkpoint} (iteration {it}), env of {source}, {env.num_envs} worlds, {device}",
-        file=sys.stderr,
-    )
+    log(f"[play] {args.checkpoint} (iteration {it}), env of {source}, {env.num_envs} worlds, {device}")
 
     video = None
     if args.video:
@@ -137,19 +177,21 @@ def main(argv: list[str] | None = None) -> dict:
         )
     else:
         every = 1
-    items = interactive_segments(segments, default_duration=2.0) if args.interactive else segments
+    items = interactive_segments(segments, default_duration=2.0, write=log) if args.interactive else segments
     try:
-        trace = run_play(
-            env,
-            actor,
-            items,
-            command=command,
-            default_freq=args.freq,
-            height=args.height,
-            transition_s=args.transition_s,
-            video=video,
-            video_every=every,
-        )
+        with stdout_to_stderr():  # stdout: the JSON result only
+            trace = run_play(
+                env,
+                actor,
+                items,
+                command=command,
+                default_freq=args.freq,
+                height=args.height,
+                transition_s=args.transition_s,
+                video=video,
+                video_every=every,
+                log=log,
+            )
     finally:
         if video is not None:
             video.close()
@@ -159,7 +201,7 @@ def main(argv: list[str] | None = None) -> dict:
         out["video_frames"] = video.num_frames
     if args.plots:
         out.update(write_plots(trace, args.plots))
-    print(json.dumps(out, indent=1), file=sys.stdout)
+    print(json_text(out), file=sys.stdout, flush=True)
     return out
 
 

@@ -8,8 +8,11 @@ Gaits: walk trot pace pronk bound standing adaptive (gait generator). The policy
 in the model's position actuators; its inputs are the IMU orientation (-> projected gravity), gyro, joint encoders,
 previous action and the controller's own gait clock (see ``legged_gait.analysis.sim2sim``). Prints (and with ``--out``
 writes) whether the robot stayed up and the velocity-tracking RMSE (true base velocity, scoring only). ``--policy``
-takes the TorchScript ``policy.pt`` or the ``torch.export`` program ``policy.pt2`` of ``export_policy.py``. stdout
-holds the JSON result; bad input is one line on stderr and exit code 2.
+takes the TorchScript ``policy.pt``, the ``torch.export`` program ``policy.pt2`` or the deployable ``policy.onnx``
+(run in onnxruntime: ``pip install 'legged_gait[onnx]'``) of ``export_policy.py``. stdout holds the JSON result
+(strict JSON: a number that could not be measured is null); bad input (numbers that are not finite or lie outside
+the ranges of the policy's ``env.yaml``, beside it or one folder up, else the go1_gaits defaults; outputs that
+cannot be written) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -19,18 +22,33 @@ import json
 import sys
 from pathlib import Path
 
-from legged_gait.utils.cli import CLIError, check_extra, fail
+from legged_gait.utils.cli import (
+    CLIError,
+    check_extra,
+    check_number,
+    check_output_file,
+    fail,
+    json_text,
+    parse_numbers,
+)
+from legged_gait.utils.config import ConfigError
+
+MAX_DURATION_S = 3600.0
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", required=True, help="exported policy: TorchScript policy.pt or torch.export policy.pt2")
+    p.add_argument(
+        "--policy",
+        required=True,
+        help="exported policy: TorchScript policy.pt, torch.export policy.pt2 or policy.onnx (needs onnxruntime)",
+    )
     p.add_argument("--gait", default="trot", help="walk trot pace pronk bound standing adaptive")
     p.add_argument("--freq", type=float, default=2.0, help="stepping frequency [Hz]")
     p.add_argument("--stance", type=float, default=None, help="phi_stance (default: the CAMP ratio of the gait)")
     p.add_argument("--height", type=float, default=0.3, help="h_b^cmd [m]")
     p.add_argument("--command", default="1,0,0", help="v_x [m/s], v_y [m/s], omega_z [rad/s] (base frame)")
-    p.add_argument("--duration", type=float, default=10.0, help="[s]")
+    p.add_argument("--duration", type=float, default=10.0, help=f"[s], at most {MAX_DURATION_S:g}")
     p.add_argument("--transient", type=float, default=None, help="start skipped by the RMSE [s] (min(1, T/2))")
     p.add_argument("--video", default=None, help="MP4 output path")
     p.add_argument("--out", default=None, help="JSON output path")
@@ -38,16 +56,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def load_any_policy(path: str):
-    """TorchScript (``.pt``) or ``torch.export`` program (``.pt2``) of ``export_policy.py``, on the CPU."""
+    """TorchScript (``.pt``), ``torch.export`` program (``.pt2``) or ONNX (``.onnx``, in onnxruntime) of
+    ``export_policy.py``, on the CPU."""
     from legged_gait.analysis.sim2sim import load_policy
 
     if not Path(path).is_file():
         raise FileNotFoundError(f"--policy: no file at {path}")
+    if str(path).endswith(".onnx"):
+        check_extra(f"--policy {Path(path).name}", "onnxruntime", extra="onnx")
     try:
         if str(path).endswith(".pt2"):
             from legged_gait.algo.export import load_program
 
             return load_program(path)
+        if str(path).endswith(".onnx"):
+            from legged_gait.algo.export import load_onnx
+
+            return load_onnx(path)
         return load_policy(path)
     except Exception as e:
         first = (str(e).strip().splitlines() or [""])[0][:200]
@@ -60,22 +85,60 @@ def _policy_action_scale(policy_path: str) -> list[float] | None:
     return json.loads(meta.read_text()).get("action_scale") if meta.is_file() else None
 
 
+def trained_env_cfg(policy_path: str):
+    """The env config the policy was trained in: ``env.yaml`` beside it (``resources/policies/<name>/``) or one
+    folder up (``logs/<task>/<run>/exported/``), else the ``go1_gaits`` task's defaults. Returns (cfg, source)."""
+    from legged_gait.envs import get_task
+    from legged_gait.envs.config import EnvCfg
+    from legged_gait.utils.config import load_yaml
+
+    here = Path(policy_path).resolve().parent
+    for path in (here / "env.yaml", here.parent / "env.yaml"):
+        if path.is_file():
+            return load_yaml(EnvCfg, path, validate=False), str(path)
+    return get_task("go1_gaits").env_cfg(), "the go1_gaits task's defaults"
+
+
+def check_inputs(args: argparse.Namespace, cfg, source: str) -> tuple[float, float, float]:
+    """The command if every number is finite and inside the trained ranges of ``cfg`` (commands.vx_limits /
+    vy_range / wz_limits, gait.freq_range / stance_range / height_range), the duration in (0, 3600] s and the
+    transient in [0, duration]; else :class:`CLIError`."""
+    command = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    c, g = cfg.commands, cfg.gait
+    why = f"commands.{{}} of {source}"
+    limits = (("vx", c.vx_limits, "vx_limits", " m/s"), ("vy", c.vy_range, "vy_range", " m/s"))
+    for (name, (lo, hi), key, unit), v in zip((*limits, ("wz", c.wz_limits, "wz_limits", " rad/s")), command):
+        check_number(v, f"--command {name}", lo, hi, unit, why.format(key))
+    check_number(args.freq, "--freq")
+    if args.gait not in ("standing", "adaptive"):
+        check_number(args.freq, "--freq", *g.freq_range, " Hz", f"gait.freq_range of {source}")
+    if args.stance is not None:
+        check_number(args.stance, "--stance", *g.stance_range, "", f"gait.stance_range of {source}")
+    check_number(args.height, "--height", *g.height_range, " m", f"gait.height_range of {source}")
+    check_number(args.duration, "--duration", 0.02, MAX_DURATION_S, " s", "one policy step to an hour")
+    if args.transient is not None:
+        check_number(args.transient, "--transient", 0.0, args.duration, " s", "0 to --duration")
+    return command
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from legged_gait.analysis.render import default_gl_backend
 
-    default_gl_backend("cpu")
+    default_gl_backend("cpu")  # before anything imports mujoco
     from legged_gait.analysis.sim2sim import run_sim2sim
 
     try:
-        try:
-            command = tuple(float(x) for x in args.command.split(","))
-        except ValueError:
-            command = ()
-        if len(command) != 3:
-            raise ValueError(f"--command: expected vx,vy,wz (three numbers), got {args.command!r}")
+        parse_numbers(args.command, "--command", ("vx", "vy", "wz"))  # its form, before any file is read
         if args.video:
             check_extra("--video", "imageio")
+            check_output_file(args.video, "--video")
+        if args.out:
+            check_output_file(args.out, "--out")
+        if not Path(args.policy).is_file():
+            raise FileNotFoundError(f"--policy: no file at {args.policy}")
+        cfg, source = trained_env_cfg(args.policy)
+        command = check_inputs(args, cfg, source)
         policy = load_any_policy(args.policy)
         res = run_sim2sim(
             policy,
@@ -90,10 +153,10 @@ def main(argv: list[str] | None = None) -> dict:
             log=lambda msg: print(msg, file=sys.stderr),
             action_scale=_policy_action_scale(args.policy),
         )
-    except (CLIError, ValueError, FileNotFoundError) as e:
+    except (CLIError, ConfigError, ValueError, FileNotFoundError) as e:
         fail("sim2sim", e)
-    out = res.to_dict()
-    text = json.dumps(out, indent=1)
+    out = res.to_dict()  # non-finite numbers (no steps to score) are null: strict JSON
+    text = json_text(out)
     print(text)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

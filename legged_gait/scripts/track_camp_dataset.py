@@ -18,7 +18,6 @@ condition, command and height), its summary (``--docs``/summary.md, with the dro
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 import zipfile
@@ -36,6 +35,7 @@ from legged_gait.motion.dataset import (
 )
 from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, TrackingRow, track_dataset, tracked_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, NOMINAL_JOINT_POS, REPO_ROOT
+from legged_gait.utils.cli import json_text
 
 TRAJOPT_DATASET = REPO_ROOT / "build" / "camp_trajopt.npz"
 RANDOM_TRIES = 12
@@ -310,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.rows is not None:
         args.rows.parent.mkdir(parents=True, exist_ok=True)
         args.rows.write_text(
-            json.dumps(
+            json_text(
                 [
                     {
                         "clip": r.clip,

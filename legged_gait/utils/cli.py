@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -100,15 +101,16 @@ def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.Pat
         ) from e
 
 
-def check_extra(flag: str, *modules: str) -> None:
-    """Raise :class:`CLIError` if an optional package that ``flag`` needs (the ``viz`` extra) is missing."""
+def check_extra(flag: str, *modules: str, extra: str = "viz") -> None:
+    """Raise :class:`CLIError` if an optional package that ``flag`` needs (of the ``extra``, default ``viz``) is
+    missing."""
     import importlib
 
     for name in modules:
         try:
             importlib.import_module(name)
         except ImportError as e:
-            raise CLIError(f"{flag} needs the Python package {name!r}: pip install 'legged_gait[viz]'") from e
+            raise CLIError(f"{flag} needs the Python package {name!r}: pip install 'legged_gait[{extra}]'") from e
 
 
 def check_plain_name(name: str, flag: str) -> str:
@@ -117,6 +119,91 @@ def check_plain_name(name: str, flag: str) -> str:
     if bad or (os.altsep and os.altsep in name):
         raise CLIError(f"{flag}: {name!r} must be a plain name without '/', '\\' or '..' (it names a file in a folder)")
     return name
+
+
+def check_number(
+    value: float, flag: str, low: float | None = None, high: float | None = None, unit: str = "", why: str = ""
+) -> float:
+    """``value`` if it is finite and inside ``[low, high]`` (either end None: open), else :class:`CLIError`.
+
+    ``why`` names where the range comes from (e.g. ``"the run's gait.freq_range"``)."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise CLIError(f"{flag}: {value} is not a finite number")
+    if (low is not None and value < low) or (high is not None and value > high):
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        where = f" ({why})" if why else ""
+        raise CLIError(f"{flag}: {value:g}{unit} is outside [{lo}, {hi}]{unit}{where}")
+    return value
+
+
+def parse_numbers(text: str, flag: str, names: Iterable[str]) -> tuple[float, ...]:
+    """Comma-separated finite numbers, one per name (``"1,0,0"`` for ``("vx", "vy", "wz")``), else :class:`CLIError`."""
+    names = tuple(names)
+    try:
+        values = tuple(float(x) for x in str(text).split(","))
+    except ValueError:
+        values = ()
+    if len(values) != len(names):
+        raise CLIError(f"{flag}: expected {','.join(names)} ({len(names)} numbers), got {text!r}")
+    for name, v in zip(names, values):
+        if not math.isfinite(v):
+            raise CLIError(f"{flag}: {name} = {v} is not a finite number (got {text!r})")
+    return values
+
+
+def check_output_file(path: str | os.PathLike, flag: str) -> Path:
+    """``path`` if a file can be written there: not a directory, and its nearest existing parent is a directory in
+    which a file can be created (tried with a temporary file, so read-only mounts count too). Nothing is left behind
+    (missing parent folders are not created here)."""
+    p = Path(path)
+    if p.is_dir():
+        raise CLIError(f"{flag}: {os.fspath(path)} is a directory (give a file name)")
+    check_output_dir(p.parent, flag, shown=path)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike, flag: str, shown: str | os.PathLike | None = None) -> Path:
+    """``path`` if it is (or can be made) a directory one can write into, else :class:`CLIError`; creates nothing."""
+    import tempfile
+
+    p = Path(path)
+    shown = os.fspath(path if shown is None else shown)
+    existing = p
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CLIError(f"{flag}: {shown}: {os.fspath(existing)} is not a directory")
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as e:
+        raise CLIError(f"{flag}: {shown}: cannot write into {os.fspath(existing)} ({e.strerror or e})") from e
+    return p
+
+
+def jsonable(x: Any) -> Any:
+    """NaN/inf -> None, tuples -> lists, numpy scalars and 0-d arrays -> Python, recursively (dict keys -> str)."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [jsonable(v) for v in x]
+    if hasattr(x, "item") and not isinstance(x, str):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def json_text(data: Any, indent: int | None = 1, **kwargs: Any) -> str:
+    """Strict JSON of a tool's result: :func:`jsonable` (a number that is not finite, i.e. not measured, becomes
+    null), then ``json.dumps(allow_nan=False)`` (never a bare ``NaN`` / ``Infinity``, which JSON does not have)."""
+    import json
+
+    return json.dumps(jsonable(data), indent=indent, allow_nan=False, **kwargs)
 
 
 @contextlib.contextmanager

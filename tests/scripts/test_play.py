@@ -1,7 +1,12 @@
-"""play.py end to end on the CPU: a gait schedule with a video (frames checked with imageio) and the two plots."""
+"""play.py end to end on the CPU: a gait schedule with a video (frames checked with imageio) and the two plots; as
+a new user runs it (no MUJOCO_GL, default output folders, stdout parsed as JSON)."""
 
 import io
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -42,5 +47,30 @@ def test_play_interactive_reads_gaits_from_stdin(random_checkpoint, tmp_path, mo
         + "--task go1_gaits_flat --device cpu --schedule bound:0.1 --interactive".split()
     )
     assert [s[2] for s in out["segments"]] == ["bound 2Hz", "pronk 4Hz", "standing"]
-    assert "bogus" in capsys.readouterr().out
-    assert json.loads(json.dumps(out))["fell_steps"] >= 0
+    captured = capsys.readouterr()
+    assert "bogus" in captured.err and "next gait" in captured.err  # the prompt and the complaint: stderr
+    assert json.loads(captured.out) == json.loads(json.dumps(out))  # stdout: the JSON result only
+    assert out["fell_steps"] >= 0
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_play_as_a_new_user_runs_it(random_checkpoint, tmp_path):
+    """The README's command shape in a fresh process: no MUJOCO_GL in the environment (play must pick the GL
+    backend before mujoco is imported), ``--video`` / ``--plots`` without values (outputs under ./logs/play, not
+    the working directory), and stdout that parses as JSON (progress on stderr)."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    env["OMP_NUM_THREADS"] = "1"
+    cmd = [sys.executable, str(REPO / "legged_gait/scripts/play.py"), "--checkpoint", str(random_checkpoint)]
+    cmd += "--task go1_gaits_flat --device cpu --schedule trot:0.2,bound:0.2 --command 0.5,0,0 --video --plots".split()
+    cmd += "--video_fps 25 --width 160 --video_height 128".split()
+    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout)  # nothing else on stdout
+    assert "[play] t =" in proc.stderr and "[play]" not in proc.stdout
+    assert Path(out["video"]) == Path("logs/play/play.mp4") and out["video_frames"] == 10
+    assert (tmp_path / "logs/play/play.mp4").stat().st_size > 1000
+    assert (tmp_path / "logs/play/gait_diagram.png").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["logs"]  # nothing in the working directory itself

@@ -48,3 +48,53 @@ def test_sim2sim_runs_and_reports_finite_numbers(exported, tmp_path, gait, extra
 def test_sim2sim_rejects_unknown_gait(exported):
     with pytest.raises(SystemExit):
         sim2sim.main(["--policy", exported["jit"], "--gait", "gallop", "--duration", "0.1"])
+
+
+def _strict(text: str):
+    """json.loads that refuses NaN / Infinity (not JSON)."""
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_sim2sim_writes_strict_json_when_nothing_is_scored(exported, tmp_path, capsys):
+    """A transient as long as the run leaves nothing to score: the RMSEs are null, never a bare NaN."""
+    out_json = tmp_path / "res.json"
+    res = sim2sim.main(["--policy", exported["jit"], "--duration", "0.1", "--transient", "0.1", "--out", str(out_json)])
+    assert res["rmse_vx"] is None and res["mean_vx"] is None
+    assert _strict(capsys.readouterr().out) == _strict(out_json.read_text()) == res
+
+
+def test_sim2sim_runs_the_onnx_export(exported, tmp_path, capsys):
+    """The deployable ``policy.onnx`` in onnxruntime: the same actions as the TorchScript export, and a sim2sim run."""
+    pytest.importorskip("onnxruntime", reason="the onnx extra: pip install 'legged_gait[onnx]'")
+    import torch
+
+    from legged_gait.algo.export import load_onnx
+    from legged_gait.analysis.sim2sim import load_policy
+
+    assert exported["onnx"], "export_policy wrote no policy.onnx"
+    onnx_policy, jit_policy = load_onnx(exported["onnx"]), load_policy(exported["jit"])
+    g = torch.Generator().manual_seed(0)
+    inputs = (torch.randn(3, 210, generator=g), torch.randn(3, 3, generator=g), torch.randn(3, 8, generator=g))
+    mode = torch.tensor([[0.0], [1.0], [0.0]])
+    with torch.inference_mode():
+        expected = jit_policy(*inputs, mode)
+    torch.testing.assert_close(onnx_policy(*inputs, mode), expected, atol=1e-4, rtol=1e-4)
+    res = sim2sim.main(["--policy", exported["onnx"], "--gait", "trot", "--duration", "0.3"])
+    assert _strict(capsys.readouterr().out) == res
+    assert res["steps"] > 0 and res["mean_base_height"] is not None
+
+
+def test_sim2sim_onnx_without_onnxruntime_is_one_line(exported, monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "onnxruntime", None)  # import raises ImportError, as when not installed
+    assert exported["onnx"]
+    with pytest.raises(SystemExit) as e:
+        sim2sim.main(["--policy", exported["onnx"], "--duration", "0.1"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs the Python package 'onnxruntime'" in err[0] and "legged_gait[onnx]" in err[0]
