@@ -23,6 +23,7 @@ for g in walk trot pace pronk bound adaptive; do
 done
 python legged_gait/scripts/evaluate.py --checkpoint "$POL/model.pt" --device cpu --tests fidelity --runs 1 \
   --seeds 1 --fidelity_duration_s 5 --out "$OUTD/eval"
-python legged_gait/scripts/play.py --checkpoint "$POL/model.pt" --device cpu --freq 2 --command 1.0,0,0 \
-  --schedule "walk:3,trot:3,pace:3,pronk:3,bound:3,adaptive:3" --plots "$OUTD/play" --video "$OUTD/play/gaits.mp4" \
-  --width 480 --video_height 360
+# the README's play command (its stdout, the per-segment gait measurement, is play.json)
+python legged_gait/scripts/play.py --checkpoint "$POL/model.pt" --device cpu --terrain flat \
+  --schedule "walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2" --command 1,0,0 --plots "$OUTD/play" \
+  --video "$OUTD/play/gaits.mp4" > "$OUTD/play/play.json"

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_gait.analysis.metrics import circular_distance, gait_fidelity
 from legged_gait.analysis.rollout import encode_gait, gait_observation, generate_latent, low_level_actions, slerp
 from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.worlds import WorldCfg, apply_worlds, world_gait
@@ -134,6 +135,7 @@ class PlayTrace:
     latent: np.ndarray
     fell: np.ndarray
     segments: list[tuple[float, float, str]] = field(default_factory=list)
+    segment_gaits: list[tuple[str, float]] = field(default_factory=list)  # (gait, f [Hz]; 0: standing, adaptive)
 
     def save(self, path: str | Path) -> Path:
         np.savez(
@@ -148,6 +150,8 @@ class PlayTrace:
             segment_start=np.array([s[0] for s in self.segments]),
             segment_end=np.array([s[1] for s in self.segments]),
             segment_label=np.array([s[2] for s in self.segments]),
+            segment_gait=np.array([g[0] for g in self.segment_gaits]),
+            segment_freq=np.array([g[1] for g in self.segment_gaits], dtype=np.float64),
         )
         return Path(path)
 
@@ -189,6 +193,7 @@ def run_play(
     obs = env.get_observations()
     rec: dict[str, list] = {k: [] for k in ("contacts", "des", "vel", "cmd", "z", "fell")}
     seg_marks: list[tuple[float, float, str]] = []
+    seg_gaits: list[tuple[str, float]] = []
     prev: tuple[Segment, tuple] | None = None
     step = 0
     for seg in segments:
@@ -233,6 +238,7 @@ def run_play(
             if video is not None and step % video_every == 0:
                 video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
         seg_marks.append((t0, step * dt, seg.label(default_freq)))
+        seg_gaits.append((seg.gait, 0.0 if seg.gait in ("standing", "adaptive") else float(f)))
         prev = (seg, (name, f, stance, h))
     if step == 0:
         raise ValueError("run_play: the schedule has no segments")
@@ -245,7 +251,49 @@ def run_play(
         latent=np.array(rec["z"]),
         fell=np.array(rec["fell"]),
         segments=seg_marks,
+        segment_gaits=seg_gaits,
     )
+
+
+def segment_fidelity(trace: PlayTrace, skip_s: float = 0.5) -> list[dict]:
+    """World 0's gait per segment, as in the evaluation's fidelity test (`legged_gait.analysis.metrics.gait_fidelity`)
+    but over the segment's steps after its first ``skip_s`` [s] (the latent transition): C_des agreement, measured
+    phase offsets of FR, RL, RR against FL with the largest circular distance to the commanded ones
+    (``offset_error`` [cycles]), duty factor, touch-downs per second; and for every segment (adaptive, standing too)
+    the mean v_x [m/s] / omega_z [rad/s]. NaN where not defined (no commanded schedule, too few touch-downs)."""
+    dt = float(trace.time[0]) if len(trace.time) else 0.0
+    rows = []
+    for (t0, t1, label), (gait, f) in zip(trace.segments, trace.segment_gaits):
+        m = (trace.time > t0 + skip_s + 1e-9) & (trace.time <= t1 + 1e-9)
+        if m.sum() < 2:
+            continue
+        row = {
+            "segment": label,
+            "window_s": [float(t0 + skip_s), float(t1)],
+            "c_des_agreement": float("nan"),
+            "offsets_cmd": None,
+            "offsets_meas": None,
+            "offset_error": float("nan"),
+            "duty": float(trace.contacts[m].mean()),
+            "step_freq": float("nan"),
+            "mean_vx": float(trace.velocity[m, 0].mean()),
+            "mean_wz": float(trace.velocity[m, 2].mean()),
+        }
+        if gait in GAITS and f > 0:
+            fid = gait_fidelity(trace.contacts[m][None], f, dt, contact_des=trace.contact_des[m][None])
+            cmd = np.asarray(GAITS[gait], dtype=np.float64)
+            err = circular_distance(fid.offsets[0], cmd)
+            freqs = fid.step_freq[0]
+            row.update(
+                c_des_agreement=float(fid.agreement[0]),
+                offsets_cmd=cmd.tolist(),
+                offsets_meas=fid.offsets[0].tolist(),
+                offset_error=float(err.max()) if np.isfinite(err).all() else float("nan"),
+                duty=float(np.nanmean(fid.duty[0])),
+                step_freq=float(np.nanmean(freqs)) if np.isfinite(freqs).any() else float("nan"),
+            )
+        rows.append(row)
+    return rows
 
 
 def write_plots(trace: PlayTrace, out_dir: str | Path) -> dict[str, str]:

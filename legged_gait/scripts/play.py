@@ -16,7 +16,9 @@ instead of the task's terrain.
 
 The env is the run's: ``env.yaml`` beside the checkpoint (as ``evaluate.py`` does), so a run trained with
 ``--set env.*`` is played in its own env; ``--task`` only gives the configs of a checkpoint without ``env.yaml``.
-The JSON result is the only thing on stdout (progress, the interactive prompt and library messages go to stderr).
+The JSON result is the only thing on stdout (progress, the interactive prompt and library messages go to stderr):
+the segments, and per segment the gait measured after the latent transition (``fidelity``: C_des agreement, phase
+offsets, step frequency, mean velocity; see ``legged_gait.analysis.play.segment_fidelity``; null: not defined).
 Bad input (device, checkpoint, schedule, command, frequency and height outside the run's trained ranges or not
 finite, terrain, an output path that cannot be written, the run's YAML files) is one line on stderr and exit
 code 2.
@@ -38,6 +40,7 @@ from legged_gait.utils.cli import (
     check_output_file,
     fail,
     json_text,
+    jsonable,
     parse_numbers,
     quiet_warp,
     stdout_to_stderr,
@@ -137,7 +140,13 @@ def main(argv: list[str] | None = None) -> dict:
             check_output_dir(args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
         from legged_gait.algo.policy_io import run_train_cfg
-        from legged_gait.analysis.play import interactive_segments, parse_schedule, run_play, write_plots
+        from legged_gait.analysis.play import (
+            interactive_segments,
+            parse_schedule,
+            run_play,
+            segment_fidelity,
+            write_plots,
+        )
 
         train_cfg = run_train_cfg(args.checkpoint)
         check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
@@ -195,12 +204,17 @@ def main(argv: list[str] | None = None) -> dict:
     finally:
         if video is not None:
             video.close()
-    out = {"segments": trace.segments, "fell_steps": int(trace.fell.sum())}
+    out = {
+        "segments": trace.segments,
+        "fell_steps": int(trace.fell.sum()),
+        "fidelity": segment_fidelity(trace, skip_s=args.transition_s),
+    }
     if video is not None:
         out["video"] = str(video.path)
         out["video_frames"] = video.num_frames
     if args.plots:
         out.update(write_plots(trace, args.plots))
+    out = jsonable(out)  # what is printed: NaN (not measured) -> None
     print(json_text(out), file=sys.stdout, flush=True)
     return out
 

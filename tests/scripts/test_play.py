@@ -38,6 +38,13 @@ def test_play_writes_video_and_plots(random_checkpoint, tmp_path):
     assert frames[0].shape == (240, 320, 3) and frames[-1].std() > 5  # not a blank image
     for key in ("gait_diagram", "velocity_tracking"):
         assert imageio.imread(out[key]).ndim == 3
+    # per stepping segment (not adaptive), after the transition: the gait measured against the commanded one
+    assert [r["segment"] for r in out["fidelity"]] == ["walk 2Hz", "trot 3Hz", "adaptive"]
+    for row in out["fidelity"]:
+        assert row["window_s"][1] - row["window_s"][0] == pytest.approx(0.1) and row["mean_vx"] is not None
+    for row in out["fidelity"][:2]:
+        assert 0.0 <= row["c_des_agreement"] <= 1.0 and len(row["offsets_cmd"]) == len(row["offsets_meas"]) == 3
+    assert out["fidelity"][2]["c_des_agreement"] is None  # adaptive: no commanded schedule
 
 
 def test_play_interactive_reads_gaits_from_stdin(random_checkpoint, tmp_path, monkeypatch, capsys):
