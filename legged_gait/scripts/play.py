@@ -120,6 +120,18 @@ def check_play_inputs(args: argparse.Namespace, cfg, segments=()) -> tuple[float
     return command
 
 
+def _in_freq_range(items, freq_range, log):
+    """The interactive segments whose ``@f`` lies in the run's ``gait.freq_range``; the others are reported, skipped."""
+    for seg in items:
+        try:
+            if seg.freq is not None:
+                check_number(seg.freq, f"{seg.gait}@", *freq_range, " Hz", "the run's gait.freq_range")
+        except CLIError as e:
+            log(f"[play] {e}; skipped")
+            continue
+        yield seg
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from pathlib import Path
@@ -187,6 +199,8 @@ def main(argv: list[str] | None = None) -> dict:
     else:
         every = 1
     items = interactive_segments(segments, default_duration=2.0, write=log) if args.interactive else segments
+    if args.interactive:
+        items = _in_freq_range(items, cfg.gait.freq_range, log)
     try:
         with stdout_to_stderr():  # stdout: the JSON result only
             trace = run_play(

@@ -48,14 +48,15 @@ def test_play_writes_video_and_plots(random_checkpoint, tmp_path):
 
 
 def test_play_interactive_reads_gaits_from_stdin(random_checkpoint, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr("sys.stdin", io.StringIO("pronk@4:0.1\nbogus\nstanding:0.1\n\n"))
+    monkeypatch.setattr("sys.stdin", io.StringIO("pronk@4:0.1\nbogus\ntrot@40:0.1\nstanding:0.1\n\n"))
     out = play.main(
         ["--checkpoint", str(random_checkpoint), "--plots", str(tmp_path)]
         + "--task go1_gaits_flat --device cpu --schedule bound:0.1 --interactive".split()
     )
     assert [s[2] for s in out["segments"]] == ["bound 2Hz", "pronk 4Hz", "standing"]
     captured = capsys.readouterr()
-    assert "bogus" in captured.err and "next gait" in captured.err  # the prompt and the complaint: stderr
+    assert "bogus" in captured.err and "next gait" in captured.err  # the prompt and the complaints: stderr
+    assert "trot@: 40 Hz is outside [1, 4] Hz" in captured.err  # skipped, not run at an untrained frequency
     assert json.loads(captured.out) == json.loads(json.dumps(out))  # stdout: the JSON result only
     assert out["fell_steps"] >= 0
 
