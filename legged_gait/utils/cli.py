@@ -186,11 +186,13 @@ def check_output_dir(path: str | os.PathLike, flag: str, shown: str | os.PathLik
 
 
 def jsonable(x: Any) -> Any:
-    """NaN/inf -> None, tuples -> lists, numpy scalars and 0-d arrays -> Python, recursively (dict keys -> str)."""
+    """NaN/inf -> None, tuples and arrays -> lists, numpy / torch scalars -> Python, recursively (dict keys -> str)."""
     if isinstance(x, dict):
         return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
         return [jsonable(v) for v in x]
+    if hasattr(x, "tolist") and getattr(x, "ndim", 0) > 0:  # numpy arrays, tensors
+        return jsonable(x.tolist())
     if hasattr(x, "item") and not isinstance(x, str):
         x = x.item()
     if isinstance(x, float) and not math.isfinite(x):
