@@ -18,6 +18,7 @@ one mid-run change of an env's worlds.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_gait.analysis.metrics import circular_distance, gait_fidelity
 from legged_gait.analysis.rollout import encode_gait, gait_observation, generate_latent, low_level_actions, slerp
 from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.worlds import WorldCfg, apply_worlds, world_gait
@@ -82,14 +84,28 @@ def parse_schedule(text: str) -> list[Segment]:
     return segs
 
 
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _read_stdin(prompt: str) -> str:
+    """One line of stdin, the prompt on stderr (stdout stays the tool's result); EOFError at the end of input."""
+    print(prompt, end="", file=sys.stderr, flush=True)
+    line = sys.stdin.readline()
+    if not line:
+        raise EOFError
+    return line.rstrip("\n")
+
+
 def interactive_segments(
     first: Iterable[Segment],
     default_duration: float,
-    read: Callable[[str], str] = input,
-    write: Callable[[str], None] = print,
+    read: Callable[[str], str] = _read_stdin,
+    write: Callable[[str], None] = _stderr,
 ) -> Iterator[Segment]:
-    """The segments of ``first``, then one per line read from ``read`` (stdin by default) until an empty line, ``q``
-    or end of input; a line is ``gait[@f][:seconds]`` (``default_duration`` if no seconds are given)."""
+    """The segments of ``first``, then one per line read from ``read`` (stdin, prompt on stderr, by default) until an
+    empty line, ``q`` or end of input; a line is ``gait[@f][:seconds]`` (``default_duration`` if no seconds are
+    given); a bad line is reported through ``write`` (stderr) and skipped."""
     yield from first
     prompt = f"next gait {list(SEGMENT_GAITS)}[@f][:seconds] (empty or q to stop): "
     while True:
@@ -119,6 +135,7 @@ class PlayTrace:
     latent: np.ndarray
     fell: np.ndarray
     segments: list[tuple[float, float, str]] = field(default_factory=list)
+    segment_gaits: list[tuple[str, float]] = field(default_factory=list)  # (gait, f [Hz]; 0: standing, adaptive)
 
     def save(self, path: str | Path) -> Path:
         np.savez(
@@ -133,6 +150,8 @@ class PlayTrace:
             segment_start=np.array([s[0] for s in self.segments]),
             segment_end=np.array([s[1] for s in self.segments]),
             segment_label=np.array([s[2] for s in self.segments]),
+            segment_gait=np.array([g[0] for g in self.segment_gaits]),
+            segment_freq=np.array([g[1] for g in self.segment_gaits], dtype=np.float64),
         )
         return Path(path)
 
@@ -162,18 +181,19 @@ def run_play(
     video=None,
     video_every: int = 1,
     contact_threshold: float = 1.0,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] = _stderr,
 ) -> PlayTrace:
     """Run ``segments`` on every world of ``env`` with ``actor`` (all worlds get the same gait and command).
 
     ``command`` (v_x, v_y, omega_z) applies to stepping and adaptive segments, standing gets zero. ``video``: a
     :class:`~legged_gait.analysis.render.VideoRecorder` of ``env.mjm`` fed world 0's qpos every ``video_every``
-    steps. Returns world 0's :class:`PlayTrace`.
+    steps. ``log``: progress lines (default stderr). Returns world 0's :class:`PlayTrace`.
     """
     dev, n, dt = env.device, env.num_envs, env.dt
     obs = env.get_observations()
     rec: dict[str, list] = {k: [] for k in ("contacts", "des", "vel", "cmd", "z", "fell")}
     seg_marks: list[tuple[float, float, str]] = []
+    seg_gaits: list[tuple[str, float]] = []
     prev: tuple[Segment, tuple] | None = None
     step = 0
     for seg in segments:
@@ -218,6 +238,7 @@ def run_play(
             if video is not None and step % video_every == 0:
                 video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
         seg_marks.append((t0, step * dt, seg.label(default_freq)))
+        seg_gaits.append((seg.gait, 0.0 if seg.gait in ("standing", "adaptive") else float(f)))
         prev = (seg, (name, f, stance, h))
     if step == 0:
         raise ValueError("run_play: the schedule has no segments")
@@ -230,7 +251,49 @@ def run_play(
         latent=np.array(rec["z"]),
         fell=np.array(rec["fell"]),
         segments=seg_marks,
+        segment_gaits=seg_gaits,
     )
+
+
+def segment_fidelity(trace: PlayTrace, skip_s: float = 0.5) -> list[dict]:
+    """World 0's gait per segment, as in the evaluation's fidelity test (`legged_gait.analysis.metrics.gait_fidelity`)
+    but over the segment's steps after its first ``skip_s`` [s] (the latent transition): C_des agreement, measured
+    phase offsets of FR, RL, RR against FL with the largest circular distance to the commanded ones
+    (``offset_error`` [cycles]), duty factor, touch-downs per second; and for every segment (adaptive, standing too)
+    the mean v_x [m/s] / omega_z [rad/s]. NaN where not defined (no commanded schedule, too few touch-downs)."""
+    dt = float(trace.time[0]) if len(trace.time) else 0.0
+    rows = []
+    for (t0, t1, label), (gait, f) in zip(trace.segments, trace.segment_gaits):
+        m = (trace.time > t0 + skip_s + 1e-9) & (trace.time <= t1 + 1e-9)
+        if m.sum() < 2:
+            continue
+        row = {
+            "segment": label,
+            "window_s": [float(t0 + skip_s), float(t1)],
+            "c_des_agreement": float("nan"),
+            "offsets_cmd": None,
+            "offsets_meas": None,
+            "offset_error": float("nan"),
+            "duty": float(trace.contacts[m].mean()),
+            "step_freq": float("nan"),
+            "mean_vx": float(trace.velocity[m, 0].mean()),
+            "mean_wz": float(trace.velocity[m, 2].mean()),
+        }
+        if gait in GAITS and f > 0:
+            fid = gait_fidelity(trace.contacts[m][None], f, dt, contact_des=trace.contact_des[m][None])
+            cmd = np.asarray(GAITS[gait], dtype=np.float64)
+            err = circular_distance(fid.offsets[0], cmd)
+            freqs = fid.step_freq[0]
+            row.update(
+                c_des_agreement=float(fid.agreement[0]),
+                offsets_cmd=cmd.tolist(),
+                offsets_meas=fid.offsets[0].tolist(),
+                offset_error=float(err.max()) if np.isfinite(err).all() else float("nan"),
+                duty=float(np.nanmean(fid.duty[0])),
+                step_freq=float(np.nanmean(freqs)) if np.isfinite(freqs).any() else float("nan"),
+            )
+        rows.append(row)
+    return rows
 
 
 def write_plots(trace: PlayTrace, out_dir: str | Path) -> dict[str, str]:

@@ -1,7 +1,12 @@
-"""play.py end to end on the CPU: a gait schedule with a video (frames checked with imageio) and the two plots."""
+"""play.py end to end on the CPU: a gait schedule with a video (frames checked with imageio) and the two plots; as
+a new user runs it (no MUJOCO_GL, default output folders, stdout parsed as JSON)."""
 
 import io
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -33,14 +38,47 @@ def test_play_writes_video_and_plots(random_checkpoint, tmp_path):
     assert frames[0].shape == (240, 320, 3) and frames[-1].std() > 5  # not a blank image
     for key in ("gait_diagram", "velocity_tracking"):
         assert imageio.imread(out[key]).ndim == 3
+    # per stepping segment (not adaptive), after the transition: the gait measured against the commanded one
+    assert [r["segment"] for r in out["fidelity"]] == ["walk 2Hz", "trot 3Hz", "adaptive"]
+    for row in out["fidelity"]:
+        assert row["window_s"][1] - row["window_s"][0] == pytest.approx(0.1) and row["mean_vx"] is not None
+    for row in out["fidelity"][:2]:
+        assert 0.0 <= row["c_des_agreement"] <= 1.0 and len(row["offsets_cmd"]) == len(row["offsets_meas"]) == 3
+    assert out["fidelity"][2]["c_des_agreement"] is None  # adaptive: no commanded schedule
 
 
 def test_play_interactive_reads_gaits_from_stdin(random_checkpoint, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr("sys.stdin", io.StringIO("pronk@4:0.1\nbogus\nstanding:0.1\n\n"))
+    monkeypatch.setattr("sys.stdin", io.StringIO("pronk@4:0.1\nbogus\ntrot@40:0.1\nstanding:0.1\n\n"))
     out = play.main(
         ["--checkpoint", str(random_checkpoint), "--plots", str(tmp_path)]
         + "--task go1_gaits_flat --device cpu --schedule bound:0.1 --interactive".split()
     )
     assert [s[2] for s in out["segments"]] == ["bound 2Hz", "pronk 4Hz", "standing"]
-    assert "bogus" in capsys.readouterr().out
-    assert json.loads(json.dumps(out))["fell_steps"] >= 0
+    captured = capsys.readouterr()
+    assert "bogus" in captured.err and "next gait" in captured.err  # the prompt and the complaints: stderr
+    assert "trot@: 40 Hz is outside [1, 4] Hz" in captured.err  # skipped, not run at an untrained frequency
+    assert json.loads(captured.out) == json.loads(json.dumps(out))  # stdout: the JSON result only
+    assert out["fell_steps"] >= 0
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_play_as_a_new_user_runs_it(random_checkpoint, tmp_path):
+    """The README's command shape in a fresh process: no MUJOCO_GL in the environment (play must pick the GL
+    backend before mujoco is imported), ``--video`` / ``--plots`` without values (outputs under ./logs/play, not
+    the working directory), and stdout that parses as JSON (progress on stderr)."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    env["OMP_NUM_THREADS"] = "1"
+    cmd = [sys.executable, str(REPO / "legged_gait/scripts/play.py"), "--checkpoint", str(random_checkpoint)]
+    cmd += "--task go1_gaits_flat --device cpu --schedule trot:0.2,bound:0.2 --command 0.5,0,0 --video --plots".split()
+    cmd += "--video_fps 25 --width 160 --video_height 128".split()
+    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout)  # nothing else on stdout
+    assert "[play] t =" in proc.stderr and "[play]" not in proc.stdout
+    assert Path(out["video"]) == Path("logs/play/play.mp4") and out["video_frames"] == 10
+    assert (tmp_path / "logs/play/play.mp4").stat().st_size > 1000
+    assert (tmp_path / "logs/play/gait_diagram.png").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["logs"]  # nothing in the working directory itself
