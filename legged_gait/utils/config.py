@@ -19,6 +19,12 @@ gives them one strict round trip:
       hidden_dims: Annotated[list[int], NonEmpty(), Gt(0)] = ...
       resample_time_s: Annotated[float, Gt(0)] | None = None
 
+* floats are finite everywhere: ``nan`` / ``inf`` (``--set algorithm.clip_param=inf``) is refused for every float
+  field, also inside lists, tuples, dicts and Optionals, unless the field declares :class:`AllowInf` (then +-inf
+  passes, nan never does)::
+
+      max_force: Annotated[float, Gt(0), AllowInf()] = math.inf   # inf: no limit
+
 * cross-field checks that no field bound can say (``gait.dt == sim.physics_dt * sim.decimation``, names that must
   be reward terms, ...): a short ``validate(self)`` method of the dataclass, raising ConfigError with the path
   *relative to that dataclass* (``"dt: ..."``); the walker prefixes where the dataclass sits (``"gait.dt: ..."``).
@@ -42,6 +48,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import numbers
 import types
 import typing
@@ -151,6 +158,15 @@ class NonEmpty(Bound):
             raise ConfigError(f"{path}: {value!r} is not allowed; must not be empty")
 
 
+@dataclasses.dataclass(frozen=True, repr=False)
+class AllowInf(Bound):
+    """Marks a float field (or the floats of a list / tuple / dict field) that may be ``inf`` / ``-inf`` (e.g. "no
+    limit"); every other float must be finite. ``nan`` is never allowed."""
+
+    def check(self, path: str, value: Any) -> None:
+        return None
+
+
 # ---------------------------------------------------------------- the walker
 
 
@@ -173,15 +189,18 @@ def _is_instance(value: Any) -> bool:
     return dataclasses.is_dataclass(value) and not isinstance(value, type)
 
 
-def _check_value(path: str, tp: Any, value: Any) -> Any:
-    """Coerce/check ``value`` against the annotation ``tp`` (type, choices, bounds; a dataclass value: all its
-    fields); return the coerced value. Raise ConfigError naming ``path``."""
+def _check_value(path: str, tp: Any, value: Any, allow_inf: bool = False) -> Any:
+    """Coerce/check ``value`` against the annotation ``tp`` (type, choices, bounds, finite floats; a dataclass value:
+    all its fields); return the coerced value. Raise ConfigError naming ``path``. ``allow_inf``: an enclosing
+    ``Annotated`` declared :class:`AllowInf`."""
     origin = get_origin(tp)
     if tp is Any:
+        _check_finite(path, value, allow_inf)
         return value
     if origin is Annotated:
         base, *metadata = get_args(tp)
-        value = _check_value(path, base, value)
+        allow_inf = allow_inf or any(isinstance(b, AllowInf) for b in metadata)
+        value = _check_value(path, base, value, allow_inf)
         for bound in metadata:
             if isinstance(bound, Bound):
                 bound.check(path, value)
@@ -200,7 +219,7 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
             if a is type(None):
                 continue
             try:
-                return _check_value(path, a, value)
+                return _check_value(path, a, value, allow_inf)
             except ConfigError as e:
                 errors.append(str(e))
         if len(errors) == 1:  # Optional[X]: X's own message
@@ -220,20 +239,24 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
         if origin is tuple and args and args[-1] is not Ellipsis:
             if len(args) != len(value):
                 raise ConfigError(f"{path}: expected {len(args)} items, got {len(value)}")
-            return tuple(_check_value(f"{path}[{i}]", a, v) for i, (a, v) in enumerate(zip(args, value)))
+            return tuple(_check_value(f"{path}[{i}]", a, v, allow_inf) for i, (a, v) in enumerate(zip(args, value)))
         item_tp = args[0] if args else Any
-        out = [_check_value(f"{path}[{i}]", item_tp, v) for i, v in enumerate(value)]
+        out = [_check_value(f"{path}[{i}]", item_tp, v, allow_inf) for i, v in enumerate(value)]
         return tuple(out) if origin is tuple else out
     if origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"{path}: expected a mapping, got {value!r}")
         args = get_args(tp)
         vt = args[1] if args else Any
-        return {k: _check_value(f"{path}.{k}", vt, v) for k, v in value.items()}
+        return {k: _check_value(f"{path}.{k}", vt, v, allow_inf) for k, v in value.items()}
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ConfigError(f"{path}: expected a number, got {value!r}")
-        return float(value)
+        value = float(value)
+        if math.isnan(value) or (math.isinf(value) and not allow_inf):
+            allowed = "a number (inf allowed, not nan)" if allow_inf else "a finite number"
+            raise ConfigError(f"{path}: {value!r} is not allowed; must be {allowed}")
+        return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             if isinstance(value, float) and value.is_integer():
@@ -249,6 +272,19 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
             raise ConfigError(f"{path}: expected a string, got {value!r}")
         return value
     return value
+
+
+def _check_finite(path: str, value: Any, allow_inf: bool) -> None:
+    """The floats of an untyped (``Any``) value are finite too (nested lists / tuples / dicts)."""
+    if isinstance(value, float):
+        if math.isnan(value) or (math.isinf(value) and not allow_inf):
+            raise ConfigError(f"{path}: {value!r} is not allowed; must be a finite number")
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            _check_finite(f"{path}[{i}]", v, allow_inf)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite(f"{path}.{k}", v, allow_inf)
 
 
 @functools.cache
