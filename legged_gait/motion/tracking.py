@@ -730,8 +730,8 @@ def track_dataset(
     ``variants`` (overrides of ``cfg``) in turn, then up to ``random_tries`` settings of :func:`random_variant`
     (seeded by the clip's condition, command and height, so a run is reproducible); one :class:`TrackingRow` per
     clip (``tracked`` set for kept clips). ``cache``: a folder keeping each (clip, setting) outcome, keyed by
-    the clip's arrays, the setting and the robot model, so an interrupted or extended run resumes (delete it after changing the
-    controller's code)."""
+    the clip's arrays, the setting and the robot model, so an interrupted or extended run resumes (delete it after
+    changing the controller's code)."""
     from dataclasses import replace
 
     sim = Go1Sim(cfg.floor_friction)

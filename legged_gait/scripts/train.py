@@ -334,7 +334,9 @@ def main(argv: list[str] | None = None) -> Path | None:
                 try:
                     runner.load(args.resume, map_location=args.device if args.distributed else None)
                 except (RuntimeError, KeyError, ValueError) as e:
-                    raise CLIError(f"--resume: {args.resume} does not fit this run's networks: {e}") from e
+                    first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+                    first = first if len(first) <= 160 else first[:157] + "..."
+                    raise CLIError(f"--resume: {args.resume} does not fit this run's networks: {first}") from e
                 end = runner.current_learning_iteration + train_cfg.runner.max_iterations - 1
                 print(
                     f"{tag} resumed from {args.resume} at iteration {runner.current_learning_iteration} "

@@ -72,8 +72,7 @@ def check_checkpoint(
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as e:  # truncated zip, pickle of something else, a text file, ...
-        first = (str(e).strip().splitlines() or [""])[0][:200]
-        raise CLIError(f"{flag}: {os.fspath(path)} is not a readable checkpoint ({type(e).__name__}: {first})") from e
+        raise CLIError(f"{flag}: {os.fspath(path)} is not a readable checkpoint: {load_problem(e)}") from e
     if not isinstance(ckpt, dict):
         raise CLIError(f"{flag}: {os.fspath(path)} is not a training checkpoint (holds a {type(ckpt).__name__})")
     missing = [k for k in required if k not in ckpt]
@@ -82,6 +81,25 @@ def check_checkpoint(
             f"{flag}: {os.fspath(path)} is not a legged_gait checkpoint: missing {missing} (found {sorted(ckpt)[:8]})"
         )
     return ckpt
+
+
+def load_problem(error: BaseException) -> str:
+    """A short name of what is wrong with a file ``torch.load`` could not read (torch's own text of a bad zip archive
+    is ~200 characters of miniz advice): the kind of problem and the exception type, no library prose."""
+    text = str(error)
+    kind = type(error).__name__
+    if isinstance(error, EOFError) or "Ran out of input" in text:
+        return f"empty or cut short ({kind})"
+    if "central directory" in text:
+        return f"truncated (incomplete zip archive, {kind})"
+    if "zip archive" in text or "miniz" in text or "PytorchStreamReader" in text:
+        return f"corrupted zip archive ({kind})"
+    if isinstance(error, OSError):
+        return f"cannot be read ({kind}: {error.strerror or text})"[:120]
+    if "pickle" in kind.lower() or "load key" in text:
+        return f"not a torch checkpoint file ({kind})"
+    first = (text.strip().splitlines() or [""])[0]
+    return f"{kind}: {first[:80]}{'...' if len(first) > 80 else ''}"
 
 
 def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.PathLike, flag: str) -> None:
@@ -94,7 +112,7 @@ def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.Pat
         actor.load_state_dict(ckpt["actor_state_dict"])
     except Exception as e:
         lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
-        detail = " ".join(lines[1:2] or lines[:1])[:240]
+        detail = " ".join(lines[1:2] or lines[:1])[:160]
         raise CLIError(
             f"{flag}: {os.fspath(path)}: the actor weights do not fit the configured network ({detail})"
         ) from e
