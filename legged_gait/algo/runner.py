@@ -3,7 +3,8 @@
 * atomic checkpoints: write ``<path>.<pid>.tmp`` (one temporary name per process), then ``os.replace`` (a crash
   never leaves a half-written ``model_*.pt``); temporary files left by killed writers (dead pid, or the old
   ``<path>.tmp`` name) are removed by the next save into that directory;
-* ``save_on_interrupt`` (train cfg key, default True): Ctrl-C (SIGINT), SIGTERM (what cluster schedulers send before
+* ``save_on_interrupt`` (train cfg key, default True): Ctrl-C / ``kill -INT`` (SIGINT, handled even when the process
+  inherited it as ignored, as a job started with ``&`` by a script does), SIGTERM (what cluster schedulers send before
   killing a job; raised as :class:`Terminated`, a ``KeyboardInterrupt``) or an exception during :meth:`learn` writes
   ``interrupted_model_<it>.pt`` to the log dir and re-raises. ``<it>`` and the checkpoint's ``iter`` are the last
   *completed* iteration, so a resume repeats the interrupted one; if no iteration of this :meth:`learn` completed
@@ -62,10 +63,10 @@ def remove_stale_tmp(directory: str | os.PathLike) -> list[str]:
     """Remove ``*.tmp`` checkpoint files of killed writers in ``directory``: ``<name>.<pid>.tmp`` whose process is
     gone and the old single-name ``<name>.pt.tmp``. Returns the removed paths."""
     removed = []
-    for tmp in glob.glob(os.path.join(glob.escape(os.fspath(directory)), "*.tmp")):
+    for tmp in glob.glob(os.path.join(glob.escape(os.fspath(directory)), "*.pt*.tmp")):
         stem = tmp[: -len(".tmp")]
-        pid = stem.rsplit(".", 1)[-1]
-        stale = not _pid_alive(int(pid)) if pid.isdigit() else stem.endswith(".pt")
+        name, _, pid = stem.rpartition(".")
+        stale = (name.endswith(".pt") and not _pid_alive(int(pid))) if pid.isdigit() else stem.endswith(".pt")
         if stale:
             try:
                 os.remove(tmp)
@@ -170,15 +171,17 @@ class GaitRunner(OnPolicyRunner):
 
         self.alg.update = update  # type: ignore[method-assign]
         self.logger.init_logging_writer = init_logging_writer  # type: ignore[method-assign]
-        previous = None
+        previous: dict[int, object] = {}
         if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGTERM, _raise_terminated)
+            # SIGINT too: a process started with `&` by a non-interactive shell inherits SIGINT as *ignored*, and
+            # Python then installs no KeyboardInterrupt handler, so `kill -INT` would do nothing
+            previous = {s: signal.signal(s, _raise_interrupted) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
             super().learn(num_learning_iterations, init_at_random_ep_len)
         except BaseException as e:
-            if previous is not None:  # a second SIGTERM during the save kills the process as usual
-                signal.signal(signal.SIGTERM, previous)
-                previous = None
+            for signum, handler in previous.items():  # a second signal during the save acts as before learn()
+                signal.signal(signum, handler)
+            previous = {}
             log_dir = self.logger.log_dir
             if self.save_on_interrupt and log_dir is not None and self.logger.writer is not None:
                 last = completed[0]
@@ -187,16 +190,20 @@ class GaitRunner(OnPolicyRunner):
                 self.current_learning_iteration = last
                 self.save(path)
                 self.last_interrupt_checkpoint = path
-                why = "SIGTERM" if isinstance(e, Terminated) else type(e).__name__
+                what = (
+                    f"checkpoint of iteration {last}"
+                    if last >= start
+                    else f"no iteration completed; checkpoint of the state before iteration {start}"
+                )
                 print(
-                    f"[GaitRunner] training interrupted ({why}); checkpoint of iteration {last} saved to {path}",
+                    f"[GaitRunner] training interrupted ({interrupt_reason(e)}); {what} saved to {path}",
                     file=sys.stderr,
                     flush=True,
                 )
             raise
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
             del self.alg.update
             del self.logger.init_logging_writer
             flush = getattr(self.logger.writer, "flush", None)
@@ -231,8 +238,21 @@ class GaitRunner(OnPolicyRunner):
         return loaded["infos"]
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise Terminated(f"signal {signal.Signals(signum).name}")
+def _raise_interrupted(signum, frame) -> None:
+    """SIGTERM -> :class:`Terminated`, SIGINT -> ``KeyboardInterrupt``; the signal's name is the message."""
+    name = signal.Signals(signum).name
+    raise Terminated(name) if signum == signal.SIGTERM else KeyboardInterrupt(name)
+
+
+def interrupt_reason(error: BaseException) -> str:
+    """What stopped a training, for messages: ``SIGTERM``, ``SIGINT`` (also a bare Ctrl-C ``KeyboardInterrupt``,
+    whose message is empty) or the exception's type and first line."""
+    if isinstance(error, Terminated):
+        return "SIGTERM"
+    if isinstance(error, KeyboardInterrupt):
+        return str(error) or "SIGINT"
+    first = (str(error).strip().splitlines() or [""])[0][:120]
+    return f"{type(error).__name__}: {first}" if first else type(error).__name__
 
 
 def _in_git_checkout(path: str) -> bool:

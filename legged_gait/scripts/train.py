@@ -8,8 +8,9 @@
 Every run writes a new directory ``<log_root>/<task>/<date_time>_<run_name>/`` (``--log_root`` defaults to
 ``./logs`` under the working directory; a run started in the same second gets a ``_2``, ``_3``, ... suffix) with
 ``env.yaml`` and ``train.yaml`` (the resolved configs), TensorBoard events and atomically written checkpoints.
-Ctrl-C (SIGINT) and SIGTERM (cluster schedulers) save ``interrupted_model_<it>.pt`` (``<it>``: the last completed
-iteration) and exit with 130 / 143.
+Ctrl-C / ``kill -INT`` (SIGINT, also for a run started with ``&`` from a script, which inherits SIGINT as ignored) and
+SIGTERM (cluster schedulers) save ``interrupted_model_<it>.pt`` (``<it>``: the last completed iteration;
+``interrupted_model_before_<start>.pt`` if none completed) and exit with 130 / 143.
 
 Resuming (``--resume <run>/model_<it>.pt``):
   * the resumed run is a NEW run directory (the old one is left untouched); the iteration numbers, checkpoint names,
@@ -20,7 +21,9 @@ Resuming (``--resume <run>/model_<it>.pt``):
   * the task is the checkpoint's: ``--task`` may be left out; another ``--task`` is refused, unless
     ``--fresh_config`` (start the other task's configs from these weights);
   * another ``--num_envs`` works: per-env curriculum state (terrain levels, gait clocks, command-tracking
-    accumulators) is re-initialised for the new env count, the command-curriculum grids are kept.
+    accumulators) is re-initialised for the new env count, the command-curriculum grids are kept;
+  * temporary files ``model_<it>.pt.<pid>.tmp`` that a killed save left in the checkpoint's directory (their
+    process is gone) are removed, with a line on stderr.
 
 Checkpoint, dataset, configs, device and names are checked before the run directory is created; a problem is one
 line on stderr and exit code 2. All configuration is validated before the simulator or the GPU is touched.
@@ -40,6 +43,7 @@ import argparse
 import os
 import random
 import shutil
+import signal
 import sys
 import time
 from datetime import datetime
@@ -305,8 +309,23 @@ def main(argv: list[str] | None = None) -> Path | None:
     for note in args.notes:
         print(f"[train] {note}", file=sys.stderr)
     args.checkpoint = None  # loaded again by the runner, onto the device
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        # started with `&` by a non-interactive shell: SIGINT arrives ignored; `kill -INT` must still stop the run
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     quiet_warp()
-    from legged_gait.algo.runner import GaitRunner, Terminated
+    from legged_gait.algo.runner import GaitRunner, Terminated, interrupt_reason, remove_stale_tmp
+
+    if args.resume is not None and args.rank == 0:
+        # a run killed (SIGKILL, OOM) while saving leaves <name>.pt.<pid>.tmp; the resumed run writes elsewhere
+        resumed_dir = Path(args.resume).parent
+        removed = remove_stale_tmp(resumed_dir)
+        if removed:
+            names = ", ".join(sorted(Path(p).name for p in removed))
+            print(
+                f"[train] removed {len(removed)} stale temporary checkpoint file(s) of an interrupted save in "
+                f"{resumed_dir}: {names}",
+                file=sys.stderr,
+            )
     from legged_gait.envs import get_task
 
     seed_everything(train_cfg.seed)
@@ -359,7 +378,8 @@ def main(argv: list[str] | None = None) -> Path | None:
         code = 143 if isinstance(e, Terminated) else 130
         saved = runner.last_interrupt_checkpoint
         print(
-            f"{tag} interrupted ({e or 'SIGINT'}); " + (f"resume with --resume {saved}" if saved else ""),
+            f"{tag} interrupted ({interrupt_reason(e)}); "
+            + (f"resume with --resume {saved}" if saved else "no checkpoint saved"),
             file=sys.stderr,
         )
         raise SystemExit(code) from e

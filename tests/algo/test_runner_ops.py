@@ -71,6 +71,28 @@ def test_sigint_during_iteration_0_resumes_at_iteration_0(dataset, tmp_path):
     assert torch.load(tmp_path / "resumed" / "model_0.pt", weights_only=False)["iter"] == 0
 
 
+def test_sigint_is_handled_when_inherited_as_ignored_and_says_what_was_saved(dataset, tmp_path, capfd):
+    """A job started with `&` by a script inherits SIGINT as ignored: learn() still saves on `kill -INT`; the message
+    names the signal (no empty parentheses) and, in iteration 0, no "iteration -1"."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        runner = _runner(dataset, SignalEnv(signal.SIGINT, at=5), tmp_path)  # in iteration 0
+        with pytest.raises(KeyboardInterrupt) as e:
+            runner.learn(3)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # restored
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert str(e.value) == "SIGINT" and not isinstance(e.value, Terminated)
+    (line,) = [ln for ln in capfd.readouterr().err.splitlines() if "training interrupted" in ln]
+    assert os.path.basename(runner.last_interrupt_checkpoint) == "interrupted_model_before_0.pt"
+    assert "training interrupted (SIGINT); no iteration completed; checkpoint of the state before iteration 0" in line
+    assert "iteration -1" not in line and "()" not in line
+    runner = _runner(dataset, SignalEnv(signal.SIGINT, at=STEPS + 5), tmp_path / "second")  # in iteration 1
+    with pytest.raises(KeyboardInterrupt):
+        runner.learn(3)
+    assert "training interrupted (SIGINT); checkpoint of iteration 0 saved to" in capfd.readouterr().err
+
+
 def test_stale_tmp_files_are_removed_on_the_next_save(tmp_path):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()

@@ -287,6 +287,75 @@ def test_sigterm_saves_a_checkpoint_and_exits_143(tmp_path):
     assert not list(tmp_path.rglob("*.tmp"))
 
 
+@pytest.mark.slow
+def test_sigint_reaches_a_training_that_inherited_it_as_ignored(tmp_path):
+    """``train.py ... &`` from a non-interactive script: the shell starts it with SIGINT ignored; ``kill -INT`` must
+    still save ``interrupted_model_<it>.pt`` and exit with 130."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    repo = Path(__file__).resolve().parents[2]
+    argv = [sys.executable, "-m", "legged_gait.scripts.train", "--task", "go1_gaits_flat", "--num_envs", "4"]
+    argv += ["--device", "cpu", "--max_iterations", "1000", "--log_root", str(tmp_path), "--set", *FAST]
+    env = {**os.environ, "PYTHONPATH": str(repo)}
+
+    def ignore_sigint() -> None:  # what `&` does in a shell without job control, inherited across exec
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    proc = subprocess.Popen(
+        argv, cwd=repo, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignore_sigint
+    )
+    try:
+        deadline = time.time() + 300
+        while not list(tmp_path.glob("go1_gaits_flat/*/model_1.pt")):
+            assert proc.poll() is None and time.time() < deadline, proc.communicate()[1][-2000:]
+            time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err[-2000:]
+    (saved,) = tmp_path.glob("go1_gaits_flat/*/interrupted_model_*.pt")
+    ckpt = torch.load(saved, weights_only=False)
+    assert saved.name == f"interrupted_model_{ckpt['iter']}.pt" and ckpt["iter"] >= 1
+    assert f"[train] interrupted (SIGINT); resume with --resume {saved}" in err
+    assert "interrupted ()" not in err and "iteration -1" not in err
+    assert f"training interrupted (SIGINT); checkpoint of iteration {ckpt['iter']} saved to {saved}" in err
+
+
+def test_resume_removes_stale_temporary_files_of_a_killed_save(first_run, tmp_path, capfd):
+    """SIGKILL during a save leaves ``model_<it>.pt.<pid>.tmp``; the resumed run writes a new directory, so the
+    resume removes them from the checkpoint's directory (their process is gone) and says so."""
+    import os
+    import subprocess
+    import sys
+
+    root, log_dir = first_run
+    run = tmp_path / "go1_gaits_flat" / "killed_run"
+    shutil.copytree(log_dir, run, ignore=shutil.ignore_patterns("events*", "git"))
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = run / f"model_3.pt.{dead.pid}.tmp"
+    stale.write_bytes((log_dir / "model_2.pt").read_bytes()[:3000])  # what a killed torch.save leaves
+    live = run / f"model_3.pt.{os.getppid()}.tmp"  # a running writer's file stays
+    live.write_bytes(b"being written")
+    other = run / "notes.123456789.tmp"  # not a checkpoint's temporary file
+    other.write_text("mine")
+    capfd.readouterr()
+    resumed = train.main(
+        ["--device", "cpu", "--max_iterations", "1", "--log_root", str(tmp_path / "logs"), "--resume"]
+        + [str(run / "model_2.pt")]
+    )
+    err = capfd.readouterr().err
+    assert not stale.exists() and live.exists() and other.exists()
+    assert f"removed 1 stale temporary checkpoint file(s) of an interrupted save in {run}: {stale.name}" in err
+    assert (Path(resumed) / "model_3.pt").is_file()
+
+
 def test_help_states_the_resume_semantics(capsys):
     with pytest.raises(SystemExit) as e:
         train.parse_args(["--help"])
