@@ -45,6 +45,8 @@ Not supported (raised at construction): recurrent models, RND, symmetry data aug
 
 from __future__ import annotations
 
+import sys
+
 import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
@@ -189,6 +191,18 @@ class CAMPPPO(PPO):
         self.replay = ReplayBuffer(
             cfg.replay_buffer_size, self.motion_data.state_dim, self.motion_data.cond_dim, self.device
         )
+        self.disc_batch_size = cfg.resolved_batch_size(
+            storage.num_envs, storage.num_transitions_per_env, self.num_mini_batches
+        )
+        """Expert and policy samples per discriminator step (:meth:`CAMPCfg.resolved_batch_size`)."""
+        if self.disc_batch_size != cfg.batch_size:
+            print(
+                f"[CAMPPPO] discriminator batch {self.disc_batch_size} (algorithm.camp.batch_size {cfg.batch_size} "
+                f"scaled to one PPO mini-batch: {storage.num_envs} envs x {storage.num_transitions_per_env} steps / "
+                f"{self.num_mini_batches} mini-batches; algorithm.camp.batch_scaling=fixed keeps {cfg.batch_size})",
+                file=sys.stderr,
+                flush=True,
+            )
         self.style_reward_scale = cfg.style_reward_weight * cfg.dt
         self.learning_iteration = 0
         """Completed updates (drives the HRL phase; saved with the checkpoint)."""
@@ -474,7 +488,7 @@ class CAMPPPO(PPO):
     def _discriminator_step(self) -> DiscriminatorLoss | None:
         if not self._disc_has_data:
             return None
-        batch_size = self.camp_cfg.batch_size
+        batch_size = self.disc_batch_size
         policy = self.replay.sample(batch_size, check=False)  # non-empty: checked once per update
         return self.disc_trainer.step(self.motion_data.sample(batch_size), policy)
 

@@ -83,7 +83,12 @@ class CAMPCfg:
     style_reward_weight: Annotated[float, Ge(0)] = 0.5  # paper reward table; 0: no style reward (D still trains)
     dt: Annotated[float, Gt(0)] = POLICY_DT  # s; rewards are scaled by the env dt; the dataset fps must be 1/dt
     replay_buffer_size: Annotated[int, Ge(1)] = 1_000_000
-    batch_size: Annotated[int, Ge(1)] = 4096  # expert and policy samples per discriminator step (one per mini-batch)
+    # expert and policy samples per discriminator step (one step per PPO mini-batch): the paper's 4096 at most; with
+    # batch_scaling "mini_batch" no more than a PPO mini-batch holds (num_envs x num_steps_per_env / num_mini_batches:
+    # 24576 at the paper's 4096 envs, so 4096 stays; 96 at 16 CPU envs, where 4096 made D take 8 of 8.3 s per
+    # iteration); "fixed": always batch_size (see resolved_batch_size)
+    batch_size: Annotated[int, Ge(1)] = 4096
+    batch_scaling: Literal["mini_batch", "fixed"] = "mini_batch"
     state_normalization: bool = True
 
     def validate(self) -> None:
@@ -93,6 +98,15 @@ class CAMPCfg:
                 f"replay_buffer_size: {self.replay_buffer_size!r} is not allowed; must be >= batch_size "
                 f"({self.batch_size})"
             )
+
+    def resolved_batch_size(self, num_envs: int, num_steps_per_env: int, num_mini_batches: int) -> int:
+        """Samples per discriminator step: ``batch_size``, but with ``batch_scaling == "mini_batch"`` at most the
+        transitions of one PPO mini-batch, ``num_envs * num_steps_per_env // num_mini_batches`` (per process), at
+        least 1. The paper's 4096 is kept wherever a mini-batch holds that many (the paper's 4096 envs x 24 steps / 4
+        mini-batches = 24576)."""
+        if self.batch_scaling == "fixed":
+            return self.batch_size
+        return max(1, min(self.batch_size, (num_envs * num_steps_per_env) // max(num_mini_batches, 1)))
 
     def resolved_dataset_path(self) -> str:
         """Absolute dataset path. A relative path is taken from the repository root; the shipped default
