@@ -430,12 +430,55 @@ def main(argv: list[str] | None = None) -> None:
 
     try:
         check_device(args.device)
+        check_args(args)
     except CLIError as e:
         fail("benchmark", e)
     quiet_warp()
     with stdout_to_stderr():
         out = _run(args)
     print(json.dumps(out, indent=1, default=lambda o: float(o) if isinstance(o, np.floating) else str(o)))
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """Sizes, rates, the task and the overrides of a benchmark, before anything is built; a problem raises
+    ``CLIError`` naming the flag (one line, exit code 2)."""
+    import math
+
+    from legged_gait.utils.cli import CLIError
+    from legged_gait.utils.config import ConfigError
+
+    for flag in ("nworld", "num_envs", "steps", "steps_per_env", "repeats", "top", "nconmax", "njmax"):
+        values = getattr(args, flag, None)
+        for v in values if isinstance(values, list) else [values]:
+            if v is not None and v < 1:
+                raise CLIError(f"--{flag}: {v} is not allowed; must be >= 1")
+    if args.torch_threads is not None and args.torch_threads < 1:
+        raise CLIError(f"--torch_threads: {args.torch_threads} is not allowed; must be >= 1")
+    for flag, low, high, open_low in (
+        ("native_seconds", 0.0, math.inf, True),
+        ("reset_fraction", 0.0, 1.0, False),
+        ("ctrl_noise", 0.0, math.inf, False),
+    ):
+        v = getattr(args, flag, None)
+        if v is None:
+            continue
+        if not math.isfinite(v) or v < low or v > high or (open_low and v == low):
+            bounded = f"in [{low:g}, {high:g}]" if math.isfinite(high) else f">= {low:g}"
+            allowed = f"> {low:g}" if open_low else bounded
+            raise CLIError(f"--{flag}: {v} is not allowed; must be a finite number {allowed}")
+    from legged_gait.envs import task_configs
+
+    try:
+        if args.mode in ("env", "profile"):
+            task_configs(args.task, getattr(args, "overrides", []))
+        elif args.mode == "learn":
+            for v in args.variants or []:
+                task_configs("go1_gaits", [o for o in v.partition(":")[2].split(",") if o])
+    except ConfigError as e:
+        text = str(e)
+        if text.startswith("task:"):  # "task: 'nope' is not registered; ..."
+            raise CLIError(f"--task{text[len('task') :]}") from e
+        raise CLIError(f"{'--variant' if args.mode == 'learn' else '--set'}: {text}") from e
 
 
 def _run(args: argparse.Namespace) -> dict:

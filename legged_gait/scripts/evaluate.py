@@ -10,7 +10,8 @@ Writes ``ablation.md`` / ``ablation.csv`` (the paper's table layout), ``ablation
 pushes, external forces and observation noise are off (see ``legged_gait.analysis.protocol``).
 ``--quick``: 1 run, 2 seeds and sub-second rollouts (every row and column is still produced).
 stdout holds the result tables; progress and library messages go to stderr. Bad input (device, checkpoints, the
-run's YAML files, sizes) is one line on stderr and exit code 2, before anything is written.
+run's YAML files, sizes, an ``--out`` that cannot be written) is one line on stderr and exit code 2, before anything
+is written.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from legged_gait.utils.cli import (
     check_actor_weights,
     check_checkpoint,
     check_device,
+    check_output_dir,
     fail,
     quiet_warp,
     stdout_to_stderr,
@@ -91,12 +93,13 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         device = preflight(args)
         settings = settings_from_args(args)
+        out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
+        check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/eval)")
     except (CLIError, ConfigError, ValueError) as e:
         fail("evaluate", e)
     quiet_warp()
     from legged_gait.analysis.protocol import evaluate
 
-    out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
     t0 = time.time()
     with stdout_to_stderr():
         results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)

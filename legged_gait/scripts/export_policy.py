@@ -7,7 +7,7 @@ Writes ``<name>.onnx`` (deploy this one: onnxruntime / TensorRT), ``<name>.pt2``
 ``sim2sim.py``; deprecated by torch) and ``<name>.json`` to ``--out`` (default ``<run dir>/exported/``). The module
 takes (proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1): 0 gait encoder, 1 gait generator) and
 returns deterministic actions (B, 12); joint targets = nominal + 0.25 * action. stdout holds the JSON of the written
-paths; bad input (checkpoint, ``--name``) is one line on stderr and exit code 2.
+paths; bad input (checkpoint, ``--name``, an ``--out`` that cannot be written) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from legged_gait.utils.cli import (
     CLIError,
     check_actor_weights,
     check_checkpoint,
+    check_output_dir,
     check_plain_name,
     fail,
     stdout_to_stderr,
@@ -51,6 +52,8 @@ def main(argv: list[str] | None = None) -> dict:
         ckpt = check_checkpoint(args.checkpoint)
         train_cfg = run_train_cfg(args.checkpoint)
         check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
+        out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
+        check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/exported)")
     except (CLIError, ConfigError, ValueError) as e:
         fail("export_policy", e)
     del ckpt
@@ -59,7 +62,6 @@ def main(argv: list[str] | None = None) -> dict:
 
     with stdout_to_stderr():
         actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
-        out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
         paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
     meta = json.loads(Path(paths["json"]).read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}

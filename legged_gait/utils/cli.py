@@ -137,6 +137,33 @@ def check_plain_name(name: str, flag: str) -> str:
     return name
 
 
+def check_output_dir(path: str | os.PathLike, flag: str) -> Path:
+    """``path`` if it is a directory this process can create files in, or can be created: an existing path that is
+    not a directory, a file on the way to it, or a read-only place (permissions, a read-only file system) raise
+    :class:`CLIError` naming ``flag``. Nothing is left behind (the probe is an unnamed temporary file)."""
+    import errno
+    import tempfile
+
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise CLIError(f"{flag}: {os.fspath(path)} exists and is not a directory")
+    existing = p
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CLIError(f"{flag}: {os.fspath(path)} cannot be created: {existing} is a file, not a directory")
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as e:
+        why = "read-only file system" if e.errno == errno.EROFS else (e.strerror or type(e).__name__).lower()
+        where = "" if existing == p else f" ({existing} is the nearest existing folder)"
+        raise CLIError(f"{flag}: {os.fspath(path)} is not writable ({why}){where}") from e
+    return p
+
+
 @contextlib.contextmanager
 def stdout_to_stderr() -> Iterator[None]:
     """Send ``print`` output of the enclosed code (library chatter) to stderr."""
