@@ -72,20 +72,60 @@ class EvalSettings:
     fidelity_duration_s: float = 5.0
     fidelity_transient_s: float = 1.0
     contact_threshold: float = 1.0  # N
+    # smoke-test sizes (EvalSettings.quick(), evaluate.py --quick): the tables and results.json say so
+    is_quick: bool = False
 
     @classmethod
     def quick(cls, **changes) -> EvalSettings:
-        """CPU smoke sizes: one run, two seeds, about a second per test; every table row and column is kept."""
+        """CPU smoke sizes: one run, two seeds, sub-second agile and fidelity rollouts; every table row and column is
+        kept and the tables are titled as quick. The robust test stays feasible: 0.8 m in 3 s at 0.4 m/s (1.2 m
+        reachable, 1.5 x the distance; the stairs and slopes start 0.5 m ahead, so the robot has to climb onto the
+        first step); the paper's 4 m in 20 s is 2.5 x."""
         base = cls(
             runs=1,
             seeds=2,
             agile_duration_s=0.6,
             agile_transient_s=0.2,
-            robust_duration_s=0.4,
+            robust_duration_s=3.0,
+            robust_distance=0.8,
             fidelity_duration_s=0.8,
             fidelity_transient_s=0.2,
+            is_quick=True,
         )
         return replace(base, **changes)
+
+    def quick_title(self) -> str:
+        """The line that heads quick tables (empty for a full evaluation)."""
+        if not self.is_quick:
+            return ""
+        return (
+            f"**Quick evaluation (--quick: {self.runs} run(s), {self.seeds} seed(s), {self.agile_duration_s:g} s "
+            f"agile, {self.robust_duration_s:g} s / {self.robust_distance:g} m robust, {self.fidelity_duration_s:g} s "
+            "fidelity rollouts): smoke-test sizes, not the paper's protocol; not results to report**"
+        )
+
+    def validate(self) -> None:
+        """Cross-field checks: sizes, and a robust test that can succeed at the commanded speed."""
+        from legged_gait.utils.config import ConfigError
+
+        for name in ("runs", "seeds"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be >= 1")
+        for name in ("agile_duration_s", "robust_duration_s", "fidelity_duration_s", "robust_speed"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be > 0")
+        reach = self.robust_speed * self.robust_duration_s
+        if reach < self.robust_distance:
+            raise ConfigError(
+                f"robust_duration_s: {self.robust_duration_s:g} s is not allowed with robust_distance "
+                f"{self.robust_distance:g} m at robust_speed {self.robust_speed:g} m/s (reaches {reach:g} m); "
+                f"must be >= {self.robust_distance / self.robust_speed:g} s"
+            )
+        pairs = (("agile_transient_s", "agile_duration_s"), ("fidelity_transient_s", "fidelity_duration_s"))
+        for short, total in pairs:
+            value, limit = getattr(self, short), getattr(self, total)
+            if not 0 <= value < limit:
+                raise ConfigError(f"{short}: {value!r} is not allowed; must be in [0, {total} = {limit!r})")
 
 
 # ---------------------------------------------------------------- row labels (paper's task parameters)

@@ -480,6 +480,7 @@ def evaluate(
         "iteration": iteration,
         "hrl_checkpoint": None if hrl_checkpoint is None else str(hrl_checkpoint),
         "device": device,
+        "quick": bool(settings.is_quick),  # smoke-test sizes (evaluate.py --quick): not results to report
         "settings": asdict(settings),
         "columns": [c.name for c in columns],
         "cells": [asdict(c) for c in cells],

@@ -139,8 +139,10 @@ def write_evaluation(out: Path, results: dict, settings) -> dict[str, str]:
     """Write the tables of ``results`` (see :func:`legged_gait.analysis.protocol.evaluate`); returns the paths."""
     out = Path(out)
     files: dict[str, str] = {}
+    title = settings.quick_title() if hasattr(settings, "quick_title") else ""
+    head = f"{title}\n\n" if title else ""
     if results["cells"]:
-        (out / "ablation.md").write_text(ablation_markdown(results, settings))
+        (out / "ablation.md").write_text(head + ablation_markdown(results, settings))
         header = ["Terrain", "Task parameters", *results["columns"]]
         write_csv(out / "ablation.csv", header, [[t, p, *c] for _, t, p, c in ablation_rows(results, settings)])
         write_csv(out / "ablation_long.csv", *long_rows(results))
@@ -153,7 +155,7 @@ def write_evaluation(out: Path, results: dict, settings) -> dict[str, str]:
         rows = fidelity_rows(results)
         header = fidelity_header()
         md = [_md_line(header), _md_line(["---"] * len(header)), *(_md_line(r) for r in rows)]
-        (out / "fidelity.md").write_text("\n".join(md) + "\n")
+        (out / "fidelity.md").write_text(head + "\n".join(md) + "\n")
         write_csv(out / "fidelity.csv", header, rows)
         files.update(fidelity_md=str(out / "fidelity.md"), fidelity_csv=str(out / "fidelity.csv"))
     return files

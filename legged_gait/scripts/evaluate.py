@@ -8,7 +8,9 @@ Writes ``ablation.md`` / ``ablation.csv`` (the paper's table layout), ``ablation
 ``fidelity.md`` / ``fidelity.csv`` and ``results.json`` to ``--out`` (default ``<run dir>/eval``). Every condition
 (terrain x parameter) is one batched env holding all its runs x seeds x gaits [x speeds]; domain randomization,
 pushes, external forces and observation noise are off (see ``legged_gait.analysis.protocol``).
-``--quick``: 1 run, 2 seeds and sub-second rollouts (every row and column is still produced).
+``--quick``: 1 run, 2 seeds, sub-second agile and fidelity rollouts and a 0.8 m / 3 s robust test (feasible at its
+0.4 m/s); every row and column is still produced, the tables are titled "Quick evaluation" and ``results.json`` has
+``"quick": true``.
 stdout holds the result tables; progress and library messages go to stderr. Bad input (device, checkpoints, the
 run's YAML files, sizes, an ``--out`` that cannot be written) is one line on stderr and exit code 2, before anything
 is written.
@@ -32,7 +34,7 @@ from legged_gait.utils.cli import (
     quiet_warp,
     stdout_to_stderr,
 )
-from legged_gait.utils.config import ConfigError
+from legged_gait.utils.config import ConfigError, check_config
 
 TESTS = ("agile", "robust", "fidelity")
 
@@ -70,7 +72,25 @@ def settings_from_args(args: argparse.Namespace):
     s = replace(s, seed=args.seed, **{k: v for k, v in changes.items() if v is not None})
     if s.runs < 1 or s.seeds < 1:
         raise CLIError("--runs and --seeds must be >= 1")
+    flags = {v: f"--{k}" for k, v in {**changes_flags()}.items()}
+    try:
+        check_config(s)  # finite numbers, durations > 0, a robust test that can succeed
+    except ConfigError as e:
+        field = str(e).split(":")[0]
+        raise CLIError(f"{flags.get(field, field)}: {str(e).split(': ', 1)[1]}") from e
     return s
+
+
+def changes_flags() -> dict[str, str]:
+    """Command-line flag (without ``--``) -> EvalSettings field."""
+    return {
+        "runs": "runs",
+        "seeds": "seeds",
+        "duration_s": "agile_duration_s",
+        "transient_s": "agile_transient_s",
+        "robust_duration_s": "robust_duration_s",
+        "fidelity_duration_s": "fidelity_duration_s",
+    }
 
 
 def preflight(args: argparse.Namespace) -> str:

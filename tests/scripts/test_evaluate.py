@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -61,7 +62,7 @@ def test_ablation_csv_has_the_paper_layout(quick_eval):
 
 def test_ablation_markdown_and_long_csv(quick_eval):
     out, results = quick_eval
-    md = (out / "ablation.md").read_text().splitlines()
+    md = (out / "ablation.md").read_text().splitlines()[2:]  # after the "Quick evaluation" title and a blank line
     assert md[0] == "| Terrain | Task parameters | Adaptive(C) | Adaptive(H) | " + " | ".join(GAIT_COLUMNS) + " |"
     assert "Agile locomotion test" in md[2] and any("Robust locomotion test" in line for line in md)
     table = [line for line in md if line.startswith("|") and "**" not in line][2:]
@@ -93,7 +94,47 @@ def test_fidelity_table(quick_eval):
             assert r[key] == "N/A" or math.isfinite(float(r[key]))
         duty = r["duty meas"].split("±")[0]
         assert duty.strip() == "N/A" or 0.0 <= float(duty) <= 1.0
-    assert (out / "fidelity.md").read_text().startswith("| Gait | f [Hz] |")
+    assert (out / "fidelity.md").read_text().split("\n\n", 1)[1].startswith("| Gait | f [Hz] |")
+
+
+def test_quick_tables_say_they_are_quick_and_its_robust_test_can_succeed(quick_eval, capsys):
+    """--quick writes smoke-test numbers: the tables' title and results.json say so; its robust test is feasible at
+    the commanded speed (it was 4 m in 0.4 s at 0.4 m/s)."""
+    from legged_gait.analysis.conditions import EvalSettings
+    from legged_gait.analysis.tables import write_evaluation
+
+    out, results = quick_eval
+    for name in ("ablation.md", "fidelity.md"):
+        first = (out / name).read_text().splitlines()[0]
+        assert first.startswith("**Quick evaluation (--quick: 1 run(s), 2 seed(s)") and "not results" in first
+    data = json.loads((out / "results.json").read_text())
+    assert data["quick"] is True and data["settings"]["is_quick"] is True
+    s = data["settings"]
+    assert s["robust_speed"] * s["robust_duration_s"] >= 1.5 * s["robust_distance"] > 0  # 0.4 x 3 = 1.2 >= 1.2
+    assert s["robust_distance"] > 0.5  # past the track's start (stairs and slopes begin 0.5 m ahead)
+    robust = [c for c in results["cells"] if c["test"] == "robust"]
+    assert robust and all(c["extra"] is not None for c in robust)
+    # a full evaluation's tables have no such title
+    (out / "full").mkdir()
+    files = write_evaluation(out / "full", {**results, "quick": False}, EvalSettings())
+    assert Path(files["ablation_md"]).read_text().startswith("| Terrain |")
+    assert Path(files["fidelity_md"]).read_text().startswith("| Gait |")
+
+
+def test_an_infeasible_robust_test_is_refused(random_checkpoint, tmp_path, capsys):
+    argv = ["--checkpoint", str(random_checkpoint), "--device", "cpu", "--quick", "--robust_duration_s", "0.4"]
+    with pytest.raises(SystemExit) as e:
+        evaluate.main([*argv, "--out", str(tmp_path / "eval")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "evaluate: error: --robust_duration_s: 0.4 s is not allowed with robust_distance 0.8 m at robust_speed 0.4 m/s "
+        "(reaches 0.16 m); must be >= 2 s"
+    )
+    assert not (tmp_path / "eval").exists()
+    with pytest.raises(SystemExit):
+        evaluate.main([*argv[:-2], "--duration_s", "nan", "--out", str(tmp_path / "eval")])
+    assert "--duration_s: nan is not allowed" in capsys.readouterr().err
 
 
 def test_bad_checkpoint_fails_early(tmp_path):
