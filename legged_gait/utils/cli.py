@@ -73,8 +73,7 @@ def check_checkpoint(
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as e:  # truncated zip, pickle of something else, a text file, ...
-        first = (str(e).strip().splitlines() or [""])[0][:200]
-        raise CLIError(f"{flag}: {os.fspath(path)} is not a readable checkpoint ({type(e).__name__}: {first})") from e
+        raise CLIError(f"{flag}: {os.fspath(path)} is not a readable checkpoint: {load_problem(e)}") from e
     if not isinstance(ckpt, dict):
         raise CLIError(f"{flag}: {os.fspath(path)} is not a training checkpoint (holds a {type(ckpt).__name__})")
     missing = [k for k in required if k not in ckpt]
@@ -83,6 +82,25 @@ def check_checkpoint(
             f"{flag}: {os.fspath(path)} is not a legged_gait checkpoint: missing {missing} (found {sorted(ckpt)[:8]})"
         )
     return ckpt
+
+
+def load_problem(error: BaseException) -> str:
+    """A short name of what is wrong with a file ``torch.load`` could not read (torch's own text of a bad zip archive
+    is ~200 characters of miniz advice): the kind of problem and the exception type, no library prose."""
+    text = str(error)
+    kind = type(error).__name__
+    if isinstance(error, EOFError) or "Ran out of input" in text:
+        return f"empty or cut short ({kind})"
+    if "central directory" in text:
+        return f"truncated (incomplete zip archive, {kind})"
+    if "zip archive" in text or "miniz" in text or "PytorchStreamReader" in text:
+        return f"corrupted zip archive ({kind})"
+    if isinstance(error, OSError):
+        return f"cannot be read ({kind}: {error.strerror or text})"[:120]
+    if "pickle" in kind.lower() or "load key" in text:
+        return f"not a torch checkpoint file ({kind})"
+    first = (text.strip().splitlines() or [""])[0]
+    return f"{kind}: {first[:80]}{'...' if len(first) > 80 else ''}"
 
 
 def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.PathLike, flag: str) -> None:
@@ -95,7 +113,7 @@ def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.Pat
         actor.load_state_dict(ckpt["actor_state_dict"])
     except Exception as e:
         lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
-        detail = " ".join(lines[1:2] or lines[:1])[:240]
+        detail = " ".join(lines[1:2] or lines[:1])[:160]
         raise CLIError(
             f"{flag}: {os.fspath(path)}: the actor weights do not fit the configured network ({detail})"
         ) from e
@@ -165,23 +183,30 @@ def check_output_file(path: str | os.PathLike, flag: str) -> Path:
 
 
 def check_output_dir(path: str | os.PathLike, flag: str, shown: str | os.PathLike | None = None) -> Path:
-    """``path`` if it is (or can be made) a directory one can write into, else :class:`CLIError`; creates nothing."""
+    """``path`` if it is a directory this process can create files in, or can be created: an existing path that is
+    not a directory, a file on the way to it, or a read-only place (permissions, a read-only file system) raise
+    :class:`CLIError` naming ``flag`` (and ``shown``, the path the user gave, if it is not ``path``). Nothing is
+    created or left behind (the probe is an unnamed temporary file)."""
+    import errno
     import tempfile
 
     p = Path(path)
     shown = os.fspath(path if shown is None else shown)
+    if p.exists() and not p.is_dir():
+        raise CLIError(f"{flag}: {shown}: {os.fspath(p)} exists and is not a directory")
     existing = p
     while not existing.exists():
         if existing.parent == existing:
             break
         existing = existing.parent
     if not existing.is_dir():
-        raise CLIError(f"{flag}: {shown}: {os.fspath(existing)} is not a directory")
+        raise CLIError(f"{flag}: {shown} cannot be created: {existing} is a file, not a directory")
     try:
         with tempfile.TemporaryFile(dir=existing):
             pass
     except OSError as e:
-        raise CLIError(f"{flag}: {shown}: cannot write into {os.fspath(existing)} ({e.strerror or e})") from e
+        why = "read-only file system" if e.errno == errno.EROFS else (e.strerror or type(e).__name__).lower()
+        raise CLIError(f"{flag}: {shown} is not writable: cannot write into {os.fspath(existing)} ({why})") from e
     return p
 
 
