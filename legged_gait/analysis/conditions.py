@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from legged_gait.gaits import GAIT_TABLE
+
 
 @dataclass(frozen=True)
 class Column:
@@ -20,16 +22,10 @@ class Column:
     gait: str | None
 
 
-COMMON_COLUMNS: tuple[Column, ...] = (
-    Column("Walking", 0, "walk"),
-    Column("Trotting", 0, "trot"),
-    Column("Pacing", 0, "pace"),
-    Column("Pronking", 0, "pronk"),
-    Column("Bounding", 0, "bound"),
-)
+#: one column per gait of the table (`legged_gait.gaits`), labelled as there
+COMMON_COLUMNS: tuple[Column, ...] = tuple(Column(g.label, 0, g.name) for g in GAIT_TABLE)
 ADAPTIVE_C = Column("Adaptive(C)", 0, None)
 ADAPTIVE_H = Column("Adaptive(H)", 1, None)
-GAIT_LABELS = {"walk": "Walking", "trot": "Trotting", "pace": "Pacing", "pronk": "Pronking", "bound": "Bounding"}
 
 
 def table_columns(with_hrl: bool) -> list[Column]:

@@ -26,10 +26,8 @@ import torch
 
 from legged_gait.analysis.metrics import dtw_matrix
 from legged_gait.analysis.rollout import BatchedPolicy, WorldSpec, eval_env
-from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.terrain.generator import make_test_terrain
-
-GAIT_FAMILIES = {"walk": "Walking", "trot": "Trotting", "pace": "Pacing", "pronk": "Pronking", "bound": "Bounding"}
+from legged_gait.gaits import GAIT_TABLE
 
 
 @dataclass
@@ -49,15 +47,16 @@ def default_skills(
     stairs_speed: float = 0.4,
     height: float = 0.3,
 ) -> list[Skill]:
-    """The paper's 18 skills: 5 gaits x 3 frequencies, standing, AG (sprinting), AG (climbing stairs)."""
+    """The paper's 18 skills: 5 gaits (the table of `legged_gait.gaits`) x 3 frequencies, standing, AG (sprinting),
+    AG (climbing stairs)."""
     skills = [
         Skill(
-            f"{GAIT_FAMILIES[g]} {f:g}Hz",
-            GAIT_FAMILIES[g],
-            WorldSpec(gait=g, freq=f, height=height, command=(common_speed, 0.0, 0.0)),
+            f"{g.label} {f:g}Hz",
+            g.label,
+            WorldSpec(gait=g.name, freq=f, height=height, command=(common_speed, 0.0, 0.0)),
             "flat",
         )
-        for g in GAITS
+        for g in GAIT_TABLE
         for f in freqs
     ]
     skills.append(Skill("Standing", "Standing", WorldSpec(gait="standing", height=0.1), "flat"))

@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.analysis.rollout import encode_gait, gait_observation, generate_latent, low_level_actions, slerp
-from legged_gait.envs.mdp.gait import GAITS
+from legged_gait.analysis.rollout import encode_gait, generate_latent, low_level_actions, slerp
 from legged_gait.envs.worlds import WorldCfg, apply_worlds, world_gait
+from legged_gait.gaits import GAITS, WORLD_GAITS, gait_vector
 
-SEGMENT_GAITS = (*GAITS, "standing", "adaptive")
+SEGMENT_GAITS = (*WORLD_GAITS, "adaptive")
 
 
 @dataclass
@@ -193,7 +193,7 @@ def run_play(
                     z_old = generate_latent(actor, obs)
                 else:
                     offsets = torch.tensor(GAITS.get(pname, (0.0, 0.0, 0.0)), dtype=torch.float32, device=dev)
-                    g_old = gait_observation(env.gait.phi1, offsets, pf, pst, ph)
+                    g_old = gait_vector(env.gait.phi1, offsets, pf, pst, ph)
                     z_old = encode_gait(actor, g_old)
                 z = slerp(z_old, z_new, (k + 1) * dt / transition_s)
             else:

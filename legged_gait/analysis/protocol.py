@@ -35,7 +35,6 @@ from legged_gait.analysis.conditions import (  # noqa: F401  (re-exported: the p
     ADAPTIVE_C,
     ADAPTIVE_H,
     COMMON_COLUMNS,
-    GAIT_LABELS,
     Column,
     EvalSettings,
     agile_conditions,
@@ -48,9 +47,9 @@ from legged_gait.analysis.conditions import (  # noqa: F401  (re-exported: the p
 from legged_gait.analysis.metrics import circular_distance, circular_mean, gait_fidelity
 from legged_gait.analysis.rollout import EVAL_NOTES, BatchedPolicy, WorldSpec, eval_env
 from legged_gait.analysis.tables import write_evaluation, write_json
-from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
 from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.envs.terrain.generator import make_test_terrain
+from legged_gait.gaits import CAMP_STANCE, GAITS
 
 
 @dataclass

@@ -15,7 +15,6 @@ latent sources, :func:`slerp` interpolates on the unit sphere.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -202,23 +201,6 @@ class BatchedPolicy:
 
 
 # ---------------------------------------------------------------- latent injection
-
-
-def gait_observation(phi1: Tensor, offsets: Tensor, freq: Tensor, stance: Tensor, height: Tensor) -> Tensor:
-    """g_t (B, 8) = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2..4, f, phi_stance, h_b^cmd] (the env's layout).
-
-    ``phi1 (B,)``, ``offsets (B, 3)``, ``freq``, ``stance``, ``height`` (B,) or broadcastable scalars.
-    """
-    b = phi1.shape[0]
-    angle = 2.0 * math.pi * phi1
-
-    def col(x):
-        return torch.as_tensor(x, dtype=phi1.dtype, device=phi1.device).expand(b)
-
-    offsets = torch.as_tensor(offsets, dtype=phi1.dtype, device=phi1.device).expand(b, 3)
-    return torch.stack(
-        [torch.sin(angle), torch.cos(angle), *offsets.unbind(-1), col(freq), col(stance), col(height)], dim=-1
-    )
 
 
 def encode_gait(actor: GaitActor, gait_obs: Tensor) -> Tensor:

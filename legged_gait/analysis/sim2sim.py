@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS
 from legged_gait.envs.spec import HISTORY_LEN
+from legged_gait.gaits import CAMP_STANCE, GAITS, STANDING_STANCE, WORLD_GAITS, gait_vector, leg_phases
 from legged_gait.robots import go1
 
-DEPLOY_GAITS = (*GAITS, "standing", "adaptive")
+DEPLOY_GAITS = (*WORLD_GAITS, "adaptive")
 
 
 class DeployGaitClock:
@@ -54,14 +54,11 @@ class DeployGaitClock:
 
     def phases(self) -> np.ndarray:
         """(4,) phi_1..phi_4 (FL, FR, RL, RR)."""
-        return np.mod(self.phi1 + np.concatenate([[0.0], self.offsets]), 1.0)
+        return leg_phases(np.asarray(self.phi1), self.offsets)
 
     def observation(self) -> np.ndarray:
         """(8,) g_t = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2..4, f, phi_stance, h_b^cmd] (float32)."""
-        a = 2.0 * math.pi * self.phi1
-        return np.array(
-            [math.sin(a), math.cos(a), *self.offsets, self.freq, self.stance, self.height], dtype=np.float32
-        )
+        return gait_vector(self.phi1, self.offsets, self.freq, self.stance, self.height)
 
 
 def gait_clock_for(
@@ -74,7 +71,7 @@ def gait_clock_for(
     if gait == "adaptive":
         return DeployGaitClock(GAITS["trot"], 2.0, 0.5, height, dt), 1.0
     if gait == "standing":
-        return DeployGaitClock((0.0, 0.0, 0.0), 0.0, 0.5, height, dt), 0.0
+        return DeployGaitClock((0.0, 0.0, 0.0), 0.0, STANDING_STANCE, height, dt), 0.0
     if freq <= 0:
         raise ValueError(f"freq must be > 0 Hz for {gait}, got {freq}")
     return DeployGaitClock(GAITS[gait], freq, CAMP_STANCE[gait] if stance is None else stance, height, dt), 0.0

@@ -14,7 +14,8 @@ import json
 import math
 from pathlib import Path
 
-from legged_gait.analysis.conditions import GAIT_LABELS, agile_conditions, agile_label, robust_conditions
+from legged_gait.analysis.conditions import agile_conditions, agile_label, robust_conditions
+from legged_gait.gaits import GAIT_LABELS
 
 NA = "N/A"
 AGILE_TITLE = "Agile locomotion test for following longitudinal velocity commands (tracking error [RMSE, m/s])"

@@ -39,7 +39,7 @@ from legged_gait.envs.data import CONTACT_BODIES, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
-from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
+from legged_gait.envs.mdp.gait import GaitClock
 from legged_gait.envs.mdp.observations import ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
@@ -48,6 +48,7 @@ from legged_gait.envs.spec import NUM_ACTIONS
 from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.envs.worlds import apply_worlds
+from legged_gait.gaits import GAIT_NAMES, STANDING_ID
 from legged_gait.robots import go1
 from legged_gait.sim import BatchSim
 from legged_gait.sim.scene import load_robot_spec

@@ -1,9 +1,9 @@
 """Per-world settings given to the env at construction: the worlds of evaluation and play (``EnvCfg.worlds``).
 
 A :class:`WorldCfg` says how one world of a batched `GaitEnv` is driven: its group (``"common"``: z_t from the gait
-encoder, ``"adaptive"``: from the gait generator), its gait (a name of ``GAITS`` or ``"standing"``, with f [Hz],
-phi_stance and h_b^cmd [m]) and its velocity command (v_x [m/s], v_y [m/s], omega_z [rad/s], base frame), held or
-resampled. A field left at None is as in training:
+encoder, ``"adaptive"``: from the gait generator), its gait (a name of the gait table `legged_gait.gaits` or
+``"standing"``, with f [Hz], phi_stance and h_b^cmd [m]) and its velocity command (v_x [m/s], v_y [m/s], omega_z
+[rad/s], base frame), held or resampled. A field left at None is as in training:
 
 * ``group`` None: ``"common"`` for a world that names a gait, else the training split (ids below
   ``round(num_envs * common_fraction)`` are common);
@@ -30,13 +30,12 @@ from typing import Literal, get_args
 
 import torch
 
-from legged_gait.envs.mdp.gait import CAMP_STANCE, STANDING_STANCE, GaitCfg
+from legged_gait.envs.mdp.gait import GaitCfg
+from legged_gait.gaits import CAMP_STANCE, STANDING_STANCE, WORLD_GAITS, WorldGait
 from legged_gait.utils.config import ConfigError
 
 WorldGroup = Literal["common", "adaptive"]
-WorldGait = Literal["walk", "trot", "pace", "pronk", "bound", "standing"]
 WORLD_GROUPS: tuple[str, ...] = get_args(WorldGroup)
-WORLD_GAITS: tuple[str, ...] = get_args(WorldGait)  # = (*GAITS, "standing") (tests/envs/test_worlds.py)
 #: f [Hz] of a named stepping gait without ``freq`` (= `GaitClock.set`'s default).
 DEFAULT_FREQ = 2.0
 

@@ -41,17 +41,11 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_gait import gaits
+from legged_gait.gaits import CAMP_GAITS
 from legged_gait.motion.kinematics import inverse_kinematics, joint_limit_margin, joint_velocities, quat_to_rotmat
 from legged_gait.robots.go1 import CAMP_DATASET, JOINT_NAMES
 
-# paper Table "Motion dataset of CAMP": name -> (phi_2, phi_3, phi_4, phi_stance)
-CAMP_GAITS: dict[str, tuple[float, float, float, float]] = {
-    "walking": (0.5, 0.25, 0.75, 0.75),
-    "trotting": (0.5, 0.5, 0.0, 0.5),
-    "pacing": (0.5, 0.0, 0.5, 0.5),
-    "pronking": (0.0, 0.0, 0.0, 0.5),
-    "bounding": (0.0, 0.5, 0.5, 0.5),
-}
 CAMP_FREQS = (2.0, 4.0)  # Hz, slow and fast clip per gait
 FPS = 50
 CLIP_DURATION = 2.0  # s
@@ -78,8 +72,10 @@ LIMIT_TOLERANCE = 0.02  # rad
 
 
 def gait_params(name: str, freq: float) -> np.ndarray:
-    """(5,) gait parameters (phi_2, phi_3, phi_4, phi_stance, f) of a gait of :data:`CAMP_GAITS` at ``freq`` Hz."""
-    return np.array([*CAMP_GAITS[name], freq], dtype=np.float64)
+    """(5,) gait parameters (phi_2, phi_3, phi_4, phi_stance, f) of a gait of :data:`CAMP_GAITS` (dataset names,
+    `legged_gait.gaits`) at ``freq`` Hz."""
+    *offsets, stance = CAMP_GAITS[name]
+    return gaits.camp_condition(offsets, stance, freq)
 
 
 def clip_times(duration: float = CLIP_DURATION, fps: int = FPS) -> np.ndarray:
@@ -90,8 +86,7 @@ def clip_times(duration: float = CLIP_DURATION, fps: int = FPS) -> np.ndarray:
 def leg_phases(t: np.ndarray, params: np.ndarray) -> np.ndarray:
     """Leg phases (..., 4) in [0, 1) at times ``t`` (...) s for gait parameters ``params`` (5,), phi_1(0) = 0."""
     params = np.asarray(params, dtype=np.float64)
-    offsets = np.concatenate([[0.0], params[:3]])
-    return np.mod(np.asarray(t, dtype=np.float64)[..., None] * params[4] + offsets, 1.0)
+    return gaits.leg_phases(np.asarray(t, dtype=np.float64) * params[4], params[:3])
 
 
 def stance_mask(t: np.ndarray, params: np.ndarray) -> np.ndarray:
@@ -275,18 +270,20 @@ def select_subset(data: dict[str, np.ndarray], subset: str) -> dict[str, np.ndar
     return {k: (v[keep] if k in PER_CLIP_KEYS else v) for k, v in data.items()}
 
 
-# dataset gait names -> legged_gait.envs.mdp.gait names
-ENV_GAIT_NAMES = {"walking": "walk", "trotting": "trot", "pacing": "pace", "pronking": "pronk", "bounding": "bound"}
-
-
 def condition_grid(data: dict[str, np.ndarray]) -> dict[str, list[tuple[float, float]]]:
     """Sorted distinct (phi_stance, f [Hz]) conditions per gait (env names, ``ENV_GAIT_NAMES``) of the clips of a
-    dataset dict, rounded to 1e-4 (the ``GaitCfg.condition_grid`` that matches the dataset)."""
-    grid: dict[str, set] = {}
-    for name, params in zip(data["gait_names"], data["gait_params"]):
-        key = ENV_GAIT_NAMES.get(str(name), str(name))
-        grid.setdefault(key, set()).add((round(float(params[3]), 4), round(float(params[4]), 4)))
-    return {k: sorted(v) for k, v in grid.items()}
+    dataset dict, rounded to 1e-4 (the ``GaitCfg.condition_grid`` that matches the dataset;
+    `legged_gait.gaits.condition_grid`)."""
+    return gaits.condition_grid(data["gait_names"], data["gait_params"])
+
+
+def read_condition_grid(path: str | Path = CAMP_DATASET, subset: str = "all") -> dict[str, list[tuple[float, float]]]:
+    """:func:`condition_grid` of the clips of ``subset`` (:data:`DATASET_SUBSETS`) of the dataset file ``path``,
+    reading only the arrays it needs (no validation of the clips)."""
+    keys = ("gait_names", "gait_params", "speed", "paper")
+    with np.load(path, allow_pickle=False) as f:
+        data = {k: f[k] for k in keys if k in f.files}
+    return condition_grid(select_subset(data, subset))
 
 
 def round_mantissa(values: np.ndarray, bits: int) -> np.ndarray:

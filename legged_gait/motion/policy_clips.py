@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.motion.dataset import ENV_GAIT_NAMES, FPS
+from legged_gait.gaits import ENV_GAIT_NAMES
+from legged_gait.motion.dataset import FPS
 
 
 def policy_clips(

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_gait.gaits import ENV_GAIT_NAMES
 from legged_gait.motion.dataset import (
-    ENV_GAIT_NAMES,
     JOINT_POS,
     load_camp_dataset,
     save_camp_dataset,
@@ -244,7 +244,7 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
         "## Conditions",
         "",
         "`grid_coverage.png`: kept / source clips per (phi_stance, f). A condition with no kept clip is left out of"
-        " the env's condition grid (`legged_gait.envs.mdp.gait._INFEASIBLE`).",
+        " the condition grid of a run that trains with this dataset (`legged_gait.tasks.resolve_condition_grid`).",
         "",
         "| gait | stance | f [Hz] | source | kept | v_x kept [m/s] | dropped source clips |",
         "|---|---|---|---|---|---|---|",

@@ -406,7 +406,10 @@ def load_yaml(cls: type[T], path_or_text: str | Path, *, validate: bool = True) 
     mapping raises :class:`ConfigError` naming the file (an empty ``env.yaml`` must not silently mean the defaults);
     errors of its keys and values are prefixed with the file name."""
     p = Path(path_or_text)
-    is_file = len(str(path_or_text)) < 4096 and p.is_file()
+    try:
+        is_file = "\n" not in str(path_or_text) and p.is_file()
+    except OSError:  # YAML text too long for a file name
+        is_file = False
     if not is_file:
         return from_dict(cls, yaml.safe_load(str(path_or_text)), validate=validate)
     try:

@@ -115,7 +115,8 @@ def test_motion_dataset_rejects_bad_files(tmp_path):
 
 
 def test_motion_dataset_paper_subset_keeps_exactly_the_table_clips():
-    from legged_gait.motion.dataset import CAMP_FREQS, CAMP_GAITS, load_camp_dataset
+    from legged_gait.gaits import CAMP_GAITS
+    from legged_gait.motion.dataset import CAMP_FREQS, load_camp_dataset
     from legged_gait.robots.go1 import CAMP_DATASET
 
     full = MotionDataset(CAMP_DATASET, expected_fps=50.0)

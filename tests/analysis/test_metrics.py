@@ -15,7 +15,7 @@ from legged_gait.analysis.metrics import (
     rmse,
     schedule_contacts,
 )
-from legged_gait.envs.mdp.gait import CAMP_STANCE, GAITS
+from legged_gait.gaits import CAMP_STANCE, GAITS
 
 DT = 0.02
 

@@ -13,14 +13,13 @@ from legged_gait.analysis.rollout import (
     encode_gait,
     eval_env,
     eval_env_cfg,
-    gait_observation,
     generate_latent,
     low_level_actions,
     slerp,
 )
-from legged_gait.envs.mdp.gait import GAITS
 from legged_gait.envs.terrain.generator import make_test_terrain
 from legged_gait.envs.worlds import WorldCfg
+from legged_gait.gaits import GAITS, gait_vector
 
 MIXED_SPECS = [
     WorldSpec(gait="walk", freq=4.0, command=(1.0, 0.0, 0.0)),
@@ -82,7 +81,7 @@ def test_eval_env_starts_with_gait_group_command_per_world(mixed_env):
     env.step(torch.zeros(4, 12))
     assert env.gait.freq.tolist() == pytest.approx([4.0, env.cfg.gait.adaptive_freq, 3.0, 0.0])
     g = env.gait
-    assert torch.allclose(gait_observation(g.phi1, g.offsets, g.freq, g.stance, g.height_cmd), g.gait_obs())
+    assert torch.allclose(gait_vector(g.phi1, g.offsets, g.freq, g.stance, g.height_cmd), g.gait_obs())
 
 
 def test_eval_env_pads_to_two_worlds(random_checkpoint):

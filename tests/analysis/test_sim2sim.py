@@ -7,8 +7,9 @@ import torch
 
 from legged_gait.analysis.rollout import WorldSpec, eval_env
 from legged_gait.analysis.sim2sim import DeployGaitClock, DeployObservation, gait_clock_for
-from legged_gait.envs.mdp.gait import GAITS, GaitCfg, GaitClock
+from legged_gait.envs.mdp.gait import GaitCfg, GaitClock
 from legged_gait.envs.terrain.generator import make_test_terrain
+from legged_gait.gaits import GAITS
 from legged_gait.sim.scene import go1_on_floor
 
 

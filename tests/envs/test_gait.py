@@ -8,18 +8,13 @@ import pytest
 import torch
 
 from legged_gait.envs.mdp.gait import (
-    CAMP_CONDITION_GRID,
-    CAMP_STANCE,
-    CUSTOM_ID,
-    GAIT_NAMES,
-    GAITS,
-    STANDING_ID,
     GaitCfg,
     GaitClock,
     advance_phase,
     contact_schedule,
-    leg_phases,
+    default_condition_grid,
 )
+from legged_gait.gaits import CUSTOM_ID, GAIT_NAMES, GAITS, STANDING_ID, leg_phases
 from legged_gait.utils.config import ConfigError, apply_overrides, from_dict
 
 
@@ -37,16 +32,6 @@ def paper_contact(phi: float, stance: float, sigma: float = 0.05) -> float:
         return 0.5 * (1.0 + math.erf(x / (sigma * math.sqrt(2.0))))
 
     return cdf(pb) * (1 - cdf(pb - 0.5)) + cdf(pb - 1) * (1 - cdf(pb - 1.5))
-
-
-def test_gait_table_matches_paper():
-    assert list(GAITS) == ["walk", "trot", "pace", "pronk", "bound"]
-    assert GAITS["walk"] == (0.5, 0.25, 0.75)
-    assert GAITS["trot"] == (0.5, 0.5, 0.0)
-    assert GAITS["pace"] == (0.5, 0.0, 0.5)
-    assert GAITS["pronk"] == (0.0, 0.0, 0.0)
-    assert GAITS["bound"] == (0.0, 0.5, 0.5)
-    assert CAMP_STANCE == {"walk": 0.75, "trot": 0.5, "pace": 0.5, "pronk": 0.5, "bound": 0.5}
 
 
 def test_advance_phase_equation_and_wrap():
@@ -268,7 +253,7 @@ def test_grid_sampling_draws_only_dataset_conditions_of_the_gait():
     for gid, gait in enumerate(GAIT_NAMES):
         mine = clock.gait_id == gid
         pairs = torch.stack([clock.stance[mine], clock.freq[mine]], -1)
-        grid = torch.tensor(CAMP_CONDITION_GRID[gait], dtype=torch.float32)
+        grid = torch.tensor(default_condition_grid()[gait], dtype=torch.float32)
         # every draw is one of the gait's pairs, and every pair is drawn about equally often
         hits = (pairs[:, None, :] - grid[None]).abs().amax(-1) < 1e-6  # (draws, pairs)
         assert bool(hits.any(1).all()), gait
@@ -292,8 +277,14 @@ def test_grid_sampling_in_the_masked_reset_path_has_no_host_sync():
 def test_default_condition_grid_is_the_committed_dataset_grid():
     from legged_gait.motion.dataset import condition_grid, load_camp_dataset
 
+    assert GaitCfg().condition_grid is None  # no hand-kept copy: the grid is read from the dataset
     grid = condition_grid(load_camp_dataset())
-    assert {g: [tuple(p) for p in pairs] for g, pairs in GaitCfg().condition_grid.items()} == grid
+    assert default_condition_grid() == grid and sorted(grid) == sorted(GAIT_NAMES)
+    clock = GaitClock(4, GaitCfg())
+    for gid, gait in enumerate(GAIT_NAMES):
+        k = int(clock._grid_count[gid])
+        pairs = torch.stack([clock._grid_stance[gid, :k], clock._grid_freq[gid, :k]], -1)
+        torch.testing.assert_close(pairs, torch.tensor(grid[gait], dtype=torch.float32))
 
 
 def test_condition_grid_validation_names_field():

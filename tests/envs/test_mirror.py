@@ -16,7 +16,6 @@ import torch
 from tensordict import TensorDict
 
 from legged_gait.envs import make_env
-from legged_gait.envs.mdp.gait import GAITS, leg_phases
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, HistoryGroup, ObsGroup
 from legged_gait.envs.mdp.rewards import REWARD_TERMS
 from legged_gait.envs.mirror import (
@@ -32,6 +31,7 @@ from legged_gait.envs.mirror import (
     mirror_qpos,
     mirror_qvel,
 )
+from legged_gait.gaits import GAITS, leg_phases
 from legged_gait.robots import go1
 from legged_gait.sim.scene import go1_on_floor
 

@@ -165,6 +165,12 @@ def test_bounds_accept_valid_values_optional_none_and_check_yaml_and_overrides(t
         load_yaml(Tree, path)
 
 
+def test_load_yaml_takes_text_longer_than_a_file_name():
+    text = "limits:\n  dims: [1]\n" + "".join(f"# comment line {i} of a long dump\n" for i in range(20))
+    assert 255 < len(text) < 4096  # too long for a file name: it is text, not a path
+    assert load_yaml(Tree, text).limits.dims == [1]
+
+
 def test_check_config_walks_the_tree_with_a_prefix_and_ensure_checked_checks_once():
     cfg = Tree()
     cfg.limits.band = (2.0, 1.0)  # direct assignment: only a check sees it

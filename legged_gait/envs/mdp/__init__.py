@@ -10,17 +10,7 @@ from legged_gait.envs.mdp.commands import (
     curriculum_ids,
 )
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES, TerrainCurriculum, TerrainCurriculumCfg
-from legged_gait.envs.mdp.gait import (
-    CAMP_STANCE,
-    GAIT_NAMES,
-    GAITS,
-    STANDING_ID,
-    GaitCfg,
-    GaitClock,
-    advance_phase,
-    contact_schedule,
-    leg_phases,
-)
+from legged_gait.envs.mdp.gait import GaitCfg, GaitClock, advance_phase, contact_schedule
 from legged_gait.envs.mdp.rewards import (
     REWARD_TERMS,
     RewardCfg,
@@ -32,14 +22,10 @@ from legged_gait.envs.mdp.rewards import (
 
 __all__ = [
     "AGILE_CID",
-    "CAMP_STANCE",
     "CURRICULUM_NAMES",
     "FIXED_CID",
-    "GAITS",
-    "GAIT_NAMES",
     "REWARD_TERMS",
     "STANDING_CID",
-    "STANDING_ID",
     "TERRAIN_TYPES",
     "CommandCfg",
     "CommandSampler",
@@ -55,5 +41,4 @@ __all__ = [
     "contact_schedule",
     "curriculum_ids",
     "get_reward_fn",
-    "leg_phases",
 ]

@@ -48,7 +48,7 @@ from typing import Annotated
 import torch
 from torch import Tensor
 
-from legged_gait.envs.mdp.gait import GAIT_NAMES, NUM_GAITS
+from legged_gait.gaits import GAIT_NAMES, NUM_GAITS
 from legged_gait.utils.config import ConfigError, Ge, Gt, Le, Ordered, ensure_checked
 from legged_gait.utils.state import TensorState
 

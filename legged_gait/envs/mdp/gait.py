@@ -8,14 +8,13 @@ Everything is batched over environments, lives on the clock's device, and the pe
 (``step``, ``phases``, ``contact_des``, ``gait_obs``, ``camp_cond``) never synchronise with the host.
 
 Shapes: N = number of environments. ``phi1 (N,)``, ``offsets (N, 3)``, ``freq (N,)`` [Hz],
-``stance (N,)``, ``height_cmd (N,)`` [m], ``gait_id (N,)`` long in 0..4 (``GAIT_NAMES``), 5 = standing
-(``STANDING_ID``), -1 = custom offsets given to ``set`` (``CUSTOM_ID``).
+``stance (N,)``, ``height_cmd (N,)`` [m], ``gait_id (N,)`` long: the row of the gait table (`legged_gait.gaits`,
+``GAIT_NAMES``), ``STANDING_ID`` = standing, ``CUSTOM_ID`` = -1 = custom offsets given to ``set``.
 """
 
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Annotated, Literal
@@ -23,46 +22,25 @@ from typing import Annotated, Literal
 import torch
 from torch import Tensor
 
+from legged_gait.gaits import (
+    CAMP_STANCE,
+    CUSTOM_ID,
+    GAIT_NAMES,
+    GAITS,
+    STANDING_ID,
+    STANDING_STANCE,
+    GaitName,
+    camp_condition,
+    gait_vector,
+    leg_phases,
+)
+from legged_gait.motion.dataset import read_condition_grid
+from legged_gait.robots.go1 import CAMP_DATASET
 from legged_gait.utils.config import ConfigError, Ge, Gt, Le, Lt, NonEmpty, Ordered, ensure_checked
 from legged_gait.utils.state import TensorState
 
-# phase offsets (varphi_2, varphi_3, varphi_4) of FR, RL, RR relative to FL (paper, Sec. "Latent Space")
-GAITS: OrderedDict[str, tuple[float, float, float]] = OrderedDict(
-    walk=(0.5, 0.25, 0.75),
-    trot=(0.5, 0.5, 0.0),
-    pace=(0.5, 0.0, 0.5),
-    pronk=(0.0, 0.0, 0.0),
-    bound=(0.0, 0.5, 0.5),
-)
-GAIT_NAMES: tuple[str, ...] = tuple(GAITS)
-# stance ratios of the CAMP dataset (paper, Table "Motion dataset of CAMP")
-CAMP_STANCE: dict[str, float] = {"walk": 0.75, "trot": 0.5, "pace": 0.5, "pronk": 0.5, "bound": 0.5}
-NUM_GAITS = len(GAITS)
-STANDING_ID = NUM_GAITS  # gait_id of the standing gait (f = 0, all feet in contact)
-CUSTOM_ID = -1  # gait_id after ``GaitClock.set`` with explicit offsets
-STANDING_STANCE = 0.5  # phi_stance shown in the observation of a standing env (not used by C_des)
-
-GaitName = Literal["walk", "trot", "pace", "pronk", "bound"]
 ConditionSampling = Literal["grid", "uniform"]
 CONDITION_SAMPLING: tuple[str, ...] = ("grid", "uniform")
-
-# (phi_stance, f [Hz]) conditions of the committed CAMP dataset per gait (resources/robots/go1/camp_dataset.npz,
-# legged_gait.motion.dataset.condition_grid; tests/envs/test_gait.py checks that the two agree): the generator's
-# grid phi_stance x f minus the conditions without a clip, those the trajectory optimization found infeasible
-# (docs/motion/trajopt_summary.md) and those the simulated Go1 could not track (docs/motion/summary.md)
-_GRID_STANCE = (0.25, 0.375, 0.5, 0.625, 0.75)
-_GRID_FREQ = (1.0, 2.0, 3.0, 4.0)
-_INFEASIBLE: dict[str, tuple[tuple[float, float], ...]] = {
-    "walk": ((0.25, 1.0),),
-    "trot": ((0.25, 1.0),),
-    "pace": ((0.25, 1.0),),
-    "pronk": ((0.25, 1.0), (0.25, 2.0), (0.25, 3.0), (0.375, 1.0), (0.375, 2.0), (0.5, 1.0), (0.5, 2.0), (0.625, 1.0)),
-    "bound": ((0.25, 1.0), (0.25, 2.0), (0.25, 3.0), (0.375, 1.0)),
-}
-CAMP_CONDITION_GRID: dict[str, tuple[tuple[float, float], ...]] = {
-    gait: tuple((s, f) for s in _GRID_STANCE for f in _GRID_FREQ if (s, f) not in bad)
-    for gait, bad in _INFEASIBLE.items()
-}
 
 
 @dataclass
@@ -101,23 +79,42 @@ class GaitCfg:
     # ``condition_grid`` uniformly (the CAMP dataset's conditions, so the discriminator has seen every condition
     # the policy is asked for); "uniform" draws f and phi_stance independently from freq_range / stance_range
     condition_sampling: ConditionSampling = "grid"
-    condition_grid: dict[str, list[tuple[float, float]]] = field(
-        default_factory=lambda: {g: list(pairs) for g, pairs in CAMP_CONDITION_GRID.items()}
-    )
+    # the (phi_stance, f) pairs per gait; None: those of the CAMP dataset the run trains with (filled in by
+    # ``legged_gait.tasks.task_configs`` from ``algorithm.camp.dataset_path``; a config built without the task layer
+    # takes the committed dataset's, `default_condition_grid`)
+    condition_grid: dict[str, list[tuple[float, float]]] | None = None
 
     def validate(self) -> None:
         """Cross-field checks: with grid sampling, ``condition_grid`` needs every gait and valid pairs."""
-        if self.condition_sampling == "grid":
-            if sorted(self.condition_grid) != sorted(GAITS):
-                raise ConfigError(
-                    f"condition_grid: needs exactly the gaits {list(GAITS)} as keys, got {list(self.condition_grid)}"
-                )
-            for gait, pairs in self.condition_grid.items():
-                if len(pairs) == 0:
-                    raise ConfigError(f"condition_grid.{gait}: needs at least one (phi_stance, f) pair")
-                for pair in pairs:
-                    if not (0.0 < pair[0] < 1.0 and pair[1] > 0.0):
-                        raise ConfigError(f"condition_grid.{gait}: {pair!r} must be (phi_stance in (0, 1), f > 0 Hz)")
+        if self.condition_sampling == "grid" and self.condition_grid is not None:
+            check_condition_grid(self.condition_grid)
+
+
+def check_condition_grid(grid: dict[str, list[tuple[float, float]]], path: str = "condition_grid") -> None:
+    """Raise ``ConfigError`` naming ``path`` unless ``grid`` has exactly the gaits of the table, each with at least one
+    (phi_stance in (0, 1), f > 0 Hz) pair."""
+    if sorted(grid) != sorted(GAIT_NAMES):
+        raise ConfigError(f"{path}: needs exactly the gaits {list(GAIT_NAMES)} as keys, got {list(grid)}")
+    for gait, pairs in grid.items():
+        if len(pairs) == 0:
+            raise ConfigError(f"{path}.{gait}: needs at least one (phi_stance, f) pair")
+        for pair in pairs:
+            if not (0.0 < pair[0] < 1.0 and pair[1] > 0.0):
+                raise ConfigError(f"{path}.{gait}: {pair!r} must be (phi_stance in (0, 1), f > 0 Hz)")
+
+
+def default_condition_grid() -> dict[str, list[tuple[float, float]]]:
+    """The (phi_stance, f) conditions per gait of the committed CAMP dataset (``resources/robots/go1/
+    camp_dataset.npz``, every clip): the grid of a ``GaitCfg`` whose ``condition_grid`` is None."""
+    return read_condition_grid(CAMP_DATASET)
+
+
+def resolved_condition_grid(cfg: GaitCfg) -> dict[str, list[tuple[float, float]]]:
+    """``cfg.condition_grid``, or the committed dataset's (:func:`default_condition_grid`) where it is None;
+    checked (:func:`check_condition_grid`)."""
+    grid = default_condition_grid() if cfg.condition_grid is None else cfg.condition_grid
+    check_condition_grid(grid, "gait.condition_grid" + ("" if cfg.condition_grid is not None else f" ({CAMP_DATASET})"))
+    return grid
 
 
 # ---------------------------------------------------------------- equations of the paper
@@ -126,12 +123,6 @@ class GaitCfg:
 def advance_phase(phi1: Tensor, freq: Tensor, dt: float) -> Tensor:
     """phi_1^{t+1} = (phi_1^t + f dt) mod 1. ``phi1``, ``freq`` [Hz]: (N,); returns (N,) in [0, 1)."""
     return torch.remainder(phi1 + freq * dt, 1.0)
-
-
-def leg_phases(phi1: Tensor, offsets: Tensor) -> Tensor:
-    """phi_i = (phi_1 + varphi_i) mod 1 for i = 2..4. ``phi1 (N,)``, ``offsets (N, 3)`` -> (N, 4) FL, FR, RL, RR."""
-    full = torch.cat([torch.zeros_like(phi1).unsqueeze(-1), offsets], dim=-1)
-    return torch.remainder(phi1.unsqueeze(-1) + full, 1.0)
 
 
 def normal_cdf(x: Tensor, sigma: float) -> Tensor:
@@ -164,20 +155,23 @@ def contact_schedule(phases: Tensor, stance: Tensor, sigma: float) -> Tensor:
 
 
 def gait_table(device: torch.device | str = "cpu") -> tuple[Tensor, Tensor]:
-    """Per gait id 0..5 (five gaits, then standing): offsets (6, 3) and CAMP stance ratios (6,)."""
+    """Per gait id 0..NUM_GAITS (the table's gaits, then standing): offsets (G + 1, 3) and CAMP stance ratios
+    (G + 1,)."""
     offsets = torch.tensor([*GAITS.values(), (0.0, 0.0, 0.0)], dtype=torch.float32, device=device)
     stance = torch.tensor([*(CAMP_STANCE[g] for g in GAITS), STANDING_STANCE], dtype=torch.float32, device=device)
     return offsets, stance
 
 
 def condition_table(cfg: GaitCfg, device: torch.device | str = "cpu") -> tuple[Tensor, Tensor, Tensor]:
-    """``cfg.condition_grid`` as padded tensors: stance (5, K), f (5, K) [Hz] (rows in ``GAIT_NAMES`` order,
-    padded by repeating the last pair) and the number of pairs per gait (5,) long. Uniform sampling: one row of
+    """The condition grid (:func:`resolved_condition_grid`) as padded tensors: stance (G, K), f (G, K) [Hz] (G =
+    ``NUM_GAITS`` rows in ``GAIT_NAMES`` order, padded by repeating the last pair) and the number of pairs per gait
+    (G,) long. Uniform sampling: one row of
     f = ``freq_range`` low, stance 0.5 (unused)."""
     if cfg.condition_sampling != "grid":
         pairs = [[(0.5, cfg.freq_range[0])] for _ in GAIT_NAMES]
     else:
-        pairs = [[tuple(p) for p in cfg.condition_grid[g]] for g in GAIT_NAMES]
+        grid = resolved_condition_grid(cfg)
+        pairs = [[tuple(p) for p in grid[g]] for g in GAIT_NAMES]
     width = max(len(p) for p in pairs)
     padded = [p + [p[-1]] * (width - len(p)) for p in pairs]
     table = torch.tensor(padded, dtype=torch.float32, device=device)  # (5, K, 2)
@@ -243,14 +237,13 @@ class GaitClock(TensorState):
         return self.freq == 0.0
 
     def gait_obs(self) -> Tensor:
-        """(N, 8) g_t = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2, varphi_3, varphi_4, f, phi_stance, h_b^cmd]."""
-        angle = 2.0 * math.pi * self.phi1
-        cols = [torch.sin(angle), torch.cos(angle), *self.offsets.unbind(-1), self.freq, self.stance, self.height_cmd]
-        return torch.stack(cols, dim=-1)
+        """(N, 8) g_t = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2, varphi_3, varphi_4, f, phi_stance, h_b^cmd]
+        (`legged_gait.gaits.gait_vector`)."""
+        return gait_vector(self.phi1, self.offsets, self.freq, self.stance, self.height_cmd)
 
     def camp_cond(self) -> Tensor:
         """(N, 5) g^p = (varphi_2, varphi_3, varphi_4, phi_stance, f), the CAMP discriminator's condition."""
-        return torch.cat([self.offsets, self.stance.unsqueeze(-1), self.freq.unsqueeze(-1)], dim=-1)
+        return camp_condition(self.offsets, self.stance, self.freq)
 
     # ------------------------------------------------------------ sampling
     def _sample(self, is_common: Tensor) -> dict[str, Tensor]:
