@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
+import os
 from pathlib import Path
+from typing import Any
 
 import torch
 from rsl_rl.utils import resolve_obs_groups
@@ -10,6 +14,7 @@ from rsl_rl.utils.utils import resolve_class
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.spec import NUM_ACTIONS, zero_observations
+from legged_gait.utils.cli import CLIError
 from legged_gait.utils.config import load_yaml
 
 
@@ -38,3 +43,17 @@ def load_actor(checkpoint: str | Path, device: str | torch.device = "cpu", train
     actor.load_state_dict(state["actor_state_dict"])
     actor.eval()
     return actor, int(state.get("iter", 0))
+
+
+def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.PathLike, flag: str) -> None:
+    """Raise :class:`CLIError` if the checkpoint's actor weights do not fit the actor of ``train_cfg``."""
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's "Resolved observation sets" table
+        actor = build_actor(train_cfg, "cpu")
+    try:
+        actor.load_state_dict(ckpt["actor_state_dict"])
+    except Exception as e:
+        lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
+        detail = " ".join(lines[1:2] or lines[:1])[:240]
+        raise CLIError(
+            f"{flag}: {os.fspath(path)}: the actor weights do not fit the configured network ({detail})"
+        ) from e

@@ -58,8 +58,8 @@ def calibration_env_cfg(
 ):
     """The training env config of a replay: the task's (``task`` given: its current config, as ``train.py
     --fresh_config`` would train it) or the run's ``env.yaml`` beside ``checkpoint``, with the curricula frozen."""
-    from legged_gait.envs import get_task
     from legged_gait.envs.config import EnvCfg
+    from legged_gait.tasks import get_task
 
     run_yaml = Path(checkpoint).parent / "env.yaml"
     if task is not None:

@@ -58,7 +58,7 @@ def eval_env_cfg(
     as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
     exist at construction).
     """
-    from legged_gait.envs import get_task
+    from legged_gait.tasks import get_task
 
     path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
     cfg = load_yaml(EnvCfg, path, validate=False) if path is not None and path.is_file() else get_task(task).env_cfg()

@@ -19,7 +19,7 @@ def write_random_checkpoint(out_dir: str | Path, task: str = "go1_gaits_flat", s
     Idempotent: an existing ``model_0.pt`` in ``out_dir`` is returned as is.
     """
     from legged_gait.algo.policy_io import build_actor
-    from legged_gait.envs import task_configs
+    from legged_gait.tasks import task_configs
 
     out = Path(out_dir)
     path = out / "model_0.pt"

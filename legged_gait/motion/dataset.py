@@ -286,6 +286,13 @@ def read_condition_grid(path: str | Path = CAMP_DATASET, subset: str = "all") ->
     return condition_grid(select_subset(data, subset))
 
 
+def holdout_split(data: dict[str, np.ndarray], holdout_every: int) -> tuple[np.ndarray, np.ndarray]:
+    """Clip indices (train, held out): every ``holdout_every``-th clip (from index 1) is held out."""
+    idx = np.arange(len(data["gait_names"]))
+    held = (idx % holdout_every) == 1
+    return idx[~held], idx[held]
+
+
 def round_mantissa(values: np.ndarray, bits: int) -> np.ndarray:
     """float32 copy of ``values`` rounded to ``bits`` mantissa bits (relative error <= 2^-(bits+1)); the zeroed
     low bits let the file's compressor store simulated (non-repeating) clips in about half the bytes."""

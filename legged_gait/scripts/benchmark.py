@@ -160,8 +160,8 @@ def env_benchmark(
 ) -> list[dict]:
     """Env steps/s with random actions; ``graph_ab`` (CUDA): the same env timed eagerly, then with the captured
     post-physics graph (two rows: a clean A/B without a second build)."""
-    from legged_gait.envs import make_env
     from legged_gait.envs.legged_env import terrain_summary
+    from legged_gait.tasks import make_env
 
     t0 = time.perf_counter()
     env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
@@ -205,7 +205,7 @@ def profile_env(
 
     from torch.profiler import ProfilerActivity, profile
 
-    from legged_gait.envs import make_env
+    from legged_gait.tasks import make_env
 
     env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
@@ -269,7 +269,7 @@ def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overr
     `TrainCfg`), its storage filled by ``steps_per_env`` rollout steps of random observations (through ``act`` and
     ``process_env_step``: style rewards, replay inserts) and the returns computed: ready for ``update()``."""
     from legged_gait.algo.camp_ppo import CAMPPPO
-    from legged_gait.envs import task_configs
+    from legged_gait.tasks import task_configs
 
     _, train_cfg = task_configs("go1_gaits", overrides=overrides)
     train_cfg.runner.num_steps_per_env = steps_per_env

@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> dict:
         device = check_device(args.device)
         check_checkpoint(args.checkpoint, "--checkpoint", required=("actor_state_dict",))
         if args.task is not None:
-            from legged_gait.envs import get_task
+            from legged_gait.tasks import get_task
 
             get_task(args.task)
         cfg = from_dict(

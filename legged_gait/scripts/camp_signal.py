@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from legged_gait.algo.camp import ConditionalDiscriminator, DiscriminatorTrainer, Transitions, style_reward
-from legged_gait.motion.dataset import BASE_LIN_VEL, load_camp_dataset, paper_mask
+from legged_gait.motion.dataset import BASE_LIN_VEL, holdout_split, load_camp_dataset, paper_mask
 from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
 from legged_gait.utils.config import Ge, Gt, ensure_checked
 
@@ -204,13 +204,6 @@ def measure(disc, std, train: ClipSet, held: ClipSet, cfg: SignalCfg) -> dict:
     return result
 
 
-def split(data: dict[str, np.ndarray], holdout_every: int) -> tuple[np.ndarray, np.ndarray]:
-    """Clip indices (train, held out): every ``holdout_every``-th clip (from index 1) is held out."""
-    idx = np.arange(len(data["gait_names"]))
-    held = (idx % holdout_every) == 1
-    return idx[~held], idx[held]
-
-
 def speed_bins(result: dict, edges: np.ndarray) -> list[tuple[float, float, int]]:
     """(bin centre, mean r^s, clips) of held-out clips binned by commanded v_x."""
     vx, rs = np.array(result["per_clip"]["vx"]), np.array(result["per_clip"]["r_s"])
@@ -268,7 +261,7 @@ def plot(result: dict, baseline: dict | None, path: Path) -> None:
 def run(data: dict[str, np.ndarray], cfg: SignalCfg, baseline: bool = True, log=None) -> tuple[dict, dict | None]:
     """Train on the dataset's training clips, measure on its held-out clips; with ``baseline``, also a
     discriminator trained on the paper clips only, scored on the held-out clips of the paper's conditions."""
-    train_idx, held_idx = split(data, cfg.holdout_every)
+    train_idx, held_idx = holdout_split(data, cfg.holdout_every)
     train, held = ClipSet(data, train_idx), ClipSet(data, held_idx)
     disc, std = train_discriminator(train, cfg, log)
     result = measure(disc, std, train, held, cfg)

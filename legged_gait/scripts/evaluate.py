@@ -21,9 +21,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import (
     CLIError,
-    check_actor_weights,
     check_checkpoint,
     check_device,
     fail,

@@ -1,6 +1,6 @@
 """Measure the gap between the CAMP dataset and what the simulated robot does, before and after tracking (issue 24).
 
-Same held-out classifier test for every pair (``legged_gait.motion.separability``: a fresh MLP on (s_t, s_{t+1} |
+Same held-out classifier test for every pair (``legged_gait.analysis.separability``: a fresh MLP on (s_t, s_{t+1} |
 g^p), clips paired by index, every 5th clip held out; balanced accuracy, 0.5 = indistinguishable), on the clips
 kept in the tracked dataset (``--dataset``) and their trajectory-optimization sources (``--source``, paired by the
 dataset's ``source_clip``):
@@ -11,7 +11,7 @@ dataset's ``source_clip``):
   clips*, from a perturbed start (joints +-0.05 rad, trunk velocity +-0.1 m/s, joint velocities +-1 rad/s) and
   without lead-in: the dataset is reachable if a fresh attempt reproduces it;
 * the shipped policy (``--checkpoint``) run under each kept clip's condition, command and trunk height
-  (``legged_gait.motion.policy_clips``: its in-range transitions) vs the optimization clips (before) and vs the
+  (``legged_gait.analysis.policy_clips``: its in-range transitions) vs the optimization clips (before) and vs the
   tracked clips (after).
 
 Also the figures of issue 24 for the three sets (mean front thigh / rear calf in stance, roll-rate spread, mean
@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from legged_gait.analysis.separability import ClassifierCfg, separability
 from legged_gait.motion.dataset import BASE_ANG_VEL, JOINT_VEL, load_camp_dataset
-from legged_gait.motion.separability import ClassifierCfg, separability
 from legged_gait.motion.tracking import ClipReference, Go1Sim, TrackingCfg, track_clip
 from legged_gait.robots.go1 import CAMP_DATASET, POLICIES_DIR, REPO_ROOT
 from legged_gait.scripts.track_camp_dataset import TRAJOPT_DATASET, mean_stance_pose
@@ -126,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     log("re-tracking the tracked clips")
     again, again_valid = retrack(data, log=log)
     log("policy rollouts")
-    from legged_gait.motion.policy_clips import policy_clips
+    from legged_gait.analysis.policy_clips import policy_clips
 
     policy, policy_valid = policy_clips(args.checkpoint, data)
     pairs = {

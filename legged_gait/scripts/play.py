@@ -25,9 +25,9 @@ import argparse
 import json
 import sys
 
+from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import (
     CLIError,
-    check_actor_weights,
     check_checkpoint,
     check_device,
     check_extra,

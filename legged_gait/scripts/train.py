@@ -48,7 +48,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.utils.cli import CLIError, check_actor_weights, check_checkpoint, check_plain_name, quiet_warp
+from legged_gait.algo.policy_io import check_actor_weights
+from legged_gait.utils.cli import CLIError, check_checkpoint, check_plain_name, quiet_warp
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = "logs"
@@ -177,7 +178,7 @@ def _load_run_configs(run_dir: Path):
 
 def _task_of_run_dir(checkpoint: Path) -> str | None:
     """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
-    from legged_gait.envs import list_tasks
+    from legged_gait.tasks import list_tasks
 
     name = checkpoint.resolve().parent.parent.name
     return name if name in list_tasks() else None
@@ -188,7 +189,7 @@ def resolve_configs(args: argparse.Namespace):
 
     Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
     """
-    from legged_gait.envs import get_task, split_overrides, task_configs
+    from legged_gait.tasks import get_task, split_overrides, task_configs
 
     resolve_distributed(args)
     if args.device != "cpu" and not args.device.startswith("cuda"):
@@ -307,7 +308,7 @@ def main(argv: list[str] | None = None) -> Path | None:
     args.checkpoint = None  # loaded again by the runner, onto the device
     quiet_warp()
     from legged_gait.algo.runner import GaitRunner, Terminated
-    from legged_gait.envs import get_task
+    from legged_gait.tasks import get_task
 
     seed_everything(train_cfg.seed)
     log_dir = None

@@ -17,7 +17,6 @@ only what the user asked for (:func:`stdout_to_stderr`, :func:`quiet_warp`).
 from __future__ import annotations
 
 import contextlib
-import io
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -82,22 +81,6 @@ def check_checkpoint(
             f"{flag}: {os.fspath(path)} is not a legged_gait checkpoint: missing {missing} (found {sorted(ckpt)[:8]})"
         )
     return ckpt
-
-
-def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.PathLike, flag: str) -> None:
-    """Raise :class:`CLIError` if the checkpoint's actor weights do not fit the actor of ``train_cfg``."""
-    from legged_gait.algo.policy_io import build_actor
-
-    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's "Resolved observation sets" table
-        actor = build_actor(train_cfg, "cpu")
-    try:
-        actor.load_state_dict(ckpt["actor_state_dict"])
-    except Exception as e:
-        lines = [ln.strip() for ln in str(e).strip().splitlines() if ln.strip()]
-        detail = " ".join(lines[1:2] or lines[:1])[:240]
-        raise CLIError(
-            f"{flag}: {os.fspath(path)}: the actor weights do not fit the configured network ({detail})"
-        ) from e
 
 
 def check_extra(flag: str, *modules: str) -> None:

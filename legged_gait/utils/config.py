@@ -27,7 +27,7 @@ gives them one strict round trip:
 **When**: a config tree is checked once per build, where it is resolved.
 
 * :func:`check_config` walks a tree once: every field, then every ``validate()``. The boundaries that resolve a
-  config call it: ``envs.task_configs``, ``envs.make_env``, ``scripts/train.py``'s resolved configs and
+  config call it: ``tasks.task_configs``, ``tasks.make_env``, ``scripts/train.py``'s resolved configs and
   ``analysis.rollout.eval_env_cfg``.
 * :func:`from_dict`, :func:`load_yaml`, :func:`update` and :func:`apply_overrides` check each value as they set it
   (type, bounds) and end with one :func:`check_config` of the tree, not one per nesting level or override. A

@@ -6,7 +6,7 @@ robots' motion, and with it the velocities to estimate, changes from one iterati
 import torch
 
 from legged_gait.algo.runner import GaitRunner
-from legged_gait.envs import get_task, task_configs
+from legged_gait.tasks import get_task, task_configs
 
 ITERATIONS = 15
 

@@ -1,6 +1,6 @@
 import pytest
 
-from legged_gait.envs import make_env
+from legged_gait.tasks import make_env
 
 
 @pytest.fixture(scope="session")

@@ -5,10 +5,10 @@ import math
 import pytest
 import torch
 
-from legged_gait.envs import get_task, list_tasks, make_env, task_configs
 from legged_gait.envs.spec import OBSERVATION_DIMS
 from legged_gait.robots import go1
 from legged_gait.sim.scene import load_robot_spec
+from legged_gait.tasks import get_task, list_tasks, make_env, task_configs
 from legged_gait.utils.config import ConfigError
 from legged_gait.utils.math import quat_to_mat, yaw_from_quat
 

@@ -12,8 +12,8 @@ import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from legged_gait.algo.runner import GaitRunner
-from legged_gait.envs import get_task, make_env, task_configs
 from legged_gait.envs.legged_env import GRAPH_FLAG_KEY, GRAPH_WARMUP_STEPS
+from legged_gait.tasks import get_task, make_env, task_configs
 from legged_gait.utils.config import ConfigError
 
 CAPTURE_ERROR = "Cannot copy between CPU and CUDA tensors during CUDA graph capture"

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 import torch
 
-from legged_gait.envs import make_env
 from legged_gait.envs.config import EnvCfg
 from legged_gait.motion.dataset import load_camp_dataset
 from legged_gait.motion.kinematics import HIPS, leg_ik, static_joint_torques
 from legged_gait.robots import go1
 from legged_gait.sim.scene import go1_on_floor
+from legged_gait.tasks import make_env
 
 
 def _stance_targets(height: float) -> tuple[np.ndarray, np.ndarray]:

@@ -15,7 +15,6 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from legged_gait.envs import make_env
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, HistoryGroup, ObsGroup
 from legged_gait.envs.mdp.rewards import REWARD_TERMS
 from legged_gait.envs.mirror import (
@@ -34,6 +33,7 @@ from legged_gait.envs.mirror import (
 from legged_gait.gaits import GAITS, leg_phases
 from legged_gait.robots import go1
 from legged_gait.sim.scene import go1_on_floor
+from legged_gait.tasks import make_env
 
 # tolerances: observations and rewards are float32 sums in another order; the physics is float32 state
 OBS_TOL = dict(atol=2e-5, rtol=1e-5)

@@ -287,9 +287,9 @@ def test_kernel_curriculum_blends_from_the_squared_to_the_paper_kernel():
 
 
 def test_go1_gaits_reaches_the_paper_kernel_by_a_curriculum():
-    from legged_gait.envs import task_configs
     from legged_gait.envs.config import EnvCfg
-    from legged_gait.envs.go1.go1_gaits import KERNEL_ANNEAL_STEPS
+    from legged_gait.tasks import task_configs
+    from legged_gait.tasks.go1.go1_gaits import KERNEL_ANNEAL_STEPS
 
     paper, (task, _) = EnvCfg(), task_configs("go1_gaits")
     for name in ("tracking_lin_vel", "tracking_ang_vel"):

@@ -28,7 +28,7 @@ import pytest
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
-from legged_gait.envs import make_env
+from legged_gait.tasks import make_env
 
 SYNCING = {
     (torch.Tensor, "item"),

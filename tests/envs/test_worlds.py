@@ -3,10 +3,10 @@
 import pytest
 import torch
 
-from legged_gait.envs import get_task, list_tasks, make_env
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.worlds import WORLD_GAITS, WorldCfg
 from legged_gait.gaits import CAMP_STANCE, GAITS, STANDING_STANCE
+from legged_gait.tasks import get_task, list_tasks, make_env
 from legged_gait.utils.config import ConfigError, dump_yaml, load_yaml
 
 WORLDS = [

@@ -19,8 +19,8 @@ for at least 3 of the 8.
 import numpy as np
 import torch
 
-from legged_gait.envs import make_env
 from legged_gait.sim import BatchSim
+from legged_gait.tasks import make_env
 
 EVERY = 10  # substeps per BatchSim.step (20 steps = 1 s at 5 ms)
 

@@ -9,9 +9,9 @@ from typing import Annotated, ClassVar, Literal
 import pytest
 
 from legged_gait.algo.config import TrainCfg
-from legged_gait.envs import get_task, list_tasks, make_env, task_configs
 from legged_gait.envs.config import EnvCfg
 from legged_gait.robots.go1 import REPO_ROOT
+from legged_gait.tasks import get_task, list_tasks, make_env, task_configs
 from legged_gait.utils.config import (
     ConfigError,
     Ge,

@@ -1,15 +1,15 @@
 """Go1 tasks: ``go1_gaits`` (the paper's setup) and ``go1_gaits_flat`` (flat ground only, for quick runs), each
 with a ``_play`` variant (randomization, noise and curricula off: `legged_gait.envs.config.play_variant`)."""
 
-from legged_gait.envs import register
-from legged_gait.envs.go1.go1_gaits import (
+from legged_gait.envs.legged_env import GaitEnv
+from legged_gait.tasks import register
+from legged_gait.tasks.go1.go1_gaits import (
     go1_gaits_env_cfg,
     go1_gaits_flat_env_cfg,
     go1_gaits_flat_play_env_cfg,
     go1_gaits_play_env_cfg,
     go1_gaits_train_cfg,
 )
-from legged_gait.envs.legged_env import GaitEnv
 
 register(
     "go1_gaits",

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import torch
 
+from legged_gait.analysis.separability import ClassifierCfg, separability
 from legged_gait.motion.dataset import JOINT_POS, load_camp_dataset
-from legged_gait.motion.separability import ClassifierCfg, separability
 
 SMALL = ClassifierCfg(hidden_dims=(64, 64), steps=300, batch_size=256, holdout_every=3)
 

@@ -25,7 +25,7 @@ import torch
 import torch.nn.functional as F
 
 from legged_gait.algo.camp import ConditionalDiscriminator
-from legged_gait.motion.dataset import BASE_ANG_VEL, BASE_LIN_VEL, JOINT_POS, JOINT_VEL, STATE_DIM
+from legged_gait.motion.dataset import BASE_ANG_VEL, BASE_LIN_VEL, JOINT_POS, JOINT_VEL, STATE_DIM, holdout_split
 from legged_gait.utils.config import Ge, Gt, ensure_checked
 
 #: parts of the CAMP state a classifier may be restricted to (indices into the 30-d state)
@@ -112,7 +112,6 @@ def separability(
     ``gait_params[i]`` (and command); ``valid`` (C,) bool leaves clips out of both sets. Returns
     ``{"accuracy": {part: acc}, "train_clips": n, "held_out_clips": n}``.
     """
-    from legged_gait.scripts.camp_signal import split
 
     ensure_checked(cfg)
     if states_a.shape != states_b.shape:
@@ -121,7 +120,7 @@ def separability(
     if unknown:
         raise ValueError(f"separability: unknown state parts {unknown}; known: {list(STATE_PARTS)}")
     valid = np.ones(states_a.shape[0], dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-    train_idx, held_idx = split({"gait_names": np.asarray(gait_names)}, cfg.holdout_every)
+    train_idx, held_idx = holdout_split({"gait_names": np.asarray(gait_names)}, cfg.holdout_every)
     train_idx, held_idx = train_idx[valid[train_idx]], held_idx[valid[held_idx]]
     if len(train_idx) == 0 or len(held_idx) == 0:
         raise ValueError("separability: needs valid clips in both the training and the held-out split")
