@@ -12,7 +12,7 @@ by name (``env.data.body_contact_force_w("trunk")``), never by position in a sen
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import torch
 from torch import Tensor
@@ -22,6 +22,7 @@ from legged_gait.robots import go1
 if TYPE_CHECKING:
     from legged_gait.envs.mdp.gait import GaitClock
     from legged_gait.envs.mdp.randomization import DynamicsRandomizer
+    from legged_gait.sim.base import SimBase
 
 #: Bodies whose contact with anything is sensed (a ``<body>_contact`` force sensor in the model), in the order of
 #: ``RobotData.contact_force_w``'s second axis: the thighs and calves, then the trunk.
@@ -130,4 +131,4 @@ class MDPEnv(Protocol):
     episode_length_buf: Tensor  # (N,) long, policy steps since the episode started
     common_step_counter: Tensor  # 0-dim long, policy steps since training started (reward-kernel curriculum)
     max_episode_length: int
-    sim: Any  # the batch simulator (`legged_gait.sim.BatchSim`): qpos, qvel, overflowed()
+    sim: SimBase  # the batch simulator (`legged_gait.sim.make_sim`): qpos, qvel, overflowed()

@@ -5,7 +5,7 @@ curricula, randomization) and `legged_gait.envs.terrain`. One policy step:
 
     actions -> PD targets (ctrl view) -> BatchSim.step (captured graph, 4 substeps)
     -> RobotData from the zero-copy views -> gait clock -> terminations -> rewards
-    -> masked resets (no index lists, no host sync) -> BatchSim.forward (sensors of the reset worlds)
+    -> masked resets (no index lists, no host sync) -> sim.forward (sensors of the reset worlds)
     -> observations
 
 The terms live in `legged_gait.envs.mdp` and read the env through the typed contract of
@@ -50,7 +50,7 @@ from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.envs.worlds import apply_worlds
 from legged_gait.gaits import GAIT_NAMES, STANDING_ID
 from legged_gait.robots import go1
-from legged_gait.sim import BatchSim
+from legged_gait.sim import make_sim
 from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.config import ensure_checked
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
@@ -91,7 +91,7 @@ class GaitEnv(VecEnv):
         self.terrain = terrain if terrain is not None else generate_terrain(cfg.terrain)
         add_terrain_to_spec(spec, self.terrain)
         self.mjm = spec.compile()
-        self.sim = BatchSim(
+        self.sim = make_sim(
             self.mjm,
             n,
             device=device,

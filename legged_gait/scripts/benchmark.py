@@ -87,7 +87,7 @@ def physics_benchmark(
     reset_fraction: float = 0.01,
     ctrl_noise: float = 0.05,
 ):
-    from legged_gait.sim import BatchSim
+    from legged_gait.sim import make_sim
     from legged_gait.sim.scene import go1_on_floor
 
     mjm = go1_on_floor()
@@ -96,7 +96,7 @@ def physics_benchmark(
     runs = [(b, g) for b in backends for g in (graph_modes if b == "warp" and cuda else [False])]
     for n in nworlds:
         for backend, use_graph in runs:
-            sim = BatchSim(
+            sim = make_sim(
                 mjm, n, device=device, decimation=4, nconmax=nconmax, njmax=njmax, use_graph=use_graph, backend=backend
             )
             dev = sim.torch_device

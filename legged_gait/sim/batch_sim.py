@@ -16,13 +16,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
-import numpy as np
 import torch
 import warp as wp
 
 wp.config.log_level = wp.LOG_WARNING  # before warp initialises: no banner, no per-module load lines
 
 import mujoco_warp as mjw  # noqa: E402
+
+from legged_gait.sim.base import SimBase, check_sim_args  # noqa: E402
 
 # Overflow bits that mean lost contacts/constraints (the world's physics is wrong until it is reset).
 # ITERATIONS / LS_ITERATIONS only say the solver used all its iterations; they are not data loss.
@@ -38,9 +39,6 @@ LOST_DATA_OVERFLOW = int(
     | mjw.OverflowType.EPA_HORIZON
 )
 
-# Model fields that domain randomization may set per world (leading batch dim = num_envs).
-RANDOMIZABLE_FIELDS = ("geom_friction", "body_mass", "body_ipos", "actuator_gainprm", "actuator_biasprm")
-
 
 def _warp_device(device: str | torch.device) -> str:
     dev = torch.device(device)
@@ -51,7 +49,7 @@ def _warp_device(device: str | torch.device) -> str:
     raise ValueError(f"device: {device!r} is not supported; use 'cpu' or 'cuda[:N]'")
 
 
-class BatchSim:
+class BatchSim(SimBase):
     """`num_envs` copies of one MuJoCo model stepped together on one device.
 
     Args:
@@ -71,19 +69,10 @@ class BatchSim:
     ``overflow (N,)`` int32 bitmask of `mujoco_warp.OverflowType` since the world's last reset
     (`overflowed()` tells which worlds lost contacts or constraints and must be reset).
 
-    ``backend``: ``"warp"`` (this class; the only one on CUDA), ``"mujoco"`` (native MuJoCo on a CPU thread
-    pool, `legged_gait.sim.native.NativeBatchSim`: same interface) or ``"auto"`` (mujoco on the CPU, warp
-    on CUDA).
+    The mujoco-warp backend; build it with `legged_gait.sim.make_sim` (``backend="warp"``, or ``"auto"`` on CUDA).
     """
 
     backend = "warp"
-
-    def __new__(cls, mjm: mujoco.MjModel, num_envs: int, device: str = "cuda:0", *args, backend: str = "auto", **kw):
-        from legged_gait.sim.native import NativeBatchSim, resolve_backend
-
-        if cls is BatchSim and resolve_backend(backend, device) == "mujoco":
-            return object.__new__(NativeBatchSim)  # a BatchSim subclass: Python then runs its __init__
-        return object.__new__(cls)
 
     def __init__(
         self,
@@ -95,15 +84,8 @@ class BatchSim:
         njmax: int = 160,
         randomized_fields: Sequence[str] = (),
         use_graph: bool = True,
-        backend: str = "auto",
     ) -> None:
-        if num_envs < 1:
-            raise ValueError(f"num_envs: must be >= 1, got {num_envs}")
-        if decimation < 1:
-            raise ValueError(f"decimation: must be >= 1, got {decimation}")
-        unknown = sorted(set(randomized_fields) - set(RANDOMIZABLE_FIELDS))
-        if unknown:
-            raise ValueError(f"randomized_fields: {unknown} not allowed; choose from {list(RANDOMIZABLE_FIELDS)}")
+        check_sim_args(num_envs, decimation, randomized_fields)
         self.mjm = mjm
         self.num_envs = num_envs
         self.decimation = decimation
@@ -149,33 +131,7 @@ class BatchSim:
         self._forward_graph = None
         self._compile()
 
-    # ------------------------------------------------------------------ names -> indices
-    def body_id(self, name: str) -> int:
-        return self._id(mujoco.mjtObj.mjOBJ_BODY, name)
-
-    def geom_id(self, name: str) -> int:
-        return self._id(mujoco.mjtObj.mjOBJ_GEOM, name)
-
-    def _id(self, obj: mujoco.mjtObj, name: str) -> int:
-        i = mujoco.mj_name2id(self.mjm, obj, name)
-        if i < 0:
-            raise KeyError(f"{obj.name[6:].lower()} {name!r} is not in the model")
-        return i
-
-    def sensor(self, name: str) -> torch.Tensor:
-        """Torch view ``(N, dim)`` of one named sensor's slice of ``sensordata`` (no copy)."""
-        i = self._id(mujoco.mjtObj.mjOBJ_SENSOR, name)
-        adr, dim = int(self.mjm.sensor_adr[i]), int(self.mjm.sensor_dim[i])
-        return self.sensordata[:, adr : adr + dim]
-
-    def sensor_slices(self, names: Sequence[str]) -> torch.Tensor:
-        """Index tensor into ``sensordata`` columns for several same-sized sensors: ``(len(names), dim)``."""
-        cols = []
-        for n in names:
-            i = self._id(mujoco.mjtObj.mjOBJ_SENSOR, n)
-            adr, dim = int(self.mjm.sensor_adr[i]), int(self.mjm.sensor_dim[i])
-            cols.append(np.arange(adr, adr + dim))
-        return torch.as_tensor(np.stack(cols), device=self.torch_device, dtype=torch.long)
+    # names -> indices, sensor() and sensor_slices(): `SimBase`
 
     # ------------------------------------------------------------------ stepping
     def _physics(self) -> None:

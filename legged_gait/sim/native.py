@@ -1,4 +1,5 @@
-"""Native MuJoCo CPU backend of `BatchSim`: ``num_envs`` worlds stepped by `mujoco.rollout` on a thread pool.
+"""Native MuJoCo CPU backend (``make_sim(..., backend="mujoco")``): ``num_envs`` worlds stepped by `mujoco.rollout`
+on a thread pool.
 
 Warp's CPU device runs each kernel on one thread; native MuJoCo steps a Go1 ~10x faster per thread and
 `mujoco.rollout.Rollout` steps a batch of worlds on a persistent C++ thread pool (the GIL is released while
@@ -51,9 +52,9 @@ import numpy as np
 import torch
 from mujoco import rollout as mj_rollout
 
-from legged_gait.sim.batch_sim import RANDOMIZABLE_FIELDS, BatchSim
+from legged_gait.sim.base import BACKENDS, RANDOMIZABLE_FIELDS, SimBase, check_sim_args, resolve_backend
 
-BACKENDS = ("auto", "mujoco", "warp")
+__all__ = ["BACKENDS", "RANDOMIZABLE_FIELDS", "NativeBatchSim", "resolve_backend"]
 
 # Overflow bits of MuJoCo warnings, in the bit layout of `mujoco_warp.OverflowType` where one fits
 # (NEFC = 1: constraint rows lost; NARROWPHASE = 8: contacts lost); bits 12+ are native-only.
@@ -76,24 +77,6 @@ NATIVE_LOST_DATA = (
 
 _FULL = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _CONTROL = int(mujoco.mjtState.mjSTATE_CTRL) | int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
-
-
-def resolve_backend(backend: str, device: str | torch.device) -> str:
-    """``"mujoco"`` or ``"warp"`` for a requested ``backend`` on ``device`` (``"auto"``: mujoco on the CPU)."""
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: {backend!r} is not allowed; choose from {list(BACKENDS)}")
-    try:
-        is_cpu = torch.device(device).type == "cpu"
-    except RuntimeError:
-        is_cpu = False  # an unknown device: the Warp backend names it in its error
-    if backend == "auto":
-        return "mujoco" if is_cpu else "warp"
-    if backend == "mujoco" and not is_cpu:
-        raise ValueError(
-            f"backend: 'mujoco' (native MuJoCo) runs on the CPU only, got device {str(device)!r}; "
-            f"use backend 'warp' or 'auto' there (allowed: {list(BACKENDS)})"
-        )
-    return backend
 
 
 def default_nthread() -> int:
@@ -133,11 +116,11 @@ def _quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + np.cross(u, t)
 
 
-class NativeBatchSim(BatchSim):
+class NativeBatchSim(SimBase):
     """`num_envs` copies of one MuJoCo model stepped with native MuJoCo on a CPU thread pool.
 
-    Made by ``BatchSim(..., backend="mujoco")`` (the default on ``device="cpu"``); same arguments, views and
-    methods as the Warp `BatchSim` (see there), plus:
+    Made by ``make_sim(..., backend="mujoco")`` (the default on ``device="cpu"``); same arguments, views and
+    methods as the Warp `BatchSim` (`SimBase`), plus:
 
     Args:
         nthread: threads of the rollout pool (default: one per usable core).
@@ -159,21 +142,11 @@ class NativeBatchSim(BatchSim):
         njmax: int = 160,
         randomized_fields: Sequence[str] = (),
         use_graph: bool = True,
-        backend: str = "mujoco",
         nthread: int | None = None,
         model_pool_bytes: int = 512 << 20,
     ) -> None:
-        if resolve_backend(backend, device) != "mujoco":
-            raise ValueError(f"backend: NativeBatchSim is the 'mujoco' backend, got {backend!r}")
-        if num_envs < 1:
-            raise ValueError(f"num_envs: must be >= 1, got {num_envs}")
-        if decimation < 1:
-            raise ValueError(f"decimation: must be >= 1, got {decimation}")
-        unknown = sorted(set(randomized_fields) - set(RANDOMIZABLE_FIELDS))
-        if unknown:
-            raise ValueError(f"randomized_fields: {unknown} not allowed; choose from {list(RANDOMIZABLE_FIELDS)}")
-        if nthread is not None and nthread < 1:
-            raise ValueError(f"nthread: must be >= 1, got {nthread}")
+        resolve_backend("mujoco", device)  # ValueError off the CPU
+        check_sim_args(num_envs, decimation, randomized_fields, nthread)
         self._check_actuators(mjm)
         self.mjm = mjm
         self.num_envs = n = num_envs
@@ -269,7 +242,7 @@ class NativeBatchSim(BatchSim):
         self._act_dadr = mjm.jnt_dofadr[jnt]
         self._act_gear = mjm.actuator_gear[:, 0].astype(f32)
 
-    # names -> indices, sensor() and sensor_slices() are inherited from the Warp BatchSim
+    # names -> indices, sensor() and sensor_slices(): `SimBase`
 
     # ------------------------------------------------------------------ kinematics on access
     @property

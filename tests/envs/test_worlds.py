@@ -110,7 +110,7 @@ def test_bad_worlds_are_rejected_before_any_sim(worlds, match, monkeypatch):
     def no_sim(*args, **kwargs):
         raise AssertionError("the simulator was built before the config was checked")
 
-    monkeypatch.setattr(legged_env, "BatchSim", no_sim)
+    monkeypatch.setattr(legged_env, "make_sim", no_sim)
     monkeypatch.setattr(legged_env, "load_robot_spec", no_sim)
     with pytest.raises(ConfigError, match=match):
         legged_env.GaitEnv(_cfg(worlds, 4), device="cpu")

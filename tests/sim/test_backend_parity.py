@@ -19,7 +19,7 @@ for at least 3 of the 8.
 import numpy as np
 import torch
 
-from legged_gait.sim import BatchSim
+from legged_gait.sim import make_sim
 from legged_gait.tasks import make_env
 
 EVERY = 10  # substeps per BatchSim.step (20 steps = 1 s at 5 ms)
@@ -36,7 +36,7 @@ def _initial_states(m) -> np.ndarray:
 
 def _scene_trajectory(m, backend: str) -> np.ndarray:
     """(3 scenes, 20 steps, nq) qpos of the three scenes over 1 s."""
-    sim = BatchSim(m, 3, device="cpu", decimation=EVERY, backend=backend)
+    sim = make_sim(m, 3, device="cpu", decimation=EVERY, backend=backend)
     ctrl = torch.tensor(m.key("home").ctrl, dtype=torch.float32).expand(3, -1)
     sim.reset_where(
         torch.ones(3, dtype=torch.bool),

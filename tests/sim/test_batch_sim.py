@@ -9,12 +9,12 @@ import pytest
 import torch
 
 from legged_gait.robots import go1
-from legged_gait.sim import BatchSim
+from legged_gait.sim import make_sim
 
 
 @pytest.fixture(scope="module")
 def sim(step_scene):
-    return BatchSim(
+    return make_sim(
         step_scene, 4, device="cpu", decimation=4, randomized_fields=("geom_friction", "body_mass"), backend="warp"
     )
 
@@ -84,7 +84,7 @@ def test_per_world_friction_changes_only_that_world(sim):
 
 def test_overflow_flag_set_and_cleared_by_reset(step_scene):
     # too few contact slots: four feet on the ground overflow a 1-contact-per-world pool
-    small = BatchSim(step_scene, 2, device="cpu", nconmax=1, njmax=160, backend="warp")
+    small = make_sim(step_scene, 2, device="cpu", nconmax=1, njmax=160, backend="warp")
     m = step_scene
     q = torch.tensor(np.stack([m.key("home").qpos] * 2), dtype=torch.float32)
     small.reset_where(torch.ones(2, dtype=torch.bool), q, torch.zeros(2, m.nv))
@@ -99,10 +99,10 @@ def test_bad_arguments_are_named():
         "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
     )
     with pytest.raises(ValueError, match="randomized_fields"):
-        BatchSim(m, 2, device="cpu", randomized_fields=("dof_frictionloss",), backend="warp")
+        make_sim(m, 2, device="cpu", randomized_fields=("dof_frictionloss",), backend="warp")
     with pytest.raises(ValueError, match="device"):
-        BatchSim(m, 2, device="mps")
+        make_sim(m, 2, device="mps")
     with pytest.raises(ValueError, match="backend.*'auto', 'mujoco', 'warp'"):
-        BatchSim(m, 2, device="cpu", backend="jax")
+        make_sim(m, 2, device="cpu", backend="jax")
     with pytest.raises(ValueError, match="backend: 'mujoco'.*CPU only"):
-        BatchSim(m, 2, device="cuda:0", backend="mujoco")
+        make_sim(m, 2, device="cuda:0", backend="mujoco")

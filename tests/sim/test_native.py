@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from legged_gait.robots import go1
-from legged_gait.sim import BatchSim
+from legged_gait.sim import BatchSim, SimBase, make_sim
 from legged_gait.sim.native import WARNING_BITS, NativeBatchSim, resolve_backend
 
 FIELDS = ("geom_friction", "body_mass", "actuator_gainprm", "actuator_biasprm")
@@ -15,7 +15,7 @@ FIELDS = ("geom_friction", "body_mass", "actuator_gainprm", "actuator_biasprm")
 
 @pytest.fixture(scope="module")
 def sim(step_scene):
-    return BatchSim(step_scene, 4, device="cpu", decimation=4, randomized_fields=FIELDS)
+    return make_sim(step_scene, 4, device="cpu", decimation=4, randomized_fields=FIELDS)
 
 
 def _home(m, n):
@@ -25,7 +25,7 @@ def _home(m, n):
 
 
 def test_auto_backend_is_native_on_cpu_and_warp_on_cuda(sim):
-    assert type(sim) is NativeBatchSim and isinstance(sim, BatchSim) and sim.backend == "mujoco"
+    assert type(sim) is NativeBatchSim and isinstance(sim, SimBase) and sim.backend == "mujoco"
     assert resolve_backend("auto", "cpu") == "mujoco" and resolve_backend("auto", "cuda:0") == "warp"
     assert resolve_backend("warp", "cpu") == "warp"
     assert sim.nthread >= 1 and not sim.is_cuda and sim.torch_device.type == "cpu"
@@ -114,8 +114,8 @@ def test_per_world_fields_take_effect_after_writes(sim, step_scene):
 def test_model_pool_smaller_than_the_batch_gives_the_same_worlds(step_scene):
     """With a pool of 2 model copies for 5 worlds (chunks of 2), each world still steps with its own fields."""
     m = step_scene
-    big = BatchSim(m, 5, device="cpu", randomized_fields=("body_mass",), nthread=2)
-    small = BatchSim(m, 5, device="cpu", randomized_fields=("body_mass",), nthread=2, model_pool_bytes=1)
+    big = make_sim(m, 5, device="cpu", randomized_fields=("body_mass",), nthread=2)
+    small = make_sim(m, 5, device="cpu", randomized_fields=("body_mass",), nthread=2, model_pool_bytes=1)
     assert big.pool_size == 5 and small.pool_size == 2
     q, v, u = _home(m, 5)
     trunk = m.body("trunk").id
@@ -131,7 +131,7 @@ def test_model_pool_smaller_than_the_batch_gives_the_same_worlds(step_scene):
 
 def test_mujoco_warning_sets_overflow_until_reset(step_scene):
     m = step_scene
-    s = BatchSim(m, 3, device="cpu")
+    s = make_sim(m, 3, device="cpu")
     q, v, u = _home(m, 3)
     s.reset_where(torch.ones(3, dtype=torch.bool), q, v, u)
     s.ctrl[1, 0] = float("nan")  # MuJoCo: mjWARN_BADCTRL, the rollout freezes the world
@@ -145,15 +145,22 @@ def test_mujoco_warning_sets_overflow_until_reset(step_scene):
     assert s.overflowed()[0]
 
 
+def test_make_sim_picks_the_backend_no_class_builds_another():
+    # the factory chooses; neither backend class is the other's base, none overrides __new__
+    assert not issubclass(NativeBatchSim, BatchSim) and not issubclass(BatchSim, NativeBatchSim)
+    assert BatchSim.__new__ is object.__new__ and NativeBatchSim.__new__ is object.__new__
+    assert issubclass(BatchSim, SimBase) and issubclass(NativeBatchSim, SimBase)
+
+
 def test_bad_arguments_are_named(step_scene):
     with pytest.raises(ValueError, match="randomized_fields"):
-        BatchSim(step_scene, 2, device="cpu", randomized_fields=("dof_frictionloss",))
+        make_sim(step_scene, 2, device="cpu", randomized_fields=("dof_frictionloss",))
     with pytest.raises(ValueError, match="backend.*allowed"):
-        BatchSim(step_scene, 2, device="cpu", backend="native")
+        make_sim(step_scene, 2, device="cpu", backend="native")
     with pytest.raises(ValueError, match="backend: 'mujoco'.*CPU only.*'warp'"):
         resolve_backend("mujoco", "cuda:0")
     with pytest.raises(ValueError, match="nthread"):
-        BatchSim(step_scene, 2, device="cpu", nthread=0)
+        make_sim(step_scene, 2, device="cpu", nthread=0)
 
 
 def test_forward_recomputes_sensors_of_a_written_state(sim, step_scene):
@@ -184,7 +191,7 @@ def test_sim_cfg_backend_is_validated_with_the_allowed_values():
 def test_shifted_com_keeps_the_bodys_contacts(step_scene):
     """A per-world body_ipos (COM) shift must not lose contacts: MuJoCo's bounding volumes follow the COM."""
     m = step_scene
-    s = BatchSim(m, 2, device="cpu", randomized_fields=("body_ipos",))
+    s = make_sim(m, 2, device="cpu", randomized_fields=("body_ipos",))
     trunk = s.body_id("trunk")
     s.model_fields["body_ipos"][1, trunk] += torch.tensor([-0.03, 0.01, -0.02])
     q, v, u = _home(m, 2)

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import torch
 
-from legged_gait.sim import BatchSim
+from legged_gait.sim import make_sim
 
 T_STEPS, EVERY = 200, 10
 
@@ -43,7 +43,7 @@ def test_warp_matches_native_mujoco(step_scene):
         native.append(traj)
     native = np.asarray(native)
 
-    sim = BatchSim(m, 3, device="cpu", decimation=EVERY, backend="warp")
+    sim = make_sim(m, 3, device="cpu", decimation=EVERY, backend="warp")
     sim.reset_where(
         torch.ones(3, dtype=torch.bool),
         torch.tensor(q0, dtype=torch.float32),

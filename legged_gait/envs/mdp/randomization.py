@@ -1,7 +1,7 @@
 """Dynamics randomization and perturbations, written in place into the simulator's per-world fields.
 
 All functions take a boolean ``mask (N,)`` of the worlds to change (no host sync, no index lists) and
-write with ``torch.where`` into the zero-copy views of `BatchSim` (its ``model_fields`` and
+write with ``torch.where`` into the zero-copy views of the simulator (`SimBase`: its ``model_fields`` and
 ``xfrc_applied``).
 """
 
@@ -45,7 +45,7 @@ class DynamicsRandomizer:
     """Per-world friction, trunk mass and COM, motor strength; external force on the trunk.
 
     Args:
-        sim: the `BatchSim` (created with ``randomized_fields = RANDOMIZED_FIELDS``).
+        sim: the batch simulator (`legged_gait.sim.make_sim`, created with ``randomized_fields = RANDOMIZED_FIELDS``).
         cfg: `DomainRandCfg` (above).
         foot_geoms: geom ids of the feet (friction is randomized on them; their geom priority makes MuJoCo use the
             foot's friction in every foot contact, not the terrain's).
