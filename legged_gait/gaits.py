@@ -15,7 +15,8 @@ common group is commanded come from the dataset the run trains with (``legged_ga
 so a gait without clips is refused where the configs are resolved.
 
 Gait ids: ``0 .. NUM_GAITS - 1`` in table order, then ``STANDING_ID`` (f = 0, all feet in contact) and
-``CUSTOM_ID`` = -1 (explicit offsets). This module is the ground floor: it imports nothing of the package.
+``CUSTOM_ID`` = -1 (explicit offsets). This module is the ground floor: it imports nothing of the package, and
+not torch (the table tools, `analysis/tables.py`, stay light): the layouts take torch tensors where torch is loaded.
 
 The layouts used by the env, the analysis rollout and the deploy side alike (numpy arrays or torch tensors):
 :func:`leg_phases`, :func:`gait_vector` (g_t) and :func:`camp_condition` (g^p).
@@ -24,12 +25,14 @@ The layouts used by the env, the analysis rollout and the deploy side alike (num
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
-import torch
-from torch import Tensor
+
+if TYPE_CHECKING:
+    from torch import Tensor
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,12 @@ def gait(name: str) -> Gait:
 # ---------------------------------------------------------------- layouts (numpy or torch)
 
 
+def _is_tensor(x: Any) -> bool:
+    """A torch tensor (torch is not imported here: a tensor exists only where the caller loaded torch)."""
+    torch = sys.modules.get("torch")
+    return torch is not None and isinstance(x, torch.Tensor)
+
+
 @overload
 def leg_phases(phi1: Tensor, offsets: Tensor) -> Tensor: ...
 @overload
@@ -100,7 +109,9 @@ def leg_phases(phi1: np.ndarray, offsets: np.ndarray) -> np.ndarray: ...
 def leg_phases(phi1: Any, offsets: Any) -> Any:
     """phi_i = (phi_1 + varphi_i) mod 1 (paper eq. "leg phase compute"): ``phi1 (...)``, ``offsets (..., 3)`` ->
     ``(..., 4)`` phases of FL, FR, RL, RR. Torch tensors or numpy arrays (``phi1`` need not lie in [0, 1))."""
-    if isinstance(phi1, Tensor):
+    if _is_tensor(phi1):
+        import torch
+
         full = torch.cat([torch.zeros_like(phi1).unsqueeze(-1), offsets], dim=-1)
         return torch.remainder(phi1.unsqueeze(-1) + full, 1.0)
     phi1 = np.asarray(phi1, dtype=np.float64)
@@ -121,7 +132,9 @@ def gait_vector(phi1: Any, offsets: Any, freq: Any, stance: Any, height: Any) ->
     ``(B, 8)`` in ``phi1``'s dtype and device. Numpy / floats: one world, ``phi1`` a scalar -> ``(8,)`` float32
     (computed in float64).
     """
-    if isinstance(phi1, Tensor):
+    if _is_tensor(phi1):
+        import torch
+
         b = phi1.shape[0]
         angle = 2.0 * math.pi * phi1
 
@@ -145,7 +158,9 @@ def camp_condition(offsets: Any, stance: Any, freq: Any) -> Any:
     """g^p = (varphi_2, varphi_3, varphi_4, phi_stance, f): the CAMP discriminator's condition and the dataset's
     ``gait_params`` layout. Torch: ``offsets (N, 3)``, ``stance``, ``freq`` ``(N,)`` -> ``(N, 5)``; numpy: one
     condition -> ``(5,)`` float64."""
-    if isinstance(offsets, Tensor):
+    if _is_tensor(offsets):
+        import torch
+
         return torch.cat([offsets, stance.unsqueeze(-1), freq.unsqueeze(-1)], dim=-1)
     return np.array([*np.asarray(offsets, dtype=np.float64).reshape(3), float(stance), float(freq)], dtype=np.float64)
 

@@ -189,7 +189,7 @@ def resolve_configs(args: argparse.Namespace):
 
     Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
     """
-    from legged_gait.tasks import get_task, split_overrides, task_configs
+    from legged_gait.tasks import get_task, resolve_condition_grid, split_overrides, task_configs
 
     resolve_distributed(args)
     if args.device != "cpu" and not args.device.startswith("cuda"):
@@ -254,6 +254,7 @@ def resolve_configs(args: argparse.Namespace):
         train_cfg.seed += args.rank
         env_cfg.seed += args.rank
         env_cfg.terrain.seed += args.rank
+    resolve_condition_grid(env_cfg, train_cfg)
     check_config(env_cfg)
     check_config(train_cfg)
     return env_cfg, train_cfg
@@ -262,12 +263,14 @@ def resolve_configs(args: argparse.Namespace):
 def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
     """Checks that need the resolved configs: the CAMP dataset and the resumed actor's weights."""
     from legged_gait.algo.camp import check_camp_dataset_file
+    from legged_gait.tasks import check_condition_grid_matches
 
     path = train_cfg.algorithm.camp.resolved_dataset_path()
     try:
         check_camp_dataset_file(path)
     except (ValueError, FileNotFoundError) as e:
         raise CLIError(f"algorithm.camp.dataset_path: {e}") from e
+    check_condition_grid_matches(env_cfg, train_cfg)
     if args.checkpoint is not None:
         check_actor_weights(args.checkpoint, train_cfg, args.resume, "--resume")
 

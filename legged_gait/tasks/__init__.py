@@ -7,12 +7,18 @@ env config, train config) triple; ``go1/`` registers the Go1 gait tasks.
 Overrides are ``key=value`` strings; keys start with ``env.`` or name a train-config field (``runner.``,
 ``algorithm.``, ``actor.``, ``critic.``, ``seed``). Unknown tasks and keys raise ``ConfigError``. Both are config
 boundaries: the resolved configs are checked once (``legged_gait.utils.config.check_config``).
+
+The common group's (phi_stance, f) conditions come from the CAMP dataset the run trains with
+(``algorithm.camp.dataset_path`` / ``dataset_subset``): :func:`resolve_condition_grid` fills an unset
+``env.gait.condition_grid`` from it where the configs are resolved, :func:`check_condition_grid_matches` (train
+preflight) refuses a grid with a condition the dataset has no clip of.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, ensure_checked
@@ -66,10 +72,62 @@ def task_configs(name: str, overrides: list[str] | None = None, num_envs: int | 
     env_o, train_o = split_overrides(overrides)
     apply_overrides(env_cfg, env_o, validate=False)
     apply_overrides(train_cfg, train_o, validate=False)
+    resolve_condition_grid(env_cfg, train_cfg)
     if validate:
         check_config(env_cfg)
         check_config(train_cfg)
     return env_cfg, train_cfg
+
+
+def _dataset_grid(train_cfg: Any) -> tuple[str, dict[str, list[tuple[float, float]]]] | None:
+    """(description, condition grid) of the CAMP dataset of ``train_cfg``; None where the file is missing or not
+    readable (train preflight names that: ``check_camp_dataset_file``)."""
+    from legged_gait.motion.dataset import read_condition_grid
+
+    camp = train_cfg.algorithm.camp
+    path = camp.resolved_dataset_path()
+    if not Path(path).is_file():
+        return None
+    try:
+        grid = read_condition_grid(path, camp.dataset_subset)
+    except Exception:  # noqa: BLE001 - an unreadable file: preflight's dataset check reports it
+        return None
+    return f"{path} ({camp.dataset_subset} clips)", grid
+
+
+def resolve_condition_grid(env_cfg: Any, train_cfg: Any) -> None:
+    """Fill an unset (None) ``env_cfg.gait.condition_grid`` with the (phi_stance, f) conditions of the CAMP dataset
+    ``train_cfg`` trains with (``algorithm.camp.dataset_path`` / ``dataset_subset``); the env then commands only
+    conditions the discriminator has clips of. Left as it is with ``condition_sampling="uniform"``, an explicit
+    grid, or a dataset that cannot be read (train preflight reports the file)."""
+    gait = env_cfg.gait
+    if gait.condition_sampling != "grid" or gait.condition_grid is not None:
+        return
+    found = _dataset_grid(train_cfg)
+    if found is not None:
+        gait.condition_grid = found[1]
+
+
+def check_condition_grid_matches(env_cfg: Any, train_cfg: Any) -> None:
+    """``ConfigError`` (one line) if the env commands a gait condition (phi_stance, f) that the CAMP dataset of
+    ``train_cfg`` has no clip of (e.g. a resumed run's ``env.yaml`` grid with another dataset), or a gait the
+    dataset lacks."""
+    from legged_gait.envs.mdp.gait import resolved_condition_grid
+
+    if env_cfg.gait.condition_sampling != "grid":
+        return
+    found = _dataset_grid(train_cfg)
+    if found is None:
+        return
+    what, have = found
+    for gait, pairs in resolved_condition_grid(env_cfg.gait).items():
+        known = {(round(float(s), 4), round(float(f), 4)) for s, f in have.get(gait, [])}
+        missing = [tuple(p) for p in pairs if (round(float(p[0]), 4), round(float(p[1]), 4)) not in known]
+        if missing:
+            raise ConfigError(
+                f"env.gait.condition_grid.{gait}: (phi_stance, f) {missing[0]} is not a condition of the CAMP dataset "
+                f"{what}, which has {sorted(known)}; leave env.gait.condition_grid unset (null) to take the dataset's"
+            )
 
 
 def make_env(

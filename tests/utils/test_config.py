@@ -360,7 +360,15 @@ def test_default_configs_of_every_task_pass(task):
     env_cfg, train_cfg = task_configs(task)
     assert is_checked(env_cfg) and is_checked(train_cfg)
     defaults = get_task(task)
-    assert to_dict(env_cfg) == to_dict(defaults.env_cfg()) and to_dict(train_cfg) == to_dict(defaults.train_cfg())
+    default_env = defaults.env_cfg()
+    if default_env.gait.condition_grid is None and default_env.gait.condition_sampling == "grid":
+        # the one field task_configs fills: the conditions of the CAMP dataset the task trains with
+        from legged_gait.motion.dataset import read_condition_grid
+
+        camp = train_cfg.algorithm.camp
+        assert env_cfg.gait.condition_grid == read_condition_grid(camp.resolved_dataset_path(), camp.dataset_subset)
+        default_env.gait.condition_grid = env_cfg.gait.condition_grid
+    assert to_dict(env_cfg) == to_dict(default_env) and to_dict(train_cfg) == to_dict(defaults.train_cfg())
     for cfg in (EnvCfg(), TrainCfg()):
         check_config(cfg)
 
