@@ -38,6 +38,7 @@ import threading
 import torch
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils.logger import Logger
 
 from legged_gait.utils.cli import stdout_to_stderr
 
@@ -90,18 +91,37 @@ def atomic_torch_save(obj: object, path: str | os.PathLike) -> None:
         raise
 
 
+class GaitLogger(Logger):
+    """rsl-rl's Logger whose code-state notes ("Storing git diff ...") go to stderr, and which stores the git diff of
+    git checkouts only (rsl-rl's own package is none when pip-installed: "Could not find git repository ...
+    Skipping." on every run)."""
+
+    def _store_code_state(self) -> list[str]:
+        self.git_status_repos = [p for p in self.git_status_repos if _in_git_checkout(p)]
+        with stdout_to_stderr():
+            return super()._store_code_state()
+
+
 class GaitRunner(OnPolicyRunner):
     """On-policy runner with atomic checkpoints, save-on-interrupt and env curriculum state."""
 
     def __init__(self, env: VecEnv, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
         with stdout_to_stderr():  # rsl-rl prints the actor and critic (~70 lines) and the observation sets
             super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        # the stock Logger's constructor only sets buffers: the same one, with the notes on stderr
+        self.logger = GaitLogger(
+            log_dir=log_dir,
+            cfg=self.cfg,
+            env_cfg=self.env.cfg,
+            num_envs=self.env.num_envs,
+            is_distributed=self.is_distributed,
+            gpu_world_size=self.gpu_world_size,
+            gpu_global_rank=self.gpu_global_rank,
+            device=self.device,
+        )
         self.save_on_interrupt = bool(train_cfg.get("save_on_interrupt", True))
         self.last_interrupt_checkpoint: str | None = None
         self.task_name: str | None = None
-        # rsl-rl stores the git diff of its own package, which is not a git checkout when pip-installed ("Could not
-        # find git repository ... Skipping." on every run): keep only repositories that are git checkouts
-        self.logger.git_status_repos = [p for p in self.logger.git_status_repos if _in_git_checkout(p)]
 
     def _configure_multi_gpu(self) -> None:
         """rsl-rl's multi-GPU setup, with the gloo backend (and no GPU) when ``device == "cpu"``."""
@@ -147,6 +167,21 @@ class GaitRunner(OnPolicyRunner):
         if not on_cpu:
             torch.cuda.set_device(self.gpu_local_rank)
 
+    def _updates_done(self) -> int | None:
+        """Policy updates the algorithm has finished (`CAMPPPO.learning_iteration`); None for an algorithm that does
+        not count them (rsl-rl's PPO)."""
+        count = getattr(self.alg, "learning_iteration", None)
+        return int(count) if count is not None else None
+
+    def _last_completed(self, start: int, updates_before: int | None) -> int:
+        """The last iteration whose policy update finished during the :meth:`learn` that started at ``start``
+        (``start - 1``: none). Without the algorithm's count: the last iteration the stock loop recorded, less one
+        (an interrupt checkpoint never claims an unfinished update; a resume may repeat one)."""
+        now = self._updates_done()
+        if now is not None and updates_before is not None:
+            return start - 1 + (now - updates_before)
+        return max(start, self.current_learning_iteration) - 1
+
     def _env_has_state(self) -> bool:
         return callable(getattr(self.env, "state_dict", None)) and callable(getattr(self.env, "load_state_dict", None))
 
@@ -154,22 +189,7 @@ class GaitRunner(OnPolicyRunner):
         """OnPolicyRunner.learn; on KeyboardInterrupt, SIGTERM or an exception save a checkpoint (if logging) of the
         last completed iteration and re-raise (see the module docstring)."""
         start = self.current_learning_iteration
-        completed = [start - 1]  # last iteration whose policy update finished
-        alg_update = self.alg.update
-
-        def update(*args, **kwargs):
-            out = alg_update(*args, **kwargs)
-            completed[0] += 1
-            return out
-
-        init_writer = self.logger.init_logging_writer
-
-        def init_logging_writer() -> None:
-            with stdout_to_stderr():  # "Storing git diff ..."
-                init_writer()
-
-        self.alg.update = update  # type: ignore[method-assign]
-        self.logger.init_logging_writer = init_logging_writer  # type: ignore[method-assign]
+        updates_before = self._updates_done()
         previous = None
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -181,7 +201,7 @@ class GaitRunner(OnPolicyRunner):
                 previous = None
             log_dir = self.logger.log_dir
             if self.save_on_interrupt and log_dir is not None and self.logger.writer is not None:
-                last = completed[0]
+                last = self._last_completed(start, updates_before)
                 name = f"interrupted_model_{last}.pt" if last >= start else f"interrupted_model_before_{start}.pt"
                 path = os.path.join(log_dir, name)
                 self.current_learning_iteration = last
@@ -197,8 +217,6 @@ class GaitRunner(OnPolicyRunner):
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
-            del self.alg.update
-            del self.logger.init_logging_writer
             flush = getattr(self.logger.writer, "flush", None)
             if callable(flush):
                 flush()

@@ -57,6 +57,33 @@ def test_sigterm_saves_the_last_completed_iteration_and_restores_the_handler(dat
     assert resumed.logger.tot_timesteps == 2 * STEPS * NUM_ENVS
 
 
+class WatchEnv(SignalEnv):
+    """A SignalEnv that records, at every step, whether the runner patched its algorithm or logger."""
+
+    runner: GaitRunner | None = None
+    patched: bool = False
+
+    def step(self, actions):
+        if self.runner is not None:
+            self.patched |= bool({"update"} & set(vars(self.runner.alg)))
+            self.patched |= bool({"init_logging_writer", "log"} & set(vars(self.runner.logger)))
+        return super().step(actions)
+
+
+def test_learn_patches_nothing_and_counts_updates_from_the_algorithm_after_a_resume(dataset, tmp_path):
+    first = _runner(dataset, DummyEnv(num_envs=NUM_ENVS), tmp_path / "first")
+    first.learn(2)  # iterations 0, 1
+    env = WatchEnv(signal.SIGINT, at=STEPS + 3)  # in the second iteration of the resumed learn
+    runner = _runner(dataset, env, tmp_path / "resumed")
+    env.runner = runner
+    runner.load(str(tmp_path / "first" / "model_1.pt"))
+    assert runner.current_learning_iteration == 2 and runner.alg.learning_iteration == 2
+    with pytest.raises(KeyboardInterrupt):
+        runner.learn(5)
+    assert not env.patched and env.count >= STEPS + 3
+    assert os.path.basename(runner.last_interrupt_checkpoint) == "interrupted_model_2.pt"
+
+
 def test_sigint_during_iteration_0_resumes_at_iteration_0(dataset, tmp_path):
     runner = _runner(dataset, SignalEnv(signal.SIGINT, at=5), tmp_path)
     with pytest.raises(KeyboardInterrupt):
