@@ -37,7 +37,6 @@ from torch import Tensor
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.data import CONTACT_BODIES, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
-from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
 from legged_gait.envs.mdp.gait import GaitClock
 from legged_gait.envs.mdp.observations import ObservationManager
@@ -45,7 +44,7 @@ from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandom
 from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
 from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
 from legged_gait.envs.spec import NUM_ACTIONS
-from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.terrain import TERRAIN_TYPES, HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.envs.worlds import apply_worlds
 from legged_gait.gaits import GAIT_NAMES, STANDING_ID
@@ -115,7 +114,7 @@ class GaitEnv(VecEnv):
         # ---------------------------------------------------------------- terms
         self.gait = GaitClock(n, cfg.gait, device=dev)
         self.command_sampler = CommandSampler(n, cfg.commands, dt=self.dt, device=dev)
-        col_types = [CURRICULUM_TYPES[max(int(t), 0)] for t in self.terrain.col_types]
+        col_types = [TERRAIN_TYPES[int(t)] for t in self.terrain.col_types]  # one vocabulary (terrain/kinds.py)
         self.terrain_curriculum = TerrainCurriculum(
             self.terrain.num_rows,
             self.terrain.num_cols,

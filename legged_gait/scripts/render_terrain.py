@@ -53,7 +53,7 @@ def render(cfg: TerrainCfg, out: Path) -> Path:
     ax.hlines(np.arange(terrain.num_cols + 1) * L, 0, gx, colors="k", lw=0.4, alpha=0.6)
     for j, kind in enumerate(terrain.col_kinds):
         ax.text(ext_x + 0.5, (j + 0.5) * L, kind, ha="left", va="center", fontsize=8)
-        fmt, scale = _PARAM_FMT[kind]
+        fmt, scale = _PARAM_FMT.get(kind, ("{:.2f}", 1.0))  # a kind without a format: the raw value
         for i in range(terrain.num_rows):
             x, y, _ = terrain.tile_origins[i, j]
             label = fmt.format(terrain.tile_params[i, j] * scale)

@@ -1,7 +1,8 @@
 """Terrain curriculum of the adaptive group (paper, Sec. "Training Curriculum"; legged_gym's game-inspired one).
 
 The terrain is a grid of ``num_rows`` difficulty levels x ``num_cols`` columns; column j has the type
-``column_types[j]`` (default: the paper's five types repeated, ``TERRAIN_TYPES[j % 5]``). At the start the
+``column_types[j]`` (``TERRAIN_TYPES`` of `envs/terrain/kinds.py`, the one vocabulary; default: the paper's five
+types repeated, ``TERRAIN_TYPES[j % 5]``). At the start the
 active envs (the adaptive group) are spread equally over the columns, all at level 0 (or uniformly up to
 ``max_init_level``). After an episode an env moves up a level if it walked far enough, down if it walked too little
 for its command, and stays otherwise (``judge``: legged_gym's rule on distances, no tracking gate). An env that
@@ -26,10 +27,10 @@ from typing import Annotated
 import torch
 from torch import Tensor
 
+from legged_gait.envs.terrain.kinds import TERRAIN_TYPES
 from legged_gait.utils.config import ConfigError, Ge, Gt, ensure_checked
 from legged_gait.utils.state import TensorState
 
-TERRAIN_TYPES: tuple[str, ...] = ("rough_flat", "slope", "wave", "stairs", "steps")
 #: Decay per `TerrainCurriculum.record` call (one per env step) of the logged promotion rates (~1000 steps).
 RECENT_DECAY = 0.999
 

@@ -11,9 +11,17 @@ from legged_gait.envs.terrain.builder import (
     build_terrain_spec,
     terrain_geom_ids,
 )
-from legged_gait.envs.terrain.config import HFIELD_KINDS, KIND_TO_TYPE, TERRAIN_TYPES, TerrainCfg, TerrainKind
+from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.envs.terrain.generator import HField, Terrain, generate_terrain, make_test_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS, SCAN_X, SCAN_Y, HeightMap, scan_points
+from legged_gait.envs.terrain.kinds import (
+    HFIELD_KINDS,
+    KIND_TO_TYPE,
+    TERRAIN_KINDS,
+    TERRAIN_TYPES,
+    TerrainKind,
+    TerrainKindDef,
+)
 
 __all__ = [
     "HFIELD_KINDS",
@@ -22,12 +30,14 @@ __all__ = [
     "SCAN_X",
     "SCAN_Y",
     "TERRAIN_GEOM_PREFIX",
+    "TERRAIN_KINDS",
     "TERRAIN_TYPES",
     "HField",
     "HeightMap",
     "Terrain",
     "TerrainCfg",
     "TerrainKind",
+    "TerrainKindDef",
     "add_terrain_to_spec",
     "build_terrain_spec",
     "generate_terrain",

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from legged_gait.envs.terrain.generator import Terrain, make_test_terrain
+from legged_gait.envs.terrain.kinds import KINDS, TERRAIN_KINDS
 
 __all__ = ["TERRAIN_GEOM_PREFIX", "add_terrain_to_spec", "build_terrain_spec", "make_test_terrain", "terrain_geom_ids"]
 
@@ -24,11 +25,10 @@ TERRAIN_GEOM_PREFIX = "terrain_"
 #: Thickness (m) of the heightfields' solid base below their lowest point (MuJoCo hfield size[3]).
 HFIELD_BASE = 0.1
 
+#: box colour per terrain kind (`kinds.py`) and per evaluation track
 _KIND_RGBA = {
-    "stairs_up": (0.55, 0.45, 0.35, 1.0),
-    "stairs_down": (0.45, 0.50, 0.40, 1.0),
-    "discrete": (0.40, 0.45, 0.55, 1.0),
-    "stairs": (0.55, 0.45, 0.35, 1.0),
+    **{k.name: k.rgba for k in TERRAIN_KINDS},
+    "stairs": KINDS["stairs_up"].rgba,
     "slope": (0.50, 0.50, 0.50, 1.0),
 }
 _DEFAULT_RGBA = (0.5, 0.5, 0.5, 1.0)

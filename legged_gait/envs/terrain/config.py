@@ -9,13 +9,7 @@ Per-level parameters are linear in the difficulty ``d = row / (num_rows - 1)`` b
 each ``(easiest, hardest)`` range below. Defaults follow legged_gym (tile 8 m, 10 levels, stairs up to
 ~0.2 m, slopes up to 0.4 rad, rough noise up to +-5 cm).
 
-Kinds, named after what a robot spawned at the tile centre does when it walks outward:
-
-* ``rough``: uniform height noise (heightfield);
-* ``slope_up`` / ``slope_down``: pyramid slopes, the centre is a pit / a summit (heightfield);
-* ``wave``: sinusoidal waves in x and y (heightfield);
-* ``stairs_up`` / ``stairs_down``: pyramid stairs, centre pit / summit (boxes);
-* ``discrete``: random rectangular blocks around a flat centre platform (boxes).
+The kinds of ``col_kinds`` and the terrain types are the table of `legged_gait.envs.terrain.kinds`.
 """
 
 from __future__ import annotations
@@ -24,26 +18,13 @@ import math
 from dataclasses import dataclass
 from typing import Annotated, Literal
 
+from legged_gait.envs.terrain.kinds import HFIELD_KINDS, KIND_TO_TYPE, TERRAIN_TYPES, TerrainKind
 from legged_gait.utils.config import ConfigError, Ge, Gt, Lt, NonEmpty, Ordered
 
-TerrainKind = Literal["rough", "slope_up", "slope_down", "wave", "stairs_up", "stairs_down", "discrete"]
+__all__ = ["HFIELD_KINDS", "KIND_TO_TYPE", "TERRAIN_TYPES", "LevelRange", "TerrainCfg", "TerrainKind"]
+
 #: (easiest, hardest) of a per-level parameter, both >= 0.
 LevelRange = Annotated[tuple[float, float], Ordered(), Ge(0)]
-
-#: The paper's five terrain types of the adaptive group; ``Terrain.col_types`` indexes this tuple.
-TERRAIN_TYPES: tuple[str, ...] = ("rough", "slope", "wave", "stairs", "discrete")
-#: Terrain kind -> index into ``TERRAIN_TYPES``.
-KIND_TO_TYPE: dict[str, int] = {
-    "rough": 0,
-    "slope_up": 1,
-    "slope_down": 1,
-    "wave": 2,
-    "stairs_up": 3,
-    "stairs_down": 3,
-    "discrete": 4,
-}
-#: Kinds whose collision geometry is a heightfield (the others are boxes).
-HFIELD_KINDS: frozenset[str] = frozenset({"rough", "slope_up", "slope_down", "wave"})
 
 
 @dataclass

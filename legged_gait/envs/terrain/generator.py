@@ -1,4 +1,4 @@
-"""Pure-numpy terrain generation: tile generators, the grid layout, evaluation tracks.
+"""Pure-numpy terrain generation: the grid layout of the kinds' tiles (`kinds.py`, `tiles.py`), evaluation tracks.
 
 Everything is in metres, world frame (x forward along the rows / levels, y along the columns / kinds,
 z up). Heights are >= 0 everywhere: the ground plane at z = 0 lies under all geometry, and tiles that
@@ -25,7 +25,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from legged_gait.envs.terrain.config import HFIELD_KINDS, KIND_TO_TYPE, TerrainCfg
+from legged_gait.envs.terrain.config import TerrainCfg
+from legged_gait.envs.terrain.kinds import HFIELD_KINDS, KIND_TO_TYPE, KINDS, TERRAIN_TYPES
+from legged_gait.envs.terrain.tiles import (  # noqa: F401  (the tile generators, re-exported)
+    bilinear,
+    discrete_boxes,
+    pit_stairs_boxes,
+    pyramid_stairs_boxes,
+    rough_tile,
+    slope_tile,
+    wave_tile,
+)
 from legged_gait.utils.config import ensure_checked
 
 #: Half side (m) of the square around a tile centre whose highest point gives the spawn height.
@@ -89,7 +99,7 @@ class Terrain:
     tile_origins: np.ndarray  # (num_rows, num_cols, 3) spawn point at each tile centre, m
     flat_origins: np.ndarray  # (num_flat_slots, 3) spawn points of the flat area, m
     col_kinds: tuple[str, ...]  # (num_cols,) terrain kind per column
-    col_types: np.ndarray  # (num_cols,) int64 index into TERRAIN_TYPES (-1: plain flat ground)
+    col_types: np.ndarray  # (num_cols,) int64 index into TERRAIN_TYPES (`kinds.py`)
     tile_params: np.ndarray  # (num_rows, num_cols) the level's parameter (m, or rad for slopes)
     tile_extras: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. "stair_width" (num_rows, num_cols)
 
@@ -139,20 +149,6 @@ def triangulated_surface(
     return np.where(fu >= fv, lower, upper)
 
 
-def bilinear(heights: np.ndarray, origin: np.ndarray, res: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation of a node grid ``heights`` (nx, ny) at points ``x, y`` (m), clamped at the edges."""
-    nx, ny = heights.shape
-    u = np.clip((np.asarray(x, dtype=np.float64) - origin[0]) / res, 0.0, nx - 1)
-    v = np.clip((np.asarray(y, dtype=np.float64) - origin[1]) / res, 0.0, ny - 1)
-    c = np.minimum(np.floor(u).astype(np.int64), max(nx - 2, 0))
-    r = np.minimum(np.floor(v).astype(np.int64), max(ny - 2, 0))
-    c1, r1 = np.minimum(c + 1, nx - 1), np.minimum(r + 1, ny - 1)
-    fu, fv = u - c, v - r
-    h0 = heights[c, r] * (1 - fu) + heights[c1, r] * fu
-    h1 = heights[c, r1] * (1 - fu) + heights[c1, r1] * fu
-    return h0 * (1 - fv) + h1 * fv
-
-
 def _lerp(rng_pair: tuple[float, float], d: float) -> float:
     """Level parameter at difficulty ``d`` in [0, 1] between (easiest, hardest)."""
     return float(rng_pair[0] + d * (rng_pair[1] - rng_pair[0]))
@@ -161,117 +157,6 @@ def _lerp(rng_pair: tuple[float, float], d: float) -> float:
 def _tile_rng(seed: int, row: int, col: int) -> np.random.Generator:
     """Independent generator per tile, so a tile does not depend on the others' draws."""
     return np.random.default_rng(np.random.SeedSequence([seed, row, col]))
-
-
-def _quantize(value: float, q: float) -> float:
-    """Round ``value`` to a multiple of ``q``."""
-    return round(value / q) * q
-
-
-# ----------------------------------------------------------------------------------------------------------
-# heightfield tiles: node heights (n+1, n+1) at spacing ``res`` over the tile, local x/y in [0, size]
-
-
-def _tile_nodes(size: float, res: float) -> tuple[np.ndarray, np.ndarray]:
-    n = int(round(size / res))
-    t = np.arange(n + 1) * res
-    return np.meshgrid(t, t, indexing="ij")
-
-
-def rough_tile(rng: np.random.Generator, size: float, res: float, amplitude: float, cell: float) -> np.ndarray:
-    """Uniform noise in [-amplitude, amplitude] drawn every ``cell`` m, bilinear in between, shifted by
-    +amplitude so the heights lie in [0, 2 amplitude]. Returns (n+1, n+1) node heights (m), n = size/res."""
-    m = int(math.ceil(size / cell - _EPS)) + 1
-    coarse = rng.uniform(-amplitude, amplitude, size=(m, m))
-    x, y = _tile_nodes(size, res)
-    return bilinear(coarse, np.zeros(2), cell, x, y) + amplitude
-
-
-def slope_tile(size: float, res: float, slope: float, platform: float, pit: bool) -> np.ndarray:
-    """Pyramid with planar faces inclined by ``slope`` (rad) and a flat ``platform`` (m) square at the centre.
-    ``pit=False``: the centre is the summit and the edges are at 0; ``pit=True``: the centre is at 0 and the
-    edges at ``tan(slope) (size - platform) / 2``. Returns (n+1, n+1) node heights (m)."""
-    x, y = _tile_nodes(size, res)
-    d = np.maximum(np.abs(x - size / 2), np.abs(y - size / 2))  # Chebyshev distance from the centre
-    d = np.clip(d, platform / 2, size / 2)
-    t = math.tan(slope)
-    return t * (d - platform / 2) if pit else t * (size / 2 - d)
-
-
-def wave_tile(size: float, res: float, amplitude: float, wavelength: float) -> np.ndarray:
-    """Waves ``A (1 + (sin(k x) + sin(k y)) / 2)``, k = 2 pi / wavelength, heights in [0, 2A] (m).
-    Returns (n+1, n+1) node heights (m)."""
-    x, y = _tile_nodes(size, res)
-    k = 2.0 * math.pi / wavelength
-    return amplitude * (1.0 + 0.5 * (np.sin(k * x) + np.sin(k * y)))
-
-
-# ----------------------------------------------------------------------------------------------------------
-# box tiles: boxes as (centre (K, 3), half size (K, 3)) in tile-centred xy, standing on z = 0
-
-
-def _num_steps(size: float, platform: float, width: float) -> int:
-    return int(math.floor((size - platform) / (2 * width) + _EPS))
-
-
-def pyramid_stairs_boxes(size: float, step_width: float, step_height: float, platform: float) -> np.ndarray:
-    """Stairs rising towards the tile centre (robot walking out goes down): the outer ring of width
-    ``step_width`` is the ground, step k = 1..n is a nested box of half side ``size/2 - k step_width`` and
-    top ``k step_height``; n = floor((size - platform) / (2 step_width)). Returns (n, 2, 3) [centre, half]."""
-    n = _num_steps(size, platform, step_width)
-    out = np.zeros((n, 2, 3))
-    for k in range(1, n + 1):
-        half = size / 2 - k * step_width
-        out[k - 1] = [[0.0, 0.0, k * step_height / 2], [half, half, k * step_height / 2]]
-    return out
-
-
-def pit_stairs_boxes(size: float, step_width: float, step_height: float, platform: float) -> np.ndarray:
-    """Stairs rising away from the tile centre (robot walking out goes up): the centre platform (half side
-    q = size/2 - n step_width) is the ground, ring k = 1..n (Chebyshev distance in [q+(k-1)w, q+kw], the
-    last one reaching the tile edge) has top ``k step_height`` and is made of 4 boxes. Returns (4n, 2, 3)."""
-    n = _num_steps(size, platform, step_width)
-    q = size / 2 - n * step_width
-    boxes = []
-    for k in range(1, n + 1):
-        a, b = q + (k - 1) * step_width, q + k * step_width
-        hz = k * step_height / 2
-        mid, thick = (a + b) / 2, (b - a) / 2
-        for s in (-1.0, 1.0):
-            boxes.append([[s * mid, 0.0, hz], [thick, b, hz]])  # x sides, full length in y
-            boxes.append([[0.0, s * mid, hz], [a, thick, hz]])  # y sides, between the x sides
-    return np.array(boxes).reshape(-1, 2, 3)
-
-
-def discrete_boxes(
-    rng: np.random.Generator,
-    size: float,
-    height: float,
-    num_blocks: int,
-    block_size: tuple[float, float],
-    platform: float,
-    quantum: float,
-) -> np.ndarray:
-    """``num_blocks`` random rectangular blocks (sides in ``block_size``, heights uniform in [height/2, height])
-    inside the tile, none overlapping the centre ``platform`` square; corners on a ``quantum`` grid (the
-    height-map spacing, so the map is exact). Overlaps between blocks are allowed (the surface is the max).
-    Returns (num_blocks, 2, 3); fewer if a block cannot be placed after 100 tries."""
-    boxes = []
-    half = size / 2
-    cells = int(round(size / quantum))
-    for _ in range(num_blocks):
-        for _try in range(100):
-            sx = max(_quantize(rng.uniform(*block_size), quantum), quantum)
-            sy = max(_quantize(rng.uniform(*block_size), quantum), quantum)
-            x0 = -half + quantum * rng.integers(0, cells - int(round(sx / quantum)) + 1)
-            y0 = -half + quantum * rng.integers(0, cells - int(round(sy / quantum)) + 1)
-            p = platform / 2
-            if x0 < p - _EPS and x0 + sx > -p + _EPS and y0 < p - _EPS and y0 + sy > -p + _EPS:
-                continue  # overlaps the spawn platform
-            h = rng.uniform(0.5 * height, height)
-            boxes.append([[x0 + sx / 2, y0 + sy / 2, h / 2], [sx / 2, sy / 2, h / 2]])
-            break
-    return np.array(boxes).reshape(-1, 2, 3)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -393,6 +278,13 @@ def _stack_boxes(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 # grid layout
 
 
+def _record(tile_extras: dict[str, np.ndarray], extras: dict[str, float], i: int, j: int) -> None:
+    """Write a tile's reported values into the (rows, cols) arrays of ``tile_extras`` (new keys start at 0)."""
+    shape = next(iter(tile_extras.values())).shape
+    for key, value in extras.items():
+        tile_extras.setdefault(key, np.zeros(shape))[i, j] = value
+
+
 def flat_spawn_origins(cfg: TerrainCfg) -> np.ndarray:
     """(num_flat_slots, 3) spawn points of the flat area (m): a square-ish grid at spacing ``flat_spacing``,
     centred on the grid's x range, starting ``flat_gap`` beyond the height map's -y edge, at z = 0."""
@@ -420,7 +312,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
     col_types = np.array([KIND_TO_TYPE[k] for k in kinds], dtype=np.int64)
     centres = np.stack(np.meshgrid((np.arange(R) + 0.5) * L, (np.arange(C) + 0.5) * L, indexing="ij"), axis=-1)
     tile_params = np.zeros((R, C))
-    stair_width = np.zeros((R, C))
+    tile_extras = {"stair_width": np.zeros((R, C))}  # per-tile values the kinds' generators report
     res_map = cfg.height_map_resolution
 
     if cfg.mesh_type == "plane":
@@ -441,7 +333,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
             col_kinds=kinds,
             col_types=col_types,
             tile_params=tile_params,
-            tile_extras={"stair_width": stair_width},
+            tile_extras=tile_extras,
         )
 
     res_hf = cfg.hfield_resolution
@@ -461,19 +353,12 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
             col += 1
         heights = np.full((R * n_hf + 1, (col - start) * n_hf + 1), -np.inf)
         for j in range(start, col):
+            kind = KINDS[kinds[j]]
             for i in range(R):
                 d = i / (R - 1) if R > 1 else 1.0
-                rng = _tile_rng(cfg.seed, i, j)
-                kind = kinds[j]
-                if kind == "rough":
-                    p = _lerp(cfg.rough_amplitude, d)
-                    tile = rough_tile(rng, L, res_hf, p, cfg.rough_cell)
-                elif kind in ("slope_up", "slope_down"):
-                    p = _lerp(cfg.slope, d)
-                    tile = slope_tile(L, res_hf, p, cfg.platform_size, pit=kind == "slope_up")
-                else:  # wave
-                    p = _lerp(cfg.wave_amplitude, d)
-                    tile = wave_tile(L, res_hf, p, cfg.wave_length)
+                p = _lerp(getattr(cfg, kind.level_param), d)
+                tile, extras = kind.tile(cfg, _tile_rng(cfg.seed, i, j), p)
+                _record(tile_extras, extras, i, j)
                 tile_params[i, j] = p
                 a, b = i * n_hf, (j - start) * n_hf
                 view = heights[a : a + n_hf + 1, b : b + n_hf + 1]
@@ -488,30 +373,20 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
         )
 
     # boxes: stairs and discrete blocks
-    for j, kind in enumerate(kinds):
-        if kind in HFIELD_KINDS:
+    for j, name in enumerate(kinds):
+        kind = KINDS[name]
+        if kind.geometry != "boxes":
             continue
         for i in range(R):
             d = i / (R - 1) if R > 1 else 1.0
-            rng = _tile_rng(cfg.seed, i, j)
-            if kind in ("stairs_up", "stairs_down"):
-                h = _lerp(cfg.stair_height, d)
-                lo = int(math.ceil(cfg.stair_width[0] / res_map - _EPS))
-                hi = max(int(math.floor(cfg.stair_width[1] / res_map + _EPS)), lo)
-                w = rng.integers(lo, hi + 1) * res_map
-                stair_width[i, j] = w
-                fn = pit_stairs_boxes if kind == "stairs_up" else pyramid_stairs_boxes
-                part = fn(L, w, h, cfg.platform_size)
-            else:  # discrete
-                h = _lerp(cfg.discrete_height, d)
-                part = discrete_boxes(
-                    rng, L, h, cfg.discrete_num_blocks, cfg.discrete_block_size, cfg.platform_size, res_map
-                )
+            h = _lerp(getattr(cfg, kind.level_param), d)
+            part, extras = kind.tile(cfg, _tile_rng(cfg.seed, i, j), h)
+            _record(tile_extras, extras, i, j)
             tile_params[i, j] = h
             part = part.copy()
             part[:, 0, :2] += centres[i, j]
             box_parts.append(part)
-            box_kind.extend([kind] * len(part))
+            box_kind.extend([name] * len(part))
     box_pos, box_size = _stack_boxes(box_parts)
     box_quat = np.tile(_IDENTITY_QUAT, (len(box_pos), 1))
 
@@ -534,14 +409,18 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
         col_kinds=kinds,
         col_types=col_types,
         tile_params=tile_params,
-        tile_extras={"stair_width": stair_width},
+        tile_extras=tile_extras,
     )
 
 
 # ----------------------------------------------------------------------------------------------------------
 # evaluation tracks
 
-TEST_KIND_TYPES = {"flat": -1, "rough": 0, "slope": 1, "stairs": 3}
+#: Terrain type (``TERRAIN_TYPES``) of each evaluation track: flat ground is a rough flat of amplitude 0.
+TEST_KIND_TYPES: dict[str, int] = {
+    kind: TERRAIN_TYPES.index(t)
+    for kind, t in {"flat": "rough_flat", "rough": "rough_flat", "slope": "slope", "stairs": "stairs"}.items()
+}
 
 
 def make_test_terrain(
