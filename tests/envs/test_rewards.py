@@ -298,3 +298,48 @@ def test_go1_gaits_reaches_the_paper_kernel_by_a_curriculum():
         assert t.start_sigma == 0.25 and tuple(t.anneal_steps) == KERNEL_ANNEAL_STEPS
     # the curricula judge velocity errors: the task keeps the defaults, whatever the kernel
     assert task.commands.lin_error_threshold == paper.commands.lin_error_threshold == 0.24
+
+
+def test_the_penalty_side_comes_from_the_term_config():
+    """A new positive-weight cost (values <= 0) declares ``values="nonpositive"`` in its config and lands in r_-;
+    no hand-kept list of signed terms."""
+    assert not hasattr(R, "SIGNED_TERMS")
+
+    @R.reward_term
+    def toy_cost(env) -> torch.Tensor:  # a cost written as a reward: <= 0, weight +1
+        return -torch.ones(env.num_envs)
+
+    try:
+        env = make_env()
+        env.commands[:, 0] = 0.0  # perfect tracking: r_+ = 1 x dt
+        cost = {"toy_cost": RewardTermCfg(weight=1.0, values="nonpositive")}
+        mgr = RewardManager({**terms(tracking_lin_vel=1.0), **cost}, DT, total="positive_exp", sigma_neg=0.02)
+        assert mgr.penalties == {"toy_cost"}
+        total = mgr.compute(env)
+        torch.testing.assert_close(total, torch.full((2,), DT * math.exp(-DT / 0.02)))
+        # the same function declared as a reward (the default) would be added to r_+
+        plain = RewardManager(
+            {**terms(tracking_lin_vel=1.0), "toy_cost": RewardTermCfg(weight=1.0)}, DT, total="positive_exp"
+        )
+        assert plain.penalties == set()
+        assert (
+            RewardTermCfg(weight=-0.1).is_penalty()
+            and not RewardTermCfg(weight=-0.1, values="nonpositive").is_penalty()
+        )
+        assert RewardCfg().terms.gait_contact.is_penalty()  # r^c: weight +1, values in [-4, 0]
+        assert "values" not in term_params(RewardCfg().terms.gait_contact)
+    finally:
+        R.REWARD_TERMS.pop("toy_cost")
+
+
+@pytest.mark.parametrize("term", ["tracking_lin_vel", "tracking_ang_vel", "gait_contact"])
+def test_a_term_set_to_weight_zero_leaves_the_env_running(term):
+    """``--set env.rewards.terms.<term>.weight=0`` drops the term from the manager (and from ``raw``); the env's
+    curricula and logs read the velocity errors and the contact term without it."""
+    from legged_gait.tasks import make_env as make_task_env
+
+    env = make_task_env("go1_gaits_flat", num_envs=4, device="cpu", overrides=[f"env.rewards.terms.{term}.weight=0"])
+    env.reset()
+    for _ in range(3):
+        _, rew, _, _ = env.step(torch.zeros(4, 12))
+    assert term not in env.reward_manager.raw and torch.isfinite(rew).all()

@@ -190,10 +190,18 @@ def gait_contact(env: MDPEnv, force_sigma: float = 50.0, vel_sigma: float = 1.25
 @dataclass
 class RewardTermCfg:
     """One reward term: its weight (sign included; 0 disables it) and, in subclasses, its function's parameters
-    (every field but ``weight`` and ``common_only`` is passed to the term function by name)."""
+    (every field but ``weight``, ``common_only`` and ``values`` is passed to the term function by name)."""
 
     weight: float = 0.0
     common_only: bool = False  # True: zeroed for the adaptive group (the gait terms)
+    # the sign of the function's values: "nonnegative" (a reward, or a cost with a negative weight, the legged_gym
+    # convention) or "nonpositive" (a cost written as a reward, e.g. r^c); the term goes to the penalties r_- when
+    # weight x that sign < 0 (`is_penalty`), to r_+ otherwise
+    values: Literal["nonnegative", "nonpositive"] = "nonnegative"
+
+    def is_penalty(self) -> bool:
+        """True if the weighted term is <= 0 (it goes to the penalties of ``RewardCfg.total``)."""
+        return self.weight * (1.0 if self.values == "nonnegative" else -1.0) < 0.0
 
 
 @dataclass
@@ -222,6 +230,7 @@ class GaitContactTermCfg(RewardTermCfg):
     force_sigma: Annotated[float, Gt(0)] = 50.0  # [N]
     vel_sigma: Annotated[float, Gt(0)] = 1.25  # [m/s]
     common_only: bool = True
+    values: Literal["nonnegative", "nonpositive"] = "nonpositive"  # r^c in [-4, 0], weight +1: a penalty
 
 
 def _term(cls: type[RewardTermCfg], weight: float, **params: Any):
@@ -319,8 +328,9 @@ class RewardCfg:
 
 
 def term_params(term: RewardTermCfg) -> dict[str, Any]:
-    """The keyword arguments a term's config passes to its function (all fields but the weight and group)."""
-    return {f.name: getattr(term, f.name) for f in dataclasses.fields(term) if f.name not in ("weight", "common_only")}
+    """The keyword arguments a term's config passes to its function (all fields but the weight, group and sign)."""
+    manager_fields = ("weight", "common_only", "values")
+    return {f.name: getattr(term, f.name) for f in dataclasses.fields(term) if f.name not in manager_fields}
 
 
 # ---------------------------------------------------------------- manager
@@ -358,6 +368,7 @@ class RewardManager:
         active = {name: t for name, t in terms.items() if t.weight != 0.0}
         self.scales = {name: float(t.weight) for name, t in active.items()}
         self.common_only = {name for name, t in active.items() if t.common_only}
+        self.penalties = {name for name, t in active.items() if t.is_penalty()}  # from each term's config
         self.functions = {name: self._bind(name, term_params(t)) for name, t in active.items()}
         self.episode_sums: dict[str, Tensor] = {}
         self.raw: dict[str, Tensor] = {}
@@ -405,7 +416,7 @@ class RewardManager:
                 self._allocate(raw.shape[0], raw.device)
             self.episode_sums[name] += rew
             self.raw[name] = raw
-            if self.scales[name] > 0 and name not in SIGNED_TERMS:
+            if name not in self.penalties:
                 pos = pos + rew
             else:
                 neg = neg + rew
@@ -421,10 +432,6 @@ class RewardManager:
             log[f"Episode_Reward/{name}"] = (sums * w).sum() / count
             sums.masked_fill_(mask, 0.0)
         return log
-
-
-#: Terms with a positive weight whose values are <= 0 (costs written as rewards): they go to the penalties.
-SIGNED_TERMS = frozenset({"gait_contact"})
 
 
 def combine_rewards(pos: Tensor, neg: Tensor, mode: str, sigma_neg: float = 0.02) -> Tensor:
