@@ -39,7 +39,7 @@ from legged_gait.envs.data import CONTACT_BODIES, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
 from legged_gait.envs.mdp.gait import GaitClock
-from legged_gait.envs.mdp.observations import ObservationManager
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group, ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
 from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
@@ -69,9 +69,17 @@ class GaitEnv(VecEnv):
         device: ``"cuda:0"`` or ``"cpu"``.
         terrain: a prebuilt `Terrain` instead of ``generate_terrain(cfg.terrain)`` (evaluation tracks from
             `make_test_terrain`: every env then spawns at the track's start).
+        observation_groups: the observation table (`mdp.observations.Group` per name) instead of the gait tasks'
+            ``OBSERVATION_GROUPS`` (a task's own table: ``tasks.register(..., observation_groups=...)``).
     """
 
-    def __init__(self, cfg: EnvCfg, device: str = "cuda:0", terrain: Terrain | None = None):
+    def __init__(
+        self,
+        cfg: EnvCfg,
+        device: str = "cuda:0",
+        terrain: Terrain | None = None,
+        observation_groups: dict[str, Group] | None = None,
+    ):
         ensure_checked(cfg)  # a no-op on a config checked at its boundary (make_env, task_configs)
         self.cfg = cfg
         self.device = torch.device(device)
@@ -132,7 +140,8 @@ class GaitEnv(VecEnv):
         self._flat_slot = self._all_ids % self.flat_origins.shape[0]
         self.reward_manager = RewardManager.from_cfg(cfg.rewards, self.dt, num_envs=n, device=dev)
         self.termination_manager = TerminationManager(cfg.termination, n, dev)
-        self.observation_manager = ObservationManager(n, cfg.noise, dev)
+        self.observation_groups = dict(OBSERVATION_GROUPS if observation_groups is None else observation_groups)
+        self.observation_manager = ObservationManager(n, cfg.noise, dev, groups=self.observation_groups)
 
         # ---------------------------------------------------------------- buffers
         self.nominal_joint_pos = torch.tensor(go1.NOMINAL_JOINT_POS, dtype=torch.float32, device=dev)

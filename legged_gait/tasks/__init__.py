@@ -31,15 +31,26 @@ class Task:
     env_cfg: Callable[[], Any]  # factories: each call gives a fresh config
     train_cfg: Callable[[], Any]
     description: str = ""
+    # the task's observation table (`envs.mdp.observations.Group` per name); None: the env's default
+    # (``OBSERVATION_GROUPS``). A factory, like the configs.
+    observation_groups: Callable[[], dict[str, Any]] | None = None
 
 
 _REGISTRY: dict[str, Task] = {}
 
 
-def register(name: str, env_cls, env_cfg, train_cfg, description: str = "") -> None:
+def register(
+    name: str,
+    env_cls: Callable[..., Any],
+    env_cfg: Callable[[], Any],
+    train_cfg: Callable[[], Any],
+    description: str = "",
+    observation_groups: Callable[[], dict[str, Any]] | None = None,
+) -> None:
+    """Register a task (an env class, config factories, optionally its own observation table)."""
     if name in _REGISTRY:
         raise ValueError(f"task {name!r} is already registered")
-    _REGISTRY[name] = Task(name, env_cls, env_cfg, train_cfg, description)
+    _REGISTRY[name] = Task(name, env_cls, env_cfg, train_cfg, description, observation_groups)
 
 
 def list_tasks() -> list[str]:
@@ -151,6 +162,8 @@ def make_env(
         check_config(env_cfg)
     else:
         ensure_checked(env_cfg)
+    if task.observation_groups is not None and "observation_groups" not in env_kwargs:
+        env_kwargs["observation_groups"] = task.observation_groups()
     return task.env_cls(env_cfg, device=device, **env_kwargs)
 
 
