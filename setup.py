@@ -32,6 +32,7 @@ setup(
         "dev": [
             "pytest>=8",
             "ruff>=0.5",
+            "mypy>=1.14",  # the README's test command type-checks the package (config: pyproject.toml)
             "casadi>=3.6",
             "matplotlib>=3.7",
             "imageio>=2.30",

@@ -114,10 +114,10 @@ def leg_phases(phi1: Any, offsets: Any) -> Any:
 
         full = torch.cat([torch.zeros_like(phi1).unsqueeze(-1), offsets], dim=-1)
         return torch.remainder(phi1.unsqueeze(-1) + full, 1.0)
-    phi1 = np.asarray(phi1, dtype=np.float64)
-    offsets = np.asarray(offsets, dtype=np.float64)
-    full = np.concatenate([np.zeros((*offsets.shape[:-1], 1)), offsets], axis=-1)
-    return np.mod(phi1[..., None] + full, 1.0)
+    phi1_np = np.asarray(phi1, dtype=np.float64)
+    offsets_np = np.asarray(offsets, dtype=np.float64)
+    full_np = np.concatenate([np.zeros((*offsets_np.shape[:-1], 1)), offsets_np], axis=-1)
+    return np.mod(phi1_np[..., None] + full_np, 1.0)
 
 
 @overload

@@ -20,7 +20,7 @@ C = condition dim (5: g^p = phi_2, phi_3, phi_4, phi_stance, f), B = batch.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 import torch
@@ -66,7 +66,7 @@ class ConditionalDiscriminator(nn.Module):
     @property
     def head(self) -> nn.Linear:
         """The output (logit) layer."""
-        return self.net[-1]  # type: ignore[return-value]
+        return cast(nn.Linear, self.net[-1])
 
     def trunk_parameters(self) -> list[nn.Parameter]:
         """All parameters except the output layer's."""

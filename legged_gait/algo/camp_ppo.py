@@ -45,6 +45,8 @@ Not supported (raised at construction): recurrent models, RND, symmetry data aug
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
@@ -149,7 +151,7 @@ class CAMPPPO(PPO):
         symmetry_cfg = ppo_kwargs.pop("symmetry_cfg", None)  # the mirror loss only, see _mirror_loss
         if actor.is_recurrent or getattr(critic, "is_recurrent", False):
             raise NotImplementedError("CAMPPPO supports feed-forward models only")
-        super().__init__(actor, critic, storage, **ppo_kwargs)
+        super().__init__(actor, cast(Any, critic), storage, **ppo_kwargs)
         self.optimizer_impl = resolve_impl(optimizer_impl, self.optimizer, self.device)
         apply_impl(self.optimizer, self.optimizer_impl)
         self.lr_schedule_on_device = lr_schedule_on_device
@@ -158,7 +160,7 @@ class CAMPPPO(PPO):
         self._bind_optimizer_lr()
         self._init_mirror_loss(symmetry_cfg)
         if hasattr(critic, "bind_latent"):
-            critic.bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
+            cast(Any, critic).bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
 
         self.framework = framework
         self.hrl_phase1_iterations = hrl_phase1_iterations
@@ -274,9 +276,9 @@ class CAMPPPO(PPO):
         st = self.storage
         if phase is not None and not self.normalize_advantage_per_mini_batch:
             # compute_returns standardized over all samples; restandardize over the ones that train
-            st.advantages = weighted_standardize(
-                st.advantages, self.sample_weights(st.observations[OBS_GROUP], phase).unsqueeze(-1)
-            )
+            weights = self.sample_weights(st.observations[OBS_GROUP], phase)
+            assert weights is not None  # a phase gives weights
+            st.advantages = weighted_standardize(st.advantages, weights.unsqueeze(-1))
 
         self._disc_has_data = self._replay_has_data()  # once per update, not per mini-batch
         # loss statistics stay on the device: one transfer per update
@@ -284,7 +286,7 @@ class CAMPPPO(PPO):
         disc_sum = torch.zeros(len(DISC_STATS), device=self.device)
         num_disc_steps = 0
         for batch in st.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
-            weights = self.sample_weights(batch.observations[OBS_GROUP], phase)
+            weights = self.sample_weights(cast(TensorDict, batch.observations)[OBS_GROUP], phase)
             ppo_sum += self._ppo_step(batch, weights)
             disc = self._discriminator_step()
             if disc is not None:
@@ -319,25 +321,26 @@ class CAMPPPO(PPO):
         self.learning_iteration += 1
         return loss_dict
 
-    def _ppo_step(self, batch: RolloutStorage.Batch, weights: torch.Tensor | None) -> torch.Tensor:
+    def _ppo_step(self, mini_batch: RolloutStorage.Batch, weights: torch.Tensor | None) -> torch.Tensor:
         """One PPO gradient step on a mini-batch (parent's losses, optionally weighted) + the estimator loss;
         returns the detached losses in ``PPO_STATS`` order."""
+        batch: Any = mini_batch  # rsl-rl's Batch declares every field optional; a PPO mini-batch has them all
         obs = batch.observations
-        advantages = batch.advantages.squeeze(-1)  # type: ignore[union-attr]
+        advantages = batch.advantages.squeeze(-1)
         if self.normalize_advantage_per_mini_batch:
             with torch.no_grad():
                 advantages = weighted_standardize(advantages, weights)
-        with torch.amp.autocast(  # type: ignore[attr-defined]
+        with torch.amp.autocast(
             device_type=torch.device(self.device).type, enabled=self.use_mixed_precision, dtype=torch.bfloat16
         ):
             self.actor(obs, stochastic_output=True)
-            log_prob = self.actor.get_output_log_prob(batch.actions)  # type: ignore[arg-type]
+            log_prob = self.actor.get_output_log_prob(batch.actions)
             values = self.critic(obs)
             entropy = self.actor.output_entropy
             velocity = self.actor.last_features.velocity  # type: ignore[union-attr]
             self._adapt_learning_rate(batch.old_distribution_params, self.actor.output_distribution_params, weights)
 
-            ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))  # type: ignore[union-attr]
+            ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))
             surrogate = torch.max(
                 -advantages * ratio, -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param)
             )

@@ -23,10 +23,11 @@ import os
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import torch
 import torch.nn as nn
+from torch import Tensor
 
 from legged_gait.algo.models import DeployableGaitPolicy, GaitActor
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, ObsGroup
@@ -40,8 +41,8 @@ def _normalizer_stats(module: nn.Module) -> dict[str, Any] | None:
     if not hasattr(module, "_mean"):
         return None
     return {
-        "mean": module._mean.squeeze(0).tolist(),  # type: ignore[union-attr]
-        "std": module._std.squeeze(0).tolist(),  # type: ignore[union-attr]
+        "mean": cast(Tensor, module._mean).squeeze(0).tolist(),
+        "std": cast(Tensor, module._std).squeeze(0).tolist(),
         "eps": float(module.eps),  # type: ignore[arg-type]
         "formula": "(x - mean) / (std + eps)",
     }

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple, cast
 
 import torch
 import torch.nn as nn
@@ -193,7 +193,13 @@ class GaitActor(MLPModel):
 
     def skill_modules(self) -> list[nn.Module]:
         """Parts trained in HRL phase 1 (frozen in phase 2): STMEnc, estimator, encoder, low-level, sigma."""
-        return [self.stm_encoder, self.velocity_estimator, self.gait_encoder, self.mlp, self.distribution]
+        return [
+            self.stm_encoder,
+            self.velocity_estimator,
+            self.gait_encoder,
+            self.mlp,
+            cast(nn.Module, self.distribution),
+        ]
 
     def set_trainable(self, *, skills: bool, generator: bool) -> None:
         """Toggle ``requires_grad`` of the skill parts and of the gait generator (sigma stays fixed if not learned)."""
@@ -287,7 +293,7 @@ class DeployableGaitPolicy(nn.Module):
         self.gait_encoder = copy.deepcopy(actor.gait_encoder)
         self.gait_generator = copy.deepcopy(actor.gait_generator)
         self.low_level = copy.deepcopy(actor.mlp)
-        self.deterministic_output = actor.distribution.as_deterministic_output_module()
+        self.deterministic_output = cast(Any, actor.distribution).as_deterministic_output_module()
         self.proprio_dim: int = actor.proprio_dim
         self.history_dim: int = actor.history_dim
         self.command_dim: int = actor.command_dim

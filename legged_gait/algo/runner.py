@@ -34,6 +34,7 @@ import os
 import signal
 import sys
 import threading
+from typing import Any, cast
 
 import torch
 from rsl_rl.env import VecEnv
@@ -96,6 +97,8 @@ class GaitLogger(Logger):
     git checkouts only (rsl-rl's own package is none when pip-installed: "Could not find git repository ...
     Skipping." on every run)."""
 
+    git_status_repos: list[str]
+
     def _store_code_state(self) -> list[str]:
         self.git_status_repos = [p for p in self.git_status_repos if _in_git_checkout(p)]
         with stdout_to_stderr():
@@ -104,6 +107,8 @@ class GaitLogger(Logger):
 
 class GaitRunner(OnPolicyRunner):
     """On-policy runner with atomic checkpoints, save-on-interrupt and env curriculum state."""
+
+    current_learning_iteration: int
 
     def __init__(self, env: VecEnv, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
         with stdout_to_stderr():  # rsl-rl prints the actor and critic (~70 lines) and the observation sets
@@ -230,7 +235,7 @@ class GaitRunner(OnPolicyRunner):
         if self.task_name is not None:
             saved["task"] = self.task_name
         if self._env_has_state():
-            saved["env_state_dict"] = self.env.state_dict()  # type: ignore[attr-defined]
+            saved["env_state_dict"] = cast(Any, self.env).state_dict()
         atomic_torch_save(saved, path)
         self.logger.save_model(path, self.current_learning_iteration)
 
@@ -245,7 +250,7 @@ class GaitRunner(OnPolicyRunner):
             self.current_learning_iteration = loaded["iter"] + 1
             self.logger.tot_timesteps = int(loaded.get("tot_timesteps", 0))
         if (load_cfg is None or load_cfg.get("env")) and "env_state_dict" in loaded and self._env_has_state():
-            self.env.load_state_dict(loaded["env_state_dict"])  # type: ignore[attr-defined]
+            cast(Any, self.env).load_state_dict(loaded["env_state_dict"])
         return loaded["infos"]
 
 

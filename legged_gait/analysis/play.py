@@ -28,6 +28,7 @@ import torch
 from legged_gait.analysis.rollout import encode_gait, generate_latent, low_level_actions, slerp
 from legged_gait.envs.worlds import WorldCfg, apply_worlds, world_gait
 from legged_gait.gaits import GAITS, WORLD_GAITS, gait_vector
+from legged_gait.utils.math import vec3
 
 SEGMENT_GAITS = (*WORLD_GAITS, "adaptive")
 
@@ -143,11 +144,11 @@ def segment_world(
     """The world of a segment: adaptive (gait generator, the config's adaptive gait) or a common gait at f (the
     segment's, else ``default_freq``), h_b^cmd ``height``, the CAMP stance ratio; ``command`` held (standing: zero)."""
     if seg.adaptive:
-        return WorldCfg(group="adaptive", command=tuple(command), hold_command=True)
+        return WorldCfg(group="adaptive", command=vec3(command), hold_command=True)
     if seg.gait == "standing":
         return WorldCfg(group="common", gait="standing", height=height, command=(0.0, 0.0, 0.0), hold_command=True)
     freq = seg.freq or default_freq
-    return WorldCfg(group="common", gait=seg.gait, freq=freq, height=height, command=tuple(command), hold_command=True)
+    return WorldCfg(group="common", gait=seg.gait, freq=freq, height=height, command=vec3(command), hold_command=True)
 
 
 @torch.inference_mode()
@@ -178,7 +179,9 @@ def run_play(
     step = 0
     for seg in segments:
         world = segment_world(seg, command, default_freq, height)
-        name, f, stance, h = world_gait(world, env.cfg.gait)
+        gait_of_world = world_gait(world, env.cfg.gait)
+        assert gait_of_world is not None  # a play segment names its gait (adaptive: the config's)
+        name, f, stance, h = gait_of_world
         apply_worlds(env, [world])  # every world: group, gait (fixed), command (held across resets)
         cmd = torch.tensor(world.command, dtype=torch.float32, device=dev).expand(n, 3)
         obs = env.get_observations()  # the current observation shows the segment's group, gait and command

@@ -24,8 +24,8 @@ def _save(fig, path: str | Path) -> Path:
 
 def plot_embedding(
     points: np.ndarray,
-    labels: Sequence[str],
-    families: Sequence[str],
+    labels: Sequence[str] | np.ndarray,
+    families: Sequence[str] | np.ndarray,
     path: str | Path,
     title: str = "t-SNE of the gait-skill latents z_t",
 ) -> Path:
@@ -34,16 +34,16 @@ def plot_embedding(
     ``labels (N,)``: the skill of each point (e.g. ``"Trotting 2Hz"``); ``families (N,)``: its group (``"Trotting"``).
     """
     points = np.asarray(points)
-    labels = np.asarray(labels)
-    families = np.asarray(families)
-    fams = list(dict.fromkeys(families.tolist()))
+    label_arr = np.asarray(labels)
+    family_arr = np.asarray(families)
+    fams = list(dict.fromkeys(family_arr.tolist()))
     cmap = plt.get_cmap("tab10")
     markers = ["o", "s", "^", "D", "v", "P", "X"]
     fig, ax = plt.subplots(figsize=(7.5, 6))
     for fi, fam in enumerate(fams):
-        fam_labels = list(dict.fromkeys(labels[families == fam].tolist()))
+        fam_labels = list(dict.fromkeys(label_arr[family_arr == fam].tolist()))
         for li, lab in enumerate(fam_labels):
-            m = labels == lab
+            m = label_arr == lab
             ax.scatter(
                 points[m, 0], points[m, 1], s=10, color=cmap(fi % 10), marker=markers[li % len(markers)], label=lab
             )

@@ -17,6 +17,7 @@ import torch
 
 from legged_gait.gaits import ENV_GAIT_NAMES
 from legged_gait.motion.dataset import FPS
+from legged_gait.utils.math import vec3
 
 
 def policy_clips(
@@ -47,7 +48,7 @@ def policy_clips(
                 freq=float(params[4]),
                 stance=float(params[3]),
                 height=height,
-                command=tuple(float(v) for v in command),
+                command=vec3(command),
             )
         )
     lead = int(round(lead_in_s * FPS))

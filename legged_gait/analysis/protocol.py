@@ -27,6 +27,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -50,6 +51,7 @@ from legged_gait.analysis.tables import write_evaluation, write_json
 from legged_gait.envs.terrain.config import TerrainCfg
 from legged_gait.envs.terrain.generator import make_test_terrain
 from legged_gait.gaits import CAMP_STANCE, GAITS
+from legged_gait.utils.math import vec3
 
 
 @dataclass
@@ -191,7 +193,7 @@ def run_fidelity(actors, checkpoint, s: EvalSettings, device: str) -> tuple[list
         contacts.append(torch.linalg.norm(env.data.foot_force_w, dim=-1) > s.contact_threshold)
         des.append(env.gait.contact_des())
         alives.append(alive.clone())
-    arrays = {
+    arrays: dict[str, Any] = {
         "contacts": torch.stack(contacts, dim=1)[:n_real].cpu().numpy(),
         "contact_des": torch.stack(des, dim=1)[:n_real].cpu().numpy(),
         "alive": torch.stack(alives, dim=1)[:n_real].cpu().numpy(),
@@ -393,11 +395,16 @@ def fidelity_test(actors, checkpoint, s: EvalSettings, device: str, log: Log = p
                     gait=g,
                     freq=float(f),
                     stance_cmd=CAMP_STANCE[g],
-                    offsets_cmd=tuple(float(o) for o in offsets_cmd),
+                    offsets_cmd=vec3(offsets_cmd),
                     duty=_nanmean(duty_w),
                     duty_std=float(np.nanstd(duty_w)) if np.isfinite(duty_w).any() else float("nan"),
-                    duty_per_leg=tuple(_nanmean(fid.duty[m][:, i]) for i in range(4)),
-                    offsets=tuple(float(o) for o in mean_off),
+                    duty_per_leg=(
+                        _nanmean(fid.duty[m][:, 0]),
+                        _nanmean(fid.duty[m][:, 1]),
+                        _nanmean(fid.duty[m][:, 2]),
+                        _nanmean(fid.duty[m][:, 3]),
+                    ),
+                    offsets=vec3(mean_off),
                     offset_error=_nanmean(err_w),
                     locking=_nanmean(fid.locking[m]),
                     agreement=100.0 * _nanmean(fid.agreement[m]),

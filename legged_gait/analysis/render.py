@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -76,7 +77,7 @@ class VideoRecorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         import imageio.v2 as imageio
 
-        self._writer = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=16)
+        self._writer: Any = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=16)
         self.num_frames = 0
 
     def frame(self, data=None) -> np.ndarray:
@@ -91,6 +92,7 @@ class VideoRecorder:
         return img
 
     def _draw_grid(self, centre: np.ndarray, half: float = 4.0) -> None:
+        assert self.grid is not None
         """Add grid lines (spacing ``self.grid`` [m], +-``half`` m around ``centre``) to the scene."""
         mj, scene, g = self._mj, self.renderer.scene, self.grid
         x0, y0 = np.floor((centre[:2] - half) / g) * g

@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 import torch
 from tensordict import TensorDict
@@ -27,6 +28,7 @@ from legged_gait.algo.models import GaitActor, unit_latent
 from legged_gait.envs.config import EnvCfg, play_variant
 from legged_gait.envs.worlds import WorldCfg
 from legged_gait.utils.config import apply_overrides, check_config, load_yaml
+from legged_gait.utils.math import vec3
 
 #: What evaluation switches off (`legged_gait.envs.config.play_variant`), reported with every result.
 EVAL_NOTES = (
@@ -132,14 +134,14 @@ class WorldSpec:
     def world(self) -> WorldCfg:
         """The env's part: group, gait (fixed for the run) and held command (``EnvCfg.worlds``)."""
         if self.gait is None:
-            return WorldCfg(group="adaptive", command=tuple(self.command), hold_command=True)
+            return WorldCfg(group="adaptive", command=vec3(self.command), hold_command=True)
         return WorldCfg(
             group="common",
             gait=self.gait,
             freq=None if self.gait == "standing" else self.freq,
             stance=self.stance,
             height=self.height,
-            command=tuple(self.command),
+            command=vec3(self.command),
             hold_command=True,
         )
 
@@ -182,6 +184,7 @@ class BatchedPolicy:
             if out is None:
                 out = torch.zeros(obs.batch_size[0], a.shape[-1], device=a.device)
             out[ids] = a
+        assert out is not None  # the actors' worlds cover the batch
         return out
 
     @torch.inference_mode()
@@ -197,6 +200,7 @@ class BatchedPolicy:
             if out is None:
                 out = torch.zeros(obs.batch_size[0], z.shape[-1], device=z.device)
             out[ids] = z
+        assert out is not None
         return out
 
 
@@ -230,7 +234,7 @@ def low_level_actions(actor: GaitActor, obs: TensorDict, z: Tensor) -> Tensor:
     h = actor.stm_encoder(norms[actor.history_group](obs[actor.history_group]))
     v_hat = actor.velocity_estimator(h)
     out = actor.mlp(torch.cat([command_n, h, v_hat, z], dim=-1))
-    return actor.distribution.deterministic_output(out)
+    return cast(Any, actor.distribution).deterministic_output(out)
 
 
 def slerp(z0: Tensor, z1: Tensor, alpha: Tensor | float, eps: float = 1e-6) -> Tensor:

@@ -25,6 +25,7 @@ from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS
 from legged_gait.envs.spec import HISTORY_LEN
 from legged_gait.gaits import CAMP_STANCE, GAITS, STANDING_STANCE, WORLD_GAITS, gait_vector, leg_phases
 from legged_gait.robots import go1
+from legged_gait.utils.math import vec3
 
 DEPLOY_GAITS = (*WORLD_GAITS, "adaptive")
 
@@ -277,7 +278,7 @@ def run_sim2sim(
     res = Sim2SimResult(
         gait=gait,
         freq=0.0 if gait == "standing" else clock.freq,
-        command=tuple(float(c) for c in cmd),
+        command=vec3(cmd),
         duration_s=float(duration_s),
         stayed_up=fall_time is None,
         fall_time_s=fall_time,

@@ -35,7 +35,7 @@ from tensordict import TensorDict
 from torch import Tensor
 
 from legged_gait.envs.config import EnvCfg
-from legged_gait.envs.data import CONTACT_BODIES, RobotData
+from legged_gait.envs.data import CONTACT_BODIES, MDPEnv, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
 from legged_gait.envs.mdp.gait import GaitClock
@@ -72,6 +72,11 @@ class GaitEnv(VecEnv):
         observation_groups: the observation table (`mdp.observations.Group` per name) instead of the gait tasks'
             ``OBSERVATION_GROUPS`` (a task's own table: ``tasks.register(..., observation_groups=...)``).
     """
+
+    # narrower than rsl-rl's VecEnv declares them: what the MDPEnv Protocol promises the terms
+    cfg: EnvCfg
+    device: torch.device
+    max_episode_length: int
 
     def __init__(
         self,
@@ -269,6 +274,7 @@ class GaitEnv(VecEnv):
     def _graph_outputs(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
         """Copies of the graph's output buffers (they are overwritten by the next replay; rsl-rl keeps
         references to observations across a step)."""
+        assert self._graph_out is not None and self._log_keys is not None
         obs, rewards, dones, extras = self._graph_out
         out_extras = {k: v.clone() for k, v in extras.items() if k != "log"}
         log_buf = extras["log_buffer"].clone()
@@ -595,3 +601,8 @@ def terrain_summary(env: GaitEnv) -> dict[str, float | int]:
         "hfield_cells": int(np.sum(env.mjm.hfield_nrow * env.mjm.hfield_ncol)),
         "num_boxes": int(env.terrain.num_boxes),
     }
+
+
+def _as_mdp_env(env: GaitEnv) -> MDPEnv:
+    """The type checker's proof that `GaitEnv` provides the `MDPEnv` Protocol the terms read (CI runs mypy)."""
+    return env

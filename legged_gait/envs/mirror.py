@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import cast
 
 import torch
 from tensordict import TensorDict
@@ -171,7 +172,8 @@ def group_mirror(name: str, groups: dict[str, Group] = OBSERVATION_GROUPS) -> Gr
         has_clock = [c in index for c in PHASE_COLUMNS[:2]]
         if any(has_clock) and not all(has_clock):
             raise KeyError(f"observation group {name!r}: needs both {PHASE_COLUMNS[:2]} or neither")
-        phase = tuple(index.get(c, -1) for c in PHASE_COLUMNS)  # type: ignore[assignment]
+        i_sin, i_cos, i_2, i_3, i_4 = (index.get(c, -1) for c in PHASE_COLUMNS)
+        phase = (i_sin, i_cos, i_2, i_3, i_4)
     return GroupMirror(tuple(perm), tuple(sign), phase)
 
 
@@ -223,7 +225,9 @@ def mirror_observations(obs: TensorDict, groups: dict[str, Group] = OBSERVATION_
     if unknown:
         raise KeyError(f"mirror_observations: groups {unknown} are not in the observation table {list(groups)}")
     return TensorDict(
-        {k: mirror_group(k, v, groups) for k, v in obs.items()}, batch_size=obs.batch_size, device=obs.device
+        {k: mirror_group(k, cast(Tensor, v), groups) for k, v in obs.items()},
+        batch_size=obs.batch_size,
+        device=obs.device,
     )
 
 
@@ -288,6 +292,6 @@ def augment_mirror(
 ) -> tuple[TensorDict | None, Tensor | None]:
     """rsl-rl's symmetry ``data_augmentation_func``: ``[x; mirror(x)]`` along the batch for ``obs`` and ``actions``
     (None stays None). ``env`` is not needed (the layout is the observation table's)."""
-    obs_aug = None if obs is None else torch.cat([obs, mirror_observations(obs)], dim=0)
+    obs_aug = None if obs is None else cast(TensorDict, torch.cat([obs, mirror_observations(obs)], dim=0))
     act_aug = None if actions is None else torch.cat([actions, mirror_actions(actions)], dim=0)
     return obs_aug, act_aug

@@ -45,6 +45,7 @@ import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -190,7 +191,9 @@ def condition_specs(
 def paper_specs(gaits: list[tuple[str, tuple[float, ...]]], freqs: list[float], speed: float) -> list[ClipSpec]:
     """The paper's table clips (or the ``--gaits`` x ``--freqs`` given) at ``speed`` m/s, trunk 0.30 m."""
     return [
-        ClipSpec(name, (*table, freq), vx=speed, paper=True, role="paper") for name, table in gaits for freq in freqs
+        ClipSpec(name, (table[0], table[1], table[2], table[3], freq), vx=speed, paper=True, role="paper")
+        for name, table in gaits
+        for freq in freqs
     ]
 
 
@@ -260,7 +263,7 @@ def clip_problems(row: dict) -> list[str]:
     return [msg for ok, msg in checks if not ok]
 
 
-def solve_clip(spec: ClipSpec, config: TOConfig, seed: int) -> tuple[dict, dict]:
+def solve_clip(spec: ClipSpec, config: TOConfig, seed: int) -> tuple[dict | None, dict]:
     """Optimize, sample and retarget one clip; returns (clip, summary row with ``problems``)."""
     params = np.array(spec.params, dtype=np.float64)
     cfg = replace(config, base_height=spec.height)
@@ -336,7 +339,7 @@ def grid_conditions(args: GenerateOptions) -> list[tuple[str, tuple[float, float
     gaits = args.gaits or [(g, CAMP_GAITS[g]) for g in CAMP_GAITS]
     freqs = args.freqs or GRID_FREQS
     stances = args.stances or GRID_STANCE
-    return [(name, tuple(table[:3]), st, f) for name, table in gaits for f in freqs for st in stances]
+    return [(name, (table[0], table[1], table[2]), st, f) for name, table in gaits for f in freqs for st in stances]
 
 
 def run_condition(name, offsets, stance, freq, config: TOConfig, seed: int, log) -> tuple[list, list, list]:
@@ -395,7 +398,10 @@ def generate(args: GenerateOptions, command: str = "python -m legged_gait.script
     def log(msg: str) -> None:
         print(f"[{time.perf_counter() - start:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    clips, paper_rows, conditions, paper_failed = [], [], [], []
+    clips: list[dict] = []
+    paper_rows: list[dict] = []
+    conditions: list[dict[str, Any]] = []
+    paper_failed: list[str] = []
     if args.subset in ("full", "paper"):
         gaits = args.gaits or [(g, CAMP_GAITS[g]) for g in CAMP_GAITS]
         for spec in paper_specs(gaits, args.freqs or list(CAMP_FREQS), args.speed):

@@ -46,7 +46,7 @@ import hashlib
 import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, cast
 
 import mujoco
 import numpy as np
@@ -327,7 +327,7 @@ def inverse_dynamics(sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg) -> Feedf
         if legs.size == 0:
             residual[k] = qfrc[:6]
             continue
-        jac = np.concatenate([sim.contact_jacobian(model, data, leg) for leg in legs])
+        jac = np.concatenate([sim.contact_jacobian(model, data, int(leg)) for leg in legs])
         prior = np.tile([0.0, 0.0, sim.mass * GRAVITY / legs.size], (legs.size, 1))
         f, residual[k] = distribute_forces(jac[:, :6], qfrc[:6], prior, cfg)
         forces[k, legs] = f
@@ -434,7 +434,7 @@ class TrackingController:
         tau = tau_free.copy()
         residual = wrench_ff + wrench_fb
         if legs.size:
-            jac = np.concatenate([sim.contact_jacobian(sim.model, data, leg) for leg in legs])
+            jac = np.concatenate([sim.contact_jacobian(sim.model, data, int(leg)) for leg in legs])
             forces, residual = distribute_forces(jac[:, :6], wrench_ff + wrench_fb, prior_all[legs], cfg)
             tau -= jac[:, 6:].T @ forces.reshape(-1)
 
@@ -450,7 +450,7 @@ class TrackingController:
             feet_b = feet_world_to_base(pos_des, quat_des, feet_w)
             v_b = rot_des.T @ vel_mid[:3]
             omega_b = vel_mid[3:6]
-            for j, leg in enumerate(legs):
+            for j, leg in enumerate(legs.tolist()):
                 sl = slice(3 * leg, 3 * leg + 3)
                 q_leg, _ = leg_ik(feet_b[j], leg)
                 q_des[sl] = q_leg
@@ -464,7 +464,7 @@ class TrackingController:
             p_err_b = rot.T @ (data.subtree_com[sim.trunk] - com_ref)
             step_fix = cfg.raibert_gain * v_err_b[:2] + cfg.step_position_gain * p_err_b[:2]
             step_fix = _clip_norm(step_fix, cfg.max_step_correction)
-            for leg in swing:
+            for leg in swing.tolist():
                 if not scheduled[leg]:
                     sl = slice(3 * leg, 3 * leg + 3)
                     p = leg_fk(q_mid[sl], leg)
@@ -565,7 +565,7 @@ def track_clip(sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg, seed: int = 0)
                 body_contact |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
     record(frames - 1)
     return TrackedClip(
-        **out,
+        **cast(dict[str, Any], out),
         trunk_clearance=float(clearance),
         body_contact=body_contact,
         saturation=controller.saturated / max(12 * controller.steps, 1),

@@ -106,7 +106,7 @@ def composite_rigid_body(joint_pos: np.ndarray = NOMINAL_JOINT_POS) -> tuple[flo
     for m, c, rot, diag in bodies:
         r = c - com
         inertia += rot @ np.diag(diag) @ rot.T + m * (r @ r * np.eye(3) - np.outer(r, r))
-    return float(mass), com, inertia
+    return float(mass), np.asarray(com), inertia
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import os
 import sys
 import time
 import traceback
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -167,7 +168,7 @@ def env_benchmark(
     env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     build_s = time.perf_counter() - t0
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
-    modes = [None]
+    modes: list[bool | None] = [None]
     if graph_ab and device.startswith("cuda"):
         modes = [False, True]
     rows = []
@@ -277,7 +278,9 @@ def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overr
     cfg["multi_gpu"] = None
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
-    alg = CAMPPPO.construct_algorithm(_synthetic_obs(num_envs, device, gen), _ShapeEnv(num_envs, device), cfg, device)
+    alg = CAMPPPO.construct_algorithm(
+        _synthetic_obs(num_envs, device, gen), cast(Any, _ShapeEnv(num_envs, device)), cfg, device
+    )
     alg.train_mode()
     with torch.inference_mode():
         obs = _synthetic_obs(num_envs, device, gen)
@@ -491,7 +494,7 @@ def _run(args: argparse.Namespace) -> dict:
         for v in args.variants or ["default"]:
             name, _, rest = v.partition(":")
             variants[name] = [o for o in rest.split(",") if o]
-        res = learn_benchmark(args.num_envs, args.steps_per_env, args.device, variants, args.repeats, args.top)
+        res: Any = learn_benchmark(args.num_envs, args.steps_per_env, args.device, variants, args.repeats, args.top)
         out = {**info, "results": res}
     elif args.mode == "profile":
         res = profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top, args.backend)

@@ -61,11 +61,12 @@ def main(argv: list[str] | None = None) -> dict:
         actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
         out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
         paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
-    meta = json.loads(Path(paths["json"]).read_text())
+    json_path = Path(str(paths["json"]))
+    meta = json.loads(json_path.read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}
-    Path(paths["json"]).write_text(json.dumps(meta, indent=2))
+    json_path.write_text(json.dumps(meta, indent=2))
     print(json.dumps(paths, indent=1))
-    print(f"[export_policy] deploy {meta['files']['deploy']} (see {Path(paths['json']).name})", file=sys.stderr)
+    print(f"[export_policy] deploy {meta['files']['deploy']} (see {json_path.name})", file=sys.stderr)
     return paths
 
 

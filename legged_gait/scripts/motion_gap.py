@@ -28,6 +28,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -135,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         "before: optimization clips vs the shipped policy": (to_states, policy, policy_valid),
         "after: tracked clips vs the shipped policy": (data["states"], policy, policy_valid),
     }
-    results = {"clips": int(len(names)), "pairs": {}, "figures": {}}
+    results: dict[str, Any] = {"clips": int(len(names)), "pairs": {}, "figures": {}}
     for name, (a, b, valid) in pairs.items():
         log(name)
         results["pairs"][name] = separability(a, b, params, names, cfg, valid)

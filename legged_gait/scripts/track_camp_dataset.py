@@ -165,7 +165,7 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
     dropped = [r for r in rows if r.problems]
     names = list(dict.fromkeys(str(n) for n in source["gait_names"]))
     counts = ", ".join(f"{n} {sum(r.name == n for r in kept)}/{sum(r.name == n for r in rows)}" for n in names)
-    variants = {}
+    variants: dict = {}
     for r in kept:
         variants[r.variant] = variants.get(r.variant, 0) + 1
     conditions = condition_rows(rows)

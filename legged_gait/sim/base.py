@@ -73,7 +73,9 @@ class SimBase:
     use_graph: bool
     qpos: torch.Tensor
     qvel: torch.Tensor
+    qacc: torch.Tensor
     ctrl: torch.Tensor
+    actuator_force: torch.Tensor
     sensordata: torch.Tensor
     xfrc_applied: torch.Tensor
     overflow: torch.Tensor

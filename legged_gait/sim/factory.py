@@ -30,13 +30,30 @@ def make_sim(
     ``use_graph``: the Warp backend's (accepted and ignored by the native one); ``nthread``, ``model_pool_bytes``:
     the native backend's."""
     kind = resolve_backend(backend, device)
-    common = dict(
-        decimation=decimation, nconmax=nconmax, njmax=njmax, randomized_fields=randomized_fields, use_graph=use_graph
-    )
     if kind == "mujoco":
         from legged_gait.sim.native import NativeBatchSim
 
-        return NativeBatchSim(mjm, num_envs, str(device), nthread=nthread, model_pool_bytes=model_pool_bytes, **common)
+        return NativeBatchSim(
+            mjm,
+            num_envs,
+            str(device),
+            decimation=decimation,
+            nconmax=nconmax,
+            njmax=njmax,
+            randomized_fields=randomized_fields,
+            use_graph=use_graph,
+            nthread=nthread,
+            model_pool_bytes=model_pool_bytes,
+        )
     from legged_gait.sim.batch_sim import BatchSim
 
-    return BatchSim(mjm, num_envs, str(device), **common)
+    return BatchSim(
+        mjm,
+        num_envs,
+        str(device),
+        decimation=decimation,
+        nconmax=nconmax,
+        njmax=njmax,
+        randomized_fields=randomized_fields,
+        use_graph=use_graph,
+    )

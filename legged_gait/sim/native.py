@@ -349,7 +349,7 @@ class NativeBatchSim(SimBase):
             diff = v[start:end] != self._pool_fields[f][:k]
             changed |= diff.reshape(k, -1).any(axis=1)
         for i in np.flatnonzero(changed):  # only worlds whose dynamics changed (resets) or a new chunk
-            self._write_world(self._model_views[i], start + i)
+            self._write_world(self._model_views[i], start + int(i))
         for f, v in self._fields_np.items():
             self._pool_fields[f][:k] = v[start:end]
 
@@ -443,6 +443,7 @@ class NativeBatchSim(SimBase):
         views = self._views_of(m)
         worlds = range(self.num_envs) if mask is None else np.flatnonzero(mask.cpu().numpy())
         for w in worlds:
+            w = int(w)
             self._write_world(views, w)
             d.time = self._state64[w, 0]
             d.qpos[:], d.qvel[:], d.act[:] = a["qpos"][w], a["qvel"][w], a["act"][w]

@@ -67,7 +67,8 @@ def get_task(name: str) -> Task:
 
 def split_overrides(overrides: list[str] | None) -> tuple[list[str], list[str]]:
     """(env overrides without the ``env.`` prefix, train overrides)."""
-    env, train = [], []
+    env: list[str] = []
+    train: list[str] = []
     for o in overrides or []:
         (env if o.startswith("env.") else train).append(o[4:] if o.startswith("env.") else o)
     return env, train

@@ -67,7 +67,7 @@ class Bound:
         raise NotImplementedError
 
     def __repr__(self) -> str:
-        fields = dataclasses.fields(self) if dataclasses.is_dataclass(self) else ()
+        fields: tuple[dataclasses.Field[Any], ...] = dataclasses.fields(self) if dataclasses.is_dataclass(self) else ()
         args = ", ".join(repr(getattr(self, f.name)) for f in fields)
         return f"{type(self).__name__}({args})"
 
@@ -206,7 +206,7 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
         if len(errors) == 1:  # Optional[X]: X's own message
             raise ConfigError(errors[0] + (" (or null)" if type(None) in args else ""))
         raise ConfigError(f"{path}: {value!r} matches none of {args}: {'; '.join(errors)}")
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if _is_instance(value):
             _check_fields(value, path)
             return value
@@ -251,8 +251,12 @@ def _check_value(path: str, tp: Any, value: Any) -> Any:
     return value
 
 
-@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
+    return _cached_hints(cls)
+
+
+@functools.cache
+def _cached_hints(cls: Any) -> dict[str, Any]:
     return get_type_hints(cls, include_extras=True)
 
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 import torch
 from torch import Tensor
 
@@ -45,3 +48,9 @@ def quat_from_yaw(yaw: Tensor) -> Tensor:
 def uniform(shape, lo: float, hi: float, device, generator: torch.Generator | None = None) -> Tensor:
     """Uniform samples in [lo, hi)."""
     return lo + (hi - lo) * torch.rand(shape, device=device, generator=generator)
+
+
+def vec3(values: Iterable[Any]) -> tuple[float, float, float]:
+    """``(x, y, z)`` floats of a 3-vector (a command, an offset triple); ``ValueError`` for another length."""
+    x, y, z = (float(v) for v in values)
+    return x, y, z

@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 from typing import Literal
 
+import torch
 from torch import Tensor
 
 
@@ -26,6 +27,7 @@ class TensorState:
     """
 
     _STATE: tuple[str, ...] = ()
+    device: torch.device  # the owner's
 
     def state_dict(self) -> dict[str, Tensor]:
         """Copies of the state tensors."""

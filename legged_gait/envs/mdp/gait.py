@@ -171,7 +171,7 @@ def condition_table(cfg: GaitCfg, device: torch.device | str = "cpu") -> tuple[T
         pairs = [[(0.5, cfg.freq_range[0])] for _ in GAIT_NAMES]
     else:
         grid = resolved_condition_grid(cfg)
-        pairs = [[tuple(p) for p in grid[g]] for g in GAIT_NAMES]
+        pairs = [[(p[0], p[1]) for p in grid[g]] for g in GAIT_NAMES]
     width = max(len(p) for p in pairs)
     padded = [p + [p[-1]] * (width - len(p)) for p in pairs]
     table = torch.tensor(padded, dtype=torch.float32, device=device)  # (5, K, 2)
@@ -290,6 +290,7 @@ class GaitClock(TensorState):
 
     def _periodic_resample(self) -> None:
         """Re-draw f, phi_stance, h_b^cmd and the gait of common envs past ``resample_time_s`` (phi_1 kept)."""
+        assert self.cfg.resample_time_s is not None  # called only when it is set
         due = self.is_common & (self.time_since_resample >= self.cfg.resample_time_s - 1e-6)
         new = self._sample(self.is_common)
         for name in ("offsets", "freq", "stance", "height_cmd", "gait_id"):

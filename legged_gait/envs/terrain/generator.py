@@ -60,7 +60,8 @@ class HField:
     @property
     def shape(self) -> tuple[int, int]:
         """``(nx, ny)`` number of nodes along x and y."""
-        return self.heights.shape  # type: ignore[return-value]
+        nx, ny = self.heights.shape
+        return nx, ny
 
     @property
     def extent(self) -> np.ndarray:
@@ -391,7 +392,10 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
     box_quat = np.tile(_IDENTITY_QUAT, (len(box_pos), 1))
 
     origin = np.array([-cfg.border_size, -cfg.border_size])
-    shape = tuple(int(round((e + 2 * cfg.border_size) / res_map)) + 1 for e in (R * L, C * L))
+    shape = (
+        int(round((R * L + 2 * cfg.border_size) / res_map)) + 1,
+        int(round((C * L + 2 * cfg.border_size) / res_map)) + 1,
+    )
     hmap = _rasterize(hfields, box_pos, box_size, box_quat, origin, res_map, shape)
     z = np.array([[_spawn_height(hmap, origin, res_map, centres[i, j]) for j in range(C)] for i in range(R)])
     return Terrain(
@@ -495,7 +499,8 @@ def make_test_terrain(
     margin = 1.0
     origin = np.array([-margin - 1.0, -width / 2 - margin])
     ext = np.array([end + end_platform + 2 * margin + 1.0, width + 2 * margin])
-    shape = tuple(int(math.ceil(e / res_map - _EPS)) + 1 for e in ext)
+    nx, ny = (int(math.ceil(e / res_map - _EPS)) + 1 for e in ext)
+    shape = (nx, ny)
     if kind == "flat":
         hmap = np.zeros((2, 2), dtype=np.float32)
         map_res = float(ext.max())
