@@ -16,41 +16,23 @@ preflight) refuses a grid with a condition the dataset has no clip of.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from legged_gait.tasks.registry import _REGISTRY, Task, register
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, ensure_checked
 
-
-@dataclass(frozen=True)
-class Task:
-    name: str
-    env_cls: Callable[..., Any]
-    env_cfg: Callable[[], Any]  # factories: each call gives a fresh config
-    train_cfg: Callable[[], Any]
-    description: str = ""
-    # the task's observation table (`envs.mdp.observations.Group` per name); None: the env's default
-    # (``OBSERVATION_GROUPS``). A factory, like the configs.
-    observation_groups: Callable[[], dict[str, Any]] | None = None
-
-
-_REGISTRY: dict[str, Task] = {}
-
-
-def register(
-    name: str,
-    env_cls: Callable[..., Any],
-    env_cfg: Callable[[], Any],
-    train_cfg: Callable[[], Any],
-    description: str = "",
-    observation_groups: Callable[[], dict[str, Any]] | None = None,
-) -> None:
-    """Register a task (an env class, config factories, optionally its own observation table)."""
-    if name in _REGISTRY:
-        raise ValueError(f"task {name!r} is already registered")
-    _REGISTRY[name] = Task(name, env_cls, env_cfg, train_cfg, description, observation_groups)
+__all__ = [
+    "Task",
+    "check_condition_grid_matches",
+    "get_task",
+    "list_tasks",
+    "make_env",
+    "register",
+    "resolve_condition_grid",
+    "split_overrides",
+    "task_configs",
+]
 
 
 def list_tasks() -> list[str]:

@@ -2,7 +2,6 @@
 with a ``_play`` variant (randomization, noise and curricula off: `legged_gait.envs.config.play_variant`)."""
 
 from legged_gait.envs.legged_env import GaitEnv
-from legged_gait.tasks import register
 from legged_gait.tasks.go1.go1_gaits import (
     go1_gaits_env_cfg,
     go1_gaits_flat_env_cfg,
@@ -10,6 +9,7 @@ from legged_gait.tasks.go1.go1_gaits import (
     go1_gaits_play_env_cfg,
     go1_gaits_train_cfg,
 )
+from legged_gait.tasks.registry import register
 
 register(
     "go1_gaits",
