@@ -34,7 +34,8 @@ from legged_gait.motion.dataset import (
     speed_errors,
     stance_mask,
 )
-from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, TrackingRow, track_dataset, tracked_dataset
+from legged_gait.motion.tracking import TrackingCfg
+from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, TrackingRow, track_dataset, tracked_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, NOMINAL_JOINT_POS, REPO_ROOT
 
 TRAJOPT_DATASET = REPO_ROOT / "build" / "camp_trajopt.npz"

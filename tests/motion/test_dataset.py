@@ -30,7 +30,7 @@ from legged_gait.motion.dataset import (
     validate_camp_dataset,
 )
 from legged_gait.motion.kinematics import forward_kinematics, quat_to_rotmat
-from legged_gait.motion.tracking import contact_match
+from legged_gait.motion.tracking_dataset import contact_match
 from legged_gait.motion.trajopt import GRAVITY, composite_rigid_body, planar_pose
 from legged_gait.robots.go1 import (
     CAMP_DATASET,

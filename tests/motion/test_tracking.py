@@ -14,11 +14,8 @@ from legged_gait.motion.tracking import (
     TrackingCfg,
     inverse_dynamics,
     track_clip,
-    track_dataset,
-    tracked_dataset,
-    tracking_metrics,
-    tracking_problems,
 )
+from legged_gait.motion.tracking_dataset import track_dataset, tracked_dataset, tracking_metrics, tracking_problems
 from legged_gait.motion.trajopt import GRAVITY
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError, ensure_checked
