@@ -15,10 +15,10 @@ latent sources, :func:`slerp` interpolates on the unit sphere.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 import torch
 from tensordict import TensorDict
@@ -28,6 +28,7 @@ from legged_gait.algo.models import GaitActor, unit_latent
 from legged_gait.envs.config import EnvCfg, play_variant
 from legged_gait.envs.worlds import WorldCfg
 from legged_gait.utils.config import apply_overrides, check_config, load_yaml
+from legged_gait.utils.math import vec3
 
 #: What evaluation switches off (`legged_gait.envs.config.play_variant`), reported with every result.
 EVAL_NOTES = (
@@ -59,7 +60,7 @@ def eval_env_cfg(
     as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
     exist at construction).
     """
-    from legged_gait.envs import get_task
+    from legged_gait.tasks import get_task
 
     path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
     cfg = load_yaml(EnvCfg, path, validate=False) if path is not None and path.is_file() else get_task(task).env_cfg()
@@ -133,14 +134,14 @@ class WorldSpec:
     def world(self) -> WorldCfg:
         """The env's part: group, gait (fixed for the run) and held command (``EnvCfg.worlds``)."""
         if self.gait is None:
-            return WorldCfg(group="adaptive", command=tuple(self.command), hold_command=True)
+            return WorldCfg(group="adaptive", command=vec3(self.command), hold_command=True)
         return WorldCfg(
             group="common",
             gait=self.gait,
             freq=None if self.gait == "standing" else self.freq,
             stance=self.stance,
             height=self.height,
-            command=tuple(self.command),
+            command=vec3(self.command),
             hold_command=True,
         )
 
@@ -183,6 +184,7 @@ class BatchedPolicy:
             if out is None:
                 out = torch.zeros(obs.batch_size[0], a.shape[-1], device=a.device)
             out[ids] = a
+        assert out is not None  # the actors' worlds cover the batch
         return out
 
     @torch.inference_mode()
@@ -198,27 +200,11 @@ class BatchedPolicy:
             if out is None:
                 out = torch.zeros(obs.batch_size[0], z.shape[-1], device=z.device)
             out[ids] = z
+        assert out is not None
         return out
 
 
 # ---------------------------------------------------------------- latent injection
-
-
-def gait_observation(phi1: Tensor, offsets: Tensor, freq: Tensor, stance: Tensor, height: Tensor) -> Tensor:
-    """g_t (B, 8) = [sin 2 pi phi_1, cos 2 pi phi_1, varphi_2..4, f, phi_stance, h_b^cmd] (the env's layout).
-
-    ``phi1 (B,)``, ``offsets (B, 3)``, ``freq``, ``stance``, ``height`` (B,) or broadcastable scalars.
-    """
-    b = phi1.shape[0]
-    angle = 2.0 * math.pi * phi1
-
-    def col(x):
-        return torch.as_tensor(x, dtype=phi1.dtype, device=phi1.device).expand(b)
-
-    offsets = torch.as_tensor(offsets, dtype=phi1.dtype, device=phi1.device).expand(b, 3)
-    return torch.stack(
-        [torch.sin(angle), torch.cos(angle), *offsets.unbind(-1), col(freq), col(stance), col(height)], dim=-1
-    )
 
 
 def encode_gait(actor: GaitActor, gait_obs: Tensor) -> Tensor:
@@ -248,7 +234,7 @@ def low_level_actions(actor: GaitActor, obs: TensorDict, z: Tensor) -> Tensor:
     h = actor.stm_encoder(norms[actor.history_group](obs[actor.history_group]))
     v_hat = actor.velocity_estimator(h)
     out = actor.mlp(torch.cat([command_n, h, v_hat, z], dim=-1))
-    return actor.distribution.deterministic_output(out)
+    return cast(Any, actor.distribution).deterministic_output(out)
 
 
 def slerp(z0: Tensor, z1: Tensor, alpha: Tensor | float, eps: float = 1e-6) -> Tensor:

@@ -5,7 +5,7 @@ curricula, randomization) and `legged_gait.envs.terrain`. One policy step:
 
     actions -> PD targets (ctrl view) -> BatchSim.step (captured graph, 4 substeps)
     -> RobotData from the zero-copy views -> gait clock -> terminations -> rewards
-    -> masked resets (no index lists, no host sync) -> BatchSim.forward (sensors of the reset worlds)
+    -> masked resets (no index lists, no host sync) -> sim.forward (sensors of the reset worlds)
     -> observations
 
 The terms live in `legged_gait.envs.mdp` and read the env through the typed contract of
@@ -35,21 +35,21 @@ from tensordict import TensorDict
 from torch import Tensor
 
 from legged_gait.envs.config import EnvCfg
-from legged_gait.envs.data import CONTACT_BODIES, RobotData
+from legged_gait.envs.data import CONTACT_BODIES, MDPEnv, RobotData
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
-from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES as CURRICULUM_TYPES
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
-from legged_gait.envs.mdp.gait import GAIT_NAMES, STANDING_ID, GaitClock
-from legged_gait.envs.mdp.observations import ObservationManager
+from legged_gait.envs.mdp.gait import GaitClock
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group, ObservationManager
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
 from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
 from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
 from legged_gait.envs.spec import NUM_ACTIONS
-from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.terrain import TERRAIN_TYPES, HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
 from legged_gait.envs.worlds import apply_worlds
+from legged_gait.gaits import GAIT_NAMES, STANDING_ID
 from legged_gait.robots import go1
-from legged_gait.sim import BatchSim
+from legged_gait.sim import make_sim
 from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.config import ensure_checked
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
@@ -69,9 +69,22 @@ class GaitEnv(VecEnv):
         device: ``"cuda:0"`` or ``"cpu"``.
         terrain: a prebuilt `Terrain` instead of ``generate_terrain(cfg.terrain)`` (evaluation tracks from
             `make_test_terrain`: every env then spawns at the track's start).
+        observation_groups: the observation table (`mdp.observations.Group` per name) instead of the gait tasks'
+            ``OBSERVATION_GROUPS`` (a task's own table: ``tasks.register(..., observation_groups=...)``).
     """
 
-    def __init__(self, cfg: EnvCfg, device: str = "cuda:0", terrain: Terrain | None = None):
+    # narrower than rsl-rl's VecEnv declares them: what the MDPEnv Protocol promises the terms
+    cfg: EnvCfg
+    device: torch.device
+    max_episode_length: int
+
+    def __init__(
+        self,
+        cfg: EnvCfg,
+        device: str = "cuda:0",
+        terrain: Terrain | None = None,
+        observation_groups: dict[str, Group] | None = None,
+    ):
         ensure_checked(cfg)  # a no-op on a config checked at its boundary (make_env, task_configs)
         self.cfg = cfg
         self.device = torch.device(device)
@@ -90,7 +103,7 @@ class GaitEnv(VecEnv):
         self.terrain = terrain if terrain is not None else generate_terrain(cfg.terrain)
         add_terrain_to_spec(spec, self.terrain)
         self.mjm = spec.compile()
-        self.sim = BatchSim(
+        self.sim = make_sim(
             self.mjm,
             n,
             device=device,
@@ -114,7 +127,7 @@ class GaitEnv(VecEnv):
         # ---------------------------------------------------------------- terms
         self.gait = GaitClock(n, cfg.gait, device=dev)
         self.command_sampler = CommandSampler(n, cfg.commands, dt=self.dt, device=dev)
-        col_types = [CURRICULUM_TYPES[max(int(t), 0)] for t in self.terrain.col_types]
+        col_types = [TERRAIN_TYPES[int(t)] for t in self.terrain.col_types]  # one vocabulary (terrain/kinds.py)
         self.terrain_curriculum = TerrainCurriculum(
             self.terrain.num_rows,
             self.terrain.num_cols,
@@ -132,7 +145,8 @@ class GaitEnv(VecEnv):
         self._flat_slot = self._all_ids % self.flat_origins.shape[0]
         self.reward_manager = RewardManager.from_cfg(cfg.rewards, self.dt, num_envs=n, device=dev)
         self.termination_manager = TerminationManager(cfg.termination, n, dev)
-        self.observation_manager = ObservationManager(n, cfg.noise, dev)
+        self.observation_groups = dict(OBSERVATION_GROUPS if observation_groups is None else observation_groups)
+        self.observation_manager = ObservationManager(n, cfg.noise, dev, groups=self.observation_groups)
 
         # ---------------------------------------------------------------- buffers
         self.nominal_joint_pos = torch.tensor(go1.NOMINAL_JOINT_POS, dtype=torch.float32, device=dev)
@@ -260,6 +274,7 @@ class GaitEnv(VecEnv):
     def _graph_outputs(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
         """Copies of the graph's output buffers (they are overwritten by the next replay; rsl-rl keeps
         references to observations across a step)."""
+        assert self._graph_out is not None and self._log_keys is not None
         obs, rewards, dones, extras = self._graph_out
         out_extras = {k: v.clone() for k, v in extras.items() if k != "log"}
         log_buf = extras["log_buffer"].clone()
@@ -586,3 +601,8 @@ def terrain_summary(env: GaitEnv) -> dict[str, float | int]:
         "hfield_cells": int(np.sum(env.mjm.hfield_nrow * env.mjm.hfield_ncol)),
         "num_boxes": int(env.terrain.num_boxes),
     }
+
+
+def _as_mdp_env(env: GaitEnv) -> MDPEnv:
+    """The type checker's proof that `GaitEnv` provides the `MDPEnv` Protocol the terms read (CI runs mypy)."""
+    return env

@@ -26,6 +26,7 @@ import os
 import sys
 import time
 import traceback
+from typing import Any, cast
 
 import mujoco
 import torch
@@ -88,7 +89,7 @@ def physics_benchmark(
     reset_fraction: float = 0.01,
     ctrl_noise: float = 0.05,
 ):
-    from legged_gait.sim import BatchSim
+    from legged_gait.sim import make_sim
     from legged_gait.sim.scene import go1_on_floor
 
     mjm = go1_on_floor()
@@ -97,7 +98,7 @@ def physics_benchmark(
     runs = [(b, g) for b in backends for g in (graph_modes if b == "warp" and cuda else [False])]
     for n in nworlds:
         for backend, use_graph in runs:
-            sim = BatchSim(
+            sim = make_sim(
                 mjm, n, device=device, decimation=4, nconmax=nconmax, njmax=njmax, use_graph=use_graph, backend=backend
             )
             dev = sim.torch_device
@@ -161,14 +162,14 @@ def env_benchmark(
 ) -> list[dict]:
     """Env steps/s with random actions; ``graph_ab`` (CUDA): the same env timed eagerly, then with the captured
     post-physics graph (two rows: a clean A/B without a second build)."""
-    from legged_gait.envs import make_env
     from legged_gait.envs.legged_env import terrain_summary
+    from legged_gait.tasks import make_env
 
     t0 = time.perf_counter()
     env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     build_s = time.perf_counter() - t0
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
-    modes = [None]
+    modes: list[bool | None] = [None]
     if graph_ab and device.startswith("cuda"):
         modes = [False, True]
     rows = []
@@ -206,7 +207,7 @@ def profile_env(
 
     from torch.profiler import ProfilerActivity, profile
 
-    from legged_gait.envs import make_env
+    from legged_gait.tasks import make_env
 
     env = make_env(task, num_envs=num_envs, device=device, overrides=[f"sim.backend={backend}", *overrides])
     actions = torch.zeros(num_envs, env.num_actions, device=env.device)
@@ -270,7 +271,7 @@ def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overr
     `TrainCfg`), its storage filled by ``steps_per_env`` rollout steps of random observations (through ``act`` and
     ``process_env_step``: style rewards, replay inserts) and the returns computed: ready for ``update()``."""
     from legged_gait.algo.camp_ppo import CAMPPPO
-    from legged_gait.envs import task_configs
+    from legged_gait.tasks import task_configs
 
     _, train_cfg = task_configs("go1_gaits", overrides=overrides)
     train_cfg.runner.num_steps_per_env = steps_per_env
@@ -278,7 +279,9 @@ def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overr
     cfg["multi_gpu"] = None
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
-    alg = CAMPPPO.construct_algorithm(_synthetic_obs(num_envs, device, gen), _ShapeEnv(num_envs, device), cfg, device)
+    alg = CAMPPPO.construct_algorithm(
+        _synthetic_obs(num_envs, device, gen), cast(Any, _ShapeEnv(num_envs, device)), cfg, device
+    )
     alg.train_mode()
     with torch.inference_mode():
         obs = _synthetic_obs(num_envs, device, gen)
@@ -535,7 +538,7 @@ def _run(args: argparse.Namespace) -> dict:
         for v in args.variants or ["default"]:
             name, _, rest = v.partition(":")
             variants[name] = [o for o in rest.split(",") if o]
-        res = learn_benchmark(args.num_envs, args.steps_per_env, args.device, variants, args.repeats, args.top)
+        res: Any = learn_benchmark(args.num_envs, args.steps_per_env, args.device, variants, args.repeats, args.top)
         out = {**info, "results": res}
     elif args.mode == "profile":
         res = profile_env(args.task, args.num_envs, args.device, args.steps, args.overrides, args.top, args.backend)

@@ -17,9 +17,9 @@ import json
 import sys
 from pathlib import Path
 
+from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import (
     CLIError,
-    check_actor_weights,
     check_checkpoint,
     check_output_dir,
     check_plain_name,
@@ -64,11 +64,12 @@ def main(argv: list[str] | None = None) -> dict:
     with stdout_to_stderr():
         actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
         paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
-    meta = json.loads(Path(paths["json"]).read_text())
+    json_path = Path(str(paths["json"]))
+    meta = json.loads(json_path.read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}
-    Path(paths["json"]).write_text(json_text(meta, indent=2))
+    json_path.write_text(json_text(meta, indent=2))
     print(json_text(paths))
-    print(f"[export_policy] deploy {meta['files']['deploy']} (see {Path(paths['json']).name})", file=sys.stderr)
+    print(f"[export_policy] deploy {meta['files']['deploy']} (see {json_path.name})", file=sys.stderr)
     return paths
 
 

@@ -1,6 +1,6 @@
 """Measure the gap between the CAMP dataset and what the simulated robot does, before and after tracking (issue 24).
 
-Same held-out classifier test for every pair (``legged_gait.motion.separability``: a fresh MLP on (s_t, s_{t+1} |
+Same held-out classifier test for every pair (``legged_gait.analysis.separability``: a fresh MLP on (s_t, s_{t+1} |
 g^p), clips paired by index, every 5th clip held out; balanced accuracy, 0.5 = indistinguishable), on the clips
 kept in the tracked dataset (``--dataset``) and their trajectory-optimization sources (``--source``, paired by the
 dataset's ``source_clip``):
@@ -12,7 +12,7 @@ dataset's ``source_clip``):
   +-0.1 m/s, joint velocities +-1 rad/s): the dataset is reachable if a fresh attempt reproduces it (clips whose
   re-tracking fails the tracking checks are left out of both sets);
 * the shipped policy (``--checkpoint``) run under each kept clip's condition, command and trunk height
-  (``legged_gait.motion.policy_clips``: its in-range transitions) vs the optimization clips (before) and vs the
+  (``legged_gait.analysis.policy_clips``: its in-range transitions) vs the optimization clips (before) and vs the
   tracked clips (after).
 
 Also the figures of issue 24 for the three sets (mean front thigh / rear calf in stance, roll-rate spread, mean
@@ -27,13 +27,15 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
+from legged_gait.analysis.separability import ClassifierCfg, separability
 from legged_gait.motion.dataset import BASE_ANG_VEL, JOINT_VEL, load_camp_dataset
-from legged_gait.motion.separability import ClassifierCfg, separability
-from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, track_dataset
+from legged_gait.motion.tracking import TrackingCfg
+from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, track_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, POLICIES_DIR, REPO_ROOT
 from legged_gait.scripts.track_camp_dataset import RANDOM_TRIES, TRAJOPT_DATASET, mean_stance_pose
 from legged_gait.utils.cli import json_text
@@ -132,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         log("re-tracking the tracked clips")
         again, again_valid = retrack(data, log=log)
         log("policy rollouts")
-        from legged_gait.motion.policy_clips import policy_clips
+        from legged_gait.analysis.policy_clips import policy_clips
 
         policy, policy_valid = policy_clips(args.checkpoint, data)
         if args.rollouts is not None:
@@ -144,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         "before: optimization clips vs the shipped policy": (to_states, policy, policy_valid),
         "after: tracked clips vs the shipped policy": (data["states"], policy, policy_valid),
     }
-    results = {"clips": int(len(names)), "pairs": {}, "figures": {}}
+    results: dict[str, Any] = {"clips": int(len(names)), "pairs": {}, "figures": {}}
     for name, (a, b, valid) in pairs.items():
         log(name)
         results["pairs"][name] = separability(a, b, params, names, cfg, valid)

@@ -25,15 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_gait.gaits import ENV_GAIT_NAMES
 from legged_gait.motion.dataset import (
-    ENV_GAIT_NAMES,
     JOINT_POS,
     load_camp_dataset,
     save_camp_dataset,
     speed_errors,
     stance_mask,
 )
-from legged_gait.motion.tracking import TRACKING_VARIANTS, TrackingCfg, TrackingRow, track_dataset, tracked_dataset
+from legged_gait.motion.tracking import TrackingCfg
+from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, TrackingRow, track_dataset, tracked_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, NOMINAL_JOINT_POS, REPO_ROOT
 from legged_gait.utils.cli import json_text
 
@@ -165,7 +166,7 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
     dropped = [r for r in rows if r.problems]
     names = list(dict.fromkeys(str(n) for n in source["gait_names"]))
     counts = ", ".join(f"{n} {sum(r.name == n for r in kept)}/{sum(r.name == n for r in rows)}" for n in names)
-    variants = {}
+    variants: dict = {}
     for r in kept:
         variants[r.variant] = variants.get(r.variant, 0) + 1
     conditions = condition_rows(rows)
@@ -244,7 +245,7 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
         "## Conditions",
         "",
         "`grid_coverage.png`: kept / source clips per (phi_stance, f). A condition with no kept clip is left out of"
-        " the env's condition grid (`legged_gait.envs.mdp.gait._INFEASIBLE`).",
+        " the condition grid of a run that trains with this dataset (`legged_gait.tasks.resolve_condition_grid`).",
         "",
         "| gait | stance | f [Hz] | source | kept | v_x kept [m/s] | dropped source clips |",
         "|---|---|---|---|---|---|---|",

@@ -52,14 +52,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.utils.cli import (
-    CLIError,
-    check_actor_weights,
-    check_checkpoint,
-    check_output_dir,
-    check_plain_name,
-    quiet_warp,
-)
+from legged_gait.algo.policy_io import check_actor_weights
+from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = "logs"
@@ -188,7 +182,7 @@ def _load_run_configs(run_dir: Path):
 
 def _task_of_run_dir(checkpoint: Path) -> str | None:
     """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
-    from legged_gait.envs import list_tasks
+    from legged_gait.tasks import list_tasks
 
     name = checkpoint.resolve().parent.parent.name
     return name if name in list_tasks() else None
@@ -199,7 +193,7 @@ def resolve_configs(args: argparse.Namespace):
 
     Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
     """
-    from legged_gait.envs import get_task, split_overrides, task_configs
+    from legged_gait.tasks import get_task, resolve_condition_grid, split_overrides, task_configs
 
     resolve_distributed(args)
     if args.device != "cpu" and not args.device.startswith("cuda"):
@@ -264,6 +258,7 @@ def resolve_configs(args: argparse.Namespace):
         train_cfg.seed += args.rank
         env_cfg.seed += args.rank
         env_cfg.terrain.seed += args.rank
+    resolve_condition_grid(env_cfg, train_cfg)
     check_config(env_cfg)
     check_config(train_cfg)
     return env_cfg, train_cfg
@@ -351,6 +346,7 @@ def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
     """Checks that need the resolved configs: the log root, the memory of a CPU run, the CAMP dataset and the resumed
     actor's weights."""
     from legged_gait.algo.camp import check_camp_dataset_file
+    from legged_gait.tasks import check_condition_grid_matches
 
     check_output_dir(args.log_root, "--log_root")
     check_memory(env_cfg, train_cfg, args.device)
@@ -359,6 +355,7 @@ def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
         check_camp_dataset_file(path)
     except (ValueError, FileNotFoundError) as e:
         raise CLIError(f"algorithm.camp.dataset_path: {e}") from e
+    check_condition_grid_matches(env_cfg, train_cfg)
     if args.checkpoint is not None:
         check_actor_weights(args.checkpoint, train_cfg, args.resume, "--resume")
 
@@ -414,7 +411,7 @@ def main(argv: list[str] | None = None) -> Path | None:
                 f"{resumed_dir}: {names}",
                 file=sys.stderr,
             )
-    from legged_gait.envs import get_task
+    from legged_gait.tasks import get_task
 
     seed_everything(train_cfg.seed)
     log_dir = None

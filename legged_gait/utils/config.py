@@ -33,7 +33,7 @@ gives them one strict round trip:
 **When**: a config tree is checked once per build, where it is resolved.
 
 * :func:`check_config` walks a tree once: every field, then every ``validate()``. The boundaries that resolve a
-  config call it: ``envs.task_configs``, ``envs.make_env``, ``scripts/train.py``'s resolved configs and
+  config call it: ``tasks.task_configs``, ``tasks.make_env``, ``scripts/train.py``'s resolved configs and
   ``analysis.rollout.eval_env_cfg``.
 * :func:`from_dict`, :func:`load_yaml`, :func:`update` and :func:`apply_overrides` check each value as they set it
   (type, bounds) and end with one :func:`check_config` of the tree, not one per nesting level or override. A
@@ -74,7 +74,7 @@ class Bound:
         raise NotImplementedError
 
     def __repr__(self) -> str:
-        fields = dataclasses.fields(self) if dataclasses.is_dataclass(self) else ()
+        fields: tuple[dataclasses.Field[Any], ...] = dataclasses.fields(self) if dataclasses.is_dataclass(self) else ()
         args = ", ".join(repr(getattr(self, f.name)) for f in fields)
         return f"{type(self).__name__}({args})"
 
@@ -225,7 +225,7 @@ def _check_value(path: str, tp: Any, value: Any, allow_inf: bool = False) -> Any
         if len(errors) == 1:  # Optional[X]: X's own message
             raise ConfigError(errors[0] + (" (or null)" if type(None) in args else ""))
         raise ConfigError(f"{path}: {value!r} matches none of {args}: {'; '.join(errors)}")
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if _is_instance(value):
             _check_fields(value, path)
             return value
@@ -287,8 +287,12 @@ def _check_finite(path: str, value: Any, allow_inf: bool) -> None:
             _check_finite(f"{path}.{k}", v, allow_inf)
 
 
-@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
+    return _cached_hints(cls)
+
+
+@functools.cache
+def _cached_hints(cls: Any) -> dict[str, Any]:
     return get_type_hints(cls, include_extras=True)
 
 
@@ -442,7 +446,10 @@ def load_yaml(cls: type[T], path_or_text: str | Path, *, validate: bool = True) 
     mapping raises :class:`ConfigError` naming the file (an empty ``env.yaml`` must not silently mean the defaults);
     errors of its keys and values are prefixed with the file name."""
     p = Path(path_or_text)
-    is_file = len(str(path_or_text)) < 4096 and p.is_file()
+    try:
+        is_file = "\n" not in str(path_or_text) and p.is_file()
+    except OSError:  # YAML text too long for a file name
+        is_file = False
     if not is_file:
         return from_dict(cls, yaml.safe_load(str(path_or_text)), validate=validate)
     try:

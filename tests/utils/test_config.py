@@ -9,9 +9,9 @@ from typing import Annotated, ClassVar, Literal
 import pytest
 
 from legged_gait.algo.config import TrainCfg
-from legged_gait.envs import get_task, list_tasks, make_env, task_configs
 from legged_gait.envs.config import EnvCfg
 from legged_gait.robots.go1 import REPO_ROOT
+from legged_gait.tasks import get_task, list_tasks, make_env, task_configs
 from legged_gait.utils.config import (
     ConfigError,
     Ge,
@@ -163,6 +163,12 @@ def test_bounds_accept_valid_values_optional_none_and_check_yaml_and_overrides(t
     path.write_text("steps: 0\n")
     with pytest.raises(ConfigError, match=rf"^{path}: steps: 0 is not allowed; must be >= 1$"):
         load_yaml(Tree, path)
+
+
+def test_load_yaml_takes_text_longer_than_a_file_name():
+    text = "limits:\n  dims: [1]\n" + "".join(f"# comment line {i} of a long dump\n" for i in range(20))
+    assert 255 < len(text) < 4096  # too long for a file name: it is text, not a path
+    assert load_yaml(Tree, text).limits.dims == [1]
 
 
 def test_check_config_walks_the_tree_with_a_prefix_and_ensure_checked_checks_once():
@@ -354,7 +360,15 @@ def test_default_configs_of_every_task_pass(task):
     env_cfg, train_cfg = task_configs(task)
     assert is_checked(env_cfg) and is_checked(train_cfg)
     defaults = get_task(task)
-    assert to_dict(env_cfg) == to_dict(defaults.env_cfg()) and to_dict(train_cfg) == to_dict(defaults.train_cfg())
+    default_env = defaults.env_cfg()
+    if default_env.gait.condition_grid is None and default_env.gait.condition_sampling == "grid":
+        # the one field task_configs fills: the conditions of the CAMP dataset the task trains with
+        from legged_gait.motion.dataset import read_condition_grid
+
+        camp = train_cfg.algorithm.camp
+        assert env_cfg.gait.condition_grid == read_condition_grid(camp.resolved_dataset_path(), camp.dataset_subset)
+        default_env.gait.condition_grid = env_cfg.gait.condition_grid
+    assert to_dict(env_cfg) == to_dict(default_env) and to_dict(train_cfg) == to_dict(defaults.train_cfg())
     for cfg in (EnvCfg(), TrainCfg()):
         check_config(cfg)
 

@@ -10,6 +10,7 @@ import typing
 from typing import Annotated, Any, get_args, get_origin
 
 import pytest
+from legged_gait.motion.separability import ClassifierCfg
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.analysis.calibration import CalibrationCfg
@@ -17,7 +18,6 @@ from legged_gait.analysis.conditions import EvalSettings
 from legged_gait.envs import task_configs
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.worlds import WorldCfg
-from legged_gait.motion.separability import ClassifierCfg
 from legged_gait.motion.tracking import TrackingCfg
 from legged_gait.motion.trajopt import TOConfig
 from legged_gait.scripts.camp_signal import SignalCfg
