@@ -215,5 +215,5 @@ def export_policy(
         meta["files"]["deploy"] = Path(paths["pt2"] or paths["jit"] or "").name or None
     if not any(paths[k] for k in ("jit", "pt2", "onnx")):
         raise RuntimeError(f"export failed in every format: {paths}")
-    Path(paths["json"]).write_text(json_text(meta, indent=2))
+    Path(str(paths["json"])).write_text(json_text(meta, indent=2))
     return paths

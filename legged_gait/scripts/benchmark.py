@@ -470,7 +470,7 @@ def check_args(args: argparse.Namespace) -> None:
             bounded = f"in [{low:g}, {high:g}]" if math.isfinite(high) else f">= {low:g}"
             allowed = f"> {low:g}" if open_low else bounded
             raise CLIError(f"--{flag}: {v} is not allowed; must be a finite number {allowed}")
-    from legged_gait.envs import task_configs
+    from legged_gait.tasks import task_configs
 
     try:
         if args.mode in ("env", "profile"):

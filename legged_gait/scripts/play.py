@@ -104,18 +104,28 @@ def check_play_inputs(args: argparse.Namespace, cfg, segments=()) -> tuple[float
     """The command (v_x, v_y, omega_z) if it, ``--freq``, ``--height`` and the schedule's ``@f`` are finite and inside
     the ranges the run was trained on (``cfg``: its env config: ``commands.vx_limits / vy_range / wz_limits``,
     ``gait.freq_range / height_range``), else :class:`CLIError`."""
-    command = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    vx, vy, wz = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    command = (vx, vy, wz)
     c, g = cfg.commands, cfg.gait
     why = "the run's commands.{} (env.yaml)"
     for name, v, (lo, hi), key in zip(
         ("vx", "vy", "wz"), command, (c.vx_limits, c.vy_range, c.wz_limits), ("vx_limits", "vy_range", "wz_limits")
     ):
         check_number(v, f"--command {name}", lo, hi, " rad/s" if name == "wz" else " m/s", why.format(key))
-    check_number(args.freq, "--freq", *g.freq_range, " Hz", "the run's gait.freq_range (env.yaml)")
+    check_number(args.freq, "--freq", g.freq_range[0], g.freq_range[1], " Hz", "the run's gait.freq_range (env.yaml)")
     for seg in segments:
         if seg.freq is not None:
-            check_number(seg.freq, f"--schedule {seg.gait}@", *g.freq_range, " Hz", "the run's gait.freq_range")
-    check_number(args.height, "--height", *g.height_range, " m", "the run's gait.height_range (env.yaml)")
+            check_number(
+                seg.freq,
+                f"--schedule {seg.gait}@",
+                g.freq_range[0],
+                g.freq_range[1],
+                " Hz",
+                "the run's gait.freq_range",
+            )
+    check_number(
+        args.height, "--height", g.height_range[0], g.height_range[1], " m", "the run's gait.height_range (env.yaml)"
+    )
     check_number(args.transition_s, "--transition_s", 0.0, None, " s")
     return command
 
@@ -125,7 +135,7 @@ def _in_freq_range(items, freq_range, log):
     for seg in items:
         try:
             if seg.freq is not None:
-                check_number(seg.freq, f"{seg.gait}@", *freq_range, " Hz", "the run's gait.freq_range")
+                check_number(seg.freq, f"{seg.gait}@", freq_range[0], freq_range[1], " Hz", "the run's gait.freq_range")
         except CLIError as e:
             log(f"[play] {e}; skipped")
             continue

@@ -88,8 +88,8 @@ def _policy_action_scale(policy_path: str) -> list[float] | None:
 def trained_env_cfg(policy_path: str):
     """The env config the policy was trained in: ``env.yaml`` beside it (``resources/policies/<name>/``) or one
     folder up (``logs/<task>/<run>/exported/``), else the ``go1_gaits`` task's defaults. Returns (cfg, source)."""
-    from legged_gait.envs import get_task
     from legged_gait.envs.config import EnvCfg
+    from legged_gait.tasks import get_task
     from legged_gait.utils.config import load_yaml
 
     here = Path(policy_path).resolve().parent
@@ -103,7 +103,8 @@ def check_inputs(args: argparse.Namespace, cfg, source: str) -> tuple[float, flo
     """The command if every number is finite and inside the trained ranges of ``cfg`` (commands.vx_limits /
     vy_range / wz_limits, gait.freq_range / stance_range / height_range), the duration in (0, 3600] s and the
     transient in [0, duration]; else :class:`CLIError`."""
-    command = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    vx, vy, wz = parse_numbers(args.command, "--command", ("vx", "vy", "wz"))
+    command = (vx, vy, wz)
     c, g = cfg.commands, cfg.gait
     why = f"commands.{{}} of {source}"
     limits = (("vx", c.vx_limits, "vx_limits", " m/s"), ("vy", c.vy_range, "vy_range", " m/s"))
@@ -111,10 +112,12 @@ def check_inputs(args: argparse.Namespace, cfg, source: str) -> tuple[float, flo
         check_number(v, f"--command {name}", lo, hi, unit, why.format(key))
     check_number(args.freq, "--freq")
     if args.gait not in ("standing", "adaptive"):
-        check_number(args.freq, "--freq", *g.freq_range, " Hz", f"gait.freq_range of {source}")
+        check_number(args.freq, "--freq", g.freq_range[0], g.freq_range[1], " Hz", f"gait.freq_range of {source}")
     if args.stance is not None:
-        check_number(args.stance, "--stance", *g.stance_range, "", f"gait.stance_range of {source}")
-    check_number(args.height, "--height", *g.height_range, " m", f"gait.height_range of {source}")
+        check_number(
+            args.stance, "--stance", g.stance_range[0], g.stance_range[1], "", f"gait.stance_range of {source}"
+        )
+    check_number(args.height, "--height", g.height_range[0], g.height_range[1], " m", f"gait.height_range of {source}")
     check_number(args.duration, "--duration", 0.02, MAX_DURATION_S, " s", "one policy step to an hour")
     if args.transient is not None:
         check_number(args.transient, "--transient", 0.0, args.duration, " s", "0 to --duration")

@@ -254,8 +254,8 @@ def _check_value(path: str, tp: Any, value: Any, allow_inf: bool = False) -> Any
             raise ConfigError(f"{path}: expected a number, got {value!r}")
         value = float(value)
         if math.isnan(value) or (math.isinf(value) and not allow_inf):
-            allowed = "a number (inf allowed, not nan)" if allow_inf else "a finite number"
-            raise ConfigError(f"{path}: {value!r} is not allowed; must be {allowed}")
+            need = "a number (inf allowed, not nan)" if allow_inf else "a finite number"
+            raise ConfigError(f"{path}: {value!r} is not allowed; must be {need}")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):

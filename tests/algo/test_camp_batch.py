@@ -7,7 +7,7 @@ import pytest
 
 from legged_gait.algo.config import CAMPCfg, TrainCfg
 from legged_gait.algo.runner import GaitRunner
-from legged_gait.envs import task_configs
+from legged_gait.tasks import task_configs
 from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
 

@@ -116,7 +116,7 @@ def test_more_envs_than_the_cpu_memory_holds_are_refused_before_allocating(tmp_p
 
 
 def test_the_memory_estimate_follows_the_env_count_and_the_rollout():
-    from legged_gait.envs import task_configs
+    from legged_gait.tasks import task_configs
 
     env_cfg, train_cfg = task_configs("go1_gaits_flat", num_envs=1000)
     est = train.memory_estimate(env_cfg, train_cfg)
