@@ -10,11 +10,11 @@ import typing
 from typing import Annotated, Any, get_args, get_origin
 
 import pytest
-from legged_gait.motion.separability import ClassifierCfg
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.analysis.calibration import CalibrationCfg
 from legged_gait.analysis.conditions import EvalSettings
+from legged_gait.analysis.separability import ClassifierCfg
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.worlds import WorldCfg
 from legged_gait.motion.tracking import TrackingCfg
