@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import (
     CLIError,
     check_checkpoint,
@@ -161,7 +160,7 @@ def main(argv: list[str] | None = None) -> dict:
             check_extra("--plots", "matplotlib")
             check_output_dir(args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
-        from legged_gait.algo.policy_io import run_train_cfg
+        from legged_gait.algo.policy_io import check_actor_weights, run_train_cfg  # imports mujoco: after the GL choice
         from legged_gait.analysis.play import (
             interactive_segments,
             parse_schedule,

@@ -82,3 +82,15 @@ def test_play_as_a_new_user_runs_it(random_checkpoint, tmp_path):
     assert (tmp_path / "logs/play/play.mp4").stat().st_size > 1000
     assert (tmp_path / "logs/play/gait_diagram.png").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["logs"]  # nothing in the working directory itself
+
+
+@pytest.mark.parametrize("tool", ["play", "sim2sim"])
+def test_rendering_tools_import_no_mujoco_before_choosing_gl(tool):
+    """The GL backend is chosen in main(): importing a rendering tool must not import mujoco already (a module-level
+    import of the policy or env code would fix the backend before MUJOCO_GL is set)."""
+    code = f"import sys, legged_gait.scripts.{tool}; print('mujoco' in sys.modules)"
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "False"
