@@ -2,10 +2,11 @@
 # Publish the CPU trot run (issues 14, 21): curves, exported policy, sim2sim and gait-fidelity figures.
 #   bash tools/cpu_trot_eval.sh [earlier run directories ...] logs/go1_gaits_flat/<run>
 # The newest checkpoint of the last run directory is shipped; the curves are those of every run directory given,
-# in order (a run and its resumptions, concatenated). OUTD (default docs/results/cpu_trot): where figures go.
+# in order (a run and its resumptions, concatenated). OUTD (default docs/results/cpu_trot): where figures go;
+# POL (default resources/policies/go1_trot_cpu): where the checkpoint and its exports go.
 set -euo pipefail
 [ $# -ge 1 ] || { echo "usage: $0 [earlier runs ...] RUN" >&2; exit 2; }
-RUN=${!#}; OUTD=${OUTD:-docs/results/cpu_trot}; POL=resources/policies/go1_trot_cpu
+RUN=${!#}; OUTD=${OUTD:-docs/results/cpu_trot}; POL=${POL:-resources/policies/go1_trot_cpu}
 export OMP_NUM_THREADS=1
 mkdir -p "$OUTD" "$POL"
 CKPT=$(ls -t "$RUN"/*.pt | head -1)
