@@ -186,13 +186,9 @@ gait:
       - 4.0
     pace:
     - - 0.25
-      - 2.0
-    - - 0.25
       - 3.0
     - - 0.25
       - 4.0
-    - - 0.375
-      - 1.0
     - - 0.375
       - 2.0
     - - 0.375
@@ -226,6 +222,8 @@ gait:
     pronk:
     - - 0.25
       - 4.0
+    - - 0.375
+      - 2.0
     - - 0.375
       - 3.0
     - - 0.375
@@ -322,6 +320,7 @@ rewards:
     tracking_lin_vel:
       weight: 1.0
       common_only: false
+      values: nonnegative
       sigma: 0.15
       squared: false
       start_sigma: 0.25
@@ -331,6 +330,7 @@ rewards:
     tracking_ang_vel:
       weight: 0.5
       common_only: false
+      values: nonnegative
       sigma: 0.15
       squared: false
       start_sigma: 0.25
@@ -340,25 +340,32 @@ rewards:
     torques:
       weight: -0.0001
       common_only: false
+      values: nonnegative
     dof_acc:
       weight: -2.5e-07
       common_only: false
+      values: nonnegative
     dof_pos_change:
       weight: -0.1
       common_only: false
+      values: nonnegative
     action_rate:
       weight: 0.0
       common_only: false
+      values: nonnegative
     base_height:
       weight: -1.0
       common_only: false
+      values: nonnegative
     collision:
       weight: -0.1
       common_only: false
+      values: nonnegative
       threshold: 0.1
     gait_contact:
       weight: 1.0
       common_only: true
+      values: nonpositive
       force_sigma: 50.0
       vel_sigma: 1.25
   total: positive_exp

@@ -1,10 +1,10 @@
 seed: 1
 runner:
   num_steps_per_env: 24
-  max_iterations: 600
+  max_iterations: 1000
   save_interval: 25
   experiment_name: go1_gaits
-  run_name: cpu_trot_resumed
+  run_name: cpu_trot
   logger: tensorboard
   check_for_nan: true
   save_on_interrupt: true
@@ -56,6 +56,7 @@ algorithm:
     dt: 0.02
     replay_buffer_size: 20000
     batch_size: 256
+    batch_scaling: mini_batch
     state_normalization: true
   symmetry:
     mirror_loss_coef: 5.0
