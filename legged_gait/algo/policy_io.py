@@ -15,13 +15,15 @@ from rsl_rl.utils.utils import resolve_class
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.spec import NUM_ACTIONS, zero_observations
 from legged_gait.utils.cli import CLIError
-from legged_gait.utils.config import load_yaml
 
 
 def run_train_cfg(checkpoint: str | Path) -> TrainCfg:
-    """The train config saved beside a checkpoint (``train.yaml``), or the defaults if there is none."""
-    path = Path(checkpoint).parent / "train.yaml"
-    return load_yaml(TrainCfg, path) if path.is_file() else TrainCfg()
+    """The train config of a checkpoint's run (``train.yaml`` beside it, else the one saved in it:
+    `legged_gait.algo.run_files`), or the defaults if there is none."""
+    from legged_gait.algo.run_files import run_train_cfg as saved_train_cfg
+
+    cfg, _ = saved_train_cfg(checkpoint)
+    return cfg if cfg is not None else TrainCfg()
 
 
 def build_actor(train_cfg: TrainCfg, device: str | torch.device = "cpu"):

@@ -42,6 +42,7 @@ from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
+from legged_gait.algo.run_files import CONFIGS_KEY
 from legged_gait.utils.cli import stdout_to_stderr
 
 
@@ -128,6 +129,9 @@ class GaitRunner(OnPolicyRunner):
         self.save_on_interrupt = bool(train_cfg.get("save_on_interrupt", True))
         self.last_interrupt_checkpoint: str | None = None
         self.task_name: str | None = None
+        # {"env": dict, "train": dict}, the run's resolved configs (set by the caller, e.g. train.py): saved in every
+        # checkpoint, so that one copied out of its run directory still knows what it was trained on
+        self.run_configs: dict[str, dict] | None = None
 
     def _configure_multi_gpu(self) -> None:
         """rsl-rl's multi-GPU setup, with the gloo backend (and no GPU) when ``device == "cpu"``."""
@@ -241,6 +245,8 @@ class GaitRunner(OnPolicyRunner):
         saved["tot_timesteps"] = int(self.logger.tot_timesteps)
         if self.task_name is not None:
             saved["task"] = self.task_name
+        if self.run_configs is not None:  # the resolved configs travel with the checkpoint (algo/run_files.py)
+            saved[CONFIGS_KEY] = self.run_configs
         if self._env_has_state():
             saved["env_state_dict"] = cast(Any, self.env).state_dict()
         atomic_torch_save(saved, path)

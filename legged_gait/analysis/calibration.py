@@ -9,7 +9,8 @@ every episode and command segment exactly as in training (``TerrainCurriculum.re
 Reported (:func:`calibrate` returns it, :func:`report_markdown` renders it):
 
 * command segments per grid (walk .. bound, agile, and the terrain group's fixed grid): judged, passed, mean lin /
-  yaw velocity errors, the pass rate of each threshold alone;
+  yaw velocity errors, the pass rate of each threshold alone, the gait adherence (mean C_des agreement of the
+  segments, its quartiles) and the pass rates with and without the gait-adherence gate;
 * terrain episodes per type and level: promoted / demoted / unjudged (``levels="zero"``: every adaptive robot on
   level 0; ``"spread"``: the adaptive robots spread evenly over all levels, to see demotions on the hardest rows);
 * the style reward and the discriminator's accuracy on the common group's stepping transitions whose command lies
@@ -30,7 +31,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from legged_gait.utils.config import Ge, apply_overrides, check_config, ensure_checked, load_yaml
+from legged_gait.utils.config import Ge, apply_overrides, check_config, ensure_checked
 
 LevelLayout = Literal["zero", "spread"]
 
@@ -58,16 +59,15 @@ def calibration_env_cfg(
 ):
     """The training env config of a replay: the task's (``task`` given: its current config, as ``train.py
     --fresh_config`` would train it) or the run's ``env.yaml`` beside ``checkpoint``, with the curricula frozen."""
-    from legged_gait.envs.config import EnvCfg
+    from legged_gait.algo.run_files import checkpoint_task, load_checkpoint_state, run_env_cfg
     from legged_gait.tasks import get_task
 
-    run_yaml = Path(checkpoint).parent / "env.yaml"
     if task is not None:
         cfg = get_task(task).env_cfg()
-    elif run_yaml.is_file():
-        cfg = load_yaml(EnvCfg, run_yaml, validate=False)
     else:
-        cfg = get_task("go1_gaits").env_cfg()
+        state = load_checkpoint_state(checkpoint)
+        saved, _ = run_env_cfg(checkpoint, state)
+        cfg = saved if saved is not None else get_task(checkpoint_task(checkpoint, state) or "go1_gaits").env_cfg()
     cfg.num_envs, cfg.seed, cfg.worlds = int(num_envs), int(seed), []
     apply_overrides(cfg, list(overrides), validate=False)
     cfg.terrain_curriculum.enabled = False  # judge and count, move nothing
@@ -208,6 +208,7 @@ def calibrate(
         "thresholds": {
             "lin_error_threshold": env_cfg.commands.lin_error_threshold,
             "ang_error_threshold": env_cfg.commands.ang_error_threshold,
+            "gait_agreement_threshold": env_cfg.commands.gait_agreement_threshold,
             "terrain": asdict(env_cfg.terrain_curriculum),
         },
         "segments": sampler.segment_report(),
@@ -219,7 +220,8 @@ def calibrate(
 
 
 def judged_segments(log: list[Tensor]) -> dict[str, list[list[float]]]:
-    """Per grid: the judged segments' [mean lin error, mean yaw error] (for other thresholds than the env's)."""
+    """Per grid: the judged segments' [mean lin error, mean yaw error, mean C_des agreement] (for other thresholds
+    than the env's)."""
     from legged_gait.envs.mdp.commands import CURRICULUM_NAMES
 
     if not log:
@@ -227,15 +229,15 @@ def judged_segments(log: list[Tensor]) -> dict[str, list[list[float]]]:
     rows = torch.cat(log).cpu()
     rows = rows[rows[:, 3] > 0]
     return {
-        name: [[round(a, 4), round(b, 4)] for a, b in rows[rows[:, 0] == cid][:, 1:3].tolist()]
+        name: [[round(a, 4), round(b, 4), round(c, 4)] for a, b, c in rows[rows[:, 0] == cid][:, [1, 2, 4]].tolist()]
         for cid, name in enumerate(CURRICULUM_NAMES)
         if bool((rows[:, 0] == cid).any())
     }
 
 
 def segment_error_quantiles(log: list[Tensor], q: Sequence[float] = (0.25, 0.5, 0.75)) -> dict[str, dict]:
-    """Per grid: quantiles ``q`` of the judged segments' mean lin [m/s] and yaw [rad/s] errors (to choose the
-    thresholds by), from a `CommandSampler.segment_log`."""
+    """Per grid: quantiles ``q`` of the judged segments' mean lin [m/s] and yaw [rad/s] errors and C_des agreement
+    (to choose the thresholds by), from a `CommandSampler.segment_log`."""
     from legged_gait.envs.mdp.commands import CURRICULUM_NAMES
 
     if not log:
@@ -251,6 +253,7 @@ def segment_error_quantiles(log: list[Tensor], q: Sequence[float] = (0.25, 0.5, 
                 "quantiles": list(q),
                 "lin_error": torch.quantile(sel[:, 1], qs).tolist(),
                 "ang_error": torch.quantile(sel[:, 2], qs).tolist(),
+                "agreement": torch.quantile(sel[:, 4], qs).tolist(),
             }
     return out
 
@@ -279,24 +282,33 @@ def report_markdown(report: dict) -> str:
         f"levels {report['settings']['levels']}, grids {report['settings']['grids']}",
         "",
         f"Command segments (pass: mean |e_lin| < {th['lin_error_threshold']:g} m/s and mean |e_yaw| < "
-        f"{th['ang_error_threshold']:g} rad/s over a whole 10 s segment; a fall fails it)",
+        f"{th['ang_error_threshold']:g} rad/s over a whole 10 s segment and, on a gait's grid, mean C_des agreement "
+        f">= {th.get('gait_agreement_threshold', 0.0):g}; a fall fails it; 'no gate': the velocity thresholds alone)",
         "",
-        "| grid | segments | passed | lin ok | yaw ok | mean lin error [m/s] | mean yaw error [rad/s] |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| grid | segments | passed | passed, no gate | lin ok | yaw ok | gait ok | mean agreement | "
+        "mean lin error [m/s] | mean yaw error [rad/s] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, r in report["segments"].items():
+        speed = r.get("speed_pass_rate", float("nan"))
+        gait_ok, agree = r.get("gait_ok_rate", float("nan")), r.get("mean_agreement", float("nan"))
         lines.append(
-            f"| {name} | {r['segments']} | {100 * r['pass_rate']:.0f} % | {100 * r['lin_ok_rate']:.0f} % | "
-            f"{100 * r['ang_ok_rate']:.0f} % | {r['mean_lin_error']:.3f} | {r['mean_ang_error']:.3f} |"
+            f"| {name} | {r['segments']} | {100 * r['pass_rate']:.0f} % | {100 * speed:.0f} % | "
+            f"{100 * r['lin_ok_rate']:.0f} % | {100 * r['ang_ok_rate']:.0f} % | {100 * gait_ok:.0f} % | "
+            f"{100 * agree:.0f} % | {r['mean_lin_error']:.3f} | {r['mean_ang_error']:.3f} |"
         )
     quant = report.get("segment_errors") or {}
     if quant:
-        lines += ["", "Segment errors, quartiles (lin [m/s] / yaw [rad/s])", ""]
-        lines += ["| grid | lin 25 / 50 / 75 % | yaw 25 / 50 / 75 % |", "| --- | --- | --- |"]
+        lines += ["", "Segment errors and gait adherence, quartiles (lin [m/s] / yaw [rad/s] / C_des agreement)", ""]
+        lines += [
+            "| grid | lin 25 / 50 / 75 % | yaw 25 / 50 / 75 % | agreement 25 / 50 / 75 % |",
+            "| --- | --- | --- | --- |",
+        ]
         for name, r in quant.items():
             lin = " / ".join(f"{x:.2f}" for x in r["lin_error"])
             ang = " / ".join(f"{x:.2f}" for x in r["ang_error"])
-            lines.append(f"| {name} | {lin} | {ang} |")
+            agree = " / ".join(f"{x:.2f}" for x in r.get("agreement", []))
+            lines.append(f"| {name} | {lin} | {ang} | {agree} |")
     lines += [
         "",
         "Terrain episodes (adaptive group)",

@@ -421,13 +421,12 @@ def fidelity_test(actors, checkpoint, s: EvalSettings, device: str, log: Log = p
 def training_kernel(checkpoint: str | Path) -> str:
     """The tracking kernel the checkpoint was trained with, from the run's ``env.yaml`` beside it (results tables
     state the kernel that produced them)."""
-    from legged_gait.envs.config import EnvCfg
-    from legged_gait.utils.config import load_yaml
+    from legged_gait.algo.run_files import run_env_cfg
 
-    path = Path(checkpoint).parent / "env.yaml"
-    if not path.is_file():
-        return "unknown (no env.yaml beside the checkpoint)"
-    term = load_yaml(EnvCfg, path, validate=False).rewards.terms.tracking_lin_vel
+    cfg, _ = run_env_cfg(checkpoint)
+    if cfg is None:
+        return "unknown (no env.yaml beside the checkpoint, no configs saved in it)"
+    term = cfg.rewards.terms.tracking_lin_vel
     final = f"exp(-|e|^2 / {term.sigma:g})" if term.squared else f"exp(-|e| / {term.sigma:g})"
     if term.start_sigma <= 0.0:
         return final

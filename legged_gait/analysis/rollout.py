@@ -27,7 +27,7 @@ from torch import Tensor
 from legged_gait.algo.models import GaitActor, unit_latent
 from legged_gait.envs.config import EnvCfg, play_variant
 from legged_gait.envs.worlds import WorldCfg
-from legged_gait.utils.config import apply_overrides, check_config, load_yaml
+from legged_gait.utils.config import apply_overrides, check_config
 from legged_gait.utils.math import vec3
 
 #: What evaluation switches off (`legged_gait.envs.config.play_variant`), reported with every result.
@@ -52,7 +52,8 @@ def eval_env_cfg(
     test_track: bool = True,
     worlds: Sequence[WorldCfg] = (),
 ) -> EnvCfg:
-    """Env config for evaluation: the run's ``env.yaml`` beside ``checkpoint`` (else the task's defaults) in its
+    """Env config for evaluation: the run's (``env.yaml`` beside ``checkpoint``, else the config saved in it, else
+    the task's defaults: `legged_gait.algo.run_files.run_env_cfg`) in its
     `play_variant`, with commands not resampled within the run and no time-out before ``duration_s`` [s].
 
     ``test_track``: the env will get a prebuilt track (``make_test_terrain``), so ``terrain.mesh_type`` is set to
@@ -60,10 +61,11 @@ def eval_env_cfg(
     as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
     exist at construction).
     """
+    from legged_gait.algo.run_files import run_env_cfg
     from legged_gait.tasks import get_task
 
-    path = Path(checkpoint).parent / "env.yaml" if checkpoint is not None else None
-    cfg = load_yaml(EnvCfg, path, validate=False) if path is not None and path.is_file() else get_task(task).env_cfg()
+    saved = run_env_cfg(checkpoint)[0] if checkpoint is not None and Path(checkpoint).is_file() else None
+    cfg = saved if saved is not None else get_task(task).env_cfg()
     play_variant(cfg)
     if test_track:
         cfg.terrain.mesh_type = "terrain"

@@ -36,7 +36,7 @@ from torch import Tensor
 
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.data import CONTACT_BODIES, MDPEnv, RobotData
-from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids
+from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids, gait_agreement
 from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
 from legged_gait.envs.mdp.gait import GaitClock
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group, ObservationManager
@@ -158,6 +158,9 @@ class GaitEnv(VecEnv):
         self.env_origins = torch.zeros(n, 3, device=dev)
         self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        # steps each episode has really run since its reset (rsl-rl randomizes episode_length_buf at the start of a
+        # fresh run, so the first episodes are shorter than their episode_length_buf says)
+        self._steps_alive = torch.zeros(n, dtype=torch.long, device=dev)
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
         self._lin_err_sum = torch.zeros(n, device=dev)  # episode sum of ||v_xy^cmd - v_xy|| [m/s] (diagnostics)
@@ -288,6 +291,7 @@ class GaitEnv(VecEnv):
         ``_rewards``, ``_dones``, ``_camp_terminal`` and ``extras``)."""
         cfg = self.cfg
         self.episode_length_buf += 1
+        self._steps_alive += 1
         self.common_step_counter += 1
         self.gait.step()
         self._refresh_state()
@@ -308,7 +312,10 @@ class GaitEnv(VecEnv):
         rewards = torch.where(lost, torch.zeros_like(rewards), rewards)
         raw = self.reward_manager.raw
         lin_err, ang_err = lin_vel_error(self), ang_vel_error(self)
-        self.command_sampler.accumulate(lin_err, ang_err)
+        agreement = gait_agreement(
+            self.data.foot_force_w, self.gait.contact_des(), cfg.commands.contact_force_threshold
+        )
+        self.command_sampler.accumulate(lin_err, ang_err, agreement)
         self.command_sampler.set_fell(terminated & ~time_outs)
         self._lin_err_sum += lin_err
         self._cmd_disp_w += commanded_displacement(yaw_from_quat(self.data.base_quat_w), self.commands[:, :2], self.dt)
@@ -396,10 +403,12 @@ class GaitEnv(VecEnv):
             self._log_episodes(mask)
         # terrain curriculum from the episode that just ended (adaptive group): distance from the spawn point
         if self.has_terrain:
-            run_fraction = self.episode_length_buf.float() / float(self.max_episode_length)
+            run_fraction = self.run_fraction()
             dist = torch.linalg.norm(self.data.base_pos_w[:, :2] - self.spawn_xy, dim=-1)
             cmd_dist = torch.linalg.norm(self._cmd_disp_w, dim=-1)
             up, down, judged = self.terrain_curriculum.judge(dist, cmd_dist, run_fraction)
+            whole = self.whole_episode()
+            up, down, judged = up & whole, down & whole, judged & whole
             ended = mask & (self.episode_length_buf > 0)
             self.terrain_curriculum.record(ended, up, down, judged)
             self.terrain_curriculum.update(up & ended, down & ended)
@@ -436,9 +445,20 @@ class GaitEnv(VecEnv):
         self.data.action.masked_fill_(m1, 0.0)
         self.data.last_action.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
+        self._steps_alive.masked_fill_(mask, 0)
         for acc in (self._lin_err_sum, self._contact_sum):
             acc.masked_fill_(mask, 0.0)
         self._cmd_disp_w.masked_fill_(mask.unsqueeze(-1), 0.0)
+
+    def whole_episode(self) -> Tensor:
+        """(N,) bool: the episode started at step 0. rsl-rl starts a fresh run with random ``episode_length_buf``,
+        so its first episodes are the tails of episodes: the terrain curriculum does not judge them (as the
+        command curriculum does not judge a segment cut short)."""
+        return self.episode_length_buf == self._steps_alive
+
+    def run_fraction(self) -> Tensor:
+        """(N,) fraction of the episode length that each episode has really run (steps since its reset)."""
+        return self._steps_alive.float() / float(self.max_episode_length)
 
     def _resample_commands(self, mask: Tensor) -> None:
         mask = mask & ~self.command_held  # held commands (cfg.worlds) survive segments and resets
@@ -564,7 +584,15 @@ class GaitEnv(VecEnv):
     # ------------------------------------------------------------------ checkpointing of curricula
     #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
     #: origins and spawn points they were scored against (``episode_length_buf`` included).
-    _EPISODE_STATE = ("commands", "env_origins", "spawn_xy", "episode_length_buf", "_lin_err_sum", "_cmd_disp_w")
+    _EPISODE_STATE = (
+        "commands",
+        "env_origins",
+        "spawn_xy",
+        "episode_length_buf",
+        "_steps_alive",
+        "_lin_err_sum",
+        "_cmd_disp_w",
+    )
 
     def state_dict(self) -> dict:
         return {
@@ -590,6 +618,8 @@ class GaitEnv(VecEnv):
                 current = getattr(self, name, None) if name in self._EPISODE_STATE else None
                 if current is not None and current.shape == value.shape:  # older checkpoints: other accumulators
                     current.copy_(value.to(self.device))
+            if "_steps_alive" not in episode and "episode_length_buf" in episode:  # before 2026-12-18: whole episodes
+                self._steps_alive.copy_(self.episode_length_buf)
             self._set_obs("command", self.commands.clone())
 
 

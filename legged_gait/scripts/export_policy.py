@@ -31,12 +31,12 @@ from legged_gait.utils.config import ConfigError
 
 
 def _run_action_scale(checkpoint: str) -> list[float] | None:
-    """The 12 joint scales of the run's ``env.yaml`` (the env the policy was trained in), None without one."""
-    from legged_gait.envs.config import EnvCfg
-    from legged_gait.utils.config import load_yaml
+    """The 12 joint scales of the run's env config (``env.yaml`` beside the checkpoint, else the one saved in it: the
+    env the policy was trained in), None without one."""
+    from legged_gait.algo.run_files import run_env_cfg
 
-    env_yaml = Path(checkpoint).parent / "env.yaml"
-    return load_yaml(EnvCfg, env_yaml).control.joint_scale() if env_yaml.is_file() else None
+    cfg, _ = run_env_cfg(checkpoint, validate=True)
+    return cfg.control.joint_scale() if cfg is not None else None
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -54,7 +54,15 @@ import torch
 
 from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
-from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
+from legged_gait.utils.config import (
+    ConfigError,
+    apply_overrides,
+    check_config,
+    dump_yaml,
+    from_dict,
+    load_yaml,
+    to_dict,
+)
 
 DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
@@ -95,6 +103,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="checkpoint to continue from (optimizer, D, curricula, iteration, total steps) in a NEW run directory",
     )
     p.add_argument("--fresh_config", action="store_true", help="with --resume: use the task's configs, not the run's")
+    p.add_argument(
+        "--command_grids",
+        choices=("checkpoint", "initial"),
+        default="checkpoint",
+        help="with --resume: keep the checkpoint's command-curriculum grids, or restart them from the task's initial "
+        "cells (continuing a policy on a task whose curriculum changed: docs/training.md)",
+    )
     p.add_argument("--set", dest="overrides", nargs="*", default=[], help="key=value overrides (env.* for the env)")
     p.add_argument("--log_root", default=DEFAULT_LOG_ROOT, help="root of the run directories (default ./logs)")
     p.add_argument(
@@ -180,6 +195,109 @@ def _load_run_configs(run_dir: Path):
     return load_yaml(EnvCfg, env_yaml, validate=False), load_yaml(TrainCfg, train_yaml, validate=False)
 
 
+def _checkpoint_configs(state: dict, checkpoint: str):
+    """(env_cfg, train_cfg) saved inside a checkpoint (``configs``, since 2026-12-18), or None."""
+    from legged_gait.algo.config import TrainCfg
+    from legged_gait.algo.run_files import CONFIGS_KEY
+    from legged_gait.envs.config import EnvCfg
+
+    configs = state.get(CONFIGS_KEY)
+    if not isinstance(configs, dict) or not isinstance(configs.get("env"), dict):
+        return None
+    env = from_dict(EnvCfg, configs["env"], prefix="--resume: configs.env", validate=False)
+    train = from_dict(TrainCfg, configs.get("train") or {}, prefix="--resume: configs.train", validate=False)
+    return env, train
+
+
+#: Fields that differ between runs of one task by design (sizes, seeds, names, evaluation worlds): not reported as a
+#: difference between a resumed run's configs and its task's.
+PER_RUN_FIELDS = (
+    "env.num_envs",
+    "env.seed",
+    "env.terrain.seed",
+    "env.worlds",
+    "env.gait.condition_grid",
+    "train.seed",
+    "train.runner.max_iterations",
+    "train.runner.run_name",
+)
+
+
+def _flat(data, prefix: str) -> dict[str, object]:
+    if isinstance(data, dict):
+        out: dict[str, object] = {}
+        for k, v in data.items():
+            out.update(_flat(v, f"{prefix}.{k}"))
+        return out
+    return {prefix: data}
+
+
+def config_differences(run_env, run_train, task: str, run_raw: dict | None = None) -> tuple[list[str], list[str]]:
+    """(differences, missing) of a resumed run's configs against ``task``'s current ones: ``"key: run X, task Y"`` for
+    every field whose value differs (``PER_RUN_FIELDS`` aside), and the fields the run's saved files lack (added to
+    the configs after the run was written; they take their defaults). ``run_raw``: the saved mappings as read
+    ({"env": ..., "train": ...}), for the missing fields."""
+    from legged_gait.tasks import task_configs
+
+    task_env, task_train = task_configs(task, [], validate=False)
+    run = {**_flat(to_dict(run_env), "env"), **_flat(to_dict(run_train), "train")}
+    cur = {**_flat(to_dict(task_env), "env"), **_flat(to_dict(task_train), "train")}
+    skip = lambda k: any(k == f or k.startswith(f + ".") for f in PER_RUN_FIELDS)  # noqa: E731
+    diffs = [f"{k}: run {run.get(k)!r}, task {v!r}" for k, v in cur.items() if not skip(k) and run.get(k) != v]
+    missing: list[str] = []
+    if run_raw is not None:
+        saved = {**_flat(run_raw.get("env") or {}, "env"), **_flat(run_raw.get("train") or {}, "train")}
+        missing = [k for k in cur if not skip(k) and k not in saved and not any(s.startswith(k + ".") for s in saved)]
+    return diffs, missing
+
+
+def _raw_run_files(run_dir: Path) -> dict:
+    """The run directory's env.yaml / train.yaml as plain mappings (for the fields they lack)."""
+    import yaml
+
+    out = {}
+    for key, name in (("env", "env.yaml"), ("train", "train.yaml")):
+        f = run_dir / name
+        data = yaml.safe_load(f.read_text()) if f.is_file() else None
+        out[key] = data if isinstance(data, dict) else {}
+    return out
+
+
+def _note_stale_configs(args: argparse.Namespace, env_cfg, train_cfg, raw: dict | None) -> None:
+    """A plain resume trains the run's configs: say where they differ from the task's current ones."""
+    diffs, missing = config_differences(env_cfg, train_cfg, args.task, raw)
+    if not diffs and not missing:
+        return
+    shown = "; ".join(diffs[:6]) + (f"; ... ({len(diffs) - 6} more)" if len(diffs) > 6 else "")
+    text = f"--resume: training the run's configs, which differ from task {args.task}'s current ones"
+    if diffs:
+        text += f" in {len(diffs)} field(s) ({shown})"
+    if missing:
+        text += (
+            f"{' and' if diffs else ''} lack {len(missing)} field(s) added since ({', '.join(missing[:6])}"
+            + (", ..." if len(missing) > 6 else "")
+            + "; they take their defaults)"
+        )
+    args.notes.append(text + f"; add --fresh_config to train task {args.task}'s current configs from these weights")
+
+
+def _grid_of_the_dataset(args: argparse.Namespace, env_cfg, train_cfg) -> None:
+    """A resumed run's saved condition grid that the CAMP dataset no longer has (the dataset was regenerated) is
+    replaced by the dataset's, with a note (unless the grid was set on the command line)."""
+    from legged_gait.tasks import check_condition_grid_matches, resolve_condition_grid
+
+    if any(o.split("=", 1)[0].strip() in ("env.gait.condition_grid", "gait.condition_grid") for o in args.overrides):
+        return
+    try:
+        check_condition_grid_matches(env_cfg, train_cfg)
+    except ConfigError as e:
+        env_cfg.gait.condition_grid = None
+        resolve_condition_grid(env_cfg, train_cfg)
+        args.notes.append(
+            f"--resume: the run's condition grid does not match the CAMP dataset ({e}); using the dataset's"
+        )
+
+
 def _task_of_run_dir(checkpoint: Path) -> str | None:
     """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
     from legged_gait.tasks import list_tasks
@@ -217,6 +335,8 @@ def resolve_configs(args: argparse.Namespace):
         # every op then waits for a busy core (measured: 80 s vs 7 s per iteration of tools/cpu_trot.sh)
         torch.set_num_threads(1)
         print("[train] --device cpu: one torch thread (set OMP_NUM_THREADS to choose)", flush=True)
+    if args.command_grids != "checkpoint" and args.resume is None:
+        raise ConfigError("--command_grids: only with --resume (a fresh run starts from the initial cells)")
     args.checkpoint, args.notes = None, []
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
@@ -235,9 +355,22 @@ def resolve_configs(args: argparse.Namespace):
             args.notes.append(f"--resume: weights of task {ckpt_task}, configs of --task {args.task} (--fresh_config)")
     args.task = args.task or DEFAULT_TASK
     get_task(args.task)  # unknown task: ConfigError naming it
-    run_cfgs = None
+    run_cfgs, raw = None, None
     if args.resume is not None and not args.fresh_config:
-        run_cfgs = _load_run_configs(Path(args.resume).parent)
+        run_dir = Path(args.resume).parent
+        run_cfgs = _load_run_configs(run_dir)
+        if run_cfgs is not None:
+            raw = _raw_run_files(run_dir)
+        else:  # a checkpoint copied out of its run directory: the configs saved in it, else the task's (said)
+            run_cfgs = _checkpoint_configs(args.checkpoint, args.resume)
+            if run_cfgs is not None:
+                args.notes.append(f"--resume: the configs saved in {args.resume} (no env.yaml / train.yaml beside it)")
+                raw = args.checkpoint.get("configs")
+            else:
+                args.notes.append(
+                    f"--resume: neither env.yaml / train.yaml beside {args.resume} nor configs saved in it (a "
+                    f"checkpoint before 2026-12-18): training task {args.task}'s current configs"
+                )
     if run_cfgs is not None:
         env_cfg, train_cfg = run_cfgs
         env_o, train_o = split_overrides(args.overrides)
@@ -259,6 +392,9 @@ def resolve_configs(args: argparse.Namespace):
         env_cfg.seed += args.rank
         env_cfg.terrain.seed += args.rank
     resolve_condition_grid(env_cfg, train_cfg)
+    if run_cfgs is not None:
+        _grid_of_the_dataset(args, env_cfg, train_cfg)
+        _note_stale_configs(args, env_cfg, train_cfg, raw)
     check_config(env_cfg)
     check_config(train_cfg)
     return env_cfg, train_cfg
@@ -433,6 +569,7 @@ def main(argv: list[str] | None = None) -> Path | None:
                 env, train_cfg.to_rsl_rl_dict(), log_dir=None if log_dir is None else str(log_dir), device=args.device
             )
             runner.task_name = args.task
+            runner.run_configs = {"env": to_dict(env_cfg), "train": to_dict(train_cfg)}
             if args.resume:
                 # distributed: every rank loads the same checkpoint onto its own device
                 try:
@@ -441,6 +578,10 @@ def main(argv: list[str] | None = None) -> Path | None:
                     first = (str(e).strip().splitlines() or [type(e).__name__])[0]
                     first = first if len(first) <= 160 else first[:157] + "..."
                     raise CLIError(f"--resume: {args.resume} does not fit this run's networks: {first}") from e
+                if args.command_grids == "initial":
+                    sampler = env.command_sampler
+                    sampler.weights.copy_(sampler.initial_weights())
+                    print(f"{tag} command grids restarted from the task's initial cells (--command_grids)", flush=True)
                 end = runner.current_learning_iteration + train_cfg.runner.max_iterations - 1
                 print(
                     f"{tag} resumed from {args.resume} at iteration {runner.current_learning_iteration} "

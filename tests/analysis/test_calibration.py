@@ -77,3 +77,20 @@ def test_markdown_and_cli(report, tmp_path, capsys):
         script.main(["--checkpoint", str(SHIPPED), "--num_envs", "1"])
     assert e.value.code == 2
     assert "calibration.num_envs" in capsys.readouterr().err
+
+
+def test_gait_adherence_and_the_pass_rates_with_and_without_the_gate(report):
+    """Per gait grid: the mean C_des agreement, and the pass rate with the gait gate is at most the rate of the
+    velocity thresholds alone (and of the gate alone); the quartiles and samples carry the agreement."""
+    gaits = [g for g in ("walk", "trot", "pace", "pronk", "bound") if g in report["segments"]]
+    assert gaits
+    for g in gaits:
+        r = report["segments"][g]
+        assert 0.0 <= r["mean_agreement"] <= 1.0
+        assert r["pass_rate"] <= min(r["speed_pass_rate"], r["gait_ok_rate"]) + 1e-9
+        agree = [s[2] for s in report["segment_samples"][g]]
+        assert sum(agree) / len(agree) == pytest.approx(r["mean_agreement"], rel=1e-3)
+        q = report["segment_errors"][g]["agreement"]
+        assert 0.0 <= q[0] <= q[1] <= q[2] <= 1.0
+    assert report["segments"]["fixed"]["gait_ok_rate"] == 1.0  # no gait commanded: no gate
+    assert "passed, no gate" in report_markdown(report)

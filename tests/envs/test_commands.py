@@ -8,11 +8,13 @@ from torch import Tensor
 
 from legged_gait.envs.mdp.commands import (
     AGILE_CID,
+    CURRICULUM_NAMES,
     FIXED_CID,
     STANDING_CID,
     CommandCfg,
     CommandSampler,
     curriculum_ids,
+    gait_agreement,
 )
 from legged_gait.utils.config import ConfigError, from_dict
 
@@ -97,7 +99,8 @@ def test_errors_above_the_thresholds_change_nothing(lin, ang):
     ok = _run_segment(s, lin, ang)
     assert not bool(ok[0])
     assert torch.equal(s.weights, before)
-    expected = [1.0, 0.0, lin, ang, float(lin < 0.24), float(ang < 0.3)]  # judged, not passed
+    # judged, not passed; no agreement given (1): the gait gate is met, the speed is not
+    expected = [1.0, 0.0, lin, ang, float(lin < 0.24), float(ang < 0.3), 0.0, 1.0, 1.0]
     assert s.segment_counts[2].tolist() == pytest.approx(expected, rel=1e-5)
 
 
@@ -254,3 +257,51 @@ def test_cell_sampling_follows_weights_without_multinomial():
     counts = torch.bincount(cells, minlength=5).float() / cells.numel()
     assert counts[[0, 2, 4]].sum() == 0.0
     assert abs(float(counts[1]) - 0.25) < 0.01 and abs(float(counts[3]) - 0.75) < 0.01
+
+
+def _run_gait_segment(s: CommandSampler, agreement: float, lin_err: float = 0.1, ang_err: float = 0.1) -> Tensor:
+    """A whole segment with constant velocity errors and per-step C_des agreement, finished."""
+    n = s.num_envs
+    for _ in range(s.segment_steps):
+        s.accumulate(torch.full((n,), lin_err), torch.full((n,), ang_err), torch.full((n,), agreement))
+    return s.finish_segment_where(torch.ones(n, dtype=torch.bool))
+
+
+@pytest.mark.parametrize("cid", [0, 2, 4])
+def test_gait_gate_a_tracked_segment_with_the_wrong_pattern_does_not_grow_the_grid(cid):
+    """Issue 29: a gait's grid grows only when the command is tracked *with that gait*: the same velocity errors
+    pass at a C_des agreement of 0.9 and fail at 0.6 (below the 0.70 gate), and the report counts both sides."""
+    s = CommandSampler(1, dt=0.02)
+    s.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([cid]))
+    s.cells[:] = cell_of(s, 0.75, 0.75)
+    before = s.weights.clone()
+    assert not bool(_run_gait_segment(s, 0.6)[0])
+    assert torch.equal(s.weights, before)
+    assert bool(_run_gait_segment(s, 0.9)[0])
+    assert float(s.weights[cid, cell_of(s, 1.25, 1.25)]) == pytest.approx(0.2)
+    r = s.segment_report()[CURRICULUM_NAMES[cid]]
+    assert r["segments"] == 2 and r["passed"] == 1
+    assert r["speed_pass_rate"] == 1.0 and r["gait_ok_rate"] == 0.5  # without the gate both would have passed
+    assert r["mean_agreement"] == pytest.approx(0.75, abs=1e-5)
+
+
+def test_gait_gate_spares_the_agile_grid_and_can_be_switched_off():
+    """The agile grid (adaptive group, no commanded gait) ignores the agreement; threshold 0 disables the gate."""
+    s = CommandSampler(1, dt=0.02)
+    s.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([AGILE_CID]))
+    s.cells[:] = cell_of(s, 0.75, 0.75)
+    assert bool(_run_gait_segment(s, 0.0)[0])
+    off = CommandSampler(1, CommandCfg(gait_agreement_threshold=0.0), dt=0.02)
+    off.sample_where(torch.ones(1, dtype=torch.bool), torch.tensor([1]))
+    off.cells[:] = cell_of(off, 0.75, 0.75)
+    assert bool(_run_gait_segment(off, 0.0)[0])
+
+
+def test_gait_agreement_on_hand_made_contacts():
+    """Per-step C_des agreement: the fraction of legs whose contact (||f|| > 1 N) equals C_des > 0.5."""
+    force = torch.zeros(2, 4, 3)
+    force[0, :, 2] = torch.tensor([50.0, 0.0, 0.0, 50.0])  # a trot pair down
+    force[1, :, 2] = torch.tensor([50.0, 50.0, 50.0, 0.5])  # 0.5 N: not a contact
+    c_des = torch.tensor([[0.99, 0.01, 0.02, 0.97], [0.99, 0.01, 0.02, 0.97]])
+    assert gait_agreement(force, c_des).tolist() == pytest.approx([1.0, 0.25])
+    assert gait_agreement(force, c_des, force_threshold=0.1).tolist() == pytest.approx([1.0, 0.5])

@@ -385,3 +385,75 @@ def test_cpu_run_without_num_envs_gets_the_cpu_default(capsys):
     assert f"using {train.CPU_DEFAULT_NUM_ENVS} envs" in capsys.readouterr().out
     args = train.parse_args(["--task", "go1_gaits_flat", "--device", "cpu", "--num_envs", "16"])
     assert train.resolve_configs(args)[0].num_envs == 16
+
+
+# ------------------------------------------------------------- what a resume trains (issues 29 item 4, 34 items 1, 3)
+
+
+def test_checkpoints_carry_their_configs_and_a_copied_one_resumes_with_them(first_run, tmp_path, capsys):
+    """A checkpoint copied out of its run directory resumes with the configs saved in it (the first run's 4 steps
+    per env), not the task's defaults (24), and says so; one with neither says it trains the task's configs."""
+    _, log_dir = first_run
+    ckpt = torch.load(log_dir / "model_2.pt", weights_only=False)
+    assert ckpt["configs"]["train"]["runner"]["num_steps_per_env"] == 4 and ckpt["configs"]["env"]["num_envs"] == 16
+    alone = tmp_path / "alone" / "model_2.pt"
+    alone.parent.mkdir()
+    shutil.copy(log_dir / "model_2.pt", alone)
+    args = train.parse_args(["--resume", str(alone), "--device", "cpu"])
+    env_cfg, train_cfg = train.resolve_configs(args)
+    assert train_cfg.runner.num_steps_per_env == 4 and env_cfg.num_envs == 16 and args.task == "go1_gaits_flat"
+    assert any("configs saved in" in n for n in args.notes)
+    del ckpt["configs"]
+    torch.save(ckpt, alone)
+    args = train.parse_args(["--resume", str(alone), "--device", "cpu", "--num_envs", "16"])
+    _, train_cfg = train.resolve_configs(args)
+    assert train_cfg.runner.num_steps_per_env == 24
+    assert any("training task go1_gaits_flat's current configs" in n for n in args.notes)
+
+
+def test_a_plain_resume_says_where_the_runs_configs_differ_from_the_tasks(first_run, tmp_path):
+    _, log_dir = first_run
+    run = tmp_path / "go1_gaits_flat" / "old"
+    shutil.copytree(log_dir, run, ignore=shutil.ignore_patterns("events*", "git"))
+    env = yaml.safe_load((run / "env.yaml").read_text())
+    del env["commands"]["gait_agreement_threshold"]  # a field added after this run was written
+    env["noise"]["height_scan"] = 0.1
+    (run / "env.yaml").write_text(yaml.safe_dump(env))
+    args = train.parse_args(["--resume", str(run / "model_2.pt"), "--device", "cpu"])
+    env_cfg, _ = train.resolve_configs(args)
+    (note,) = [n for n in args.notes if "differ from task" in n]
+    assert "train.runner.num_steps_per_env: run 4, task 24" in note and "env.noise.height_scan: run 0.1" in note
+    assert "env.commands.gait_agreement_threshold" in note and "added since" in note and "--fresh_config" in note
+    assert env_cfg.noise.height_scan == 0.1  # a plain resume still trains the run's configs
+    args = train.parse_args(["--resume", str(run / "model_2.pt"), "--device", "cpu", "--fresh_config"])
+    train.resolve_configs(args)
+    assert not any("differ from task" in n for n in args.notes)
+
+
+def test_the_readmes_resume_of_the_shipped_policy_resolves():
+    """``train.py --resume resources/policies/go1_gaits/model.pt`` (the README): the run's condition grid predates
+    the regenerated dataset, so the dataset's is taken with a note instead of exit 2."""
+    shipped = go1.resource_path("policies", "go1_gaits", "model.pt")
+    args = train.parse_args(["--resume", str(shipped), "--device", "cpu", "--num_envs", "16"])
+    env_cfg, train_cfg = train.resolve_configs(args)
+    train.preflight(args, env_cfg, train_cfg)  # no ConfigError: the grid is the dataset's
+    assert any("condition grid does not match the CAMP dataset" in n for n in args.notes)
+    assert any("differ from task go1_gaits" in n for n in args.notes)
+
+
+def test_command_grids_restart_from_the_initial_cells_on_request(first_run, tmp_path):
+    from legged_gait.envs.mdp.commands import CommandSampler
+
+    _, log_dir = first_run
+    run = tmp_path / "go1_gaits_flat" / "grown"
+    shutil.copytree(log_dir, run, ignore=shutil.ignore_patterns("events*", "git"))
+    ckpt = torch.load(run / "model_2.pt", weights_only=False)
+    ckpt["env_state_dict"]["command_sampler"]["weights"].fill_(1.0)  # every cell enabled
+    torch.save(ckpt, run / "model_2.pt")
+    argv = ["--device", "cpu", "--max_iterations", "1", "--log_root", str(tmp_path / "logs"), "--resume"]
+    resumed = train.main([*argv, str(run / "model_2.pt"), "--command_grids", "initial"])
+    weights = torch.load(Path(resumed) / "model_3.pt", weights_only=False)["env_state_dict"]["command_sampler"]
+    initial = CommandSampler(16).initial_weights()
+    assert torch.equal(weights["weights"], initial)  # 4 steps per env: no 10 s segment finished to grow them
+    with pytest.raises(SystemExit):
+        train.main(["--task", "go1_gaits_flat", "--device", "cpu", "--command_grids", "initial"])

@@ -9,8 +9,15 @@ tracked a whole command segment with a mean velocity error below ``lin_error_thr
 and ``ang_error_threshold`` [rad/s] (|omega_z^cmd - omega_z|), the weights of the cell it used and of its neighbours
 (+-``neighbor_cells`` cells in each direction) grow by ``weight_step`` (clipped to 1): a zero-weight neighbour becomes
 enabled. The thresholds are velocity errors, not reward values, so they do not depend on the reward kernel; a
-segment cut short by a fall never passes. Per grid, ``segment_counts`` keeps (segments judged, passed, sum of the
-segments' mean lin error, sum of mean yaw error) for logging and calibration (`legged_gait.analysis.calibration`).
+segment cut short by a fall never passes.
+
+Gait-adherence gate (the paper grows a gait's ranges when its command is tracked *with that gait*; walk-these-ways
+also requires its contact terms to pass): on the common gaits' grids (walk .. bound) a segment passes only if,
+beside the velocity errors, its mean C_des agreement (the fraction of (step, leg) samples whose contact
+||f_i|| > ``contact_force_threshold`` equals C_i^des > 0.5, `gait_agreement`) is at least
+``gait_agreement_threshold`` (0 disables the gate). The agile grid (adaptive group, no commanded gait) has no gate.
+Per grid, ``segment_counts`` keeps the segments judged and passed, their error and agreement sums and the pass
+counts of each threshold alone (``SEGMENT_COUNTS``) for logging and calibration (`legged_gait.analysis.calibration`).
 
 Heading commands (legged_gym) for the adaptive group on the terrain curriculum (``adaptive_heading``): instead of a
 yaw rate, a target heading is drawn uniformly in [-pi, pi) and omega_z^cmd = clip(``heading_stiffness`` x
@@ -62,8 +69,22 @@ LEARNING_CIDS: tuple[int, ...] = (*range(NUM_GAITS), AGILE_CID)  # grids that gr
 #: constant of ~500 steps, ~20 PPO iterations).
 RECENT_DECAY = 0.999
 #: Columns of `CommandSampler.segment_counts`: segments judged, passed, sums of their mean lin [m/s] and yaw [rad/s]
-#: errors, and how many were below the lin / the yaw threshold alone.
-SEGMENT_COUNTS = ("judged", "passed", "lin_error_sum", "ang_error_sum", "lin_ok", "ang_ok")
+#: errors, how many were below the lin / the yaw threshold alone, how many met both velocity thresholds over a whole
+#: segment (what passed without the gait gate), how many met the gait gate alone, and the sum of their mean C_des
+#: agreements.
+SEGMENT_COUNTS = (
+    "judged",
+    "passed",
+    "lin_error_sum",
+    "ang_error_sum",
+    "lin_ok",
+    "ang_ok",
+    "speed_passed",
+    "gait_ok",
+    "agreement_sum",
+)
+#: Grids with a commanded gait (the gait-adherence gate applies to them).
+GATED_CIDS: tuple[int, ...] = tuple(range(NUM_GAITS))
 
 
 def _num_bins(name: str, limits: Sequence[float], width: float) -> int:
@@ -109,6 +130,12 @@ class CommandCfg:
     neighbor_cells: Annotated[int, Ge(0)] = 1  # cells enabled around a successful one, per direction
     weight_step: Annotated[float, Gt(0), Le(1)] = 0.2  # weight added per success (walk-these-ways), clipped to 1
     small_command_threshold: Annotated[float, Ge(0)] = 0.2  # ||v_xy^cmd|| below this -> v_xy^cmd = 0 [m/s]
+    # gait-adherence gate of the common gaits' grids (module docstring): segment-mean C_des agreement needed to pass
+    # (0: no gate). Measured in training conditions (calibrate.py, docs/training.md "Gait-adherence gate"): the
+    # shipped CPU trot's segments have a median agreement of 0.75 and keep 21 of their 24 % passes at 0.70; the GPU
+    # policy's pace and bound (not the commanded gaits) 0.54-0.56, none at or above 0.65
+    gait_agreement_threshold: Annotated[float, Ge(0), Le(1)] = 0.70
+    contact_force_threshold: Annotated[float, Gt(0)] = 1.0  # ||f_i|| [N] above which a foot counts as in contact
 
     @staticmethod
     def upgrade_legacy(data: dict, prefix: str = "") -> dict:
@@ -138,6 +165,14 @@ class CommandCfg:
         _check_on_edges("adaptive_wz", self.adaptive_wz, self.wz_limits, self.wz_bin)
 
 
+def gait_agreement(foot_force: Tensor, contact_des: Tensor, force_threshold: float = 1.0) -> Tensor:
+    """(N,) fraction of the four legs whose contact (``||foot_force (N, 4, 3)|| > force_threshold`` [N]) equals the
+    desired contact ``contact_des (N, 4) > 0.5`` (`GaitClock.contact_des`): the per-step C_des agreement (the
+    evaluation's measure, `analysis.metrics.gait_fidelity`)."""
+    contact = torch.linalg.norm(foot_force, dim=-1) > force_threshold
+    return (contact == (contact_des > 0.5)).float().mean(dim=-1)
+
+
 def curriculum_ids(gait_id: Tensor, is_common: Tensor, agile: Tensor) -> Tensor:
     """(N,) long curriculum id per env: gait_id (0..5) for the common group, 6 agile / 7 fixed otherwise."""
     adaptive = torch.where(agile, torch.full_like(gait_id, AGILE_CID), torch.full_like(gait_id, FIXED_CID))
@@ -160,12 +195,23 @@ class CommandSampler(TensorState):
     Attributes: ``weights (NUM_CURRICULA, C)`` sampling weight per cell, C = n_vx * n_wz, cell
     ``c = i_vx * n_wz + i_wz``; ``cell_vx (C,)``, ``cell_wz (C,)`` cell centres; per env ``cells (N,)`` and
     ``curriculum_ids (N,)`` of the last sample, ``lin_sum`` [m/s], ``ang_sum`` [rad/s], ``steps (N,)`` velocity-error
-    accumulators of the current command segment, ``heading (N,)`` target heading [rad] and ``heading_mode (N,)``
+    accumulators of the current command segment, ``gait_sum (N,)`` the sum of the per-step C_des agreement,
+    ``heading (N,)`` target heading [rad] and ``heading_mode (N,)``
     bool (heading commands, see the module docstring); ``segment_counts (NUM_CURRICULA, 6)`` since construction,
     columns ``SEGMENT_COUNTS`` (not checkpointed).
     """
 
-    _STATE = ("weights", "cells", "curriculum_ids", "lin_sum", "ang_sum", "steps", "heading", "heading_mode")
+    _STATE = (
+        "weights",
+        "cells",
+        "curriculum_ids",
+        "lin_sum",
+        "ang_sum",
+        "gait_sum",
+        "steps",
+        "heading",
+        "heading_mode",
+    )
 
     def __init__(self, num_envs: int, cfg: CommandCfg | None = None, dt: float = 0.02, device="cpu"):
         self.cfg = cfg = ensure_checked(cfg or CommandCfg(), "commands")
@@ -186,12 +232,15 @@ class CommandSampler(TensorState):
         self.curriculum_ids = torch.full((num_envs,), FIXED_CID, dtype=torch.long, device=self.device)
         self.lin_sum = torch.zeros(num_envs, device=self.device)
         self.ang_sum = torch.zeros(num_envs, device=self.device)
+        self.gait_sum = torch.zeros(num_envs, device=self.device)
         self.steps = torch.zeros(num_envs, device=self.device)
+        self.gated = torch.zeros(NUM_CURRICULA, dtype=torch.bool, device=self.device)  # grids with the gait gate
+        self.gated[list(GATED_CIDS)] = cfg.gait_agreement_threshold > 0.0
         self.heading = torch.zeros(num_envs, device=self.device)
         self.heading_mode = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
         self.segment_counts = torch.zeros(NUM_CURRICULA, len(SEGMENT_COUNTS), device=self.device)
         self.recent_counts = torch.zeros_like(self.segment_counts)  # decaying, for logging
-        # tools (calibration) set a list: every finish_segment_where appends (N, 4) [grid, lin, ang, judged]
+        # tools (calibration) set a list: every finish_segment_where appends (N, 5) [grid, lin, ang, judged, agreement]
         self.segment_log: list[Tensor] | None = None
         self._fell = torch.zeros(num_envs, dtype=torch.bool, device=self.device)
         self.segment_steps = max(1, int(round(cfg.resample_time_s / self.dt)))
@@ -231,7 +280,7 @@ class CommandSampler(TensorState):
         self.heading.copy_(torch.where(mask, heading, self.heading))
         mode = (cids == FIXED_CID) & self.cfg.adaptive_heading
         self.heading_mode.copy_(torch.where(mask, mode, self.heading_mode))
-        for acc in (self.lin_sum, self.ang_sum, self.steps):
+        for acc in (self.lin_sum, self.ang_sum, self.gait_sum, self.steps):
             acc.masked_fill_(mask, 0.0)
         return cmd
 
@@ -268,11 +317,15 @@ class CommandSampler(TensorState):
         self.weights.copy_((self.weights + grow).clamp(max=1.0))
         return ok
 
-    def accumulate(self, lin_error: Tensor, ang_error: Tensor) -> None:
-        """Add this step's velocity errors (N,) [m/s], [rad/s] (`rewards.lin_vel_error` / `ang_vel_error`) to the
-        segment sums."""
+    def accumulate(self, lin_error: Tensor, ang_error: Tensor, agreement: Tensor | None = None) -> None:
+        """Add this step's velocity errors (N,) [m/s], [rad/s] (`rewards.lin_vel_error` / `ang_vel_error`) and C_des
+        agreement (N,) in [0, 1] (`gait_agreement`; None: 1, a perfect match) to the segment sums."""
         self.lin_sum.add_(lin_error)
         self.ang_sum.add_(ang_error)
+        if agreement is None:
+            self.gait_sum.add_(1.0)
+        else:
+            self.gait_sum.add_(agreement)
         self.steps.add_(1.0)
 
     def segment_errors(self) -> tuple[Tensor, Tensor]:
@@ -280,29 +333,50 @@ class CommandSampler(TensorState):
         steps = self.steps.clamp(min=1.0)
         return self.lin_sum / steps, self.ang_sum / steps
 
+    def segment_agreement(self) -> Tensor:
+        """(N,) mean C_des agreement of the current segments so far (1 before the first step)."""
+        return torch.where(self.steps > 0, self.gait_sum / self.steps.clamp(min=1.0), torch.ones_like(self.steps))
+
     def finish_segment_where(self, mask: Tensor) -> Tensor:
         """End the command segments of the envs in ``mask (N,)`` (at resample or reset) and grow the grids from
         them; returns the success mask (N,) (False outside ``mask``). No host sync.
 
         A segment is judged when it ran its whole ``resample_time_s``; it passes when its mean errors are below
-        ``lin_error_threshold`` and ``ang_error_threshold``. A segment cut short by a fall is judged and fails
+        ``lin_error_threshold`` and ``ang_error_threshold`` and, on a gait's grid, its mean C_des agreement is at least
+        ``gait_agreement_threshold`` (the gait gate). A segment cut short by a fall is judged and fails
         (its robot did not track the command for the segment); one cut short otherwise (an episode that started
         at a random length, a resume) is not judged. ``segment_counts`` gets the judged ones."""
         cfg = self.cfg
         lin, ang = self.segment_errors()
+        agreement = self.segment_agreement()
         complete = self.steps >= float(self.segment_steps) - 0.5
         judged = mask & (complete | self._fell)
-        passed = judged & complete & (lin < cfg.lin_error_threshold) & (ang < cfg.ang_error_threshold)
+        speed_passed = judged & complete & (lin < cfg.lin_error_threshold) & (ang < cfg.ang_error_threshold)
+        gait_ok = judged & ((agreement >= cfg.gait_agreement_threshold) | ~self.gated[self.curriculum_ids])
+        passed = speed_passed & gait_ok
         ok = self.update(self.curriculum_ids, self.cells, passed)
         lin_ok, ang_ok = judged & (lin < cfg.lin_error_threshold), judged & (ang < cfg.ang_error_threshold)
         stats = torch.stack(
-            [judged.float(), passed.float(), lin * judged, ang * judged, lin_ok.float(), ang_ok.float()], dim=-1
+            [
+                judged.float(),
+                passed.float(),
+                lin * judged,
+                ang * judged,
+                lin_ok.float(),
+                ang_ok.float(),
+                speed_passed.float(),
+                gait_ok.float(),
+                agreement * judged,
+            ],
+            dim=-1,
         )
         self.segment_counts.index_add_(0, self.curriculum_ids, stats)
         self.recent_counts.mul_(RECENT_DECAY).index_add_(0, self.curriculum_ids, stats)
         if self.segment_log is not None:
-            self.segment_log.append(torch.stack([self.curriculum_ids.float(), lin, ang, judged.float()], dim=-1))
-        for acc in (self.lin_sum, self.ang_sum, self.steps):
+            self.segment_log.append(
+                torch.stack([self.curriculum_ids.float(), lin, ang, judged.float(), agreement], dim=-1)
+            )
+        for acc in (self.lin_sum, self.ang_sum, self.gait_sum, self.steps):
             acc.masked_fill_(mask, 0.0)
         return ok & mask
 
@@ -323,7 +397,9 @@ class CommandSampler(TensorState):
         min_vx = (self.cell_vx - hx).expand_as(enabled).masked_fill(~enabled, inf).amin(dim=1)
         max_wz = torch.where(enabled, self.cell_wz.abs() + hw, torch.zeros_like(self.cell_wz)).amax(dim=1)
         frac = enabled.float().mean(dim=1)
-        pass_rate = self.recent_counts[:, 1] / self.recent_counts[:, 0].clamp(min=1e-6)
+        judged = self.recent_counts[:, 0].clamp(min=1e-6)
+        pass_rate = self.recent_counts[:, 1] / judged
+        agreement = self.recent_counts[:, SEGMENT_COUNTS.index("agreement_sum")] / judged
         out = {}
         for cid in LEARNING_CIDS:
             name = CURRICULUM_NAMES[cid]
@@ -332,15 +408,19 @@ class CommandSampler(TensorState):
             out[f"Curriculum/{name}/max_abs_wz"] = max_wz[cid]
             out[f"Curriculum/{name}/enabled_cells"] = frac[cid]
             out[f"Curriculum/{name}/segment_pass_rate"] = pass_rate[cid]  # of the recently judged segments
+            if cid in GATED_CIDS:
+                out[f"Curriculum/{name}/segment_agreement"] = agreement[cid]  # their mean C_des agreement
         return out
 
     def segment_report(self) -> dict[str, dict[str, float]]:
         """Per grid with judged segments: {name: {segments, passed, pass_rate, mean_lin_error, mean_ang_error,
-        lin_ok_rate, ang_ok_rate}} from ``segment_counts`` (host values: for reports, not for the training step)."""
+        lin_ok_rate, ang_ok_rate, speed_pass_rate (both velocity thresholds: the pass rate without the gait gate),
+        gait_ok_rate, mean_agreement}} from ``segment_counts`` (host values: for reports, not for the training
+        step)."""
         counts = self.segment_counts.detach().cpu()
         out = {}
         for cid, name in enumerate(CURRICULUM_NAMES):
-            n, p, lin, ang, lin_ok, ang_ok = (float(x) for x in counts[cid])
+            n, p, lin, ang, lin_ok, ang_ok, speed, gait_ok, agree = (float(x) for x in counts[cid])
             if n > 0:
                 out[name] = {
                     "segments": int(n),
@@ -350,5 +430,8 @@ class CommandSampler(TensorState):
                     "mean_ang_error": ang / n,
                     "lin_ok_rate": lin_ok / n,
                     "ang_ok_rate": ang_ok / n,
+                    "speed_pass_rate": speed / n,
+                    "gait_ok_rate": gait_ok / n,
+                    "mean_agreement": agree / n,
                 }
         return out

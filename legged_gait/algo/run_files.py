@@ -1,0 +1,82 @@
+"""What a checkpoint's run trained with: its task and its env / train configs, found in one place.
+
+A run directory holds ``env.yaml`` and ``train.yaml`` (the resolved configs) beside its checkpoints, and every
+checkpoint written since 2026-12-18 also carries them (``configs``: the same two mappings) and its ``task``, so a
+checkpoint copied out of its run directory still knows what it was trained on. Tools look, in this order:
+
+1. ``env.yaml`` / ``train.yaml`` beside the checkpoint (``source = "run_dir"``);
+2. the configs inside the checkpoint (``"checkpoint"``);
+3. none: the caller falls back to a task's current config and says so (``"none"``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import torch
+
+from legged_gait.algo.config import TrainCfg
+from legged_gait.envs.config import EnvCfg
+from legged_gait.utils.config import from_dict, load_yaml
+
+ENV_YAML = "env.yaml"
+TRAIN_YAML = "train.yaml"
+#: Checkpoint key of the embedded configs: {"env": dict, "train": dict}.
+CONFIGS_KEY = "configs"
+ConfigSource = Literal["run_dir", "checkpoint", "none"]
+
+
+def load_checkpoint_state(checkpoint: str | Path) -> dict[str, Any]:
+    """The checkpoint's saved dict, on the CPU."""
+    return torch.load(checkpoint, map_location="cpu", weights_only=False)
+
+
+def checkpoint_task(checkpoint: str | Path, state: dict[str, Any] | None = None) -> str | None:
+    """The task a checkpoint recorded (``task``), or None (checkpoints before 2026-12-16)."""
+    state = load_checkpoint_state(checkpoint) if state is None else state
+    task = state.get("task")
+    return str(task) if task else None
+
+
+def _embedded(state: dict[str, Any], key: str) -> dict | None:
+    configs = state.get(CONFIGS_KEY)
+    return configs.get(key) if isinstance(configs, dict) and isinstance(configs.get(key), dict) else None
+
+
+def run_env_cfg(
+    checkpoint: str | Path, state: dict[str, Any] | None = None, validate: bool = False
+) -> tuple[EnvCfg | None, ConfigSource]:
+    """(env config, where it came from) of ``checkpoint``'s run; (None, "none") if neither the run directory nor the
+    checkpoint has one. ``state``: the loaded checkpoint, if the caller has it (else it is read only when needed)."""
+    path = Path(checkpoint).parent / ENV_YAML
+    if path.is_file():
+        return load_yaml(EnvCfg, path, validate=validate), "run_dir"
+    state = load_checkpoint_state(checkpoint) if state is None else state
+    data = _embedded(state, "env")
+    if data is None:
+        return None, "none"
+    return from_dict(EnvCfg, data, prefix=f"{checkpoint}:configs.env", validate=validate), "checkpoint"
+
+
+def run_train_cfg(
+    checkpoint: str | Path, state: dict[str, Any] | None = None, validate: bool = True
+) -> tuple[TrainCfg | None, ConfigSource]:
+    """(train config, where it came from) of ``checkpoint``'s run, as :func:`run_env_cfg`."""
+    path = Path(checkpoint).parent / TRAIN_YAML
+    if path.is_file():
+        return load_yaml(TrainCfg, path, validate=validate), "run_dir"
+    state = load_checkpoint_state(checkpoint) if state is None else state
+    data = _embedded(state, "train")
+    if data is None:
+        return None, "none"
+    return from_dict(TrainCfg, data, prefix=f"{checkpoint}:configs.train", validate=validate), "checkpoint"
+
+
+def describe_source(source: ConfigSource, checkpoint: str | Path, fallback: str) -> str:
+    """Words for a log line: where a tool's config came from (``fallback``: what it used for "none")."""
+    if source == "run_dir":
+        return f"the run's {ENV_YAML} / {TRAIN_YAML} beside {checkpoint}"
+    if source == "checkpoint":
+        return f"the configs saved in {checkpoint} (no {ENV_YAML} beside it)"
+    return f"{fallback} (neither {ENV_YAML} beside {checkpoint} nor configs saved in it)"
