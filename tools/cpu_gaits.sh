@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The CPU multi-gait run of issue 32 (docs/results/cpu_gaits/): go1_gaits_flat with all five common gaits at 2-4 Hz
+# (walk at phi_stance 0.75, trot / pace / bound at 0.5, pronk at 0.5 for 3-4 Hz and 0.375 / 0.625 at 2 Hz: the CAMP
+# dataset has no pronk clip at 2 Hz / 0.5) plus the adaptive group (gait generator), the CAMP style reward on with a
+# CPU-sized discriminator batch, the mirror loss, the gait-adherence gate; native MuJoCo backend, one torch thread.
+#   bash tools/cpu_gaits.sh MAX_ITERATIONS [extra train.py args, e.g. --resume CKPT]
+# Pieces resume the newest committed checkpoint (resources/policies/go1_gaits_cpu/model.pt) with their own configs:
+#   bash tools/cpu_gaits.sh 300 --resume resources/policies/go1_gaits_cpu/model.pt
+# A resume takes the run's configs (env.yaml / train.yaml beside the checkpoint, or the ones saved in it); the --set
+# below then re-applies the recipe on top.
+set -euo pipefail
+ITERS=${1:-300}; shift || true
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}  # small ops: intra-op threads only add overhead on a small, shared CPU
+GRID='{walk: [[0.75,2.0],[0.75,3.0],[0.75,4.0]], trot: [[0.5,2.0],[0.5,3.0],[0.5,4.0]], pace: [[0.5,2.0],[0.5,3.0],[0.5,4.0]], pronk: [[0.375,2.0],[0.625,2.0],[0.5,3.0],[0.5,4.0]], bound: [[0.5,2.0],[0.5,3.0],[0.5,4.0]]}'
+exec python legged_gait/scripts/train.py --task go1_gaits_flat --device cpu --num_envs "${NUM_ENVS:-512}" \
+  --max_iterations "$ITERS" --run_name "${RUN_NAME:-cpu_gaits}" --set \
+  "env.gait.condition_grid=$GRID" env.gait.height_range=[0.26,0.32] env.gait.standing_prob=0.05 \
+  env.common_fraction=0.75 env.commands.init_vx=[-0.5,1.5] \
+  algorithm.camp.batch_size=256 algorithm.camp.replay_buffer_size=20000 \
+  algorithm.symmetry.mirror_loss_coef="${MIRROR:-5.0}" runner.save_interval=25 "$@"
