@@ -103,8 +103,9 @@ def test_layout_shapes_types_and_geom_counts(terrain):
     assert sorted(set(terrain.col_types.tolist())) == [0, 1, 2, 3, 4]  # the paper's five types
     np.testing.assert_allclose(terrain.tile_origins[..., 0], (np.arange(R)[:, None] + 0.5) * L * np.ones((1, C)))
     np.testing.assert_allclose(terrain.tile_origins[..., 1], (np.arange(C)[None, :] + 0.5) * L * np.ones((R, 1)))
-    # the flat area lies beyond the height map, on the ground plane
+    # the flat area lies beyond the height map, on the ground at z = 0 around the grid
     assert np.all(terrain.flat_origins[:, 1] < terrain.height_map_origin[1]) and np.all(terrain.flat_origins[:, 2] == 0)
+    assert np.all(terrain.flat_origins[:, 1] > -cfg.ground_extent + cfg.flat_gap)
     # one heightfield for the adjacent heightfield columns, tight to them
     n_hf = sum(k in ("rough", "slope_up", "slope_down", "wave") for k in cfg.column_kinds)
     assert len(terrain.hfields) == 1
@@ -113,13 +114,20 @@ def test_layout_shapes_types_and_geom_counts(terrain):
     np.testing.assert_allclose(hf.extent, [R * L, n_hf * L])
     assert hf.shape == (round(R * L / cfg.hfield_resolution) + 1, round(n_hf * L / cfg.hfield_resolution) + 1)
     assert terrain.num_geoms == 1 + 1 + terrain.num_boxes
-    assert terrain.num_boxes < 850  # two climbing stairs columns: 4 boxes per pit ring (812 with the defaults)
+    # two climbing stairs columns: 4 boxes per pit ring and the pit's bottom; a floor box per discrete tile; the
+    # 4 boxes of the ground around the grid (856 with the defaults)
+    assert terrain.num_boxes < 900 and terrain.box_kind.count("ground") == 4
 
 
-def test_heights_nonnegative_and_boxes_on_ground(terrain):
-    assert terrain.height_map.min() >= 0.0
-    assert all(hf.heights.min() >= 0.0 for hf in terrain.hfields)
-    np.testing.assert_allclose(terrain.box_pos[:, 2] - terrain.box_size[:, 2], 0.0, atol=1e-12)
+def test_heights_above_the_plane_and_boxes_on_it(terrain):
+    """Pits sink below z = 0 (the tile edges' level, issue 29); the ground plane lies below the deepest of them and
+    every box stands on it."""
+    ground_z = terrain.ground_z
+    assert ground_z == -terrain.cfg.ground_depth
+    assert terrain.height_map.min() > ground_z + 0.5 and terrain.height_map.min() < -2.0  # the 40 deg pit: -2.1 m
+    assert all(hf.heights.min() > ground_z for hf in terrain.hfields)
+    np.testing.assert_allclose(terrain.box_pos[:, 2] - terrain.box_size[:, 2], ground_z, atol=1e-12)
+    assert np.all(terrain.box_size > 0)
     # the map's outer edge is ground level, so clamped queries outside it are correct
     hm = terrain.height_map
     assert np.all(hm[0] == 0) and np.all(hm[-1] == 0) and np.all(hm[:, 0] == 0) and np.all(hm[:, -1] == 0)
@@ -161,15 +169,19 @@ def test_stairs_step_heights_and_widths():
             mids = q + (np.arange(n) + 0.5) * w
             zs = terrain.height_at(cx + mids, np.full(n, cy))
             np.testing.assert_allclose(np.diff(zs), sign * h, atol=1e-5)
-            assert cz == pytest.approx(0.0 if kind == "stairs_up" else n * h, abs=1e-5)
-            # every box top is a whole number of steps
+            # the edge is at z = 0: a pit's centre n steps below it, a pyramid's summit n steps above it
+            assert cz == pytest.approx(-n * h if kind == "stairs_up" else n * h, abs=1e-5)
+            assert zs[-1] == pytest.approx(0.0, abs=1e-5)  # the outermost tread
+            # every box top is a whole number of steps: a pit's bottom and 4 boxes per ring; a pyramid's floor at
+            # z = 0 and one box per step
             in_tile = np.all(np.abs(terrain.box_pos[:, :2] - [cx, cy]) < cfg.tile_size / 2, axis=1)
             sel = in_tile & np.array([k == kind for k in terrain.box_kind])
-            assert sel.sum() == (4 * n if kind == "stairs_up" else n)
-            tops = 2 * terrain.box_size[sel, 2]
+            assert sel.sum() == (4 * n + 1 if kind == "stairs_up" else n + 1)
+            tops = terrain.box_pos[sel, 2] + terrain.box_size[sel, 2]
             k_steps = tops / h
             assert np.all(np.abs(k_steps - np.round(k_steps)) < 1e-6)
-            assert sorted(set(np.round(k_steps).astype(int).tolist())) == list(range(1, n + 1))
+            expected_k = range(-n, 1) if kind == "stairs_up" else range(0, n + 1)
+            assert sorted(set(np.round(k_steps).astype(int).tolist())) == list(expected_k)
 
 
 def test_slope_inclination(terrain):
@@ -187,17 +199,23 @@ def test_slope_inclination(terrain):
 
 
 def test_rough_and_wave_amplitudes(terrain):
+    """Noise and waves lie in [-a, a] around the tiles' edge level z = 0 (no longer shifted to [0, 2a]: issue 29)
+    and fade to 0 over ``edge_blend`` along the edges."""
     cfg = terrain.cfg
     L = cfg.tile_size
     hf = terrain.hfields[0]
     n = int(round(L / hf.resolution))
+    b = int(round(cfg.edge_blend / hf.resolution))
     for kind in ("rough", "wave"):
         j = terrain.col_kinds.index(kind)
         for i in range(cfg.num_rows):
             a = terrain.tile_params[i, j]
-            tile = hf.heights[i * n + 1 : (i + 1) * n, j * n + 1 : (j + 1) * n]  # interior nodes
-            assert tile.min() >= -1e-9 and tile.max() <= 2 * a + 1e-9
-            assert tile.max() - tile.min() > 1.5 * a  # the noise / wave actually spans most of its range
+            tile = hf.heights[i * n : (i + 1) * n + 1, j * n : (j + 1) * n + 1]
+            assert tile.min() >= -a - 1e-9 and tile.max() <= a + 1e-9
+            for edge in (tile[0], tile[-1], tile[:, 0], tile[:, -1]):
+                np.testing.assert_allclose(edge, 0.0, atol=1e-12)
+            inner = tile[b:-b, b:-b]  # past the blend band
+            assert inner.max() - inner.min() > 1.5 * a  # the noise / wave actually spans most of its range
     j = terrain.col_kinds.index("rough")
     assert terrain.tile_params[-1, j] == pytest.approx(cfg.rough_amplitude[1])
 
@@ -206,6 +224,12 @@ def test_discrete_blocks_avoid_platform(terrain):
     cfg = terrain.cfg
     j = terrain.col_kinds.index("discrete")
     sel = np.array([k == "discrete" for k in terrain.box_kind])
+    top = terrain.box_pos[:, 2] + terrain.box_size[:, 2]
+    # one floor box per tile covering it at z = 0 (the ground plane is below the pits), then the blocks on it
+    floor = sel & (np.abs(top) < 1e-9)
+    assert floor.sum() == cfg.num_rows * cfg.column_kinds.count("discrete")
+    np.testing.assert_allclose(terrain.box_size[floor, :2], cfg.tile_size / 2)
+    sel &= ~floor
     pos, half = terrain.box_pos[sel], terrain.box_size[sel]
     assert len(pos) == cfg.discrete_num_blocks * cfg.num_rows * cfg.column_kinds.count("discrete")
     assert np.all(2 * half[:, :2] >= cfg.discrete_block_size[0] - cfg.height_map_resolution)
@@ -217,7 +241,7 @@ def test_discrete_blocks_avoid_platform(terrain):
         overlap_x = np.abs(pos[ins, 0] - cx) < half[ins, 0] + p - 1e-9
         overlap_y = np.abs(pos[ins, 1] - cy) < half[ins, 1] + p - 1e-9
         assert not np.any(overlap_x & overlap_y)
-        tops = 2 * half[ins, 2]
+        tops = pos[ins, 2] + half[ins, 2]
         assert np.all(tops <= terrain.tile_params[i, j] + 1e-9)
         assert np.all(tops >= 0.5 * terrain.tile_params[i, j] - 1e-9)
 
@@ -381,7 +405,8 @@ def test_plane_mode_and_cols_per_kind():
     assert t.col_kinds == ("rough", "rough", "stairs_down", "stairs_down", "wave", "wave")
     assert len(t.hfields) == 2  # two runs of heightfield columns, separated by the stairs
     np.testing.assert_allclose([hf.origin[1] for hf in t.hfields], [0.0, 32.0])
-    assert t.height_map.min() >= 0.0
+    # rough and waves around z = 0 (waves down to -A = -0.12 m), all above the plane
+    assert t.height_map.min() > t.ground_z and t.height_map.min() >= -t.cfg.wave_amplitude[1] - 1e-6
 
 
 def test_loads_into_mujoco_warp(terrain):

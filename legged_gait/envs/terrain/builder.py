@@ -2,9 +2,10 @@
 
 Every terrain geom is static (on the worldbody) and named with the prefix ``terrain_``:
 
-* ``terrain_ground``: the ground plane at z = 0 (infinite), under everything;
+* ``terrain_ground``: the ground plane at z = ``Terrain.ground_z`` (infinite), under everything: z = 0 for the
+  plane task and the evaluation tracks, below the deepest pit for the grid (whose ground at z = 0 is boxes);
 * ``terrain_hfield_<i>``: heightfield geoms (their hfield assets have the same names);
-* ``terrain_box_<i>``: stairs and discrete blocks.
+* ``terrain_box_<i>``: stairs, discrete blocks, the floors of those tiles and the ground around the grid.
 
 They share friction, visual group and contype / conaffinity from ``TerrainCfg`` (defaults 0 / 1: they
 collide with the robot's geoms, which are 1 / 0, and not with each other), so the env can tell terrain
@@ -22,7 +23,7 @@ from legged_gait.envs.terrain.kinds import KINDS, TERRAIN_KINDS
 __all__ = ["TERRAIN_GEOM_PREFIX", "add_terrain_to_spec", "build_terrain_spec", "make_test_terrain", "terrain_geom_ids"]
 
 TERRAIN_GEOM_PREFIX = "terrain_"
-#: Thickness (m) of the heightfields' solid base below their lowest point (MuJoCo hfield size[3]).
+#: Depth (m) of the heightfields' solid base below the ground plane (MuJoCo hfield size[3] reaches it).
 HFIELD_BASE = 0.1
 
 #: box colour per terrain kind (`kinds.py`) and per evaluation track
@@ -30,6 +31,7 @@ _KIND_RGBA = {
     **{k.name: k.rgba for k in TERRAIN_KINDS},
     "stairs": KINDS["stairs_up"].rgba,
     "slope": (0.50, 0.50, 0.50, 1.0),
+    "ground": (0.35, 0.40, 0.45, 1.0),
 }
 _DEFAULT_RGBA = (0.5, 0.5, 0.5, 1.0)
 
@@ -38,9 +40,9 @@ def add_terrain_to_spec(spec: mujoco.MjSpec, terrain: Terrain) -> None:
     """Add the ground plane, heightfield assets + geoms and box geoms of ``terrain`` to ``spec.worldbody``.
 
     Heightfield ``i`` becomes an hfield asset of ``nrow = ny`` rows (along y) and ``ncol = nx`` columns,
-    normalised to [0, 1] with ``size = (extent_x / 2, extent_y / 2, h_max - h_min, h_min + HFIELD_BASE)`` and a
-    geom at ``(centre_x, centre_y, h_min)``, so that its surface is exactly ``HField.heights`` (m) and its
-    solid base reaches ``HFIELD_BASE`` below z = 0.
+    normalised to [0, 1] with ``size = (extent_x / 2, extent_y / 2, h_max - h_min, h_min - ground_z + HFIELD_BASE)``
+    and a geom at ``(centre_x, centre_y, h_min)``, so that its surface is exactly ``HField.heights`` (m) and its
+    solid base reaches ``HFIELD_BASE`` below the ground plane (``Terrain.ground_z``).
     """
     cfg = terrain.cfg
     common = {
@@ -53,7 +55,8 @@ def add_terrain_to_spec(spec: mujoco.MjSpec, terrain: Terrain) -> None:
         name=f"{TERRAIN_GEOM_PREFIX}ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0.0, 0.0, 0.05],
-        rgba=[0.35, 0.40, 0.45, 1.0],
+        pos=[0.0, 0.0, float(terrain.ground_z)],
+        rgba=list(_KIND_RGBA["ground"]),
         **common,
     )
     for hf in terrain.hfields:
@@ -65,7 +68,7 @@ def add_terrain_to_spec(spec: mujoco.MjSpec, terrain: Terrain) -> None:
         half = hf.extent / 2
         spec.add_hfield(
             name=hf.name,
-            size=[float(half[0]), float(half[1]), max(zrange, 1e-6), hmin + HFIELD_BASE],
+            size=[float(half[0]), float(half[1]), max(zrange, 1e-6), hmin - terrain.ground_z + HFIELD_BASE],
             nrow=ny,
             ncol=nx,
             userdata=data.T.ravel().tolist(),  # row r <-> y index r (row 0 at -y), column c <-> x index c

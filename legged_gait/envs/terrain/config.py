@@ -2,8 +2,10 @@
 
 Layout (world frame, metres): tile ``(row, col)`` covers ``x in [row*L, (row+1)*L]``,
 ``y in [col*L, (col+1)*L]`` with ``L = tile_size``. Rows are difficulty levels (0 easiest, the last one
-hardest), columns are terrain kinds (``col_kinds``, each repeated ``cols_per_kind`` times). The flat area
-for the common group lies on the ground plane beside the grid, at ``y < -(border_size + flat_gap)``.
+hardest), columns are terrain kinds (``col_kinds``, each repeated ``cols_per_kind`` times). Every tile's edge is
+at z = 0 (pits sink below it, summits rise above it), and so is the ground around the grid (``ground_extent``),
+where the flat area for the common group lies, at ``y < -(border_size + flat_gap)``. A plane at
+``z = -ground_depth``, below the deepest pit, is the floor everything stands on.
 
 Per-level parameters are linear in the difficulty ``d = row / (num_rows - 1)`` between the two ends of
 each ``(easiest, hardest)`` range below. Defaults follow legged_gym (tile 8 m, 10 levels, stairs up to
@@ -31,7 +33,7 @@ LevelRange = Annotated[tuple[float, float], Ordered(), Ge(0)]
 class TerrainCfg:
     """Terrain grid parameters. Lengths in m, angles in rad, heights in m."""
 
-    # "plane": only the ground plane (every origin at z = 0); "terrain": the tile grid on top of it
+    # "plane": only a ground plane at z = 0 (every origin at z = 0); "terrain": the tile grid, its surroundings at z = 0
     mesh_type: Literal["plane", "terrain"] = "terrain"
     seed: int = 0  # every random draw derives from (seed, row, col): same seed -> same terrain
     tile_size: Annotated[float, Gt(0)] = 8.0  # m, square tiles
@@ -53,14 +55,21 @@ class TerrainCfg:
     )
     cols_per_kind: Annotated[int, Ge(1)] = 1  # each kind fills this many adjacent columns
     border_size: float = 2.0  # m, flat (z = 0) margin of the height map around the grid (>= one map cell)
+    # m, the ground at z = 0 (4 boxes) reaches this far beyond the grid on every side (the flat area lies on it)
+    ground_extent: Annotated[float, Gt(0)] = 500.0
+    # m, depth of the floor plane under the grid (z = -ground_depth): every box and heightfield reaches down to it,
+    # so every pit must be shallower (the defaults' deepest: a 40 deg slope pit, 2.1 m; 10 steps of 0.2 m, 2.0 m)
+    ground_depth: Annotated[float, Gt(0)] = 3.0
     platform_size: Annotated[float, Ge(0)] = 3.0  # m, side of the flat square at the centre of slope/stairs/discrete
     hfield_resolution: Annotated[float, Gt(0)] = 0.1  # m, heightfield sample spacing (tile_size must be a multiple)
     height_map_resolution: Annotated[float, Gt(0)] = 0.05  # m, dense height map spacing (divides hfield_resolution)
 
-    rough_amplitude: LevelRange = (0.01, 0.05)  # m, noise in [-a, a] (stored shifted by +a)
+    # m, rough and wave tiles fade to z = 0 over this distance from their edges (smoothstep), so edges meet at 0
+    edge_blend: Annotated[float, Gt(0)] = 0.5
+    rough_amplitude: LevelRange = (0.01, 0.05)  # m, noise in [-a, a] around z = 0
     rough_cell: float = 0.2  # m, spacing of the independent noise samples (linear in between; >= hfield_resolution)
     slope: Annotated[LevelRange, Lt(math.pi / 2)] = (0.0, 0.7)  # rad (0..40 deg): the robust test goes to 40 deg
-    wave_amplitude: LevelRange = (0.02, 0.12)  # m, h = A (1 + (sin kx + sin ky) / 2)
+    wave_amplitude: LevelRange = (0.02, 0.12)  # m, h = A (sin kx + sin ky) / 2
     wave_length: Annotated[float, Gt(0)] = 2.0  # m, wavelength (tile_size should be a multiple)
     stair_height: LevelRange = (0.05, 0.20)  # m, rise of one step
     # m, tread, drawn per tile on the height-map grid (min >= height_map_resolution)
@@ -113,6 +122,13 @@ class TerrainCfg:
                 raise ConfigError(f"{name}: min must be >= height_map_resolution {res}, got {getattr(self, name)}")
         if (self.tile_size - self.platform_size) / 2 < self.stair_width[1]:
             raise ConfigError("stair_width: no step fits between the platform and the tile edge")
+        if self.edge_blend > self.tile_size / 2:
+            raise ConfigError(f"edge_blend: must be <= tile_size / 2 = {self.tile_size / 2}, got {self.edge_blend}")
+        # the flat area and a flat_gap walk beyond its far side stay on the ground
+        per_row = math.ceil(math.sqrt(self.num_flat_slots))
+        reach = self.border_size + 2 * self.flat_gap + (per_row - 1) * self.flat_spacing
+        if self.ground_extent < reach:
+            raise ConfigError(f"ground_extent: must be >= {reach} (the flat area and flat_gap beyond it)")
 
 
 def _is_multiple(value: float, step: float, tol: float = 1e-6) -> bool:

@@ -1,15 +1,19 @@
 """Pure-numpy terrain generation: the grid layout of the kinds' tiles (`kinds.py`, `tiles.py`), evaluation tracks.
 
 Everything is in metres, world frame (x forward along the rows / levels, y along the columns / kinds,
-z up). Heights are >= 0 everywhere: the ground plane at z = 0 lies under all geometry, and tiles that
-would dig below it (pits) are raised instead.
+z up). Every tile's edge is at z = 0 (legged_gym's rule: no tile boundary is a wall), pits sink below it and
+summits rise above it; the ground around the grid is at z = 0 too. A ground plane at ``Terrain.ground_z =
+-cfg.ground_depth``, below the deepest pit, is the floor all geometry stands on (and catches a robot that walks
+off the ground's far edge).
 
 Collision geometry (what ``builder.add_terrain_to_spec`` turns into MuJoCo geoms):
 
 * heightfields: one per run of adjacent heightfield columns (``rough``, ``slope_*``, ``wave``), spanning
-  all rows and nothing else, so the heightfield stays tight to its tiles;
-* boxes: stairs and discrete blocks, every box standing on z = 0 (pyramid stairs are nested boxes, one
-  per step; a pit of stairs is a ring of 4 boxes per step).
+  all rows and nothing else, so the heightfield stays tight to its tiles; their solid base reaches the plane;
+* boxes, every one reaching down to the plane: stairs and discrete blocks (pyramid stairs are a floor box
+  at z = 0 and nested boxes, one per step; a pit of stairs is its bottom platform and a ring of 4 boxes per
+  step; discrete blocks stand on a floor box at z = 0), and the ground: 4 boxes with their top at z = 0
+  around the grid, ``cfg.ground_extent`` wide (kind ``"ground"``).
 
 The dense height map samples the very same surfaces on a finer node grid: heightfields with MuJoCo's
 triangulation (exact up to float rounding), boxes by their top faces (exact away from box edges).
@@ -36,7 +40,7 @@ from legged_gait.envs.terrain.tiles import (  # noqa: F401  (the tile generators
     slope_tile,
     wave_tile,
 )
-from legged_gait.utils.config import ensure_checked
+from legged_gait.utils.config import ConfigError, ensure_checked
 
 #: Half side (m) of the square around a tile centre whose highest point gives the spawn height.
 SPAWN_HALF_WIDTH = 0.5
@@ -83,8 +87,8 @@ class Terrain:
     """The generated terrain: collision geometry, dense height map, spawn origins.
 
     Box arrays have one row per box: centre ``box_pos`` (K, 3), half sizes ``box_size`` (K, 3), orientation
-    ``box_quat`` (K, 4) as (w, x, y, z); every box of the grid is axis aligned and stands on z = 0.
-    The height map ``height_map[ix, iy]`` (m, shape (nx, ny)) is the terrain height at
+    ``box_quat`` (K, 4) as (w, x, y, z); every box of the grid is axis aligned and stands on the ground plane
+    (z = ``ground_z``). The height map ``height_map[ix, iy]`` (m, shape (nx, ny)) is the terrain height at
     ``height_map_origin + (ix, iy) * height_map_resolution``; outside it the terrain is flat at z = 0.
     """
 
@@ -93,7 +97,7 @@ class Terrain:
     box_pos: np.ndarray  # (K, 3) m
     box_size: np.ndarray  # (K, 3) m, half sizes
     box_quat: np.ndarray  # (K, 4) (w, x, y, z)
-    box_kind: list[str]  # (K,) kind of the tile each box belongs to
+    box_kind: list[str]  # (K,) kind of the tile each box belongs to ("ground": the ground around the grid)
     height_map: np.ndarray  # (nx, ny) float32, m
     height_map_origin: np.ndarray  # (2,) m
     height_map_resolution: float  # m
@@ -103,6 +107,7 @@ class Terrain:
     col_types: np.ndarray  # (num_cols,) int64 index into TERRAIN_TYPES (`kinds.py`)
     tile_params: np.ndarray  # (num_rows, num_cols) the level's parameter (m, or rad for slopes)
     tile_extras: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. "stair_width" (num_rows, num_cols)
+    ground_z: float = 0.0  # m, height of the ground plane (the grid: -cfg.ground_depth, below every pit)
 
     @property
     def num_rows(self) -> int:
@@ -234,9 +239,10 @@ def _rasterize(
     origin: np.ndarray,
     res: float,
     shape: tuple[int, int],
+    ground_z: float = 0.0,
 ) -> np.ndarray:
-    """Dense height map (nx, ny) float32 of the ground (0), heightfields and boxes (max of all)."""
-    hmap = np.zeros(shape, dtype=np.float64)
+    """Dense height map (nx, ny) float32 of the ground plane (``ground_z``), heightfields and boxes (max of all)."""
+    hmap = np.full(shape, ground_z, dtype=np.float64)
     for hf in hfields:
         lo = hf.origin
         hi = hf.origin + hf.extent
@@ -266,6 +272,21 @@ def _spawn_height(terrain_map: np.ndarray, origin: np.ndarray, res: float, xy: n
     nx, ny = terrain_map.shape
     block = terrain_map[max(i0, 0) : min(i1, nx - 1) + 1, max(j0, 0) : min(j1, ny - 1) + 1]
     return float(block.max()) if block.size else 0.0
+
+
+def _ground_boxes(cfg: TerrainCfg) -> np.ndarray:
+    """(4, 2, 3) [centre, half] boxes of the ground around the grid, top at z = 0, bottom on the plane at
+    ``-ground_depth``, ``ground_extent`` wide: the strips x < 0 and x > grid (all y), then y < 0 and y > grid."""
+    gx, gy, e = cfg.num_rows * cfg.tile_size, cfg.num_cols * cfg.tile_size, cfg.ground_extent
+    zc, hz = -cfg.ground_depth / 2, cfg.ground_depth / 2  # centre z, half height
+    return np.array(
+        [
+            [[-e / 2, gy / 2, zc], [e / 2, gy / 2 + e, hz]],
+            [[gx + e / 2, gy / 2, zc], [e / 2, gy / 2 + e, hz]],
+            [[gx / 2, -e / 2, zc], [gx / 2, e / 2, hz]],
+            [[gx / 2, gy + e / 2, zc], [gx / 2, e / 2, hz]],
+        ]
+    )
 
 
 def _stack_boxes(parts: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -302,9 +323,10 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
     """Generate the tile grid of ``cfg`` (deterministic given ``cfg.seed``).
 
     Returns a :class:`Terrain` with tile origins (num_rows, num_cols, 3) at the tile centres (z = highest
-    point within 0.5 m), flat-area origins, per-column kinds/types and per-tile level parameters
+    point within 0.5 m: below 0 in a pit), flat-area origins, per-column kinds/types and per-tile level parameters
     (``tile_params``: rough amplitude, slope (rad), wave amplitude, stair height or block height, m).
-    ``cfg.mesh_type == "plane"`` gives no geometry besides the ground plane and a zero height map.
+    ``cfg.mesh_type == "plane"`` gives no geometry besides the ground plane at z = 0 and a zero height map.
+    Raises ConfigError if a pit reaches the ground plane (``cfg.ground_depth``).
     """
     cfg = ensure_checked(cfg or TerrainCfg(), "terrain")
     L, R = cfg.tile_size, cfg.num_rows
@@ -388,6 +410,15 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
             part[:, 0, :2] += centres[i, j]
             box_parts.append(part)
             box_kind.extend([name] * len(part))
+    ground_z = -cfg.ground_depth
+    lows = [float(hf.heights.min()) for hf in hfields] + [float((p[:, 0, 2] + p[:, 1, 2]).min()) for p in box_parts]
+    lowest = min(lows, default=0.0)  # the deepest surface point: heightfield nodes, box tops
+    if lowest <= ground_z:
+        raise ConfigError(
+            f"ground_depth: the deepest pit reaches z = {lowest:.3f} m, the ground plane is at {ground_z} m (deepen it)"
+        )
+    box_parts.append(_ground_boxes(cfg))
+    box_kind.extend(["ground"] * 4)
     box_pos, box_size = _stack_boxes(box_parts)
     box_quat = np.tile(_IDENTITY_QUAT, (len(box_pos), 1))
 
@@ -396,7 +427,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
         int(round((R * L + 2 * cfg.border_size) / res_map)) + 1,
         int(round((C * L + 2 * cfg.border_size) / res_map)) + 1,
     )
-    hmap = _rasterize(hfields, box_pos, box_size, box_quat, origin, res_map, shape)
+    hmap = _rasterize(hfields, box_pos, box_size, box_quat, origin, res_map, shape, ground_z)
     z = np.array([[_spawn_height(hmap, origin, res_map, centres[i, j]) for j in range(C)] for i in range(R)])
     return Terrain(
         cfg=cfg,
@@ -414,6 +445,7 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
         col_types=col_types,
         tile_params=tile_params,
         tile_extras=tile_extras,
+        ground_z=ground_z,
     )
 
 

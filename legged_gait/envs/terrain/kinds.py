@@ -8,13 +8,14 @@ parameter (an (easiest, hardest) range), its colour, and its generator ``tile(cf
 builder's colours) derives from the table: adding a kind is one generator function and one row here (plus a
 ``TerrainCfg`` field where it has a parameter of its own).
 
-Kinds, named after what a robot spawned at the tile centre does when it walks outward:
+Kinds, named after what a robot spawned at the tile centre does when it walks outward; every tile's edge is at
+z = 0, so the "up" kinds are pits sunk below it (legged_gym's negative pyramids), not rims raised above it:
 
-* ``rough``: uniform height noise (heightfield);
+* ``rough``: uniform height noise around z = 0, faded to 0 along the edge (heightfield);
 * ``slope_up`` / ``slope_down``: pyramid slopes, the centre is a pit / a summit (heightfield);
-* ``wave``: sinusoidal waves in x and y (heightfield);
+* ``wave``: sinusoidal waves in x and y around z = 0, faded to 0 along the edge (heightfield);
 * ``stairs_up`` / ``stairs_down``: pyramid stairs, centre pit / summit (boxes);
-* ``discrete``: random rectangular blocks around a flat centre platform (boxes).
+* ``discrete``: random rectangular blocks around a flat centre platform, on a floor at z = 0 (boxes).
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ class TerrainKindDef:
 
 
 def _rough(cfg: Any, rng: np.random.Generator, p: float) -> tuple[np.ndarray, dict[str, float]]:
-    return rough_tile(rng, cfg.tile_size, cfg.hfield_resolution, p, cfg.rough_cell), {}
+    return rough_tile(rng, cfg.tile_size, cfg.hfield_resolution, p, cfg.rough_cell, cfg.edge_blend), {}
 
 
 def _slope(pit: bool) -> TileFn:
@@ -71,7 +72,7 @@ def _slope(pit: bool) -> TileFn:
 
 
 def _wave(cfg: Any, rng: np.random.Generator, p: float) -> tuple[np.ndarray, dict[str, float]]:
-    return wave_tile(cfg.tile_size, cfg.hfield_resolution, p, cfg.wave_length), {}
+    return wave_tile(cfg.tile_size, cfg.hfield_resolution, p, cfg.wave_length, cfg.edge_blend), {}
 
 
 def _stairs(up: bool) -> TileFn:
@@ -81,7 +82,7 @@ def _stairs(up: bool) -> TileFn:
         hi = max(int(math.floor(cfg.stair_width[1] / res + _EPS)), lo)
         w = rng.integers(lo, hi + 1) * res  # tread on the height-map grid
         fn = pit_stairs_boxes if up else pyramid_stairs_boxes
-        return fn(cfg.tile_size, w, h, cfg.platform_size), {"stair_width": w}
+        return fn(cfg.tile_size, w, h, cfg.platform_size, -cfg.ground_depth), {"stair_width": w}
 
     return tile
 
@@ -95,6 +96,7 @@ def _discrete(cfg: Any, rng: np.random.Generator, h: float) -> tuple[np.ndarray,
         cfg.discrete_block_size,
         cfg.platform_size,
         cfg.height_map_resolution,
+        -cfg.ground_depth,
     )
     return boxes, {}
 
