@@ -165,6 +165,15 @@ class Sim2SimResult:
     distance_x: float
     steps: int
     video: str | None = None
+    # the measured gait after the transient (`legged_gait.analysis.metrics.gait_fidelity`; contact = ||foot force|| >
+    # 1 N): duty factor per foot (FL, FR, RL, RR), phase offsets of FR, RL, RR to FL, mean touch-downs per second,
+    # and against the commanded gait (None for standing and the gait generator): the largest circular distance of
+    # the offsets to the commanded ones [cycles] and the largest |duty - phi_stance|
+    duty: list[float] | None = None
+    offsets: list[float] | None = None
+    step_freq: float | None = None
+    offset_error: float | None = None
+    duty_error: float | None = None
 
     def to_dict(self) -> dict:
         """The fields; non-finite numbers (nothing scored) as None: strict JSON (`legged_gait.utils.cli.jsonable`)."""
@@ -194,6 +203,7 @@ def run_sim2sim(
     video_path: str | Path | None = None,
     model=None,
     trunk_contact_force: float = 1.0,
+    contact_force: float = 1.0,
     min_base_height: float = 0.05,
     log: Callable[[str], None] | None = None,
     action_scale=None,
@@ -202,7 +212,8 @@ def run_sim2sim(
 
     ``model``: default Go1 on an infinite floor (`legged_gait.sim.scene.go1_on_floor`), started from its ``home``
     keyframe. A fall is trunk contact above ``trunk_contact_force`` [N], the base below ``min_base_height`` [m] or a
-    non-finite state; the run stops there. ``transient_s`` (default min(1 s, duration / 2)) is skipped by the RMSE.
+    non-finite state; the run stops there. A foot is in contact above ``contact_force`` [N] (the measured gait).
+    ``transient_s`` (default min(1 s, duration / 2)) is skipped by the RMSE.
     ``action_scale`` (12,): the policy's joint-target scale (its ``policy.json``); default ``go1.ACTION_SCALE``.
     """
     import mujoco
@@ -222,6 +233,10 @@ def run_sim2sim(
     cmd = np.zeros(3) if gait == "standing" else np.asarray(command, dtype=np.float64)
     trunk_sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, "trunk_contact")
     trunk_adr = int(model.sensor_adr[trunk_sensor])
+    foot_adr = [
+        int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{foot}_force")])
+        for foot in go1.FOOT_NAMES
+    ]
     transient = min(1.0, 0.5 * duration_s) if transient_s is None else transient_s
 
     video = None
@@ -234,7 +249,7 @@ def run_sim2sim(
     action = np.zeros(12)
     history = obs_pipe.reset(data, action.astype(np.float32))
     steps = int(round(duration_s / go1.POLICY_DT))
-    vel, heights = [], []
+    vel, heights, contacts = [], [], []
     fall_time, k = None, 0
     x0 = float(data.qpos[0])
     try:
@@ -259,6 +274,7 @@ def run_sim2sim(
             v_base = rot.reshape(3, 3).T @ data.qvel[:3]
             vel.append([v_base[0], v_base[1], data.qvel[5]])
             heights.append(float(data.qpos[2]))
+            contacts.append([np.linalg.norm(data.sensordata[a : a + 3]) > contact_force for a in foot_adr])
             if video is not None:
                 video.frame(data)
             finite = np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
@@ -276,6 +292,7 @@ def run_sim2sim(
     with np.errstate(invalid="ignore"):
         rmse = np.sqrt((err**2).mean(axis=0)) if m.any() else np.full(3, np.nan)
         mean_v = v[m].mean(axis=0) if m.any() else np.full(3, np.nan)
+    fid = _measured_gait(np.array(contacts, dtype=bool), m, gait, clock)
     res = Sim2SimResult(
         gait=gait,
         freq=0.0 if gait == "standing" else clock.freq,
@@ -294,7 +311,32 @@ def run_sim2sim(
         distance_x=float(data.qpos[0] - x0),
         steps=len(v),
         video=None if video is None else str(video.path),
+        **fid,
     )
     if log is not None:
         log(f"[sim2sim] {gait}: stayed up {res.stayed_up}, RMSE v_x {res.rmse_vx:.3f} m/s after {transient:g} s")
     return res
+
+
+def _measured_gait(contacts: np.ndarray, scored: np.ndarray, gait: str, clock: DeployGaitClock) -> dict:
+    """Sim2SimResult's gait fields from the contacts (T, 4) of the scored steps ``scored (T,)``."""
+    from legged_gait.analysis.metrics import gait_fidelity
+
+    empty = {"duty": None, "offsets": None, "step_freq": None, "offset_error": None, "duty_error": None}
+    if gait == "standing" or clock.freq <= 0.0 or contacts.shape[0] == 0 or not scored.any():
+        return empty
+    fid = gait_fidelity(contacts[None], clock.freq, go1.POLICY_DT, valid=scored[None])
+    duty, offsets = fid.duty[0], fid.offsets[0]
+    out = {
+        "duty": [float(x) for x in duty],
+        "offsets": [float(x) for x in offsets],
+        "step_freq": float(np.nanmean(fid.step_freq[0])) if np.isfinite(fid.step_freq[0]).any() else None,
+        "offset_error": None,
+        "duty_error": None,
+    }
+    if gait != "adaptive":  # the gait generator has no commanded pattern
+        d = np.abs(offsets - clock.offsets)
+        dist = np.minimum(d, 1.0 - d)
+        out["offset_error"] = float(np.max(dist)) if np.isfinite(dist).all() else None
+        out["duty_error"] = float(np.max(np.abs(duty - clock.stance))) if np.isfinite(duty).all() else None
+    return out

@@ -166,3 +166,50 @@ def write_evaluation(out: Path, results: dict, settings) -> dict[str, str]:
 
 def write_json(path: Path, data: dict) -> None:
     Path(path).write_text(json_text(data))
+
+
+#: Issue 32's sim2sim targets per commanded gait: stays up, v_x RMSE [m/s], |mean omega_z| [rad/s], offset error
+#: [cycles], duty error; the gait generator (adaptive): v_x RMSE at 1 m/s.
+SIM2SIM_TARGETS = {"rmse_vx": 0.2, "abs_mean_wz": 0.1, "offset_error": 0.1, "duty_error": 0.1, "adaptive_rmse_vx": 0.15}
+
+
+def _fmt(x, spec: str = "{:.2f}") -> str:
+    return "-" if x is None else spec.format(x)
+
+
+def sim2sim_gait_table(results: list[dict], targets: dict[str, float] | None = None) -> str:
+    """Markdown table of sim2sim results (``Sim2SimResult.to_dict()`` each), one row per run, with whether each
+    met ``targets`` (default `SIM2SIM_TARGETS`) and a count of the runs that met all of them."""
+    t = SIM2SIM_TARGETS if targets is None else targets
+    lines = [
+        f"| gait | f [Hz] | v_x^cmd [m/s] | up | v_x RMSE (<= {t['rmse_vx']:g}) | mean v_x | "
+        f"mean omega_z (|.| <= {t['abs_mean_wz']:g}) | offsets FR / RL / RR | "
+        f"offset error (<= {t['offset_error']:g}) | "
+        f"duty FL / FR / RL / RR | duty error (<= {t['duty_error']:g}) | met |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    met_all = 0
+    for r in results:
+        up = bool(r.get("stayed_up"))
+        rmse, wz = r.get("rmse_vx"), r.get("mean_wz")
+        if r.get("gait") == "adaptive":
+            ok = up and rmse is not None and rmse <= t["adaptive_rmse_vx"]
+        else:
+            checks = [
+                up,
+                rmse is not None and rmse <= t["rmse_vx"],
+                wz is not None and abs(wz) <= t["abs_mean_wz"],
+                r.get("offset_error") is not None and r["offset_error"] <= t["offset_error"],
+                r.get("duty_error") is not None and r["duty_error"] <= t["duty_error"],
+            ]
+            ok = all(checks)
+        met_all += int(ok)
+        offsets = " / ".join(_fmt(x) for x in r["offsets"]) if r.get("offsets") else "-"
+        duty = " / ".join(_fmt(x) for x in r["duty"]) if r.get("duty") else "-"
+        lines.append(
+            f"| {r.get('gait')} | {_fmt(r.get('freq'), '{:g}')} | {_fmt(r['command'][0], '{:g}')} | "
+            f"{'yes' if up else 'no'} | {_fmt(rmse, '{:.3f}')} | {_fmt(r.get('mean_vx'))} | {_fmt(wz)} | {offsets} | "
+            f"{_fmt(r.get('offset_error'))} | {duty} | {_fmt(r.get('duty_error'))} | {'yes' if ok else 'no'} |"
+        )
+    lines += ["", f"{met_all} of {len(results)} runs meet every target."]
+    return "\n".join(lines) + "\n"
