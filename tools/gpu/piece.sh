@@ -5,7 +5,8 @@
 #   SECONDS  wall-clock budget of this call's training (SIGINT at the end: the runner saves interrupted_model_<it>.pt)
 #   RESUME   a checkpoint to resume with the task's current config (--fresh_config), or "auto": the newest checkpoint
 #            under /tmp/logs from an earlier call on this warm machine (its run's configs)
-#   TRAIN_ENVS (env var, default 4096), TASK (default go1_gaits)
+#   TRAIN_ENVS (env var, default 4096), TASK (default go1_gaits), COMMAND_GRIDS (checkpoint|initial, default initial for
+#   a RESUME path: the recipe of docs/training.md "What a resume trains", with the 500-iteration kernel blend below)
 # Writes under $OUT: gpu.txt, train.log, run.tgz (configs + TensorBoard events), model.pt (the newest checkpoint).
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
@@ -19,7 +20,7 @@ if [[ "$RESUME" == auto ]]; then
   [[ -n "$RESUME" ]] || { echo "no checkpoint under /tmp/logs" | tee -a "$OUT/gpu.txt"; exit 1; }
   args+=(--resume "$RESUME")
 else
-  args+=(--task "${TASK:-go1_gaits}" --resume "$RESUME" --fresh_config)
+  args+=(--task "${TASK:-go1_gaits}" --resume "$RESUME" --fresh_config --command_grids "${COMMAND_GRIDS:-initial}")
 fi
 [[ $# -gt 0 ]] && args+=(--set "$@")
 echo "train.py ${args[*]}" | tee -a "$OUT/gpu.txt"
