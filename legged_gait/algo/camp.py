@@ -9,16 +9,22 @@ C = condition dim (5: g^p = phi_2, phi_3, phi_4, phi_stance, f), B = batch.
 * :func:`discriminator_loss`: least-squares GAN (expert -> +1, policy -> -1, the two expectations summed as in the
   paper) + (alpha^gp / 2) E_expert[|grad D|^2]. The paper writes grad_theta; as AMP (Peng et al. 2021) we penalize
   the gradient w.r.t. the discriminator's *state inputs* (normalized s_t, s_{t+1}), squared. The condition g^p is
-  left out of the penalty so that D can stay sharp across conditions (a flat D in g^p cannot tell "trot motion
-  under the walk condition" from the expert's trot).
-* :func:`style_reward`: r^s = max(0, 1 - 0.25 (d - 1)^2).
+  left out of the penalty by default so that D can stay sharp across conditions (a flat D in g^p cannot tell "trot
+  motion under the bound condition" from the expert's bound: measured in docs/training.md "Fair style prior");
+  ``penalize_condition=True`` (``algorithm.camp.grad_penalty_condition``) adds d D / d g^p (issue 29, item 2).
+* :func:`style_reward`: r^s = max(0, 1 - 0.25 (d - 1)^2); :func:`style_reward_ceiling`: its best value per condition
+  for a policy that matches the expert there, given the expert's and the policy's condition frequencies.
 * :class:`MotionDataset`: the npz (``states`` [clips, frames, S], ``gait_params`` [clips, C]) as consecutive
-  transitions on the device; :class:`ReplayBuffer`: fixed-size ring of policy transitions on the device.
+  transitions on the device, sampled uniformly (P_E(c) = the clips' share) or with given condition probabilities
+  (``set_condition_probs``: P_E(c) = P_A(c), the policy's, issue 29); :class:`ReplayBuffer`: fixed-size ring of
+  policy transitions on the device.
 * :class:`DiscriminatorTrainer`: the discriminator's own Adam optimizer and one update step.
 """
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple, cast
 
@@ -44,6 +50,25 @@ class Transitions(NamedTuple):
 def style_reward(score: torch.Tensor) -> torch.Tensor:
     """r^s = max(0, 1 - 0.25 (d - 1)^2) elementwise; d = 1 -> 1, d = -1 -> 0, d = 3 -> 0."""
     return torch.clamp(1.0 - 0.25 * (score - 1.0).square(), min=0.0)
+
+
+def style_reward_ceiling(p_expert: np.ndarray | Sequence[float], p_policy: np.ndarray | Sequence[float]) -> np.ndarray:
+    """Best r^s per condition c of a policy whose transitions match the expert's within c, from the share of c among
+    the expert samples ``p_expert`` (P_E) and among the policy samples ``p_policy`` (P_A) of the discriminator.
+
+    The LSGAN optimum (targets +1 / -1, the two expectations summed) where both densities are P(c) p(s | c) with
+    the same p(s | c) is D*(c) = (P_E(c) - P_A(c)) / (P_E(c) + P_A(c)), so the ceiling is
+    max(0, 1 - 0.25 (D* - 1)^2): 0.75 wherever P_E = P_A, lower where the policy visits c more often than the expert
+    batches show it. A condition in neither gives 0."""
+    pe, pa = np.asarray(p_expert, dtype=np.float64), np.asarray(p_policy, dtype=np.float64)
+    total = pe + pa
+    d = np.divide(pe - pa, total, out=np.zeros_like(total), where=total > 0)
+    return np.where(total > 0, np.clip(1.0 - 0.25 * (d - 1.0) ** 2, 0.0, None), 0.0)
+
+
+def condition_key(cond: Sequence[float] | np.ndarray) -> tuple[float, ...]:
+    """A condition g^p as a dict key: its values rounded to 1e-4 (the condition grid's convention)."""
+    return tuple(round(float(v), 4) for v in np.asarray(cond, dtype=np.float64).reshape(-1))
 
 
 class ConditionalDiscriminator(nn.Module):
@@ -111,15 +136,25 @@ class DiscriminatorLoss(NamedTuple):
 
 
 def discriminator_loss(
-    disc: ConditionalDiscriminator, expert: Transitions, policy: Transitions, grad_penalty_coef: float
+    disc: ConditionalDiscriminator,
+    expert: Transitions,
+    policy: Transitions,
+    grad_penalty_coef: float,
+    penalize_condition: bool = False,
 ) -> DiscriminatorLoss:
-    """E_D[(D - 1)^2] + E_A[(D + 1)^2] + (alpha^gp / 2) E_D[|d D / d(norm s_t, norm s_{t+1})|^2]."""
+    """E_D[(D - 1)^2] + E_A[(D + 1)^2] + (alpha^gp / 2) E_D[|d D / d(norm s_t, norm s_{t+1})|^2].
+
+    ``penalize_condition``: the gradient is taken w.r.t. (norm s_t, norm s_{t+1}, g^p), so the penalty also holds
+    D's slope in the condition down."""
     expert_in = disc.normalized_states(expert.state, expert.next_state).detach().requires_grad_(True)
-    d_expert = disc.score_normalized(expert_in, expert.cond)
+    expert_cond = expert.cond.detach().clone().requires_grad_(penalize_condition)
+    d_expert = disc.score_normalized(expert_in, expert_cond)
     d_policy = disc(policy.state, policy.next_state, policy.cond)
     lsgan = (d_expert - 1.0).square().mean() + (d_policy + 1.0).square().mean()
-    (grad,) = torch.autograd.grad(d_expert.sum(), expert_in, create_graph=True)
-    grad_penalty = 0.5 * grad_penalty_coef * grad.square().sum(dim=-1).mean()
+    inputs = (expert_in, expert_cond) if penalize_condition else (expert_in,)
+    grads = torch.autograd.grad(d_expert.sum(), inputs, create_graph=True)
+    grad_sq = sum(g.square().sum(dim=-1) for g in grads)
+    grad_penalty = 0.5 * grad_penalty_coef * cast(torch.Tensor, grad_sq).mean()
     with torch.no_grad():
         expert_acc, policy_acc = (d_expert > 0).float().mean(), (d_policy < 0).float().mean()
         accuracy = 0.5 * (expert_acc + policy_acc)
@@ -238,6 +273,12 @@ class MotionDataset:
     ``validate`` (default: unless the file is a bare ``states`` + ``gait_params`` npz; always for the shipped
     dataset): :func:`check_camp_dataset_file` first, so a corrupt dataset (NaN/Inf clips,
     scaled states, missing keys) fails on load with the file and the bad clip named instead of training silently.
+
+    Conditions: ``conditions`` (M, C) the distinct g^p of the transitions (rounded to 1e-4, sorted),
+    ``clip_condition_probs`` (M,) their share of the transitions. :meth:`sample` draws transitions uniformly
+    (P_E(c) = ``clip_condition_probs``) until :meth:`set_condition_probs` (or ``condition_probs``) gives the
+    conditions probabilities: then a condition is drawn from ``condition_probs`` (M,) by inverse CDF (cumsum +
+    searchsorted, computed once) and a transition uniformly among its own, in batched tensor code without a host sync.
     """
 
     def __init__(
@@ -247,6 +288,7 @@ class MotionDataset:
         expected_fps: float | None = None,
         validate: bool | None = None,
         subset: str = "all",
+        condition_probs: Mapping[tuple[float, ...], float] | None = None,
     ) -> None:
         path = Path(path)
         if not path.is_file():
@@ -284,13 +326,80 @@ class MotionDataset:
             torch.as_tensor(s_next[finite], device=device),
             torch.as_tensor(c[finite], device=device),
         )
+        keys = np.round(c[finite].astype(np.float64), 4)
+        conditions, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(-1)
+        self.conditions: np.ndarray = conditions
+        """(M, C) float64: the distinct conditions g^p of the transitions, rounded to 1e-4, sorted."""
+        self.condition_index = torch.as_tensor(inverse, dtype=torch.long, device=device)
+        """(N,) long: the row of ``conditions`` of each transition."""
+        self.clip_condition_probs: np.ndarray = counts / counts.sum()
+        """(M,) float64: each condition's share of the transitions (P_E of uniform sampling)."""
+        self.condition_probs: np.ndarray = self.clip_condition_probs.copy()
+        """(M,) float64: P_E(c) of :meth:`sample`."""
+        self.weighting = "clips"
+        """``"clips"`` (uniform over transitions) or ``"policy"`` (``condition_probs`` given)."""
+        # the transitions grouped by condition: condition m owns _order[_cond_start[m] : _cond_start[m] + count]
+        self._order = torch.as_tensor(np.argsort(inverse, kind="stable"), dtype=torch.long, device=device)
+        self._cond_count = torch.as_tensor(counts, dtype=torch.long, device=device)
+        self._cond_start = torch.as_tensor(np.cumsum(counts) - counts, dtype=torch.long, device=device)
+        self._cond_cdf: torch.Tensor | None = None
+        if condition_probs is not None:
+            self.set_condition_probs(condition_probs)
 
     def __len__(self) -> int:
         return self.transitions.state.shape[0]
 
+    def set_condition_probs(self, probs: Mapping[tuple[float, ...], float] | None) -> None:
+        """Draw conditions with the probabilities ``probs`` (g^p key, :func:`condition_key`, -> P(c) >= 0; e.g. the
+        policy's, `legged_gait.algo.style_prior.policy_condition_probs`) from now on; None: uniform over transitions
+        again. Conditions of the dataset missing in ``probs`` get 0; conditions of ``probs`` with P > 0 that the
+        dataset lacks get no expert samples (a warning names them; the others are renormalized to sum 1).
+        ``ValueError`` if no condition of ``probs`` is in the dataset."""
+        if probs is None:
+            self.condition_probs, self.weighting, self._cond_cdf = self.clip_condition_probs.copy(), "clips", None
+            return
+        table: dict[tuple[float, ...], float] = {}
+        for key, p in probs.items():
+            table[condition_key(key)] = table.get(condition_key(key), 0.0) + max(float(p), 0.0)
+        known = [condition_key(c) for c in self.conditions]
+        weights = np.array([table.get(k, 0.0) for k in known], dtype=np.float64)
+        present = set(known)
+        missing = [k for k, p in table.items() if p > 0 and k not in present]
+        if weights.sum() <= 0:
+            raise ValueError(
+                f"{self.path}: none of the {sum(p > 0 for p in table.values())} conditions to sample has expert "
+                f"transitions (the dataset has {len(known)}, e.g. {known[0]})"
+            )
+        if missing:
+            share = sum(table[k] for k in missing) / sum(table.values())
+            warnings.warn(
+                f"{self.path}: {len(missing)} of the policy's conditions g^p ({share:.1%} of its samples) have no "
+                f"expert transition, so no expert samples and an uninformed style reward: "
+                f"{', '.join(map(str, missing[:5]))}{', ...' if len(missing) > 5 else ''}",
+                stacklevel=2,
+            )
+        self.condition_probs = weights / weights.sum()
+        self.weighting = "policy"
+        cdf = np.cumsum(self.condition_probs)
+        self._cond_cdf = torch.as_tensor(cdf / cdf[-1], dtype=torch.float32, device=self.device)
+
+    def sample_index(self, batch_size: int) -> torch.Tensor:
+        """(batch_size,) long rows of ``transitions`` drawn with replacement: uniformly (``weighting == "clips"``,
+        the one ``torch.randint`` of before) or condition ~ ``condition_probs`` (inverse CDF), then one of its
+        transitions uniformly. Batched tensor code, no host sync."""
+        if self._cond_cdf is None:
+            return torch.randint(0, len(self), (batch_size,), device=self.device)
+        cdf = self._cond_cdf
+        u = torch.rand(batch_size, device=self.device, dtype=cdf.dtype) * cdf[-1]
+        cond = torch.searchsorted(cdf, u, right=True).clamp(max=cdf.shape[0] - 1)
+        count = self._cond_count[cond]
+        pick = torch.minimum((torch.rand(batch_size, device=self.device) * count).long(), count - 1)
+        return self._order[self._cond_start[cond] + pick]
+
     def sample(self, batch_size: int) -> Transitions:
-        """Uniformly sampled (with replacement) batch of ``batch_size`` expert transitions."""
-        idx = torch.randint(0, len(self), (batch_size,), device=self.device)
+        """Batch of ``batch_size`` expert transitions drawn with replacement (:meth:`sample_index`)."""
+        idx = self.sample_index(batch_size)
         return Transitions(*(t[idx] for t in self.transitions))
 
 
@@ -375,7 +484,8 @@ class ReplayBuffer:
 class DiscriminatorTrainer:
     """Owns the discriminator's Adam optimizer (L2 on trunk and logit layer) and performs one update.
 
-    ``optimizer_impl``: torch's kernels for the Adam step (`legged_gait.algo.optim`; ``"auto"``: fused on CUDA)."""
+    ``optimizer_impl``: torch's kernels for the Adam step (`legged_gait.algo.optim`; ``"auto"``: fused on CUDA).
+    ``grad_penalty_condition``: the penalty includes the gradient w.r.t. g^p (default: the states only)."""
 
     def __init__(
         self,
@@ -385,9 +495,12 @@ class DiscriminatorTrainer:
         logit_weight_decay: float = 1e-1,
         grad_penalty_coef: float = 10.0,
         optimizer_impl: str = "auto",
+        grad_penalty_condition: bool = False,
     ) -> None:
         self.disc = disc
         self.grad_penalty_coef = grad_penalty_coef
+        self.grad_penalty_condition = grad_penalty_condition
+        """Whether the gradient penalty includes d D / d g^p (:func:`discriminator_loss`)."""
         self.optimizer = torch.optim.Adam(
             [
                 {"params": disc.trunk_parameters(), "weight_decay": weight_decay},
@@ -401,7 +514,7 @@ class DiscriminatorTrainer:
 
     def step(self, expert: Transitions, policy: Transitions) -> DiscriminatorLoss:
         """One Adam step on the loss, then fit the state normalizer on both batches; returns detached terms."""
-        loss = discriminator_loss(self.disc, expert, policy, self.grad_penalty_coef)
+        loss = discriminator_loss(self.disc, expert, policy, self.grad_penalty_coef, self.grad_penalty_condition)
         self.optimizer.zero_grad()
         loss.total.backward()
         self.optimizer.step()

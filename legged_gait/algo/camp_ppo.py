@@ -6,6 +6,10 @@ transitions are pushed into the replay buffer (standing has no expert clip).
 s_t / g^p are the observations the action was taken from, s_{t+1} is the new ``camp_state`` except for envs done this
 step, which use ``extras["camp_terminal_state"]`` (the state before the reset).
 
+Expert batches (``algorithm.camp.expert_weighting``): by default with the condition frequencies the env's gait
+sampling gives the replay (``gait_cfg``, from ``env.cfg.gait`` in :meth:`construct_algorithm`), so every condition
+has the same style-reward ceiling (`legged_gait.algo.style_prior`); ``"clips"``: uniform over the dataset.
+
 Per update: the parent's PPO mini-batch loop (clipped surrogate, clipped value loss, entropy, adaptive KL learning
 rate, gradient clipping) with two additions in the same backward pass through the PPO optimizer: the estimator loss
 MSE(v_hat, base_lin_vel) and optional per-sample weights (HRL masking); after each PPO mini-batch, one discriminator
@@ -67,6 +71,8 @@ from legged_gait.algo.camp import (
 from legged_gait.algo.config import CAMPCfg
 from legged_gait.algo.models import GaitActor
 from legged_gait.algo.optim import apply_impl, float_lr_groups, lr_accepts_tensor, resolve_impl
+from legged_gait.algo.style_prior import expert_dataset
+from legged_gait.envs.mdp.gait import GaitCfg
 from legged_gait.envs.spec import column_index
 from legged_gait.utils.config import from_dict
 
@@ -125,6 +131,7 @@ class CAMPPPO(PPO):
         hrl_phase1_iterations: int = 0,
         optimizer_impl: str = "auto",
         lr_schedule_on_device: bool = True,
+        gait_cfg: GaitCfg | None = None,
         **ppo_kwargs,
     ) -> None:
         """Build PPO (``ppo_kwargs`` go to :class:`rsl_rl.algorithms.PPO`) and the CAMP parts.
@@ -142,6 +149,9 @@ class CAMPPPO(PPO):
                 operations as rsl-rl's host code, so the same rates) and read by a fused optimizer from there: no
                 host sync per mini-batch; ``learning_rate`` is refreshed once per update. False: rsl-rl's host
                 comparison per mini-batch.
+            gait_cfg: The env's gait sampling (:meth:`construct_algorithm` passes ``env.cfg.gait``): with
+                ``camp_cfg["expert_weighting"] == "policy"`` the expert batches get its condition frequencies
+                (`legged_gait.algo.style_prior`); None: the default config with the dataset's grid.
         """
         if not isinstance(actor, GaitActor):
             raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
@@ -168,9 +178,8 @@ class CAMPPPO(PPO):
         self.estimator_loss_coef = estimator_loss_coef
         self.camp_cfg: CAMPCfg = from_dict(CAMPCfg, dict(camp_cfg or {}), prefix="algorithm.camp")
         cfg = self.camp_cfg
-        self.motion_data = MotionDataset(
-            cfg.resolved_dataset_path(), self.device, expected_fps=1.0 / cfg.dt, subset=cfg.dataset_subset
-        )
+        self.motion_data: MotionDataset = expert_dataset(cfg, gait_cfg, self.device)
+        """Expert transitions; with ``expert_weighting == "policy"`` drawn with the env's condition frequencies."""
         self.discriminator = ConditionalDiscriminator(
             state_dim=self.motion_data.state_dim,
             cond_dim=self.motion_data.cond_dim,
@@ -185,6 +194,7 @@ class CAMPPPO(PPO):
             logit_weight_decay=cfg.logit_weight_decay,
             grad_penalty_coef=cfg.grad_penalty_coef,
             optimizer_impl=optimizer_impl,
+            grad_penalty_condition=cfg.grad_penalty_condition,
         )
         if self.is_multi_gpu:
             # average the discriminator's gradients over the ranks right before each of its optimizer steps
@@ -214,6 +224,20 @@ class CAMPPPO(PPO):
         self._style_reward_sum = torch.zeros((), device=self.device)
         self._style_reward_count = torch.zeros((), device=self.device)  # stepping transitions scored
         self._disc_has_data = False  # decided once per update (a host read of the replay's fill level)
+
+    @staticmethod
+    def construct_algorithm(obs: TensorDict, env: Any, cfg: dict, device: str) -> PPO:
+        """rsl-rl's construction (the runner calls it), with the env's gait config (``env.cfg.gait``, a `GaitCfg`)
+        passed as ``gait_cfg`` for the expert condition weighting; an env without one gets None."""
+        gait_cfg = getattr(getattr(env, "cfg", None), "gait", None)
+        if not isinstance(gait_cfg, GaitCfg):
+            return PPO.construct_algorithm(obs, env, cfg, device)
+        algorithm = cfg["algorithm"]
+        algorithm["gait_cfg"] = gait_cfg  # for this call only: not part of the saved train config
+        try:
+            return PPO.construct_algorithm(obs, env, cfg, device)
+        finally:
+            algorithm.pop("gait_cfg", None)
 
     # ------------------------------------------------------------------ groups and phases
     @property

@@ -39,6 +39,10 @@ OptimizerImpl = Literal["auto", "fused", "foreach", "default"]
 HiddenDims = Annotated[list[int], NonEmpty(), Gt(0)]
 """Hidden layer sizes of an MLP: a non-empty list of positive integers."""
 
+ExpertWeighting = Literal["policy", "clips"]
+"""How expert CAMP samples are drawn (``legged_gait.algo.style_prior``): with the policy's condition frequencies or
+uniformly over the dataset's transitions."""
+
 
 @dataclass
 class RunnerCfg:
@@ -80,6 +84,14 @@ class CAMPCfg:
     weight_decay: Annotated[float, Ge(0)] = 1e-3  # L2 on the hidden layers (AMP_for_hardware)
     logit_weight_decay: Annotated[float, Ge(0)] = 1e-1  # L2 on the output layer (AMP_for_hardware)
     grad_penalty_coef: Annotated[float, Ge(0)] = 10.0  # alpha^gp (paper)
+    # the penalty's gradient includes d D / d g^p (issue 29, item 2); off by default: with it D goes flat in g^p and
+    # scores another gait's expert motion under this gait's condition almost as the expert (docs/training.md
+    # "Fair style prior"); false: the normalized states only
+    grad_penalty_condition: bool = False
+    # expert batches' condition shares P_E(c): "policy" = the common group's P_A(c) of the env's gait sampling, so the
+    # best style reward is the same (0.75) under every condition (issue 29, docs/training.md "Fair style prior");
+    # "clips" = uniform over the dataset's transitions (the clip counts; the behaviour before)
+    expert_weighting: ExpertWeighting = "policy"
     style_reward_weight: Annotated[float, Ge(0)] = 0.5  # paper reward table; 0: no style reward (D still trains)
     dt: Annotated[float, Gt(0)] = POLICY_DT  # s; rewards are scaled by the env dt; the dataset fps must be 1/dt
     replay_buffer_size: Annotated[int, Ge(1)] = 1_000_000

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -56,30 +58,60 @@ def test_lsgan_loss_of_a_constant_discriminator():
     torch.testing.assert_close(loss.total, loss.lsgan)
 
 
-def test_gradient_penalty_is_half_alpha_squared_input_gradient_of_states_only():
+def _finite_difference_gradient(f, x: torch.Tensor, h: float = 1e-6) -> torch.Tensor:
+    """(B, K) central finite differences of the (B,) scores ``f(x)`` w.r.t. each column of ``x``."""
+    grad = torch.zeros_like(x)
+    for j in range(x.shape[1]):
+        e = torch.zeros_like(x)
+        e[:, j] = h
+        with torch.no_grad():
+            grad[:, j] = (f(x + e) - f(x - e)) / (2 * h)
+    return grad
+
+
+@pytest.mark.parametrize("penalize_condition", [True, False])
+def test_gradient_penalty_is_half_alpha_squared_input_gradient(penalize_condition):
+    """Default: the gradient w.r.t. the normalized states only; ``penalize_condition=True``: states and g^p."""
     torch.manual_seed(0)
     disc = ConditionalDiscriminator(hidden_dims=(32, 16), activation="elu", state_normalization=True).double()
     disc.update_normalization(torch.randn(100, 30, dtype=torch.float64) * 2.0 + 1.0)
     expert = random_transitions(6, 3, torch.float64)
     alpha = 10.0
-    loss = discriminator_loss(disc, expert, random_transitions(6, 4, torch.float64), grad_penalty_coef=alpha)
+    loss = discriminator_loss(
+        disc, expert, random_transitions(6, 4, torch.float64), alpha, penalize_condition=penalize_condition
+    )
 
     x = disc.normalized_states(expert.state, expert.next_state).detach()
-    h = 1e-6
-    grad_states = torch.zeros_like(x)
-    for j in range(x.shape[1]):  # central finite differences w.r.t. the normalized state inputs
-        e = torch.zeros_like(x)
-        e[:, j] = h
-        with torch.no_grad():
-            grad_states[:, j] = (
-                disc.score_normalized(x + e, expert.cond) - disc.score_normalized(x - e, expert.cond)
-            ) / (2 * h)
-    expected = 0.5 * alpha * grad_states.square().sum(-1).mean()
-    torch.testing.assert_close(loss.grad_penalty, expected, rtol=1e-6, atol=1e-9)
+    grad_states = _finite_difference_gradient(lambda v: disc.score_normalized(v, expert.cond), x)
+    grad_cond = _finite_difference_gradient(lambda c: disc.score_normalized(x, c), expert.cond)
+    assert grad_cond.abs().sum() > 0  # D depends on g^p
+    squared = grad_states.square().sum(-1) + (grad_cond.square().sum(-1) if penalize_condition else 0.0)
+    torch.testing.assert_close(loss.grad_penalty, 0.5 * alpha * squared.mean(), rtol=1e-6, atol=1e-9)
 
+
+def test_gradient_penalty_depends_on_the_condition():
+    """A D whose score depends on g^p only: with the condition in the penalty, the penalty is its squared g^p
+    gradient; left out (the default), 0."""
+    torch.manual_seed(0)
+    disc = ConditionalDiscriminator(hidden_dims=(16,), activation="elu", state_normalization=False).double()
+    first = disc.net[0]
+    with torch.no_grad():
+        first.weight[:, :60] = 0.0  # the state columns: D(s_t, s_{t+1} | g^p) = D(g^p)
+    expert, policy = random_transitions(8, 5, torch.float64), random_transitions(8, 6, torch.float64)
     cond = expert.cond.clone().requires_grad_(True)
-    (grad_cond,) = torch.autograd.grad(disc.score_normalized(x, cond).sum(), cond)
-    assert grad_cond.abs().sum() > 0  # D depends on g^p, but the penalty leaves that gradient out
+    (grad,) = torch.autograd.grad(disc.score_normalized(torch.zeros(8, 60, dtype=torch.float64), cond).sum(), cond)
+    expected = 0.5 * 10.0 * grad.square().sum(-1).mean()
+    loss = discriminator_loss(disc, expert, policy, 10.0, penalize_condition=True)
+    assert loss.grad_penalty > 1e-6
+    torch.testing.assert_close(loss.grad_penalty, expected)
+    (w_grad,) = torch.autograd.grad(loss.grad_penalty, first.weight)  # the penalty pulls on the condition weights
+    assert w_grad[:, 60:].abs().sum() > 0
+    assert discriminator_loss(disc, expert, policy, 10.0).grad_penalty == 0.0  # default: states only
+    # the trainer's switch (algorithm.camp.grad_penalty_condition) reaches the loss
+    for on in (False, True):
+        trainer = DiscriminatorTrainer(copy.deepcopy(disc), grad_penalty_coef=10.0, grad_penalty_condition=on)
+        penalty = trainer.step(expert, policy).grad_penalty
+        assert penalty > 1e-6 if on else penalty == 0.0
 
 
 def test_motion_dataset_builds_consecutive_in_clip_transitions(tmp_path):

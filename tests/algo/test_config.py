@@ -65,6 +65,8 @@ def test_yaml_round_trip_and_overrides(tmp_path):
         ({"algorithm": {"schedule": "cosine"}}, "algorithm.schedule", "adaptive"),
         ({"algorithm": {"camp": {"grad_penalty_coef": -1.0}}}, "algorithm.camp.grad_penalty_coef", ">= 0"),
         ({"algorithm": {"camp": {"activation": "swishy"}}}, "algorithm.camp.activation", "relu"),
+        ({"algorithm": {"camp": {"expert_weighting": "even"}}}, "algorithm.camp.expert_weighting", "'clips'"),
+        ({"algorithm": {"camp": {"grad_penalty_condition": 2}}}, "algorithm.camp.grad_penalty_condition", "true/false"),
         ({"algorithm": {"camp": {"replay_buffer_size": 10}}}, "algorithm.camp.replay_buffer_size", "batch_size"),
         ({"actor": {"low_level_hidden_dims": []}}, "actor.low_level_hidden_dims", "must not be empty"),
         ({"actor": {"low_level_hidden_dims": [64, 0]}}, "actor.low_level_hidden_dims[1]", "must be > 0"),

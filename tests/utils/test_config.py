@@ -272,6 +272,10 @@ def test_env_cfg_rejects_bad_values_naming_the_full_path(override, message):
         ("algorithm.camp.batch_size=0", r"^algorithm\.camp\.batch_size: 0 is not allowed; must be >= 1$"),
         ("algorithm.camp.replay_buffer_size=10", r"^algorithm\.camp\.replay_buffer_size: 10 .*batch_size \(4096\)"),
         ("algorithm.camp.dataset_path=''", r"^algorithm\.camp\.dataset_path: '' is not allowed; must not be empty"),
+        (
+            "algorithm.camp.expert_weighting=uniform",
+            r"^algorithm\.camp\.expert_weighting: 'uniform' is not allowed; choose one of \['policy', 'clips'\]$",
+        ),
         ("critic.hidden_dims=[512, -1]", r"^critic\.hidden_dims\[1\]: -1 is not allowed; must be > 0$"),
         ("actor.latent_dim=0", r"^actor\.latent_dim: 0 is not allowed; must be >= 1$"),
     ],

@@ -117,6 +117,29 @@ def resolved_condition_grid(cfg: GaitCfg) -> dict[str, list[tuple[float, float]]
     return grid
 
 
+def condition_probabilities(cfg: GaitCfg) -> dict[str, dict[tuple[float, float], float]]:
+    """P_A(gait, (phi_stance, f)): how often a *stepping* common env gets each condition, exactly as
+    :meth:`GaitClock._sample` draws it with ``condition_sampling="grid"``: a gait uniformly from the entries of
+    ``cfg.common_gaits`` (a gait listed twice is drawn twice as often), then one of that gait's pairs of
+    :func:`resolved_condition_grid` uniformly (a pair listed twice counts twice). Standing (``standing_prob``)
+    replaces the draw independently of it and has no style reward, so the probabilities are conditioned on stepping
+    and sum to 1; the adaptive group (fixed gait, not scored by the discriminator) is not included. Pairs are rounded
+    to 1e-4 (the grid's convention, `legged_gait.gaits.condition_grid`). ``ValueError`` with
+    ``condition_sampling="uniform"`` (continuous conditions: no table)."""
+    if cfg.condition_sampling != "grid":
+        raise ValueError(f"condition probabilities need condition_sampling='grid', got {cfg.condition_sampling!r}")
+    grid = resolved_condition_grid(cfg)
+    out: dict[str, dict[tuple[float, float], float]] = {}
+    gait_p = 1.0 / len(cfg.common_gaits)
+    for gait in cfg.common_gaits:
+        pairs = grid[gait]
+        probs = out.setdefault(gait, {})
+        for stance, freq in pairs:
+            key = (round(float(stance), 4), round(float(freq), 4))
+            probs[key] = probs.get(key, 0.0) + gait_p / len(pairs)
+    return out
+
+
 # ---------------------------------------------------------------- equations of the paper
 
 
