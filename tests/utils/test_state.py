@@ -26,7 +26,16 @@ def test_another_env_count_reinitialises_per_env_state_and_keeps_the_grids(old_n
     fresh_steps = new.steps.clone()
     with pytest.warns(UserWarning, match=rf"saved state has {old_n} envs, this one {new_n}"):
         names = new.load_state_dict(old.state_dict(), per_env="reinit")
-    assert set(names) == {"cells", "curriculum_ids", "lin_sum", "ang_sum", "steps", "heading", "heading_mode"}
+    assert set(names) == {
+        "cells",
+        "curriculum_ids",
+        "lin_sum",
+        "ang_sum",
+        "gait_sum",
+        "steps",
+        "heading",
+        "heading_mode",
+    }
     assert torch.equal(new.weights, old.weights)  # kept
     assert torch.equal(new.steps, fresh_steps) and new.steps.shape == (new_n,)  # re-initialised
 
