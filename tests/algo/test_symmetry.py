@@ -93,3 +93,14 @@ def test_data_augmentation_is_refused(dataset):
     cfg["algorithm"]["symmetry_cfg"]["use_data_augmentation"] = True
     with pytest.raises(NotImplementedError, match="data augmentation"):
         GaitRunner(DummyEnv(num_envs=NUM_ENVS, seed=0), cfg)
+
+
+def test_the_gait_tasks_train_with_the_mirror_loss():
+    """Issue 29 item 6: the measured winner is the gait tasks' default (the dataclass keeps the paper's none)."""
+    from legged_gait.tasks import task_configs
+    from legged_gait.tasks.go1.go1_gaits import MIRROR_LOSS_COEF
+
+    for task in ("go1_gaits", "go1_gaits_flat"):
+        _, train_cfg = task_configs(task, [], validate=False)
+        assert train_cfg.algorithm.symmetry.mirror_loss_coef == MIRROR_LOSS_COEF > 0.0
+        assert train_cfg.to_rsl_rl_dict()["algorithm"]["symmetry_cfg"]["use_mirror_loss"]

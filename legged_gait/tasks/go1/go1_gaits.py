@@ -41,7 +41,16 @@ def go1_gaits_flat_play_env_cfg() -> EnvCfg:
     return play_variant(go1_gaits_flat_env_cfg())
 
 
+#: Mirror-loss coefficient of the gait tasks (not in the paper; `SymmetryCfg`). Chosen by measurement (issue 29
+#: item 6, docs/training.md "Mirror loss"): on the CPU trot task the run without it had not moved after 150 iterations
+#: and the one with it trotted (offset error 0.03-0.08 cycle); the GPU policy trained without it drags its rear-right
+#: foot (duty 0.68 against 0.39-0.50). On the flat multi-gait task neither variant stepped yet after 229 / 284
+#: iterations (the mirror run made 229 iterations in the wall time of the other run's 284).
+MIRROR_LOSS_COEF = 5.0
+
+
 def go1_gaits_train_cfg() -> TrainCfg:
     cfg = TrainCfg()
     cfg.runner.experiment_name = "go1_gaits"
+    cfg.algorithm.symmetry.mirror_loss_coef = MIRROR_LOSS_COEF
     return cfg
