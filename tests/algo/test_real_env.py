@@ -12,9 +12,10 @@ ITERATIONS = 15
 
 
 def test_short_training_on_the_real_env_lowers_estimator_and_discriminator_losses():
-    env_cfg, train_cfg = task_configs(
-        "go1_gaits_flat", ["runner.num_steps_per_env=8", "algorithm.camp.batch_size=256"], num_envs=32
-    )
+    # the paper's objective (no mirror loss, the task's extra actor term): what this test measures is the supervised
+    # estimator and the discriminator of CAMPPPO (with the mirror loss 15 iterations lowered the estimator loss 13 %)
+    overrides = ["runner.num_steps_per_env=8", "algorithm.camp.batch_size=256", "algorithm.symmetry.mirror_loss_coef=0"]
+    env_cfg, train_cfg = task_configs("go1_gaits_flat", overrides, num_envs=32)
     torch.manual_seed(0)
     env = get_task("go1_gaits_flat").env_cls(env_cfg, device="cpu")
     runner = GaitRunner(env, train_cfg.to_rsl_rl_dict(), log_dir=None, device="cpu")
