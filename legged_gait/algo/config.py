@@ -229,7 +229,7 @@ class CriticCfg:
 class TrainCfg:
     """Everything the runner needs; ``to_rsl_rl_dict()`` gives the rsl-rl train_cfg dict."""
 
-    seed: int = 1
+    seed: Annotated[int, Ge(0), Le(2**32 - 1)] = 1  # torch, numpy and random (numpy's range)
     runner: RunnerCfg = field(default_factory=RunnerCfg)
     algorithm: AlgorithmCfg = field(default_factory=AlgorithmCfg)
     actor: ActorCfg = field(default_factory=ActorCfg)

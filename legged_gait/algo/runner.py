@@ -42,11 +42,8 @@ from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
 
-from legged_gait.utils.cli import stdout_to_stderr
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread on SIGTERM during :meth:`GaitRunner.learn` (handled like Ctrl-C)."""
+from legged_gait.utils.cli import Terminated, interrupt_reason, stdout_to_stderr  # noqa: F401  (re-exported)
+from legged_gait.utils.cli import raise_interrupted as _raise_interrupted
 
 
 def _pid_alive(pid: int) -> bool:
@@ -259,23 +256,6 @@ class GaitRunner(OnPolicyRunner):
         if (load_cfg is None or load_cfg.get("env")) and "env_state_dict" in loaded and self._env_has_state():
             cast(Any, self.env).load_state_dict(loaded["env_state_dict"])
         return loaded["infos"]
-
-
-def _raise_interrupted(signum, frame) -> None:
-    """SIGTERM -> :class:`Terminated`, SIGINT -> ``KeyboardInterrupt``; the signal's name is the message."""
-    name = signal.Signals(signum).name
-    raise Terminated(name) if signum == signal.SIGTERM else KeyboardInterrupt(name)
-
-
-def interrupt_reason(error: BaseException) -> str:
-    """What stopped a training, for messages: ``SIGTERM``, ``SIGINT`` (also a bare Ctrl-C ``KeyboardInterrupt``,
-    whose message is empty) or the exception's type and first line."""
-    if isinstance(error, Terminated):
-        return "SIGTERM"
-    if isinstance(error, KeyboardInterrupt):
-        return str(error) or "SIGINT"
-    first = (str(error).strip().splitlines() or [""])[0][:120]
-    return f"{type(error).__name__}: {first}" if first else type(error).__name__
 
 
 def _in_git_checkout(path: str) -> bool:

@@ -33,6 +33,13 @@ def table_columns(with_hrl: bool) -> list[Column]:
     return [ADAPTIVE_C, *([ADAPTIVE_H] if with_hrl else []), *COMMON_COLUMNS]
 
 
+MAX_RUNS = 100
+"""Most runs per seed (and seeds) of an evaluation: 100 x 100 agile worlds per speed and column are already more
+than a GPU holds in one env."""
+MAX_DURATION_S = 3600.0
+"""The longest rollout of a test [s]: an hour of policy steps."""
+
+
 @dataclass
 class EvalSettings:
     """Sizes and task parameters of the tests (defaults: the paper's; times in s, speeds in m/s)."""
@@ -90,6 +97,16 @@ class EvalSettings:
         )
         return replace(base, **changes)
 
+    def largest_condition(self, tests, num_columns: int) -> int:
+        """Worlds of the largest batched env the selected ``tests`` build (agile: speeds x columns x seeds x runs;
+        robust: columns x runs; fidelity: gaits x frequencies x runs), for the memory check."""
+        sizes = {
+            "agile": len(self.agile_speeds) * num_columns * self.seeds * self.runs,
+            "robust": num_columns * self.runs,
+            "fidelity": len(GAIT_TABLE) * len(self.fidelity_freqs) * self.runs,
+        }
+        return max([sizes[t] for t in tests if t in sizes] or [0])
+
     def quick_title(self) -> str:
         """The line that heads quick tables (empty for a full evaluation)."""
         if not self.is_quick:
@@ -105,11 +122,14 @@ class EvalSettings:
         from legged_gait.utils.config import ConfigError
 
         for name in ("runs", "seeds"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be >= 1")
+            if not 1 <= getattr(self, name) <= MAX_RUNS:
+                raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be in [1, {MAX_RUNS}]")
         for name in ("agile_duration_s", "robust_duration_s", "fidelity_duration_s", "robust_speed"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be > 0")
+        for name in ("agile_duration_s", "robust_duration_s", "fidelity_duration_s"):
+            if getattr(self, name) > MAX_DURATION_S:
+                raise ConfigError(f"{name}: {getattr(self, name)!r} is not allowed; must be <= {MAX_DURATION_S:g}")
         reach = self.robust_speed * self.robust_duration_s
         if reach < self.robust_distance:
             raise ConfigError(

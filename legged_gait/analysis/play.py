@@ -18,6 +18,7 @@ one mid-run change of an env's worlds.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -53,8 +54,24 @@ class Segment:
         return f"{self.gait} {self.freq or default_freq:g}Hz"
 
 
+MAX_PLAY_S = 3600.0
+"""The longest schedule [s] (all segments together; also each interactive item): an hour of policy steps."""
+
+
+def _number(text: str, token: str, what: str) -> float:
+    """``text`` as a finite float, else ValueError naming the schedule item."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"schedule item {token!r}: {what} {text.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError(f"schedule item {token!r}: {what} {value} is not a finite number")
+    return value
+
+
 def parse_segment(token: str, default_duration: float | None = None) -> Segment:
-    """``"gait[@f][:seconds]"`` -> :class:`Segment`; ValueError on bad input."""
+    """``"gait[@f][:seconds]"`` -> :class:`Segment`; ValueError on bad input (an unknown gait, a duration or
+    frequency that is not a finite number, a duration outside (0, :data:`MAX_PLAY_S`] s)."""
     token = token.strip()
     if not token:
         raise ValueError("empty schedule item")
@@ -64,24 +81,27 @@ def parse_segment(token: str, default_duration: float | None = None) -> Segment:
     if gait not in SEGMENT_GAITS:
         raise ValueError(f"schedule item {token!r}: gait {gait!r} is not one of {list(SEGMENT_GAITS)}")
     if dur.strip():
-        duration = float(dur)
+        duration = _number(dur, token, "duration")
     elif default_duration is not None:
         duration = default_duration
     else:
         raise ValueError(f"schedule item {token!r}: no duration (write gait:seconds)")
-    if duration <= 0:
-        raise ValueError(f"schedule item {token!r}: duration must be > 0 s")
-    f = float(freq) if freq.strip() else None
+    if not 0 < duration <= MAX_PLAY_S:
+        raise ValueError(f"schedule item {token!r}: duration must be in (0, {MAX_PLAY_S:g}] s")
+    f = _number(freq, token, "frequency") if freq.strip() else None
     if f is not None and (f <= 0 or gait in ("standing", "adaptive")):
         raise ValueError(f"schedule item {token!r}: a frequency > 0 Hz is only for stepping gaits")
     return Segment(gait, duration, f)
 
 
 def parse_schedule(text: str) -> list[Segment]:
-    """Comma-separated ``gait[@f]:seconds`` items -> segments."""
+    """Comma-separated ``gait[@f]:seconds`` items -> segments, at most :data:`MAX_PLAY_S` seconds together."""
     segs = [parse_segment(t) for t in text.split(",") if t.strip()]
     if not segs:
         raise ValueError("the schedule is empty")
+    total = sum(s.duration_s for s in segs)
+    if total > MAX_PLAY_S:
+        raise ValueError(f"the schedule lasts {total:g} s; at most {MAX_PLAY_S:g} s")
     return segs
 
 
@@ -137,6 +157,7 @@ class PlayTrace:
     fell: np.ndarray
     segments: list[tuple[float, float, str]] = field(default_factory=list)
     segment_gaits: list[tuple[str, float]] = field(default_factory=list)  # (gait, f [Hz]; 0: standing, adaptive)
+    interrupted: str | None = None  # the signal that ended the rollout early (SIGINT, SIGTERM), None: it ran out
 
     def save(self, path: str | Path) -> Path:
         np.savez(
@@ -170,7 +191,130 @@ def segment_world(
     return WorldCfg(group="common", gait=seg.gait, freq=freq, height=height, command=vec3(command), hold_command=True)
 
 
-@torch.inference_mode()
+class PlayStepper:
+    """Play's rollout one policy step at a time: the current segment's world on every world of ``env``, the latent
+    transition into it, and world 0's trace. :func:`run_play` drives it through a schedule, the live viewer
+    (`legged_gait.analysis.viewer`) from key presses.
+
+    :meth:`begin` starts a segment (the env's worlds get its gait and command at once; z_t is slerped from the
+    previous segment's latent source over ``transition_s``), :meth:`step` runs one policy step, :meth:`trace` returns
+    what was recorded so far (also after an interrupt between any two statements: the records are cut to the
+    shortest).
+    """
+
+    def __init__(
+        self,
+        env,
+        actor,
+        command: tuple[float, float, float] = (1.0, 0.0, 0.0),
+        default_freq: float = 2.0,
+        height: float = 0.3,
+        transition_s: float = 0.5,
+        contact_threshold: float = 1.0,
+    ):
+        self.env, self.actor = env, actor
+        self.command = vec3(command)
+        self.default_freq, self.height, self.transition_s = float(default_freq), float(height), float(transition_s)
+        self.contact_threshold = contact_threshold
+        self.obs = env.get_observations()
+        self.rec: dict[str, list] = {k: [] for k in ("contacts", "des", "vel", "cmd", "z", "fell")}
+        self.starts: list[tuple[int, Segment, tuple[str, float, float, float]]] = []
+        self.segment: Segment | None = None
+        self._gait: tuple[str, float, float, float] | None = None
+        self._prev: tuple[Segment, tuple[str, float, float, float]] | None = None
+        self._k = 0  # steps into the current segment
+        self._cmd: torch.Tensor | None = None
+        self.steps = 0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the start [s]."""
+        return self.steps * self.env.dt
+
+    @torch.inference_mode()
+    def begin(self, seg: Segment, command: tuple[float, float, float] | None = None) -> WorldCfg:
+        """Start segment ``seg`` now (``command``: v_x, v_y, omega_z; default the stepper's); returns its world."""
+        if command is not None:
+            self.command = vec3(command)
+        env = self.env
+        world = segment_world(seg, self.command, self.default_freq, self.height)
+        gait_of_world = world_gait(world, env.cfg.gait)
+        assert gait_of_world is not None  # a play segment names its gait (adaptive: the config's)
+        if self.segment is not None and self._gait is not None:
+            self._prev = (self.segment, self._gait)
+        apply_worlds(env, [world])  # every world: group, gait (fixed), command (held across resets)
+        self._cmd = torch.tensor(world.command, dtype=torch.float32, device=env.device).expand(env.num_envs, 3)
+        self.obs = env.get_observations()  # the current observation shows the segment's group, gait and command
+        self.segment, self._gait, self._k = seg, gait_of_world, 0
+        self.starts.append((self.steps, seg, gait_of_world))
+        return world
+
+    def _latent(self) -> torch.Tensor:
+        actor, obs, env = self.actor, self.obs, self.env
+        assert self.segment is not None
+        z_new = generate_latent(actor, obs) if self.segment.adaptive else encode_gait(actor, obs["gait"])
+        dt = env.dt
+        if self._prev is None or (self._k + 1) * dt > self.transition_s + 1e-9:
+            return z_new
+        pseg, (pname, pf, pst, ph) = self._prev
+        if pseg.adaptive:
+            z_old = generate_latent(actor, obs)
+        else:
+            offsets = torch.tensor(GAITS.get(pname, (0.0, 0.0, 0.0)), dtype=torch.float32, device=env.device)
+            z_old = encode_gait(actor, gait_vector(env.gait.phi1, offsets, pf, pst, ph))
+        return slerp(z_old, z_new, (self._k + 1) * dt / self.transition_s)
+
+    @torch.inference_mode()
+    def step(self) -> None:
+        """One policy step of every world; world 0's contacts, commanded contacts, velocity, command, latent and
+        termination are recorded."""
+        if self.segment is None or self._cmd is None:
+            raise RuntimeError("PlayStepper.step: begin() a segment first")
+        env = self.env
+        z = self._latent()
+        self.obs, _, dones, _ = env.step(low_level_actions(self.actor, self.obs, z))
+        contacts = (torch.linalg.norm(env.data.foot_force_w[0], dim=-1) > self.contact_threshold).cpu().numpy()
+        des = np.full(4, np.nan) if self.segment.adaptive else env.gait.contact_des()[0].cpu().numpy()
+        d = env.data
+        vel = torch.stack([d.base_lin_vel_b[0, 0], d.base_lin_vel_b[0, 1], d.base_ang_vel_b[0, 2]]).cpu().numpy()
+        row = (contacts, des, vel, self._cmd[0].cpu().numpy(), z[0].cpu().numpy(), bool(dones[0]))
+        for key, value in zip(("contacts", "des", "vel", "cmd", "z", "fell"), row):
+            self.rec[key].append(value)
+        self._k += 1
+        self.steps += 1
+
+    def measured_velocity(self) -> tuple[float, float, float]:
+        """World 0's last measured (v_x, v_y [m/s], omega_z [rad/s]) in the base frame; zeros before a step."""
+        return vec3(self.rec["vel"][-1]) if self.rec["vel"] else (0.0, 0.0, 0.0)
+
+    def trace(self) -> PlayTrace:
+        """World 0's :class:`PlayTrace` of the steps so far (segments cut at the last recorded step)."""
+        n = min(len(v) for v in self.rec.values())
+        if n == 0:
+            raise ValueError("run_play: no policy step was run (empty schedule, or interrupted before the first)")
+        dt = self.env.dt
+        marks: list[tuple[float, float, str]] = []
+        gaits: list[tuple[str, float]] = []
+        for i, (k0, seg, (_, f, _, _)) in enumerate(self.starts):
+            k1 = min(self.starts[i + 1][0] if i + 1 < len(self.starts) else n, n)
+            if k1 <= k0:
+                continue
+            marks.append((k0 * dt, k1 * dt, seg.label(self.default_freq)))
+            gaits.append((seg.gait, 0.0 if seg.gait in ("standing", "adaptive") else float(f)))
+        r = {k: v[:n] for k, v in self.rec.items()}
+        return PlayTrace(
+            time=np.arange(1, n + 1) * dt,
+            contacts=np.array(r["contacts"]),
+            contact_des=np.array(r["des"]),
+            velocity=np.array(r["vel"]),
+            command=np.array(r["cmd"]),
+            latent=np.array(r["z"]),
+            fell=np.array(r["fell"]),
+            segments=marks,
+            segment_gaits=gaits,
+        )
+
+
 def run_play(
     env,
     actor,
@@ -188,74 +332,32 @@ def run_play(
 
     ``command`` (v_x, v_y, omega_z) applies to stepping and adaptive segments, standing gets zero. ``video``: a
     :class:`~legged_gait.analysis.render.VideoRecorder` of ``env.mjm`` fed world 0's qpos every ``video_every``
-    steps. ``log``: progress lines (default stderr). Returns world 0's :class:`PlayTrace`.
+    steps. ``log``: progress lines (default stderr). Returns world 0's
+    :class:`PlayTrace`. A ``KeyboardInterrupt`` (Ctrl-C, SIGINT, SIGTERM as
+    `legged_gait.utils.cli.Terminated`) ends the rollout: the trace of the steps so far is returned with
+    ``interrupted`` set to the signal's name.
     """
-    dev, n, dt = env.device, env.num_envs, env.dt
-    obs = env.get_observations()
-    rec: dict[str, list] = {k: [] for k in ("contacts", "des", "vel", "cmd", "z", "fell")}
-    seg_marks: list[tuple[float, float, str]] = []
-    seg_gaits: list[tuple[str, float]] = []
-    prev: tuple[Segment, tuple] | None = None
-    step = 0
-    for seg in segments:
-        world = segment_world(seg, command, default_freq, height)
-        gait_of_world = world_gait(world, env.cfg.gait)
-        assert gait_of_world is not None  # a play segment names its gait (adaptive: the config's)
-        name, f, stance, h = gait_of_world
-        apply_worlds(env, [world])  # every world: group, gait (fixed), command (held across resets)
-        cmd = torch.tensor(world.command, dtype=torch.float32, device=dev).expand(n, 3)
-        obs = env.get_observations()  # the current observation shows the segment's group, gait and command
-        steps = max(1, int(round(seg.duration_s / dt)))
-        t0 = step * dt
-        log(f"[play] t = {t0:5.2f} s: {seg.label(default_freq)} for {steps * dt:g} s")
-        for k in range(steps):
-            z_new = generate_latent(actor, obs) if seg.adaptive else encode_gait(actor, obs["gait"])
-            if prev is not None and (k + 1) * dt <= transition_s + 1e-9:
-                pseg, (pname, pf, pst, ph) = prev
-                if pseg.adaptive:
-                    z_old = generate_latent(actor, obs)
-                else:
-                    offsets = torch.tensor(GAITS.get(pname, (0.0, 0.0, 0.0)), dtype=torch.float32, device=dev)
-                    g_old = gait_vector(env.gait.phi1, offsets, pf, pst, ph)
-                    z_old = encode_gait(actor, g_old)
-                z = slerp(z_old, z_new, (k + 1) * dt / transition_s)
-            else:
-                z = z_new
-            obs, _, dones, _ = env.step(low_level_actions(actor, obs, z))
-            rec["contacts"].append(
-                (torch.linalg.norm(env.data.foot_force_w[0], dim=-1) > contact_threshold).cpu().numpy()
-            )
-            des = env.gait.contact_des()[0].cpu().numpy()
-            rec["des"].append(np.full(4, np.nan) if seg.adaptive else des)
-            rec["vel"].append(
-                torch.stack(
-                    [env.data.base_lin_vel_b[0, 0], env.data.base_lin_vel_b[0, 1], env.data.base_ang_vel_b[0, 2]]
-                )
-                .cpu()
-                .numpy()
-            )
-            rec["cmd"].append(cmd[0].cpu().numpy())
-            rec["z"].append(z[0].cpu().numpy())
-            rec["fell"].append(bool(dones[0]))
-            step += 1
-            if video is not None and step % video_every == 0:
-                video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
-        seg_marks.append((t0, step * dt, seg.label(default_freq)))
-        seg_gaits.append((seg.gait, 0.0 if seg.gait in ("standing", "adaptive") else float(f)))
-        prev = (seg, (name, f, stance, h))
-    if step == 0:
-        raise ValueError("run_play: the schedule has no segments")
-    return PlayTrace(
-        time=np.arange(1, step + 1) * dt,
-        contacts=np.array(rec["contacts"]),
-        contact_des=np.array(rec["des"]),
-        velocity=np.array(rec["vel"]),
-        command=np.array(rec["cmd"]),
-        latent=np.array(rec["z"]),
-        fell=np.array(rec["fell"]),
-        segments=seg_marks,
-        segment_gaits=seg_gaits,
-    )
+    from legged_gait.utils.cli import interrupt_reason
+
+    stepper = PlayStepper(env, actor, command, default_freq, height, transition_s, contact_threshold)
+    interrupted = None
+    try:
+        for seg in segments:
+            stepper.begin(seg)
+            steps = max(1, int(round(seg.duration_s / env.dt)))
+            log(f"[play] t = {stepper.time_s:5.2f} s: {seg.label(default_freq)} for {steps * env.dt:g} s")
+            for _ in range(steps):
+                stepper.step()
+                if video is not None and stepper.steps % video_every == 0:
+                    video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
+    except KeyboardInterrupt as e:
+        if min(len(v) for v in stepper.rec.values()) == 0:
+            raise  # nothing measured yet
+        interrupted = interrupt_reason(e)
+        log(f"[play] interrupted ({interrupted}) at t = {stepper.time_s:.2f} s: keeping what was measured")
+    trace = stepper.trace()
+    trace.interrupted = interrupted
+    return trace
 
 
 def segment_fidelity(trace: PlayTrace, skip_s: float = 0.5) -> list[dict]:

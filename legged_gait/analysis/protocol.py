@@ -219,9 +219,18 @@ def _seed_stats(values: np.ndarray, seeds: np.ndarray) -> tuple[float, float, li
     return float(np.nanmean(arr)), float(np.nanstd(arr)), per_seed
 
 
-def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, device: str, log: Log = print):
-    """The agile rows of the ablation table: list of :class:`Cell` (metric ``"rmse"``)."""
-    cells: list[Cell] = []
+def agile_test(
+    actors,
+    checkpoint,
+    columns: Sequence[Column],
+    s: EvalSettings,
+    device: str,
+    log: Log = print,
+    into: list[Cell] | None = None,
+) -> list[Cell]:
+    """The agile rows of the ablation table: list of :class:`Cell` (metric ``"rmse"``). ``into``: append each
+    condition's cells there as soon as it is done (what an interrupted evaluation keeps); returned."""
+    cells: list[Cell] = [] if into is None else into
     # the rough patch starts behind the spawn point, so the whole run is on rough ground
     start = -1.0
     length = max(s.agile_speeds) * s.agile_duration_s + 5.0 - start
@@ -275,9 +284,18 @@ def agile_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, d
     return cells
 
 
-def robust_test(actors, checkpoint, columns: Sequence[Column], s: EvalSettings, device: str, log: Log = print):
-    """The robust rows of the ablation table: list of :class:`Cell` (metric ``"success"``)."""
-    cells: list[Cell] = []
+def robust_test(
+    actors,
+    checkpoint,
+    columns: Sequence[Column],
+    s: EvalSettings,
+    device: str,
+    log: Log = print,
+    into: list[Cell] | None = None,
+) -> list[Cell]:
+    """The robust rows of the ablation table: list of :class:`Cell` (metric ``"success"``); ``into`` as in
+    :func:`agile_test`."""
+    cells: list[Cell] = [] if into is None else into
     length = s.robust_distance + 2.0
     for terrain_name, kind, param, label in robust_conditions(s):
         t0 = time.time()
@@ -445,8 +463,14 @@ def evaluate(
     log: Log = print,
 ) -> dict:
     """Run the tests and write ``ablation.{md,csv}``, ``ablation_long.csv``, ``fidelity.{md,csv}`` and
-    ``results.json`` to ``out_dir``; returns the results dict (cells, fidelity rows, settings, notes)."""
+    ``results.json`` to ``out_dir``; returns the results dict (cells, fidelity rows, settings, notes; ``files``: the
+    written paths, ``results.json`` included).
+
+    A ``KeyboardInterrupt`` (Ctrl-C, SIGINT; SIGTERM as `legged_gait.utils.cli.Terminated`) during a test keeps the
+    conditions finished so far: they are written as above (the rest of the table reads N/A) with ``"interrupted"``
+    set to the signal's name in the results, which are returned (the caller decides the exit status)."""
     from legged_gait.algo.policy_io import load_actor
+    from legged_gait.utils.cli import interrupt_reason
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -456,11 +480,21 @@ def evaluate(
         actors.append(load_actor(hrl_checkpoint, device)[0])
     columns = table_columns(hrl_checkpoint is not None)
     cells: list[Cell] = []
-    if "agile" in tests:
-        cells += agile_test(actors, checkpoint, columns, settings, device, log)
-    if "robust" in tests:
-        cells += robust_test(actors, checkpoint, columns, settings, device, log)
-    fidelity = fidelity_test(actors, checkpoint, settings, device, log) if "fidelity" in tests else []
+    fidelity: list[FidelityRow] = []
+    interrupted = None
+    try:
+        if "agile" in tests:
+            agile_test(actors, checkpoint, columns, settings, device, log, into=cells)
+        if "robust" in tests:
+            robust_test(actors, checkpoint, columns, settings, device, log, into=cells)
+        if "fidelity" in tests:
+            fidelity = fidelity_test(actors, checkpoint, settings, device, log)
+    except KeyboardInterrupt as e:
+        interrupted = interrupt_reason(e)
+        log(
+            f"[evaluate] interrupted ({interrupted}): writing the {len(cells)} finished cells and "
+            f"{len(fidelity)} fidelity rows"
+        )
     notes = {
         "evaluation_env": EVAL_NOTES,
         "agile": (
@@ -493,7 +527,10 @@ def evaluate(
         "fidelity": [asdict(r) for r in fidelity],
         "notes": notes,
     }
+    if interrupted:
+        results["interrupted"] = interrupted
     files = write_evaluation(out, results, settings)
+    files["results_json"] = str(out / "results.json")
     results["files"] = files
     write_json(out / "results.json", results)
     return results

@@ -18,15 +18,27 @@ import os
 import sys
 from pathlib import Path
 
-from legged_gait.utils.cli import CLIError, check_checkpoint, check_device, fail, json_text, quiet_warp
+from legged_gait.utils.cli import (
+    CLIError,
+    check_checkpoint,
+    check_device,
+    check_output_dir,
+    count,
+    ended_with,
+    fail,
+    json_text,
+    quiet_warp,
+    stdout_to_stderr,
+)
 from legged_gait.utils.config import ConfigError
+from legged_gait.utils.memory import check_memory
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--checkpoint", required=True, help="the checkpoint to replay (its env.yaml / train.yaml beside it)")
     p.add_argument("--task", default=None, help="replay this task's current training config (default: the run's)")
-    p.add_argument("--num_envs", type=int, default=256)
+    p.add_argument("--num_envs", type=count, default=256, help="worlds, >= 2; at most what the memory holds")
     p.add_argument("--episodes", type=int, default=1, help="whole episodes per world")
     p.add_argument("--levels", choices=("zero", "spread"), default="zero", help="adaptive robots' terrain levels")
     p.add_argument(
@@ -43,7 +55,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    from legged_gait.analysis.calibration import CalibrationCfg, calibrate, report_markdown
+    from legged_gait.analysis.calibration import CalibrationCfg, calibrate, calibration_env_cfg, report_markdown
     from legged_gait.utils.config import from_dict
 
     try:
@@ -65,6 +77,11 @@ def main(argv: list[str] | None = None) -> dict:
             },
             prefix="calibration",
         )
+        overrides = [o[4:] if o.startswith("env.") else o for o in args.overrides]
+        env_cfg = calibration_env_cfg(args.checkpoint, args.task, cfg.num_envs, overrides, cfg.seed)
+        check_memory(env_cfg, None, device)
+        if args.out is not None:  # before the replay, not after it
+            check_output_dir(args.out, "--out")
     except (CLIError, ConfigError) as e:
         fail("calibrate", e)
     if device == "cpu" and "OMP_NUM_THREADS" not in os.environ:
@@ -72,25 +89,28 @@ def main(argv: list[str] | None = None) -> dict:
 
         torch.set_num_threads(1)  # small tensors: intra-op threads only add overhead (as train.py)
     quiet_warp()
-    overrides = [o[4:] if o.startswith("env.") else o for o in args.overrides]
     try:
-        report = calibrate(
-            args.checkpoint,
-            cfg,
-            task=args.task,
-            overrides=overrides,
-            device=device,
-            log=lambda m: print(m, file=sys.stderr, flush=True),
-        )
+        with stdout_to_stderr():  # stdout: the report only (rsl-rl prints its observation sets)
+            report = calibrate(
+                args.checkpoint,
+                cfg,
+                task=args.task,
+                overrides=overrides,
+                device=device,
+                log=lambda m: print(m, file=sys.stderr, flush=True),
+            )
     except ConfigError as e:
         fail("calibrate", e)
     text = report_markdown(report)
+    written = []
     if args.out is not None:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "calibration.md").write_text(text)
         (out / "calibration.json").write_text(json_text(report))
-    print(json_text(report) if args.json else text, end="")
+        written = [out / "calibration.md", out / "calibration.json"]
+    print(json_text(report) if args.json else text, end="" if not args.json else "\n", flush=True)
+    ended_with("calibrate", written)
     return report
 
 

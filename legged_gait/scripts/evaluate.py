@@ -12,8 +12,10 @@ pushes, external forces and observation noise are off (see ``legged_gait.analysi
 0.4 m/s); every row and column is still produced, the tables are titled "Quick evaluation" and ``results.json`` has
 ``"quick": true``.
 stdout holds the result tables; progress and library messages go to stderr. Bad input (device, checkpoints, the
-run's YAML files, sizes, an ``--out`` that cannot be written) is one line on stderr and exit code 2, before anything
-is written.
+run's YAML files, sizes: runs and seeds 1-100, rollouts up to an hour, a largest condition that fits in the memory;
+an ``--out`` that cannot be written) is one line on stderr and exit code 2, before anything is written. Ctrl-C,
+``kill -INT`` (also of a job started with ``&``) and SIGTERM write the conditions finished so far (the rest of the
+table reads N/A, ``results.json`` has ``"interrupted"``) and exit with 130 / 143.
 """
 
 from __future__ import annotations
@@ -25,12 +27,18 @@ from dataclasses import replace
 from pathlib import Path
 
 from legged_gait.algo.policy_io import check_actor_weights
+from legged_gait.analysis.conditions import MAX_RUNS
 from legged_gait.utils.cli import (
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
     CLIError,
     check_checkpoint,
     check_device,
     check_output_dir,
     fail,
+    interrupt_exit_code,
+    interrupt_reason,
+    interruptible,
     quiet_warp,
     stdout_to_stderr,
 )
@@ -45,8 +53,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--hrl_checkpoint", default=None, help="HRL-ablation checkpoint: adds the Adaptive(H) column")
     p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
     p.add_argument("--out", default=None, help="output directory (default: <checkpoint dir>/eval)")
-    p.add_argument("--runs", type=int, default=None, help="runs per seed (default 5; --quick 1)")
-    p.add_argument("--seeds", type=int, default=None, help="seeds of the agile test (default 5; --quick 2)")
+    p.add_argument("--runs", type=int, default=None, help="runs per seed, 1-100 (default 5; --quick 1)")
+    p.add_argument("--seeds", type=int, default=None, help="seeds of the agile test, 1-100 (default 5; --quick 2)")
     p.add_argument("--seed", type=int, default=0, help="base seed of the env generator and the rough track")
     p.add_argument("--duration_s", type=float, default=None, help="agile run length [s] (default 10)")
     p.add_argument("--transient_s", type=float, default=None, help="agile start-up skipped by the RMSE [s] (2)")
@@ -70,8 +78,9 @@ def settings_from_args(args: argparse.Namespace):
         "fidelity_duration_s": args.fidelity_duration_s,
     }
     s = replace(s, seed=args.seed, **{k: v for k, v in changes.items() if v is not None})
-    if s.runs < 1 or s.seeds < 1:
-        raise CLIError("--runs and --seeds must be >= 1")
+    for flag, value in (("--runs", s.runs), ("--seeds", s.seeds)):
+        if not 1 <= value <= MAX_RUNS:
+            raise CLIError(f"{flag}: {value} is not allowed; must be in [1, {MAX_RUNS}]")
     flags = {v: f"--{k}" for k, v in {**changes_flags()}.items()}
     try:
         check_config(s)  # finite numbers, durations > 0, a robust test that can succeed
@@ -91,6 +100,27 @@ def changes_flags() -> dict[str, str]:
         "robust_duration_s": "robust_duration_s",
         "fidelity_duration_s": "fidelity_duration_s",
     }
+
+
+def check_eval_memory(args: argparse.Namespace, settings, device: str) -> None:
+    """Refuse (:class:`CLIError`) sizes whose largest batched env would not fit in the CPU's memory (one env per
+    condition holds all its runs x seeds x gaits [x speeds]; `legged_gait.utils.memory`)."""
+    from legged_gait.analysis.rollout import eval_env_cfg
+    from legged_gait.utils.memory import available_memory, memory_estimate
+
+    if device != "cpu":
+        return
+    columns = 7 if args.hrl_checkpoint is not None else 6
+    worlds = settings.largest_condition(args.tests, columns)
+    cfg = eval_env_cfg(args.checkpoint)
+    est = memory_estimate(cfg, None, worlds)
+    available = available_memory()
+    if available is not None and est["total"] > available:
+        raise CLIError(
+            f"--runs {settings.runs} --seeds {settings.seeds}: the largest condition is {worlds} worlds in one env, "
+            f"about {est['total'] / 2**30:.1f} GiB of memory on the CPU ({est['per_env'] / 1e3:.0f} kB per world), "
+            f"{available / 2**30:.1f} GiB available; use fewer runs or seeds"
+        )
 
 
 def preflight(args: argparse.Namespace) -> str:
@@ -113,6 +143,7 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         device = preflight(args)
         settings = settings_from_args(args)
+        check_eval_memory(args, settings, device)
         out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
         check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/eval)")
     except (CLIError, ConfigError, ValueError) as e:
@@ -121,8 +152,14 @@ def main(argv: list[str] | None = None) -> dict:
     from legged_gait.analysis.protocol import evaluate
 
     t0 = time.time()
-    with stdout_to_stderr():
-        results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
+    try:
+        with interruptible(), stdout_to_stderr():  # Ctrl-C, kill -INT (also of a `&` job), SIGTERM
+            results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
+    except KeyboardInterrupt as e:  # before the first test started (loading the actors): nothing measured
+        print(
+            f"[evaluate] interrupted ({interrupt_reason(e)}) before any test finished; nothing written", file=sys.stderr
+        )
+        raise SystemExit(interrupt_exit_code(e)) from e
     print(
         f"[evaluate] done in {time.time() - t0:.1f} s; wrote {', '.join(sorted(results['files'].values()))}",
         file=sys.stderr,
@@ -131,6 +168,8 @@ def main(argv: list[str] | None = None) -> dict:
         print(Path(results["files"]["ablation_md"]).read_text())
     if "fidelity_md" in results["files"]:
         print(Path(results["files"]["fidelity_md"]).read_text())
+    if results.get("interrupted"):
+        raise SystemExit(EXIT_SIGTERM if results["interrupted"] == "SIGTERM" else EXIT_SIGINT)
     return results
 
 

@@ -20,8 +20,11 @@ The JSON result is the only thing on stdout (progress, the interactive prompt an
 the segments, and per segment the gait measured after the latent transition (``fidelity``: C_des agreement, phase
 offsets, step frequency, mean velocity; see ``legged_gait.analysis.play.segment_fidelity``; null: not defined).
 Bad input (device, checkpoint, schedule, command, frequency and height outside the run's trained ranges or not
-finite, terrain, an output path that cannot be written, the run's YAML files) is one line on stderr and exit
-code 2.
+finite, terrain, an output path that cannot be written, the run's YAML files; sizes: a schedule longer than an hour,
+a video frame outside 16-4096 px or faster than the 50 Hz policy, more worlds than the memory holds) is one line on
+stderr and exit code 2. Ctrl-C, ``kill -INT`` (also of a job started with ``&``, which inherits SIGINT as ignored)
+and SIGTERM stop the rollout: the JSON, plots and video of the steps run so far are written (``"interrupted"`` in
+the JSON) and the exit code is 130 / 143.
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ import argparse
 import sys
 
 from legged_gait.utils.cli import (
+    EXIT_SIGINT,
+    EXIT_SIGTERM,
     CLIError,
     check_checkpoint,
     check_device,
@@ -37,7 +42,11 @@ from legged_gait.utils.cli import (
     check_number,
     check_output_dir,
     check_output_file,
+    count,
     fail,
+    interrupt_exit_code,
+    interrupt_reason,
+    interruptible,
     json_text,
     jsonable,
     parse_numbers,
@@ -45,29 +54,47 @@ from legged_gait.utils.cli import (
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError
+from legged_gait.utils.memory import check_memory
 
 DEFAULT_VIDEO = "logs/play/play.mp4"
 """``--video`` without a path; relative to the working directory (``logs/`` is where runs go too)."""
 DEFAULT_PLOTS = "logs/play"
+MIN_PIXELS, MAX_PIXELS = 16, 4096
+"""Bounds of ``--width`` / ``--video_height`` (MuJoCo's offscreen buffer and the H.264 macro blocks)."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="go1_gaits", help="task of a checkpoint without env.yaml beside it")
     p.add_argument("--checkpoint", required=True)
-    p.add_argument("--schedule", default="walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2")
+    p.add_argument(
+        "--schedule",
+        default="walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2",
+        help="gait[@f]:seconds items, comma-separated; durations finite, at most 3600 s together",
+    )
     p.add_argument("--command", default="1,0,0", help="v_x [m/s], v_y [m/s], omega_z [rad/s] (base frame)")
     p.add_argument("--freq", type=float, default=2.0, help="stepping frequency of gait items without @f [Hz]")
     p.add_argument("--height", type=float, default=0.3, help="h_b^cmd [m]")
     p.add_argument("--transition_s", type=float, default=0.5, help="slerp time between segment latents [s]")
-    p.add_argument("--num_envs", type=int, default=1, help="worlds (the env builds at least 2; world 0 is shown)")
+    p.add_argument(
+        "--num_envs",
+        type=count,
+        default=1,
+        help="worlds, >= 1 (the env simulates at least 2; world 0 is shown and measured); at most what the memory "
+        "holds",
+    )
     p.add_argument("--terrain", default=None, help="test track: flat | rough:A | stairs:H | slope:DEG")
     p.add_argument(
         "--video", nargs="?", const=DEFAULT_VIDEO, default=None, help=f"MP4 output path (no value: {DEFAULT_VIDEO})"
     )
-    p.add_argument("--video_fps", type=float, default=50.0, help="<= 50 (one frame every k policy steps)")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--video_height", type=int, default=480)
+    p.add_argument(
+        "--video_fps",
+        type=float,
+        default=50.0,
+        help="frames per second, in (0, 50]: one frame every k policy steps (50 Hz policy), k = round(50 / fps)",
+    )
+    p.add_argument("--width", type=int, default=640, help=f"video width [px], {MIN_PIXELS}-{MAX_PIXELS}")
+    p.add_argument("--video_height", type=int, default=480, help=f"video height [px], {MIN_PIXELS}-{MAX_PIXELS}")
     p.add_argument(
         "--plots",
         nargs="?",
@@ -126,6 +153,15 @@ def check_play_inputs(args: argparse.Namespace, cfg, segments=()) -> tuple[float
         args.height, "--height", g.height_range[0], g.height_range[1], " m", "the run's gait.height_range (env.yaml)"
     )
     check_number(args.transition_s, "--transition_s", 0.0, None, " s")
+    if args.video:
+        policy_hz = 1.0 / cfg.dt
+        fps = check_number(args.video_fps, "--video_fps")
+        if not 0 < fps <= policy_hz + 1e-9:
+            raise CLIError(
+                f"--video_fps: {fps:g} fps is outside (0, {policy_hz:g}] fps (at most one frame per policy step)"
+            )
+        for flag, px in (("--width", args.width), ("--video_height", args.video_height)):
+            check_number(px, flag, MIN_PIXELS, MAX_PIXELS, " px")
     return command
 
 
@@ -161,36 +197,50 @@ def main(argv: list[str] | None = None) -> dict:
             check_output_dir(args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
         from legged_gait.algo.policy_io import check_actor_weights, run_train_cfg  # imports mujoco: after the GL choice
-        from legged_gait.analysis.play import (
-            interactive_segments,
-            parse_schedule,
-            run_play,
-            segment_fidelity,
-            write_plots,
-        )
+        from legged_gait.analysis.play import parse_schedule
 
         train_cfg = run_train_cfg(args.checkpoint)
         check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
-        segments = parse_schedule(args.schedule)
+        try:
+            segments = parse_schedule(args.schedule)
+        except ValueError as e:
+            raise CLIError(f"--schedule: {e}") from e
         parse_numbers(args.command, "--command", ("vx", "vy", "wz"))  # its form, before the configs are read
-        if args.video_fps <= 0 or args.num_envs < 1:
-            raise CLIError("--video_fps must be > 0 and --num_envs >= 1")
+        if args.num_envs < 1:
+            raise CLIError(f"--num_envs: {args.num_envs} is not allowed; must be >= 1")
         total = sum(s.duration_s for s in segments)
         duration = 3600.0 if args.interactive else total
         terrain = parse_terrain(args.terrain) if args.terrain else None
         cfg = resolve_env_cfg(args, duration, test_track=terrain is not None)
         command = check_play_inputs(args, cfg, segments)
+        check_memory(cfg, None, device)
     except (CLIError, ConfigError, ValueError) as e:
         fail("play", e)
     has_run_env = (Path(args.checkpoint).parent / "env.yaml").is_file()
     source = "the run's env.yaml" if has_run_env else f"task {args.task}'s defaults (no env.yaml beside it)"
     del ckpt
     quiet_warp()
-    from legged_gait.algo.policy_io import load_actor
-    from legged_gait.analysis.rollout import make_eval_env
 
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
+
+    try:
+        with interruptible():  # Ctrl-C, kill -INT (also of a job started with `&`), SIGTERM
+            out = _play(args, cfg, terrain, segments, command, device, train_cfg, source, log)
+    except KeyboardInterrupt as e:  # before the first policy step: nothing measured, nothing written
+        log(f"[play] interrupted ({interrupt_reason(e)}) before the first policy step; nothing written")
+        raise SystemExit(interrupt_exit_code(e)) from e
+    if out.get("interrupted"):
+        raise SystemExit(EXIT_SIGTERM if out["interrupted"] == "SIGTERM" else EXIT_SIGINT)
+    return out
+
+
+def _play(args: argparse.Namespace, cfg, terrain, segments, command, device: str, train_cfg, source: str, log) -> dict:
+    """Build the env, run the schedule (a ``KeyboardInterrupt`` during the rollout keeps what was measured), write the
+    outputs and print the JSON result; returns it (``interrupted``: the signal that stopped the rollout, if any)."""
+    from legged_gait.algo.policy_io import load_actor
+    from legged_gait.analysis.play import interactive_segments, run_play, segment_fidelity, write_plots
+    from legged_gait.analysis.rollout import make_eval_env
 
     with stdout_to_stderr():
         env = make_eval_env(cfg, terrain, device=device)
@@ -198,18 +248,19 @@ def main(argv: list[str] | None = None) -> dict:
     log(f"[play] {args.checkpoint} (iteration {it}), env of {source}, {env.num_envs} worlds, {device}")
 
     video = None
+    every = 1
     if args.video:
         from legged_gait.analysis.render import VideoRecorder
 
         every = max(1, int(round(1.0 / (env.dt * args.video_fps))))
-        video = VideoRecorder(
-            env.mjm, args.video, width=args.width, height=args.video_height, fps=1.0 / (env.dt * every)
-        )
-    else:
-        every = 1
+        fps = 1.0 / (env.dt * every)
+        if abs(fps - args.video_fps) > 1e-6:
+            log(f"[play] video at {fps:g} fps (one frame every {every} policy steps; --video_fps {args.video_fps:g})")
+        video = VideoRecorder(env.mjm, args.video, width=args.width, height=args.video_height, fps=fps)
     items = interactive_segments(segments, default_duration=2.0, write=log) if args.interactive else segments
     if args.interactive:
         items = _in_freq_range(items, cfg.gait.freq_range, log)
+    trace = None
     try:
         with stdout_to_stderr():  # stdout: the JSON result only
             trace = run_play(
@@ -227,11 +278,15 @@ def main(argv: list[str] | None = None) -> dict:
     finally:
         if video is not None:
             video.close()
-    out = {
+            if trace is None and video.num_frames == 0:
+                video.path.unlink(missing_ok=True)  # interrupted before the first frame: no empty MP4 left
+    out: dict = {
         "segments": trace.segments,
         "fell_steps": int(trace.fell.sum()),
         "fidelity": segment_fidelity(trace, skip_s=args.transition_s),
     }
+    if trace.interrupted:
+        out["interrupted"] = trace.interrupted
     if video is not None:
         out["video"] = str(video.path)
         out["video_frames"] = video.num_frames

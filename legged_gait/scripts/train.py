@@ -55,6 +55,14 @@ import torch
 from legged_gait.algo.policy_io import check_actor_weights
 from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
+from legged_gait.utils.memory import (  # noqa: F401  (re-exported: train.memory_estimate, train.check_memory, ...)
+    ENV_STATE_BYTES_PER_ENV,
+    MODEL_COPY_BYTES,
+    MODEL_POOL_BYTES,
+    available_memory,
+    check_memory,
+    memory_estimate,
+)
 
 DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
@@ -63,6 +71,8 @@ CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dic
 # --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; 512 envs
 # gave the most env steps/s on the 2-core dev machine (native MuJoCo backend, docs/benchmarks.md)
 CPU_DEFAULT_NUM_ENVS = 512
+MAX_SEED = 2**32 - 1
+"""numpy's ``np.random.seed`` range (``seed_everything``): a negative seed used to end in its ValueError traceback."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -204,6 +214,8 @@ def resolve_configs(args: argparse.Namespace):
         check_plain_name(args.run_name, "--run_name")
     if args.max_iterations is not None and args.max_iterations < 1:
         raise ConfigError(f"--max_iterations: {args.max_iterations} must be >= 1")
+    if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
+        raise ConfigError(f"--seed: {args.seed} is not allowed; must be in [0, {MAX_SEED}] (numpy's seed range)")
     set_n = _num_envs_override(args.overrides)
     if args.num_envs is not None and set_n is not None and set_n != args.num_envs:
         raise ConfigError(f"--num_envs {args.num_envs} disagrees with --set env.num_envs={set_n}; give one of them")
@@ -264,87 +276,9 @@ def resolve_configs(args: argparse.Namespace):
     return env_cfg, train_cfg
 
 
-# Memory of a run on the CPU (checked before anything is built: 10 M envs used to end in a MemoryError traceback after
-# 18 s). Per env: the rollout storage (exact, from the configs: every observation group, actions, mean, std, rewards,
-# values, returns, advantages, log-probs and dones of num_steps_per_env steps; float32) plus the env and simulator
-# state, measured: the resident memory of a built go1_gaits_flat env (native MuJoCo backend) grows by 199 kB per env
-# from 64 to 1024 envs, of which 44 kB is its per-world model copy (counted apart, as the pool is capped). Fixed: the
-# CAMP replay buffer ((replay_buffer_size + 1) x (2 x state + cond) float32) and the pool of model copies (44 kB a
-# copy on a plane, ~1.4 MB with the terrain's height field, at most 512 MiB; legged_gait.sim.native).
-ENV_STATE_BYTES_PER_ENV = 155_000
-MODEL_COPY_BYTES = {"plane": 44_000, "terrain": 1_400_000}
-MODEL_POOL_BYTES = 512 << 20
-
-
-def memory_estimate(env_cfg, train_cfg) -> dict[str, float]:
-    """Bytes a CPU run of ``env_cfg.num_envs`` envs needs (see the comment above): ``per_env`` (``storage`` +
-    ``env_state``), ``fixed`` and ``total``."""
-    from legged_gait.envs.spec import NUM_ACTIONS, OBSERVATION_DIMS
-
-    steps = train_cfg.runner.num_steps_per_env
-    per_step = 4 * (sum(OBSERVATION_DIMS.values()) + 3 * NUM_ACTIONS + 5) + 1
-    storage = steps * per_step
-    camp = OBSERVATION_DIMS["camp_state"] * 2 + OBSERVATION_DIMS["camp_cond"]
-    replay = 4 * (train_cfg.algorithm.camp.replay_buffer_size + 1) * camp
-    copy = MODEL_COPY_BYTES["plane" if env_cfg.terrain.mesh_type == "plane" else "terrain"]
-    pool = min(env_cfg.num_envs * copy, MODEL_POOL_BYTES)
-    per_env = storage + ENV_STATE_BYTES_PER_ENV
-    fixed = replay + pool
-    return {
-        "storage": storage,
-        "env_state": ENV_STATE_BYTES_PER_ENV,
-        "per_env": per_env,
-        "fixed": fixed,
-        "total": env_cfg.num_envs * per_env + fixed,
-    }
-
-
-def available_memory() -> int | None:
-    """Bytes this process may still allocate: ``MemAvailable`` of /proc/meminfo, lowered by a cgroup limit."""
-    avail = None
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                avail = int(line.split()[1]) * 1024
-    except (OSError, ValueError):
-        pass
-    if avail is None:
-        try:
-            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-        except (ValueError, OSError, AttributeError):
-            return None
-    try:  # cgroup v2: the container's limit minus what it uses
-        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
-        if limit.isdigit():
-            used = int(Path("/sys/fs/cgroup/memory.current").read_text().strip())
-            avail = min(avail, int(limit) - used)
-    except (OSError, ValueError):
-        pass
-    return avail
-
-
-def _gib(n: float) -> str:
-    return f"{n / 2**40:.1f} TiB" if n >= 2**40 else f"{n / 2**30:.1f} GiB"
-
-
-def check_memory(env_cfg, train_cfg, device: str, available: int | None = None) -> dict[str, float]:
-    """Refuse (``CLIError``, one line) a CPU run whose :func:`memory_estimate` exceeds the available memory."""
-    est = memory_estimate(env_cfg, train_cfg)
-    available = available_memory() if available is None else available
-    if device != "cpu" or available is None or est["total"] <= available:
-        return est
-    fits = max(int((available - est["fixed"]) // est["per_env"]), 0)
-    raise CLIError(
-        f"--num_envs {env_cfg.num_envs}: needs about {_gib(est['total'])} of memory on the CPU "
-        f"({est['per_env'] / 1e3:.0f} kB per env: rollout storage {est['storage'] / 1e3:.0f} kB, env and simulator "
-        f"~{est['env_state'] / 1e3:.0f} kB; plus {_gib(est['fixed'])} for the CAMP replay and model copies), "
-        f"{_gib(available)} available; use --num_envs {fits} or fewer"
-    )
-
-
 def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
-    """Checks that need the resolved configs: the log root, the memory of a CPU run, the CAMP dataset and the resumed
-    actor's weights."""
+    """Checks that need the resolved configs: the log root, the memory of a CPU run (`legged_gait.utils.memory`),
+    the CAMP dataset and the resumed actor's weights."""
     from legged_gait.algo.camp import check_camp_dataset_file
     from legged_gait.tasks import check_condition_grid_matches
 

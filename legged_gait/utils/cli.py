@@ -19,12 +19,16 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import signal
 import sys
+import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any, NoReturn
 
 EXIT_USAGE = 2
+EXIT_SIGINT = 130
+EXIT_SIGTERM = 143
 
 
 class CLIError(ValueError):
@@ -120,6 +124,21 @@ def check_plain_name(name: str, flag: str) -> str:
     if bad or (os.altsep and os.altsep in name):
         raise CLIError(f"{flag}: {name!r} must be a plain name without '/', '\\' or '..' (it names a file in a folder)")
     return name
+
+
+def count(text: str) -> int:
+    """argparse ``type`` of a size (``--num_envs``): an integer, also written ``1e6`` / ``1_000_000``; ValueError (an
+    argparse error) otherwise. Whether it fits is the tool's check (memory, bounds), with a message naming it."""
+    try:
+        return int(text)
+    except ValueError:
+        value = float(text)  # ValueError: not a number at all
+        if not math.isfinite(value) or value != int(value):
+            raise ValueError(f"{text!r} is not a whole number") from None
+        return int(value)
+
+
+count.__name__ = "whole number"  # argparse's message: "invalid whole number value: 'x'"
 
 
 def check_number(
@@ -231,3 +250,55 @@ def quiet_warp() -> None:
     except ImportError:
         return
     warp.config.log_level = max(int(getattr(warp.config, "log_level", 0)), int(getattr(warp, "LOG_WARNING", 30)))
+
+
+# ---------------------------------------------------------------- Ctrl-C, kill -INT, SIGTERM
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread on SIGTERM inside :func:`interruptible` (handled like Ctrl-C)."""
+
+
+def raise_interrupted(signum: int, frame: Any) -> None:
+    """Signal handler: SIGTERM -> :class:`Terminated`, SIGINT -> ``KeyboardInterrupt``; the signal's name is the
+    message."""
+    name = signal.Signals(signum).name
+    raise Terminated(name) if signum == signal.SIGTERM else KeyboardInterrupt(name)
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """SIGINT and SIGTERM raise ``KeyboardInterrupt`` / :class:`Terminated` in the enclosed code, also when the process
+    inherited SIGINT as *ignored* (a job started with ``&`` by a non-interactive shell: Python then installs no
+    handler and ``kill -INT`` would do nothing). The previous handlers are restored on exit. Outside the main thread
+    (no signal handlers there) it does nothing."""
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        previous = {s: signal.signal(s, raise_interrupted) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def interrupt_reason(error: BaseException) -> str:
+    """What stopped a run, for messages: ``SIGTERM``, ``SIGINT`` (also a bare Ctrl-C ``KeyboardInterrupt``, whose
+    message is empty) or the exception's type and first line."""
+    if isinstance(error, Terminated):
+        return "SIGTERM"
+    if isinstance(error, KeyboardInterrupt):
+        return str(error) or "SIGINT"
+    first = (str(error).strip().splitlines() or [""])[0][:120]
+    return f"{type(error).__name__}: {first}" if first else type(error).__name__
+
+
+def interrupt_exit_code(error: BaseException) -> int:
+    """130 for SIGINT / Ctrl-C, 143 for SIGTERM (the shell's 128 + signal number)."""
+    return EXIT_SIGTERM if isinstance(error, Terminated) else EXIT_SIGINT
+
+
+def ended_with(tool: str, paths: Iterable[str | os.PathLike | None]) -> None:
+    """The last line of a tool on stderr: the files it wrote (``<tool>: wrote a, b``), or that it wrote none."""
+    shown = [os.fspath(p) for p in paths if p is not None]
+    print(f"[{tool}] wrote {', '.join(shown)}" if shown else f"[{tool}] wrote no files", file=sys.stderr, flush=True)
