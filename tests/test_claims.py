@@ -70,3 +70,47 @@ def test_no_unqualified_gait_claims():
         text = (REPO / doc).read_text()
         assert "paces, pronks and bounds on command" not in text, doc
         assert "all five gaits and the adaptive gait on command" not in text, doc
+
+
+def _sim2sim(gait: str) -> dict:
+    return json.loads((RESULTS / f"sim2sim_{gait}_v1.0.json").read_text())
+
+
+def _play_rows() -> dict[str, dict]:
+    rows = json.loads((RESULTS / "play" / "play.json").read_text())["fidelity"]
+    return {r["segment"].split()[0]: r for r in rows}
+
+
+def test_readme_prose_figures_are_the_tables_sources():
+    """The sentence above the table summarises columns 5 and 6: the speed range of the commanded gaits, trot's
+    turn rate and how far trot ends behind its start; they follow the JSON files when those are measured again."""
+    text = " ".join((REPO / "README.md").read_text().split())
+    play, gaits = _play_rows(), list(GAIT_ROWS)
+    speeds = [play[g]["mean_vx"] for g in gaits] + [_sim2sim(g)["mean_vx"] for g in gaits]
+    m = re.search(r"The commanded gaits move at (\d\.\d\d)-(\d\.\d\d) of the commanded 1 m/s", text)
+    assert m, "the README's speed-range sentence is gone"
+    assert _close([float(m[1]), float(m[2])], [min(speeds), max(speeds)], [2, 2]), (m[0], min(speeds), max(speeds))
+    m = re.search(r"\(the gait generator (\d\.\d\d)\)", text)
+    assert m and _close([float(m[1])], [_sim2sim("adaptive")["mean_vx"]], [2]), m
+    m = re.search(r"trot turns \(omega_z (-\d\.\d\d) to (-\d\.\d\d) rad/s", text)
+    turn = sorted([play["trot"]["mean_wz"], _sim2sim("trot")["mean_wz"]], key=abs)
+    assert m and _close([float(m[1]), float(m[2])], turn, [2, 2]), (m, turn)
+    m = re.search(r"trot ends (\d\.\d) m \*behind\* its start", text)
+    assert m and _close([float(m[1])], [-_sim2sim("trot")["distance_x"]], [1]), m
+
+
+def test_gpu_gaits_results_page_table_is_the_json_files():
+    lines = (RESULTS / "README.md").read_text().splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("| gait | stayed up | mean v_x"))
+    rows = {}
+    for ln in lines[start + 2 :]:
+        if not ln.startswith("|"):
+            break
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        rows[cells[0].split()[0]] = cells[1:]
+    assert set(rows) == {*GAIT_ROWS, "adaptive"}
+    for gait, cells in rows.items():
+        s = _sim2sim(gait)
+        assert cells[0] == ("yes" if s["stayed_up"] else "no"), (gait, cells)
+        keys = ("mean_vx", "rmse_vx", "mean_vy", "mean_wz", "mean_base_height")
+        assert _close([float(c) for c in cells[1:]], [s[k] for k in keys], [2] * 5), (gait, cells)

@@ -55,8 +55,33 @@ def _group(name: str) -> ObsGroup:
     return g
 
 
-def policy_metadata(policy: DeployableGaitPolicy, action_scale: Sequence[float] | None = None) -> dict[str, Any]:
-    """Input layout, normalization, joint order, nominal pose, action scale and PD gains of an exported policy."""
+#: The ranges of the trained env that an exported policy's inputs must stay in (``EnvCfg`` field paths).
+TRAINED_RANGE_FIELDS = {
+    "commands": ("vx_limits", "vy_range", "wz_limits"),
+    "gait": ("freq_range", "stance_range", "height_range"),
+}
+
+
+def trained_ranges(env_cfg: Any, source: str) -> dict[str, Any]:
+    """The command and gait ranges a policy was trained on (``commands.vx_limits / vy_range / wz_limits``,
+    ``gait.freq_range / stance_range / height_range`` of its env config), as written into ``policy.json``:
+    ``{"commands": {...}, "gait": {...}, "source": source}`` (lists of two floats). ``sim2sim.py`` checks its
+    inputs against them, so an export copied to another folder keeps them."""
+    out: dict[str, Any] = {
+        group: {name: [float(x) for x in getattr(getattr(env_cfg, group), name)] for name in names}
+        for group, names in TRAINED_RANGE_FIELDS.items()
+    }
+    out["source"] = source
+    return out
+
+
+def policy_metadata(
+    policy: DeployableGaitPolicy,
+    action_scale: Sequence[float] | None = None,
+    ranges: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Input layout, normalization, joint order, nominal pose, action scale, PD gains and (``ranges``, see
+    :func:`trained_ranges`) the trained command and gait ranges of an exported policy."""
     inputs = [
         {
             "name": "proprio_history",
@@ -91,6 +116,7 @@ def policy_metadata(policy: DeployableGaitPolicy, action_scale: Sequence[float] 
         "joint_target": "nominal_joint_pos + action_scale * action",
         "pd_gains": {"kp": go1.KP, "kd": go1.KD},
         "control_dt": go1.POLICY_DT,
+        **({"trained_ranges": ranges} if ranges is not None else {}),
     }
 
 
@@ -171,11 +197,16 @@ def _export_pt2(policy: DeployableGaitPolicy, path: Path) -> None:
 
 
 def export_policy(
-    actor: GaitActor, out_dir: str | os.PathLike, name: str = "policy", action_scale: Sequence[float] | None = None
+    actor: GaitActor,
+    out_dir: str | os.PathLike,
+    name: str = "policy",
+    action_scale: Sequence[float] | None = None,
+    ranges: dict[str, Any] | None = None,
 ) -> dict[str, str | None]:
     """Write ``<name>.pt`` (TorchScript), ``<name>.pt2`` (``torch.export``), ``<name>.onnx`` and ``<name>.json``
     (interface, normalization, which file to deploy) to ``out_dir``. ``action_scale`` (12 values, the trained
-    env's ``control.joint_scale()``; default ``go1.ACTION_SCALE``) goes into the JSON's joint-target contract.
+    env's ``control.joint_scale()``; default ``go1.ACTION_SCALE``) goes into the JSON's joint-target contract,
+    ``ranges`` (:func:`trained_ranges`) into its ``trained_ranges``.
 
     Returns the written paths (keys ``jit``, ``pt2``, ``onnx``, ``json``; a format whose exporter failed is None
     with the reason under ``<key>_error``, also recorded in the JSON). At least one of the three must succeed.
@@ -186,7 +217,7 @@ def export_policy(
     assert isinstance(policy, DeployableGaitPolicy)
 
     paths: dict[str, str | None] = {"jit": None, "pt2": None, "onnx": None, "json": str(out / f"{name}.json")}
-    meta = policy_metadata(policy, action_scale)
+    meta = policy_metadata(policy, action_scale, ranges)
     meta["files"] = {
         "deploy": f"{name}.onnx",
         "onnx": None,

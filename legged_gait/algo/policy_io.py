@@ -28,7 +28,10 @@ def build_actor(train_cfg: TrainCfg, device: str | torch.device = "cpu"):
     """A freshly initialised actor of ``train_cfg`` (the observation dims come from `legged_gait.envs.spec`)."""
     cfg = train_cfg.to_rsl_rl_dict()
     obs = zero_observations(1, device)
-    obs_groups = resolve_obs_groups(obs, cfg["obs_groups"], ["actor", "critic"])
+    # rsl-rl prints its "Resolved observation sets" table (the same for every actor of the project): not on stdout,
+    # which is the tools' result, nor between a tool's one-line error and its command
+    with contextlib.redirect_stdout(io.StringIO()):
+        obs_groups = resolve_obs_groups(obs, cfg["obs_groups"], ["actor", "critic"])
     actor_class, actor_cfg = resolve_class(cfg["actor"])
     return actor_class(obs, obs_groups, "actor", NUM_ACTIONS, **actor_cfg).to(device)
 
@@ -47,8 +50,7 @@ def load_actor(checkpoint: str | Path, device: str | torch.device = "cpu", train
 
 def check_actor_weights(ckpt: dict[str, Any], train_cfg: Any, path: str | os.PathLike, flag: str) -> None:
     """Raise :class:`CLIError` if the checkpoint's actor weights do not fit the actor of ``train_cfg``."""
-    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's "Resolved observation sets" table
-        actor = build_actor(train_cfg, "cpu")
+    actor = build_actor(train_cfg, "cpu")
     try:
         actor.load_state_dict(ckpt["actor_state_dict"])
     except Exception as e:

@@ -7,7 +7,9 @@ run by the controller itself. No simulator state besides those sensors enters th
 contacts and heights are never read); the true base velocity is used only to *score* tracking.
 
 Timing: policy at 50 Hz, physics at 200 Hz (4 ``mj_step`` per action), PD inside the model's position actuators
-(kp 20, kv 0.5) with ``ctrl = q_nominal + 0.25 * action`` (clipped by the actuators' ctrlrange), as in training.
+(kp 20, kv 0.5) with ``ctrl = q_nominal + action_scale * action`` (clipped by the actuators' ctrlrange), as in
+training; ``action_scale`` is per joint, the trained env's ``control.joint_scale()`` written into ``policy.json``
+(default ``go1.ACTION_SCALE``: 0.6 hip, 1.2 thigh, 1.4 calf [rad]).
 """
 
 from __future__ import annotations

@@ -6,8 +6,11 @@ Writes ``<name>.onnx`` (deploy this one: onnxruntime / TensorRT), ``<name>.pt2``
 ``torch.export.load(path).module()``), ``<name>.pt`` (TorchScript, kept for existing deployments and
 ``sim2sim.py``; deprecated by torch) and ``<name>.json`` to ``--out`` (default ``<run dir>/exported/``). The module
 takes (proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1): 0 gait encoder, 1 gait generator) and
-returns deterministic actions (B, 12); joint targets = nominal + 0.25 * action. stdout holds the JSON of the written
-paths; bad input (checkpoint, ``--name``, an ``--out`` that cannot be written) is one line on stderr and exit code 2.
+returns deterministic actions (B, 12); joint targets = nominal + action_scale * action, ``action_scale`` per joint
+(the run's ``control.action_scale``: 0.6 hip, 1.2 thigh, 1.4 calf [rad] by default; in the JSON). The JSON also holds
+the command and gait ranges the policy was trained on (``trained_ranges``, from the run's ``env.yaml``), which
+``sim2sim.py`` checks its inputs against wherever the export is copied. stdout holds the JSON of the written paths;
+bad input (checkpoint, ``--name``, an ``--out`` that cannot be written) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -30,13 +33,17 @@ from legged_gait.utils.cli import (
 from legged_gait.utils.config import ConfigError
 
 
-def _run_action_scale(checkpoint: str) -> list[float] | None:
-    """The 12 joint scales of the run's ``env.yaml`` (the env the policy was trained in), None without one."""
+def _run_env(checkpoint: str):
+    """(env config, source) of the env the policy was trained in: the run's ``env.yaml`` beside the checkpoint, else
+    the ``go1_gaits`` task's defaults (a checkpoint without its run directory)."""
     from legged_gait.envs.config import EnvCfg
+    from legged_gait.tasks import get_task
     from legged_gait.utils.config import load_yaml
 
     env_yaml = Path(checkpoint).parent / "env.yaml"
-    return load_yaml(EnvCfg, env_yaml).control.joint_scale() if env_yaml.is_file() else None
+    if env_yaml.is_file():
+        return load_yaml(EnvCfg, env_yaml), f"the run's env.yaml ({env_yaml})"
+    return get_task("go1_gaits").env_cfg(), "the go1_gaits task's defaults (no env.yaml beside the checkpoint)"
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -55,15 +62,22 @@ def main(argv: list[str] | None = None) -> dict:
         check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
         out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
         check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/exported)")
+        env_cfg, env_source = _run_env(args.checkpoint)
     except (CLIError, ConfigError, ValueError) as e:
         fail("export_policy", e)
     del ckpt
-    from legged_gait.algo.export import export_policy
+    from legged_gait.algo.export import export_policy, trained_ranges
     from legged_gait.algo.policy_io import load_actor
 
     with stdout_to_stderr():
         actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
-        paths = export_policy(actor, out, name=args.name, action_scale=_run_action_scale(args.checkpoint))
+        paths = export_policy(
+            actor,
+            out,
+            name=args.name,
+            action_scale=env_cfg.control.joint_scale(),
+            ranges=trained_ranges(env_cfg, env_source),
+        )
     json_path = Path(str(paths["json"]))
     meta = json.loads(json_path.read_text())
     meta["source_checkpoint"] = {"path": str(args.checkpoint), "iteration": it}

@@ -11,8 +11,9 @@ writes) whether the robot stayed up and the velocity-tracking RMSE (true base ve
 takes the TorchScript ``policy.pt``, the ``torch.export`` program ``policy.pt2`` or the deployable ``policy.onnx``
 (run in onnxruntime: ``pip install 'legged_gait[onnx]'``) of ``export_policy.py``. stdout holds the JSON result
 (strict JSON: a number that could not be measured is null); bad input (numbers that are not finite or lie outside
-the ranges of the policy's ``env.yaml``, beside it or one folder up, else the go1_gaits defaults; outputs that
-cannot be written) is one line on stderr and exit code 2.
+the ranges the policy was trained on: the ``trained_ranges`` of its ``policy.json``, for an older export without them
+the ``env.yaml`` beside it or one folder up, else the go1_gaits defaults, said on stderr; a training checkpoint
+instead of an export; outputs that cannot be written) is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -55,13 +56,34 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
+def training_checkpoint(path: str) -> bool:
+    """True if ``path`` is a ``torch.save`` zip archive (a training checkpoint such as ``model_<it>.pt``), not a
+    TorchScript one (which holds ``code/`` and ``constants.pkl``) nor another format."""
+    import zipfile
+
+    try:
+        if not zipfile.is_zipfile(path):
+            return False
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+    except OSError:
+        return False
+    scripted = any("/code/" in n or n.endswith("constants.pkl") for n in names)
+    return not scripted and any(n.endswith("/data.pkl") for n in names)
+
+
 def load_any_policy(path: str):
     """TorchScript (``.pt``), ``torch.export`` program (``.pt2``) or ONNX (``.onnx``, in onnxruntime) of
-    ``export_policy.py``, on the CPU."""
+    ``export_policy.py``, on the CPU. A training checkpoint is refused (:class:`CLIError`: export it first)."""
     from legged_gait.analysis.sim2sim import load_policy
 
     if not Path(path).is_file():
         raise FileNotFoundError(f"--policy: no file at {path}")
+    if training_checkpoint(path):
+        raise CLIError(
+            f"--policy: {path} is a training checkpoint, not an exported policy; export it first: "
+            f"python legged_gait/scripts/export_policy.py --checkpoint {path} (then pass its exported/policy.pt)"
+        )
     if str(path).endswith(".onnx"):
         check_extra(f"--policy {Path(path).name}", "onnxruntime", extra="onnx")
     try:
@@ -79,10 +101,51 @@ def load_any_policy(path: str):
         raise ValueError(f"--policy: {path} is not an exported policy ({type(e).__name__}: {first})") from e
 
 
+def _policy_meta(policy_path: str) -> dict:
+    """The ``policy.json`` exported next to the policy (same stem), {} without one or if it is not JSON."""
+    meta = Path(policy_path).with_suffix(".json")
+    if not meta.is_file():
+        return {}
+    try:
+        data = json.loads(meta.read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
 def _policy_action_scale(policy_path: str) -> list[float] | None:
     """``action_scale`` of the ``policy.json`` exported next to the policy (None without one: Go1's default)."""
-    meta = Path(policy_path).with_suffix(".json")
-    return json.loads(meta.read_text()).get("action_scale") if meta.is_file() else None
+    return _policy_meta(policy_path).get("action_scale")
+
+
+def trained_ranges(policy_path: str, log=None):
+    """The command and gait ranges the policy was trained on, as an object with ``commands.vx_limits / vy_range /
+    wz_limits`` and ``gait.freq_range / stance_range / height_range``, and where they come from: first the
+    ``trained_ranges`` of its ``policy.json`` (written by ``export_policy.py``: an export copied elsewhere keeps
+    them), else (an older export) the ``env.yaml`` beside the policy or one folder up, else the ``go1_gaits`` task's
+    defaults; a fallback is said through ``log`` (stderr). Returns (ranges, source)."""
+    from types import SimpleNamespace
+
+    meta_path = Path(policy_path).with_suffix(".json")
+    ranges = _policy_meta(policy_path).get("trained_ranges")
+    if isinstance(ranges, dict):
+        try:
+            cfg = SimpleNamespace(
+                commands=SimpleNamespace(**{k: tuple(v) for k, v in ranges["commands"].items()}),
+                gait=SimpleNamespace(**{k: tuple(v) for k, v in ranges["gait"].items()}),
+            )
+            for name in ("vx_limits", "vy_range", "wz_limits"):
+                lo, hi = getattr(cfg.commands, name)
+            for name in ("freq_range", "stance_range", "height_range"):
+                lo, hi = getattr(cfg.gait, name)
+            return cfg, str(meta_path)
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise CLIError(f"{meta_path}: trained_ranges is malformed ({type(e).__name__}: {e})") from e
+    cfg, source = trained_env_cfg(policy_path)
+    if log is not None:
+        why = f"{meta_path.name} has no trained_ranges (an older export)" if meta_path.is_file() else f"no {meta_path}"
+        log(f"[sim2sim] {why}: checking the inputs against the ranges of {source}")
+    return cfg, source
 
 
 def trained_env_cfg(policy_path: str):
@@ -140,7 +203,9 @@ def main(argv: list[str] | None = None) -> dict:
             check_output_file(args.out, "--out")
         if not Path(args.policy).is_file():
             raise FileNotFoundError(f"--policy: no file at {args.policy}")
-        cfg, source = trained_env_cfg(args.policy)
+        if training_checkpoint(args.policy):
+            load_any_policy(args.policy)  # refused: export it first
+        cfg, source = trained_ranges(args.policy, log=lambda msg: print(msg, file=sys.stderr, flush=True))
         command = check_inputs(args, cfg, source)
         policy = load_any_policy(args.policy)
         res = run_sim2sim(

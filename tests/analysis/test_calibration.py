@@ -77,3 +77,24 @@ def test_markdown_and_cli(report, tmp_path, capsys):
         script.main(["--checkpoint", str(SHIPPED), "--num_envs", "1"])
     assert e.value.code == 2
     assert "calibration.num_envs" in capsys.readouterr().err
+
+
+def test_json_on_stdout_is_json_alone(capsys):
+    """``calibrate.py --json > f`` is a JSON file: rsl-rl's "Resolved observation sets" table (printed when the
+    actor is built) and the progress lines go to stderr."""
+    from legged_gait.scripts import calibrate as script
+
+    argv = ["--checkpoint", str(SHIPPED), "--task", "go1_gaits", "--num_envs", "2", "--json", "--set"]
+    script.main([*argv, "terrain.num_rows=2", "termination.episode_length_s=0.2", "commands.resample_time_s=0.1"])
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)  # the whole of stdout
+    assert report["settings"]["num_envs"] == 2
+    assert "[calibrate] episode 1/1 done" in captured.err
+
+
+def test_building_an_actor_prints_nothing_on_stdout(capsys):
+    from legged_gait.algo.config import TrainCfg
+    from legged_gait.algo.policy_io import build_actor
+
+    build_actor(TrainCfg())
+    assert capsys.readouterr().out == ""

@@ -183,3 +183,21 @@ def test_video_and_plots_without_the_viz_extra_are_one_line(monkeypatch, random_
     _exit_2(play.main, [*base, "--video", str(tmp_path / "v.mp4")], "--video needs", capsys, tmp_path)
     _exit_2(play.main, [*base, "--plots", str(tmp_path / "p")], "--plots needs", capsys, tmp_path)
     _exit_2(sim2sim.main, ["--policy", "p.pt", "--video", str(tmp_path / "v.mp4")], "--video needs", capsys)
+
+
+def test_help_and_docstrings_state_the_per_joint_action_scale(capsys):
+    """The joint target is nominal + action_scale * action with the run's per-joint scale (0.6 / 1.2 / 1.4 rad by
+    default, `ControlCfg.joint_scale`), not the 0.25 of an older model."""
+    from legged_gait.analysis import sim2sim as analysis_sim2sim
+    from legged_gait.envs.config import ControlCfg
+    from legged_gait.robots import go1
+
+    with pytest.raises(SystemExit):
+        export_policy.main(["--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    doc = " ".join((analysis_sim2sim.__doc__ or "").split())
+    hip, thigh, calf = ControlCfg().action_scale
+    assert ControlCfg().joint_scale() == list(go1.ACTION_SCALE) == [hip, thigh, calf] * 4
+    for text in (help_text, doc):
+        assert "0.25 * action" not in text
+        assert "action_scale * action" in text and f"{hip:g} hip, {thigh:g} thigh, {calf:g} calf" in text

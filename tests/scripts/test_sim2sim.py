@@ -98,3 +98,81 @@ def test_sim2sim_onnx_without_onnxruntime_is_one_line(exported, monkeypatch, cap
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "needs the Python package 'onnxruntime'" in err[0] and "legged_gait[onnx]" in err[0]
+
+
+def test_export_writes_the_trained_ranges_and_per_joint_scale(exported, random_checkpoint):
+    from legged_gait.envs.config import EnvCfg
+    from legged_gait.utils.config import load_yaml
+
+    env_cfg = load_yaml(EnvCfg, random_checkpoint.parent / "env.yaml")
+    meta = json.loads(open(exported["json"]).read())
+    ranges = meta["trained_ranges"]
+    assert ranges["commands"]["vx_limits"] == list(env_cfg.commands.vx_limits)
+    assert ranges["gait"]["freq_range"] == list(env_cfg.gait.freq_range)
+    assert "env.yaml" in ranges["source"]
+    assert meta["action_scale"] == env_cfg.control.joint_scale() == [0.6, 1.2, 1.4] * 4
+
+
+def _copy_export(exported, dest, edit=None):
+    """The TorchScript export and its policy.json in a bare folder (no env.yaml near it), the JSON edited."""
+    import shutil
+
+    dest.mkdir()
+    shutil.copy(exported["jit"], dest / "policy.pt")
+    meta = json.loads(open(exported["json"]).read())
+    if edit is not None:
+        edit(meta)
+    (dest / "policy.json").write_text(json.dumps(meta))
+    return str(dest / "policy.pt")
+
+
+def test_sim2sim_checks_against_the_ranges_in_policy_json_wherever_it_is_copied(exported, tmp_path, capsys):
+    """Issue 34, item 4: an export copied to another folder has no env.yaml beside it; its policy.json's trained
+    ranges are used (here narrowed to 1-1.5 Hz), not the go1_gaits defaults (1-4 Hz)."""
+
+    def narrow(meta):
+        meta["trained_ranges"]["gait"]["freq_range"] = [1.0, 1.5]
+
+    policy = _copy_export(exported, tmp_path / "copied", narrow)
+    with pytest.raises(SystemExit) as e:
+        sim2sim.main(["--policy", policy, "--freq", "2", "--duration", "0.1"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--freq: 2 Hz is outside [1, 1.5] Hz" in err[0] and "policy.json" in err[0], err
+    res = sim2sim.main(["--policy", policy, "--freq", "1.2", "--duration", "0.1"])
+    assert res["freq"] == 1.2 and "no trained_ranges" not in capsys.readouterr().err
+
+
+def test_sim2sim_of_an_older_export_falls_back_and_says_so(exported, tmp_path, capsys):
+    policy = _copy_export(exported, tmp_path / "old", lambda meta: meta.pop("trained_ranges"))
+    sim2sim.main(["--policy", policy, "--duration", "0.1"])
+    err = capsys.readouterr().err
+    assert "policy.json has no trained_ranges (an older export)" in err and "go1_gaits task's defaults" in err
+
+
+def test_sim2sim_of_a_training_checkpoint_says_export_first(random_checkpoint, tmp_path, capsys):
+    out = tmp_path / "r.json"
+    with pytest.raises(SystemExit) as e:
+        sim2sim.main(["--policy", str(random_checkpoint), "--duration", "0.1", "--out", str(out)])
+    assert e.value.code == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and "is a training checkpoint, not an exported policy; export it first" in err[0], err
+    assert "export_policy.py --checkpoint" in err[0] and "Traceback" not in captured.err and not out.exists()
+
+
+@pytest.mark.parametrize("name", ["go1_gaits", "go1_trot_cpu"])
+def test_shipped_exports_carry_the_ranges_of_their_env_yaml(name):
+    from legged_gait.algo.export import trained_ranges
+    from legged_gait.envs.config import EnvCfg
+    from legged_gait.robots.go1 import resource_path
+    from legged_gait.utils.config import load_yaml
+
+    folder = resource_path("policies", name)
+    meta = json.loads((folder / "policy.json").read_text())
+    expected = trained_ranges(load_yaml(EnvCfg, folder / "env.yaml", validate=False), "")
+    assert {k: meta["trained_ranges"][k] for k in ("commands", "gait")} == {
+        k: expected[k] for k in ("commands", "gait")
+    }
+    cfg, source = sim2sim.trained_ranges(str(folder / "policy.pt"))
+    assert source.endswith("policy.json") and cfg.gait.freq_range == tuple(expected["gait"]["freq_range"])
