@@ -20,6 +20,7 @@ from legged_gait.utils.cli import (
     CLIError,
     check_checkpoint,
     check_device,
+    ended_with,
     fail,
     json_text,
     quiet_warp,
@@ -73,7 +74,8 @@ def main(argv: list[str] | None = None) -> dict:
             device=device,
             seed=args.seed,
         )
-    print(json_text({"iteration": it, **files}))
+    print(json_text({"iteration": it, **files}), flush=True)
+    ended_with("analyze_latent", files.values())
     return files
 
 

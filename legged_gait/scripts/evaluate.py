@@ -5,7 +5,9 @@
     python legged_gait/scripts/evaluate.py --checkpoint C.pt --device cpu --quick                # CPU smoke run
 
 Writes ``ablation.md`` / ``ablation.csv`` (the paper's table layout), ``ablation_long.csv`` (numbers per cell),
-``fidelity.md`` / ``fidelity.csv`` and ``results.json`` to ``--out`` (default ``<run dir>/eval``). Every condition
+``fidelity.md`` / ``fidelity.csv`` and ``results.json`` to ``--out`` (default: a new folder per run,
+``logs/evaluate/<date_time>/`` under the working directory; never the checkpoint's folder); the last line on stderr
+lists them. Every condition
 (terrain x parameter) is one batched env holding all its runs x seeds x gaits [x speeds]; domain randomization,
 pushes, external forces and observation noise are off (see ``legged_gait.analysis.protocol``).
 ``--quick``: 1 run, 2 seeds, sub-second agile and fidelity rollouts and a 0.8 m / 3 s robust test (feasible at its
@@ -35,16 +37,21 @@ from legged_gait.utils.cli import (
     check_checkpoint,
     check_device,
     check_output_dir,
+    ended_with,
     fail,
     interrupt_exit_code,
     interrupt_reason,
     interruptible,
+    new_run_dir,
     quiet_warp,
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError, check_config
 
 TESTS = ("agile", "robust", "fidelity")
+DEFAULT_ROOT = "logs/evaluate"
+"""Without ``--out``: a new folder ``<date_time>`` here per run, relative to the working directory (not the
+checkpoint's folder, which may be a shipped policy's)."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -52,7 +59,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--checkpoint", required=True, help="the concurrent-framework checkpoint (Adaptive(C), gaits)")
     p.add_argument("--hrl_checkpoint", default=None, help="HRL-ablation checkpoint: adds the Adaptive(H) column")
     p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
-    p.add_argument("--out", default=None, help="output directory (default: <checkpoint dir>/eval)")
+    p.add_argument("--out", default=None, help=f"output directory (default: a new {DEFAULT_ROOT}/<date_time>/)")
     p.add_argument("--runs", type=int, default=None, help="runs per seed, 1-100 (default 5; --quick 1)")
     p.add_argument("--seeds", type=int, default=None, help="seeds of the agile test, 1-100 (default 5; --quick 2)")
     p.add_argument("--seed", type=int, default=0, help="base seed of the env generator and the rough track")
@@ -144,30 +151,31 @@ def main(argv: list[str] | None = None) -> dict:
         device = preflight(args)
         settings = settings_from_args(args)
         check_eval_memory(args, settings, device)
-        out = Path(args.out) if args.out else Path(args.checkpoint).parent / "eval"
-        check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/eval)")
+        check_output_dir(
+            args.out or DEFAULT_ROOT, "--out" if args.out else f"--out (default {DEFAULT_ROOT}/<date_time>)"
+        )
     except (CLIError, ConfigError, ValueError) as e:
         fail("evaluate", e)
     quiet_warp()
     from legged_gait.analysis.protocol import evaluate
 
+    out = Path(args.out) if args.out else new_run_dir(DEFAULT_ROOT)  # never into the checkpoint's (shipped) folder
     t0 = time.time()
     try:
         with interruptible(), stdout_to_stderr():  # Ctrl-C, kill -INT (also of a `&` job), SIGTERM
             results = evaluate(args.checkpoint, out, settings, args.hrl_checkpoint, device, tests=args.tests)
     except KeyboardInterrupt as e:  # before the first test started (loading the actors): nothing measured
-        print(
-            f"[evaluate] interrupted ({interrupt_reason(e)}) before any test finished; nothing written", file=sys.stderr
-        )
+        if not args.out and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
+        print(f"[evaluate] interrupted ({interrupt_reason(e)}) before any test began; nothing written", file=sys.stderr)
         raise SystemExit(interrupt_exit_code(e)) from e
-    print(
-        f"[evaluate] done in {time.time() - t0:.1f} s; wrote {', '.join(sorted(results['files'].values()))}",
-        file=sys.stderr,
-    )
     if "ablation_md" in results["files"]:
         print(Path(results["files"]["ablation_md"]).read_text())
     if "fidelity_md" in results["files"]:
         print(Path(results["files"]["fidelity_md"]).read_text())
+    sys.stdout.flush()
+    print(f"[evaluate] done in {time.time() - t0:.1f} s", file=sys.stderr)
+    ended_with("evaluate", results["files"].values())
     if results.get("interrupted"):
         raise SystemExit(EXIT_SIGTERM if results["interrupted"] == "SIGTERM" else EXIT_SIGINT)
     return results

@@ -26,6 +26,7 @@ from legged_gait.utils.cli import (
     check_checkpoint,
     check_output_dir,
     check_plain_name,
+    ended_with,
     fail,
     json_text,
     stdout_to_stderr,
@@ -84,6 +85,7 @@ def main(argv: list[str] | None = None) -> dict:
     json_path.write_text(json_text(meta, indent=2))
     print(json_text(paths))
     print(f"[export_policy] deploy {meta['files']['deploy']} (see {json_path.name})", file=sys.stderr)
+    ended_with("export_policy", [paths[k] for k in ("onnx", "pt2", "jit", "json")])
     return paths
 
 

@@ -9,10 +9,11 @@ Schedule items are ``gait[@f]:seconds`` (gaits: walk trot pace pronk bound stand
 is slerped over ``--transition_s`` (see ``legged_gait.analysis.play``). ``--interactive`` reads further items from
 stdin after the schedule (empty line or q stops). The video tracks world 0 with MuJoCo's offscreen renderer
 (``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA; chosen before mujoco is imported). ``--video`` and
-``--plots`` without a value write ``logs/play/play.mp4`` and ``logs/play/`` under the working directory. Evaluation
-settings: no domain randomization, pushes or
-observation noise. ``--terrain`` puts the robot on a test track (flat, rough:A [m], stairs:H [m], slope:DEG)
-instead of the task's terrain.
+``--plots`` without a value write into a new folder per run, ``logs/play/<date_time>/`` under the working directory
+(``play.mp4``, ``gait_diagram.png``, ``velocity_tracking.png``, ``trace.npz``): a second run overwrites nothing. The
+last line on stderr lists the files written. Evaluation settings: no domain randomization, pushes or observation
+noise. ``--terrain`` puts the robot on a test track (flat, rough:A [m], stairs:H [m], slope:DEG) instead of the
+task's terrain.
 
 The env is the run's: ``env.yaml`` beside the checkpoint (as ``evaluate.py`` does), so a run trained with
 ``--set env.*`` is played in its own env; ``--task`` only gives the configs of a checkpoint without ``env.yaml``.
@@ -43,12 +44,14 @@ from legged_gait.utils.cli import (
     check_output_dir,
     check_output_file,
     count,
+    ended_with,
     fail,
     interrupt_exit_code,
     interrupt_reason,
     interruptible,
     json_text,
     jsonable,
+    new_run_dir,
     parse_numbers,
     quiet_warp,
     stdout_to_stderr,
@@ -56,9 +59,13 @@ from legged_gait.utils.cli import (
 from legged_gait.utils.config import ConfigError
 from legged_gait.utils.memory import check_memory
 
-DEFAULT_VIDEO = "logs/play/play.mp4"
-"""``--video`` without a path; relative to the working directory (``logs/`` is where runs go too)."""
-DEFAULT_PLOTS = "logs/play"
+DEFAULT_ROOT = "logs/play"
+"""Where ``--video`` / ``--plots`` without a value write: a new folder ``<date_time>`` per run (as train.py's runs),
+relative to the working directory."""
+RUN_DIR = "<run folder>"
+"""The ``const`` of ``--video`` / ``--plots`` without a value, resolved to ``logs/play/<date_time>/`` in main()."""
+DEFAULT_VIDEO = f"{DEFAULT_ROOT}/<date_time>/play.mp4"
+DEFAULT_PLOTS = f"{DEFAULT_ROOT}/<date_time>/"
 MIN_PIXELS, MAX_PIXELS = 16, 4096
 """Bounds of ``--width`` / ``--video_height`` (MuJoCo's offscreen buffer and the H.264 macro blocks)."""
 
@@ -85,7 +92,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--terrain", default=None, help="test track: flat | rough:A | stairs:H | slope:DEG")
     p.add_argument(
-        "--video", nargs="?", const=DEFAULT_VIDEO, default=None, help=f"MP4 output path (no value: {DEFAULT_VIDEO})"
+        "--video", nargs="?", const=RUN_DIR, default=None, help=f"MP4 output path (no value: {DEFAULT_VIDEO})"
     )
     p.add_argument(
         "--video_fps",
@@ -98,7 +105,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--plots",
         nargs="?",
-        const=DEFAULT_PLOTS,
+        const=RUN_DIR,
         default=None,
         help=f"directory for gait_diagram.png, velocity_tracking.png, trace.npz (no value: {DEFAULT_PLOTS})",
     )
@@ -191,10 +198,13 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         if args.video:
             check_extra("--video", "imageio")
-            check_output_file(args.video, "--video")
+            if args.video == RUN_DIR:
+                check_output_dir(DEFAULT_ROOT, f"--video (default {DEFAULT_VIDEO})")
+            else:
+                check_output_file(args.video, "--video")
         if args.plots:
             check_extra("--plots", "matplotlib")
-            check_output_dir(args.plots, "--plots")
+            check_output_dir(DEFAULT_ROOT if args.plots == RUN_DIR else args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
         from legged_gait.algo.policy_io import check_actor_weights, run_train_cfg  # imports mujoco: after the GL choice
         from legged_gait.analysis.play import parse_schedule
@@ -224,12 +234,20 @@ def main(argv: list[str] | None = None) -> dict:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
+    run_dir = None
+    if RUN_DIR in (args.video, args.plots):  # outputs without a path: a new folder of this run, nothing overwritten
+        run_dir = new_run_dir(DEFAULT_ROOT)
+        args.video = str(run_dir / "play.mp4") if args.video == RUN_DIR else args.video
+        args.plots = str(run_dir) if args.plots == RUN_DIR else args.plots
     try:
         with interruptible():  # Ctrl-C, kill -INT (also of a job started with `&`), SIGTERM
             out = _play(args, cfg, terrain, segments, command, device, train_cfg, source, log)
     except KeyboardInterrupt as e:  # before the first policy step: nothing measured, nothing written
+        if run_dir is not None and not any(run_dir.iterdir()):
+            run_dir.rmdir()
         log(f"[play] interrupted ({interrupt_reason(e)}) before the first policy step; nothing written")
         raise SystemExit(interrupt_exit_code(e)) from e
+    ended_with("play", [out.get(k) for k in ("video", "gait_diagram", "velocity_tracking", "trace")])
     if out.get("interrupted"):
         raise SystemExit(EXIT_SIGTERM if out["interrupted"] == "SIGTERM" else EXIT_SIGINT)
     return out

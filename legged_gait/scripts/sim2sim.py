@@ -28,6 +28,7 @@ from legged_gait.utils.cli import (
     check_extra,
     check_number,
     check_output_file,
+    ended_with,
     fail,
     json_text,
     parse_numbers,
@@ -225,10 +226,11 @@ def main(argv: list[str] | None = None) -> dict:
         fail("sim2sim", e)
     out = res.to_dict()  # non-finite numbers (no steps to score) are null: strict JSON
     text = json_text(out)
-    print(text)
+    print(text, flush=True)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text)
+    ended_with("sim2sim", [args.out, out.get("video")])
     return out
 
 

@@ -212,6 +212,25 @@ def check_output_dir(path: str | os.PathLike, flag: str, shown: str | os.PathLik
     return p
 
 
+def new_run_dir(parent: str | os.PathLike) -> Path:
+    """A new folder ``<parent>/<date_time>`` (``_2``, ``_3``, ... if that exists: two runs in the same second), made
+    with ``exist_ok=False`` so that no two runs share one; a tool's default output folder (``logs/play/<date_time>``,
+    ``logs/evaluate/<date_time>``), as train.py makes ``logs/<task>/<date_time>``."""
+    from datetime import datetime
+
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    root = Path(parent)
+    root.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 10_000):
+        d = root / (stamp if k == 1 else f"{stamp}_{k}")
+        try:
+            d.mkdir(exist_ok=False)
+            return d
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"could not create a new folder under {root}")
+
+
 def jsonable(x: Any) -> Any:
     """NaN/inf -> None, tuples and arrays -> lists, numpy / torch scalars -> Python, recursively (dict keys -> str)."""
     if isinstance(x, dict):

@@ -201,3 +201,15 @@ def test_help_and_docstrings_state_the_per_joint_action_scale(capsys):
     for text in (help_text, doc):
         assert "0.25 * action" not in text
         assert "action_scale * action" in text and f"{hip:g} hip, {thigh:g} thigh, {calf:g} calf" in text
+
+
+def test_export_and_sim2sim_end_with_the_paths_they_wrote(random_checkpoint, tmp_path, capsys):
+    paths = export_policy.main(["--checkpoint", str(random_checkpoint), "--out", str(tmp_path / "exp")])
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("[export_policy] wrote ")
+    assert all(paths[k] in last for k in ("onnx", "pt2", "jit", "json") if paths[k]), last
+    out = tmp_path / "r.json"
+    sim2sim.main(["--policy", str(paths["jit"]), "--duration", "0.1", "--out", str(out)])
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"[sim2sim] wrote {out}"
+    sim2sim.main(["--policy", str(paths["jit"]), "--duration", "0.1"])
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "[sim2sim] wrote no files"

@@ -140,3 +140,28 @@ def test_an_infeasible_robust_test_is_refused(random_checkpoint, tmp_path, capsy
 def test_bad_checkpoint_fails_early(tmp_path):
     with pytest.raises(SystemExit):
         evaluate.main(["--checkpoint", str(tmp_path / "missing.pt"), "--device", "cpu", "--quick"])
+
+
+def test_without_out_it_writes_a_new_folder_under_logs_and_lists_every_file(
+    random_checkpoint, tmp_path, monkeypatch, capsys
+):
+    """Not into the checkpoint's folder (a shipped policy's folder before); one folder per run under the working
+    directory's logs/evaluate; the last stderr line lists every file written, results.json included."""
+    import shutil
+
+    ckpt_dir = tmp_path / "policy"
+    shutil.copytree(Path(random_checkpoint).parent, ckpt_dir)
+    before = sorted(p.name for p in ckpt_dir.iterdir())
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    evaluate.main(["--checkpoint", str(ckpt_dir / "model_0.pt"), *"--device cpu --quick --tests fidelity".split()])
+    assert sorted(p.name for p in ckpt_dir.iterdir()) == before  # nothing in the checkpoint's folder
+    (run,) = (work / "logs" / "evaluate").iterdir()
+    assert sorted(p.name for p in run.iterdir()) == ["fidelity.csv", "fidelity.md", "results.json"]
+    captured = capsys.readouterr()
+    last = captured.err.strip().splitlines()[-1]
+    assert last.startswith("[evaluate] wrote ")
+    for name in ("fidelity.csv", "fidelity.md", "results.json"):
+        assert str(Path("logs/evaluate") / run.name / name) in last, last
+    assert "| Gait |" in captured.out  # the table on stdout

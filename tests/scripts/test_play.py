@@ -66,21 +66,31 @@ REPO = Path(__file__).resolve().parents[2]
 
 def test_play_as_a_new_user_runs_it(random_checkpoint, tmp_path):
     """The README's command shape in a fresh process: no MUJOCO_GL in the environment (play must pick the GL
-    backend before mujoco is imported), ``--video`` / ``--plots`` without values (outputs under ./logs/play, not
-    the working directory), and stdout that parses as JSON (progress on stderr)."""
+    backend before mujoco is imported), ``--video`` / ``--plots`` without values (outputs in a new folder of the run
+    under ./logs/play, not the working directory; a second run overwrites nothing), stdout that parses as JSON
+    (progress on stderr) and a last stderr line that lists the files written."""
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [env.get("PYTHONPATH")])])
     env["OMP_NUM_THREADS"] = "1"
     cmd = [sys.executable, str(REPO / "legged_gait/scripts/play.py"), "--checkpoint", str(random_checkpoint)]
     cmd += "--task go1_gaits_flat --device cpu --schedule trot:0.2,bound:0.2 --command 0.5,0,0 --video --plots".split()
     cmd += "--video_fps 25 --width 160 --video_height 128".split()
-    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    out = json.loads(proc.stdout)  # nothing else on stdout
-    assert "[play] t =" in proc.stderr and "[play]" not in proc.stdout
-    assert Path(out["video"]) == Path("logs/play/play.mp4") and out["video_frames"] == 10
-    assert (tmp_path / "logs/play/play.mp4").stat().st_size > 1000
-    assert (tmp_path / "logs/play/gait_diagram.png").is_file()
+    runs = []
+    for _ in range(2):
+        proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        out = json.loads(proc.stdout)  # nothing else on stdout
+        assert "[play] t =" in proc.stderr and "[play]" not in proc.stdout
+        video = Path(out["video"])
+        assert video.parent.parent == Path("logs/play") and video.name == "play.mp4" and out["video_frames"] == 10
+        assert (tmp_path / video).stat().st_size > 1000
+        assert Path(out["gait_diagram"]).parent == video.parent and (tmp_path / out["gait_diagram"]).is_file()
+        last = proc.stderr.strip().splitlines()[-1]
+        assert last.startswith("[play] wrote ") and all(out[k] in last for k in ("video", "gait_diagram", "trace"))
+        runs.append(video.parent)
+    assert runs[0] != runs[1] and sorted(p.name for p in (tmp_path / "logs/play").iterdir()) == sorted(
+        p.name for p in runs
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["logs"]  # nothing in the working directory itself
 
 
