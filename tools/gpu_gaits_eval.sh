@@ -10,7 +10,7 @@ for r in "$@" "$RUN"; do  # the curves of every segment of the run (resumed runs
   python legged_gait/scripts/export_scalars.py "$r" --out "$OUTD/$(basename "$r")" --tags Train/mean_episode_length \
     Train/mean_reward Gait_LinVelError/walk Gait_LinVelError/trot Gait_LinVelError/pace Gait_LinVelError/pronk \
     Gait_LinVelError/bound Gait_LinVelError/adaptive Gait_Contact/trot Gait_Contact/bound \
-    Episode/termination_time_out Loss/disc_accuracy_expert Loss/disc_accuracy_policy Loss/style_reward \
+    Episode/termination_time_out CAMP/disc_accuracy_expert CAMP/disc_accuracy_policy CAMP/style_reward \
     Curriculum/trot/max_vx Curriculum/trot/segment_pass_rate Curriculum/terrain_level_mean \
     Curriculum/terrain_level_stairs Curriculum/terrain_level_slope Curriculum/terrain_promoted \
     Curriculum/terrain_demoted Curriculum/tracking_kernel_blend Perf/collection_time Perf/learning_time || true

@@ -42,7 +42,7 @@ HiddenDims = Annotated[list[int], NonEmpty(), Gt(0)]
 
 @dataclass
 class RunnerCfg:
-    """Keys of the rsl-rl runner dict (plus ``save_on_interrupt`` read by GaitRunner)."""
+    """Keys of the rsl-rl runner dict (plus ``save_on_interrupt`` and ``log_format`` read by GaitRunner)."""
 
     num_steps_per_env: Annotated[int, Ge(1)] = 24
     max_iterations: Annotated[int, Ge(1)] = 50000  # the paper gives 32 h wall-clock only; a budget, not a paper value
@@ -52,6 +52,8 @@ class RunnerCfg:
     logger: Literal["tensorboard"] = "tensorboard"  # W&B/Neptune need extra keys; not wired up
     check_for_nan: bool = True
     save_on_interrupt: bool = True
+    # console log per iteration: "compact" (one line) or "full" (rsl-rl's block); legged_gait.algo.train_log
+    log_format: Literal["compact", "full"] = "compact"
     obs_groups: dict[str, Annotated[list[str], NonEmpty()]] = field(
         default_factory=lambda: {"actor": list(ACTOR_OBS_GROUPS), "critic": list(CRITIC_OBS_GROUPS)}
     )

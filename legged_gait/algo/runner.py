@@ -24,15 +24,20 @@
   world size and rank is reused. Rank 0 alone logs and saves (rsl-rl's Logger); every rank may :meth:`load` the same
   checkpoint and :meth:`learn` broadcasts rank 0's parameters before the first rollout.
 
-Logging needs nothing extra: CAMPPPO's loss dict (``disc``, ``disc_accuracy``, ``estimator``, ``style_reward``, ...)
-goes to ``Loss/<key>`` and the env's ``extras["log"]`` (per-gait tracking) to TensorBoard through rsl-rl's Logger.
+Logging (:class:`GaitLogger`): CAMPPPO's statistics go to TensorBoard as ``Loss/<key>`` (the losses: PPO, estimator,
+mirror, discriminator) and ``CAMP/<key>`` (discriminator scores and accuracies, style reward), the env's
+``extras["log"]`` (per-gait tracking, curricula) as they are; the console shows one line per iteration
+(``log_format`` of the train cfg, default ``compact``; ``full``: rsl-rl's block; `legged_gait.algo.train_log`).
+``last_checkpoint`` is the path of the last checkpoint saved (the final one after :meth:`learn`).
 """
 
 from __future__ import annotations
 
 import glob
 import os
+import pathlib
 import signal
+import statistics
 import sys
 import threading
 from typing import Any, cast
@@ -40,8 +45,11 @@ from typing import Any, cast
 import torch
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils.log_writer import LogWriter
 from rsl_rl.utils.logger import Logger
+from rsl_rl.utils.wandb_log_writer import WandbLogWriter
 
+from legged_gait.algo.train_log import LogFormat, compact_line, eta_seconds, full_block, split_statistics
 from legged_gait.utils.cli import Terminated, interrupt_reason, stdout_to_stderr  # noqa: F401  (re-exported)
 from legged_gait.utils.cli import raise_interrupted as _raise_interrupted
 
@@ -91,16 +99,116 @@ def atomic_torch_save(obj: object, path: str | os.PathLike) -> None:
 
 
 class GaitLogger(Logger):
-    """rsl-rl's Logger whose code-state notes ("Storing git diff ...") go to stderr, and which stores the git diff of
-    git checkouts only (rsl-rl's own package is none when pip-installed: "Could not find git repository ...
-    Skipping." on every run)."""
+    """rsl-rl's Logger with
+
+    * the iteration's console log in ``log_format`` (`legged_gait.algo.train_log`: ``compact``, one line, by default;
+      ``full``: rsl-rl's block), escape codes only when stdout is a terminal;
+    * the update's statistics filed by what they are: losses under ``Loss/``, the discriminator's scores and
+      accuracies and the style reward under ``CAMP/`` (`legged_gait.algo.train_log.split_statistics`);
+    * code-state notes ("Storing git diff ...") on stderr, and the git diff of git checkouts only (rsl-rl's own
+      package is none when pip-installed: "Could not find git repository ... Skipping." on every run).
+    """
 
     git_status_repos: list[str]
+    log_format: LogFormat = "compact"
 
     def _store_code_state(self) -> list[str]:
         self.git_status_repos = [p for p in self.git_status_repos if _in_git_checkout(p)]
         with stdout_to_stderr():
             return super()._store_code_state()
+
+    def _episode_extras(self, it: int) -> dict[str, float]:
+        """The mean of every episode extra over the iteration's steps, written to TensorBoard (as rsl-rl does:
+        keys with a ``/`` as they are, others under ``Episode/``); the buffer is cleared."""
+        assert self.writer is not None
+        means: dict[str, float] = {}
+        for key in dict.fromkeys(k for ep_info in self.ep_extras for k in ep_info):
+            values = []
+            for ep_info in self.ep_extras:
+                if key not in ep_info:
+                    continue
+                v = ep_info[key]
+                v = v if isinstance(v, torch.Tensor) else torch.tensor([float(v)])
+                values.append(v.reshape(-1).float().to(self.device))
+            means[key] = float(torch.cat(values).mean())
+            self.writer.add_scalar(key if "/" in key else f"Episode/{key}", means[key], it)
+        self.ep_extras.clear()
+        return means
+
+    def log(
+        self,
+        it: int,
+        start_it: int,
+        total_it: int,
+        collect_time: float,
+        learn_time: float,
+        loss_dict: dict,
+        learning_rate: float,
+        action_std: torch.Tensor,
+        rnd_weight: float | None,
+        print_minimal: bool = False,
+        width: int = 80,
+        pad: int = 40,
+    ) -> None:
+        """Write the iteration's scalars to TensorBoard and print its log line (or block); rank 0 only."""
+        if self.writer is None:
+            return
+        collection_size = self.cfg["num_steps_per_env"] * self.num_envs * self.gpu_world_size
+        iteration_time = collect_time + learn_time
+        self.tot_timesteps += collection_size
+        self.tot_time += iteration_time
+        extras = self._episode_extras(it)
+        losses, other = split_statistics(loss_dict)
+        for key, value in losses.items():
+            self.writer.add_scalar(f"Loss/{key}", value, it)
+        for tag, value in other.items():
+            self.writer.add_scalar(tag, value, it)
+        self.writer.add_scalar("Loss/learning_rate", learning_rate, it)
+        self.writer.add_scalar("Policy/mean_std", action_std.mean().item(), it)
+        fps = int(collection_size / max(iteration_time, 1e-9))
+        self.writer.add_scalar("Perf/total_fps", fps, it)
+        self.writer.add_scalar("Perf/collection_time", collect_time, it)
+        self.writer.add_scalar("Perf/learning_time", learn_time, it)
+        mean_reward = statistics.mean(self.rewbuffer) if self.rewbuffer else None
+        mean_length = statistics.mean(self.lenbuffer) if self.lenbuffer else None
+        if mean_reward is not None and mean_length is not None:
+            if self.cfg["algorithm"].get("rnd_cfg"):
+                self.writer.add_scalar("Rnd/mean_extrinsic_reward", statistics.mean(self.erewbuffer), it)
+                self.writer.add_scalar("Rnd/mean_intrinsic_reward", statistics.mean(self.irewbuffer), it)
+                self.writer.add_scalar("Rnd/weight", rnd_weight, it)  # type: ignore[arg-type]
+            self.writer.add_scalar("Train/mean_reward", mean_reward, it)
+            self.writer.add_scalar("Train/mean_episode_length", mean_length, it)
+            if not isinstance(self.writer, WandbLogWriter):
+                self.writer.add_scalar("Train/mean_reward/time", mean_reward, int(self.tot_time))
+                self.writer.add_scalar("Train/mean_episode_length/time", mean_length, int(self.tot_time))
+        eta = eta_seconds(self.tot_time, it, start_it, total_it)
+        stats = {k: float(v) for k, v in loss_dict.items()}
+        if self.log_format == "full":
+            text = full_block(
+                it,
+                total_it,
+                self.cfg.get("run_name"),
+                self.tot_timesteps,
+                fps,
+                collect_time,
+                learn_time,
+                self.tot_time,
+                eta,
+                stats,
+                {} if print_minimal else extras,
+                mean_reward,
+                mean_length,
+                action_std.mean().item(),
+                tty=sys.stdout.isatty(),
+                width=width,
+                pad=pad,
+            )
+        else:
+            text = compact_line(it, total_it, iteration_time, eta, stats, extras, mean_reward, mean_length)
+        print(text, flush=True)
+        if isinstance(self.writer, LogWriter):  # W&B / Neptune: the videos of the run directory
+            for video in pathlib.Path(str(self.log_dir)).rglob("*.mp4"):
+                self.writer.save_video(video, it)
 
 
 class GaitRunner(OnPolicyRunner):
@@ -122,8 +230,10 @@ class GaitRunner(OnPolicyRunner):
             gpu_global_rank=self.gpu_global_rank,
             device=self.device,
         )
+        self.logger.log_format = train_cfg.get("log_format", "compact")
         self.save_on_interrupt = bool(train_cfg.get("save_on_interrupt", True))
         self.last_interrupt_checkpoint: str | None = None
+        self.last_checkpoint: str | None = None
         self.task_name: str | None = None
 
     def _configure_multi_gpu(self) -> None:
@@ -241,6 +351,7 @@ class GaitRunner(OnPolicyRunner):
         if self._env_has_state():
             saved["env_state_dict"] = cast(Any, self.env).state_dict()
         atomic_torch_save(saved, path)
+        self.last_checkpoint = path
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(

@@ -486,7 +486,8 @@ class GaitEnv(VecEnv):
         ends = (causes * mask.float().unsqueeze(-1)).sum(0) / count.clamp(min=1.0)
         for i, cause in enumerate(TERMINATION_CAUSES):
             log[f"Episode/termination_{cause}"] = self._ema(f"Episode/termination_{cause}", ends[i], count)
-        log.update(self.terrain_curriculum.stats())
+        if self.cfg.terrain.mesh_type != "plane":  # the flat task has no terrain levels to report
+            log.update(self.terrain_curriculum.stats())
         lin_term = self.cfg.rewards.terms.tracking_lin_vel
         if lin_term.start_sigma > 0.0:
             log["Curriculum/tracking_kernel_blend"] = kernel_blend(self.common_step_counter, lin_term.anneal_steps)

@@ -21,8 +21,8 @@ from legged_gait.utils.cli import CLIError, fail
 DEFAULT_TAGS = (
     "Episode_Reward/tracking_lin_vel",
     "Episode_Reward/tracking_ang_vel",
-    "Loss/style_reward",
-    "Loss/disc_accuracy",
+    "CAMP/style_reward",
+    "CAMP/disc_accuracy",
     "Episode_Reward/gait_contact",
     "Loss/estimator",
     "Curriculum/terrain_level_mean",
@@ -35,12 +35,19 @@ DEFAULT_TAGS = (
 
 
 def read_scalars(run_dir: str | Path) -> dict[str, list[tuple[int, float, float]]]:
-    """{tag: [(step, wall_time, value), ...]} from the TensorBoard event files of ``run_dir``."""
+    """{tag: [(step, wall_time, value), ...]} from the TensorBoard event files of ``run_dir``. Tags of runs logged
+    before the CAMP statistics left ``Loss/`` (``Loss/style_reward``, ``Loss/disc_accuracy``, ...) are read as
+    today's (``CAMP/...``, `legged_gait.algo.train_log.LEGACY_TAGS`), so old and new pieces of a run join."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from legged_gait.algo.train_log import LEGACY_TAGS
 
     acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})
     acc.Reload()
-    return {tag: [(e.step, e.wall_time, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+    return {
+        LEGACY_TAGS.get(tag, tag): [(e.step, e.wall_time, e.value) for e in acc.Scalars(tag)]
+        for tag in acc.Tags()["scalars"]
+    }
 
 
 def write_csv(runs: list[Path], out: Path) -> dict[str, list[tuple[int, float, float]]]:

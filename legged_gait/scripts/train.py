@@ -108,6 +108,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--set", dest="overrides", nargs="*", default=[], help="key=value overrides (env.* for the env)")
     p.add_argument("--log_root", default=DEFAULT_LOG_ROOT, help="root of the run directories (default ./logs)")
     p.add_argument(
+        "--log_format",
+        choices=("compact", "full"),
+        default=None,
+        help="console log per iteration: compact (one line: reward, episode length, tracking error, terrain level, "
+        "style reward, D accuracy, s/it, ETA; the default) or full (rsl-rl's block); same as --set "
+        "runner.log_format=...",
+    )
+    p.add_argument(
         "--distributed",
         action="store_true",
         help="one process per GPU under torchrun (reads WORLD_SIZE, RANK, LOCAL_RANK); seeds are offset by the rank, "
@@ -266,6 +274,8 @@ def resolve_configs(args: argparse.Namespace):
         env_cfg.seed = args.seed
     if args.run_name:
         train_cfg.runner.run_name = args.run_name
+    if args.log_format is not None:
+        train_cfg.runner.log_format = args.log_format
     if args.rank:  # distributed: every rank its own action noise, env randomization and terrain
         train_cfg.seed += args.rank
         env_cfg.seed += args.rank
@@ -390,6 +400,8 @@ def main(argv: list[str] | None = None) -> Path | None:
             raise
         started = True
         runner.learn(train_cfg.runner.max_iterations, init_at_random_ep_len=not args.resume)
+        if runner.last_checkpoint is not None:
+            print(f"{tag} done; final checkpoint: {runner.last_checkpoint}", flush=True)
     except KeyboardInterrupt as e:
         if not started:  # nothing to save yet; the run directory was removed
             print(f"{tag} interrupted before training started", file=sys.stderr)

@@ -147,16 +147,19 @@ def test_training_lowers_discriminator_and_estimator_losses_and_logs_them(traine
     assert len(disc) == len(est) == ITERATIONS
     assert sum(disc[-3:]) / 3 < 0.5 * sum(disc[:3]) / 3
     assert sum(est[-3:]) / 3 < 0.5 * sum(est[:3]) / 3
-    for tag in (
-        "Loss/disc_accuracy",
-        "Loss/disc_accuracy_expert",
-        "Loss/disc_accuracy_policy",
+    for tag in (  # the discriminator's scores and accuracies and the style reward are not losses: CAMP/
+        "CAMP/disc_accuracy",
+        "CAMP/disc_accuracy_expert",
+        "CAMP/disc_accuracy_policy",
         "Loss/disc_grad_penalty",
-        "Loss/style_reward",
-        "Loss/disc_expert",
+        "CAMP/style_reward",
+        "CAMP/disc_expert",
     ):
         assert len(scalars(log_dir, tag)) == ITERATIONS
-    assert scalars(log_dir, "Loss/disc_accuracy")[-1] > 0.9
+    acc = EventAccumulator(log_dir, size_guidance={"scalars": 0})
+    acc.Reload()
+    assert not {"Loss/disc_accuracy", "Loss/style_reward", "Loss/disc_expert"} & set(acc.Tags()["scalars"])
+    assert scalars(log_dir, "CAMP/disc_accuracy")[-1] > 0.9
     assert len(scalars(log_dir, "/dummy/tracking")) == ITERATIONS  # env extras["log"] reach TensorBoard
     assert os.path.isfile(os.path.join(log_dir, f"model_{ITERATIONS - 1}.pt"))
     assert not glob.glob(os.path.join(log_dir, "*.tmp"))
