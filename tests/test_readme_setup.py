@@ -38,3 +38,21 @@ def test_the_set_up_states_root_the_virtual_environment_and_the_python_version()
     assert f"Python >= {required}" in setup
     assert "virtual environment" in setup and "venv" in setup
     assert "`apt-get` needs root" in setup and "`sudo`" in setup
+
+
+def test_the_set_up_says_how_to_install_the_cpu_build_of_torch():
+    setup = " ".join(_section("Set up").split())
+    assert "pip install torch --index-url https://download.pytorch.org/whl/cpu" in setup
+    assert setup.index("whl/cpu") < setup.index("then the block above")  # before the project install
+
+
+def test_the_test_section_states_the_suites_time_and_where_it_was_measured():
+    section = " ".join(_section("Test").split())
+    assert "807 tests" in section and "9 min 32 s on the 2-core CI machine" in section
+
+
+def test_every_script_is_in_the_readme():
+    """A new user finds every tool of legged_gait/scripts in the README (export_scalars.py was missing)."""
+    scripts = sorted(p.stem for p in (ROOT / "legged_gait" / "scripts").glob("*.py") if p.stem != "__init__")
+    missing = [s for s in scripts if f"{s}.py" not in README and f"legged_gait.scripts.{s}" not in README]
+    assert not missing, f"README names no {missing}"

@@ -44,16 +44,17 @@ HiddenDims = Annotated[list[int], NonEmpty(), Gt(0)]
 class RunnerCfg:
     """Keys of the rsl-rl runner dict (plus ``save_on_interrupt`` and ``log_format`` read by GaitRunner)."""
 
-    num_steps_per_env: Annotated[int, Ge(1)] = 24
+    num_steps_per_env: Annotated[int, Ge(1)] = 24  # env steps per env and PPO iteration (rollout length)
     max_iterations: Annotated[int, Ge(1)] = 50000  # the paper gives 32 h wall-clock only; a budget, not a paper value
-    save_interval: Annotated[int, Ge(1)] = 500
-    experiment_name: str = "go1_gaits"
-    run_name: str = ""
+    save_interval: Annotated[int, Ge(1)] = 500  # iterations between checkpoints model_<it>.pt (and the last)
+    experiment_name: str = "go1_gaits"  # rsl-rl's name of the experiment (train.py names runs by task)
+    run_name: str = ""  # suffix of the run directory <date_time>_<run_name> (train.py --run_name)
     logger: Literal["tensorboard"] = "tensorboard"  # W&B/Neptune need extra keys; not wired up
-    check_for_nan: bool = True
-    save_on_interrupt: bool = True
+    check_for_nan: bool = True  # stop on NaN observations or rewards (rsl-rl's check)
+    save_on_interrupt: bool = True  # Ctrl-C / SIGTERM / an error save interrupted_model_<it>.pt
     # console log per iteration: "compact" (one line) or "full" (rsl-rl's block); legged_gait.algo.train_log
     log_format: Literal["compact", "full"] = "compact"
+    # observation groups each network reads (rsl-rl's obs_groups; the actor needs its five)
     obs_groups: dict[str, Annotated[list[str], NonEmpty()]] = field(
         default_factory=lambda: {"actor": list(ACTOR_OBS_GROUPS), "critic": list(CRITIC_OBS_GROUPS)}
     )
@@ -78,20 +79,20 @@ class CAMPCfg:
     dataset_subset: Literal["all", "paper"] = "all"
     hidden_dims: HiddenDims = field(default_factory=lambda: [1024, 512])  # paper table (D_theta)
     activation: Activation = "relu"  # paper silent for D; ReLU as in AMP (Peng et al. 2021, Escontrela et al. 2022)
-    learning_rate: Annotated[float, Gt(0)] = 1e-4
+    learning_rate: Annotated[float, Gt(0)] = 1e-4  # the discriminator's Adam
     weight_decay: Annotated[float, Ge(0)] = 1e-3  # L2 on the hidden layers (AMP_for_hardware)
     logit_weight_decay: Annotated[float, Ge(0)] = 1e-1  # L2 on the output layer (AMP_for_hardware)
     grad_penalty_coef: Annotated[float, Ge(0)] = 10.0  # alpha^gp (paper)
     style_reward_weight: Annotated[float, Ge(0)] = 0.5  # paper reward table; 0: no style reward (D still trains)
     dt: Annotated[float, Gt(0)] = POLICY_DT  # s; rewards are scaled by the env dt; the dataset fps must be 1/dt
-    replay_buffer_size: Annotated[int, Ge(1)] = 1_000_000
+    replay_buffer_size: Annotated[int, Ge(1)] = 1_000_000  # policy transitions kept for the discriminator
     # expert and policy samples per discriminator step (one step per PPO mini-batch): the paper's 4096 at most; with
     # batch_scaling "mini_batch" no more than a PPO mini-batch holds (num_envs x num_steps_per_env / num_mini_batches:
     # 24576 at the paper's 4096 envs, so 4096 stays; 96 at 16 CPU envs, where 4096 made D take 8 of 8.3 s per
     # iteration); "fixed": always batch_size (see resolved_batch_size)
     batch_size: Annotated[int, Ge(1)] = 4096
-    batch_scaling: Literal["mini_batch", "fixed"] = "mini_batch"
-    state_normalization: bool = True
+    batch_scaling: Literal["mini_batch", "fixed"] = "mini_batch"  # see batch_size
+    state_normalization: bool = True  # running mean / std normalization of D's input states
 
     def validate(self) -> None:
         """Cross-field check: the replay buffer holds a batch."""
@@ -134,6 +135,7 @@ class SymmetryCfg:
     """
 
     mirror_loss_coef: Annotated[float, Ge(0)] = 0.0  # 0: off (no extra forward pass)
+    # "module:function" giving the mirror maps M_o, M_a (rsl-rl's symmetry signature)
     data_augmentation_func: Annotated[str, NonEmpty()] = "legged_gait.envs.mirror:augment_mirror"
 
     def to_rsl_rl_dict(self) -> dict[str, Any] | None:
@@ -152,28 +154,28 @@ class SymmetryCfg:
 class AlgorithmCfg:
     """PPO (legged_gym/rsl-rl defaults), CAMP, estimator loss and the training framework."""
 
-    class_name: str = "legged_gait.algo.camp_ppo:CAMPPPO"
-    num_learning_epochs: Annotated[int, Ge(1)] = 5
-    num_mini_batches: Annotated[int, Ge(1)] = 4
-    clip_param: Annotated[float, Gt(0)] = 0.2
-    gamma: Annotated[float, Gt(0), Le(1)] = 0.99
-    lam: Annotated[float, Ge(0), Le(1)] = 0.95
-    value_loss_coef: Annotated[float, Ge(0)] = 1.0
-    entropy_coef: Annotated[float, Ge(0)] = 0.01
-    learning_rate: Annotated[float, Gt(0)] = 1e-3
-    max_grad_norm: Annotated[float, Gt(0)] = 1.0
-    use_clipped_value_loss: bool = True
-    schedule: Literal["adaptive", "fixed"] = "adaptive"
-    desired_kl: Annotated[float, Gt(0)] = 0.01
-    normalize_advantage_per_mini_batch: bool = False
-    optimizer: Literal["adam", "adamw", "sgd", "rmsprop"] = "adam"
+    class_name: str = "legged_gait.algo.camp_ppo:CAMPPPO"  # the algorithm class, "module:Class"
+    num_learning_epochs: Annotated[int, Ge(1)] = 5  # passes over the rollout per iteration
+    num_mini_batches: Annotated[int, Ge(1)] = 4  # mini-batches per pass
+    clip_param: Annotated[float, Gt(0)] = 0.2  # PPO ratio clip epsilon
+    gamma: Annotated[float, Gt(0), Le(1)] = 0.99  # discount
+    lam: Annotated[float, Ge(0), Le(1)] = 0.95  # GAE lambda
+    value_loss_coef: Annotated[float, Ge(0)] = 1.0  # weight of the value loss
+    entropy_coef: Annotated[float, Ge(0)] = 0.01  # weight of the entropy bonus
+    learning_rate: Annotated[float, Gt(0)] = 1e-3  # Adam, start value of the adaptive schedule
+    max_grad_norm: Annotated[float, Gt(0)] = 1.0  # gradient-norm clip
+    use_clipped_value_loss: bool = True  # PPO's clipped value loss
+    schedule: Literal["adaptive", "fixed"] = "adaptive"  # "adaptive": the learning rate follows desired_kl
+    desired_kl: Annotated[float, Gt(0)] = 0.01  # KL target of the adaptive schedule
+    normalize_advantage_per_mini_batch: bool = False  # False: over the whole rollout
+    optimizer: Literal["adam", "adamw", "sgd", "rmsprop"] = "adam"  # PPO's optimizer
     estimator_loss_coef: Annotated[float, Ge(0)] = 1.0  # 0: no estimator loss (no gradient, logged only)
-    framework: Literal["concurrent", "hrl"] = "concurrent"
-    hrl_phase1_iterations: Annotated[int, Ge(0)] = 25000
+    framework: Literal["concurrent", "hrl"] = "concurrent"  # the paper's concurrent training, or the HRL ablation
+    hrl_phase1_iterations: Annotated[int, Ge(0)] = 25000  # HRL: iterations of phase 1 (the common gaits alone)
     # speed only (the maths is the same): kernels of the PPO and discriminator optimizer steps, and the adaptive-KL
     # learning rate kept on the device (no host sync per mini-batch; the same rates as rsl-rl's host code)
     optimizer_impl: OptimizerImpl = "auto"
-    lr_schedule_on_device: bool = True
+    lr_schedule_on_device: bool = True  # see optimizer_impl
     camp: CAMPCfg = field(default_factory=CAMPCfg)
     symmetry: SymmetryCfg = field(default_factory=SymmetryCfg)
 
@@ -189,22 +191,22 @@ class AlgorithmCfg:
 class ActorCfg:
     """GaitActor: the five MLP parts of the paper's network table (hidden sizes = the table)."""
 
-    class_name: str = "legged_gait.algo.models:GaitActor"
-    stm_hidden_dims: HiddenDims = field(default_factory=lambda: [256, 128])
+    class_name: str = "legged_gait.algo.models:GaitActor"  # the actor class, "module:Class"
+    stm_hidden_dims: HiddenDims = field(default_factory=lambda: [256, 128])  # short-term memory encoder (STMEnc)
     history_latent_dim: Annotated[int, Ge(1)] = 32  # h_t
-    estimator_hidden_dims: HiddenDims = field(default_factory=lambda: [64, 32])
+    estimator_hidden_dims: HiddenDims = field(default_factory=lambda: [64, 32])  # base-velocity estimator
     velocity_dim: Annotated[int, Ge(1)] = 3  # v_hat_t
-    gait_encoder_hidden_dims: HiddenDims = field(default_factory=lambda: [64, 32])
-    gait_generator_hidden_dims: HiddenDims = field(default_factory=lambda: [128, 64])
+    gait_encoder_hidden_dims: HiddenDims = field(default_factory=lambda: [64, 32])  # g_t -> z_t
+    gait_generator_hidden_dims: HiddenDims = field(default_factory=lambda: [128, 64])  # state -> z_t (adaptive)
     latent_dim: Annotated[int, Ge(1)] = 16  # z_t
-    low_level_hidden_dims: HiddenDims = field(default_factory=lambda: [256, 128, 64])
-    activation: Activation = "elu"
-    obs_normalization: bool = True
+    low_level_hidden_dims: HiddenDims = field(default_factory=lambda: [256, 128, 64])  # (h_t, v_hat, z_t, ...) -> a
+    activation: Activation = "elu"  # of every MLP of the actor
+    obs_normalization: bool = True  # running mean / std normalization of the inputs
     detach_velocity_estimate: bool = True  # v_hat trained only by the supervised loss (Ji et al. 2022)
     # in action units; x action scale (0.6 / 1.2 / 1.4 rad) = 0.12 / 0.24 / 0.28 rad of PD-target noise, close to
     # legged_gym's 1.0 x 0.25 rad (1.0 here would be as wide as the whole reachable range)
     init_noise_std: Annotated[float, Gt(0)] = 0.2
-    std_type: Literal["scalar", "log"] = "scalar"
+    std_type: Literal["scalar", "log"] = "scalar"  # the action std parameter: as is, or its log
 
     def to_rsl_rl_dict(self) -> dict[str, Any]:
         d = to_dict(self)
@@ -221,10 +223,10 @@ class ActorCfg:
 class CriticCfg:
     """GaitCritic: MLP [512, 256, 128] on command, proprio, privileged, height scan and the actor's z_t."""
 
-    class_name: str = "legged_gait.algo.models:GaitCritic"
-    hidden_dims: HiddenDims = field(default_factory=lambda: [512, 256, 128])
-    activation: Activation = "elu"
-    obs_normalization: bool = True
+    class_name: str = "legged_gait.algo.models:GaitCritic"  # the critic class, "module:Class"
+    hidden_dims: HiddenDims = field(default_factory=lambda: [512, 256, 128])  # paper table
+    activation: Activation = "elu"  # of every layer
+    obs_normalization: bool = True  # running mean / std normalization of the inputs
 
 
 @dataclass

@@ -31,8 +31,8 @@ class SimCfg:
     """Physics: 200 Hz MuJoCo steps, policy at 50 Hz (decimation 4). ``nconmax`` >= 8 and ``njmax`` >= 32: fewer are
     too few for a quadruped."""
 
-    physics_dt: Annotated[float, Gt(0)] = go1.PHYSICS_DT
-    decimation: Annotated[int, Ge(1)] = 4
+    physics_dt: Annotated[float, Gt(0)] = go1.PHYSICS_DT  # s, one MuJoCo step (200 Hz)
+    decimation: Annotated[int, Ge(1)] = 4  # physics steps per policy step (policy dt = physics_dt x decimation)
     nconmax: Annotated[int, Ge(8)] = 32  # contacts per world (pool of nconmax * num_envs)
     njmax: Annotated[int, Ge(32)] = 160  # constraint rows per world
     use_graph: bool = True  # CUDA-graph the physics step (GPU only)
@@ -54,7 +54,7 @@ class ControlCfg:
     """
 
     action_scale: Annotated[tuple[float, float, float], Gt(0)] = go1.ACTION_SCALE_HIP_THIGH_CALF  # hip, thigh, calf
-    clip_actions: Annotated[float, Gt(0)] = 1.5
+    clip_actions: Annotated[float, Gt(0)] = 1.5  # |a| bound of a sampled action (mean + noise), action units
 
     def joint_scale(self) -> list[float]:
         """The scale of each of the 12 joints, model order."""
@@ -67,7 +67,7 @@ class InitCfg:
 
     base_height: Annotated[float, Gt(0)] = 0.34  # m above the terrain under the spawn point
     xy_noise: Annotated[float, Ge(0)] = 1.0  # m, uniform offset around the origin
-    random_yaw: bool = True
+    random_yaw: bool = True  # spawn facing a uniformly random heading (False: +x)
     joint_pos_noise: Annotated[float, Ge(0)] = 0.1  # rad, uniform; legged_gym/walk-these-ways-style variation
     base_vel_noise: Annotated[float, Ge(0)] = 0.2  # m/s and rad/s, uniform
 
@@ -77,7 +77,7 @@ class EnvCfg:
     """The whole go1_gaits env."""
 
     num_envs: Annotated[int, Ge(2)] = 4096  # one env per group at least
-    seed: int = 0
+    seed: int = 0  # torch generator of the env: initial states, commands, gaits, randomization
     common_fraction: Annotated[float, Gt(0), Lt(1)] = 0.5  # paper: the agents are split in half (common / adaptive)
     sim: SimCfg = field(default_factory=SimCfg)
     control: ControlCfg = field(default_factory=ControlCfg)

@@ -129,7 +129,8 @@ def test_model_pool_smaller_than_the_batch_gives_the_same_worlds(step_scene):
     assert torch.all(heights[1:] < heights[:-1])  # heavier trunks sag further under the same PD gains
 
 
-def test_mujoco_warning_sets_overflow_until_reset(step_scene):
+def test_mujoco_warning_sets_overflow_until_reset(step_scene, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to ./MUJOCO_LOG.TXT: not into the repository
     m = step_scene
     s = make_sim(m, 3, device="cpu")
     q, v, u = _home(m, 3)
@@ -138,6 +139,7 @@ def test_mujoco_warning_sets_overflow_until_reset(step_scene):
     s.step()
     assert s.overflowed().tolist() == [False, True, False]
     assert s.overflow[1] & WARNING_BITS[int(mujoco.mjtWarning.mjWARN_BADCTRL)]
+    assert (tmp_path / "MUJOCO_LOG.TXT").is_file()  # where MuJoCo put its warning
     s.reset_where(torch.tensor([False, True, False]), q, v, u)
     s.step()
     assert not s.overflowed().any()

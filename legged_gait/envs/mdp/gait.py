@@ -70,9 +70,9 @@ class GaitCfg:
     standing_prob: Annotated[float, Ge(0), Le(1)] = 0.1  # not in the paper (see class docstring)
     resample_time_s: Annotated[float, Gt(0)] | None = None  # None: resample per episode only
     adaptive_height: Annotated[float, Gt(0)] = 0.3  # h_b^cmd of the adaptive group [m]
-    adaptive_gait: GaitName = "trot"
+    adaptive_gait: GaitName = "trot"  # g_t shown to the adaptive group (the gait generator does not read it)
     adaptive_freq: Annotated[float, Gt(0)] = 2.0  # [Hz]
-    adaptive_stance: Annotated[float, Gt(0), Lt(1)] = 0.5
+    adaptive_stance: Annotated[float, Gt(0), Lt(1)] = 0.5  # phi_stance of the adaptive group's g_t
     # the common group's gaits (paper: all five)
     common_gaits: Annotated[list[GaitName], NonEmpty()] = field(default_factory=lambda: list(GAITS))
     # common group's (phi_stance, f): "grid" draws a gait uniformly, then one of its (phi_stance, f) pairs of

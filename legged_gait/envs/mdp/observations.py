@@ -35,9 +35,9 @@ class NoiseCfg:
     """Additive uniform observation noise of the actor's inputs (legged_gym's Go1 noise scales): a term whose
     ``noise`` names a field here gets ``U(-1, 1) * value * level`` added when ``enabled``."""
 
-    enabled: bool = True
-    level: Annotated[float, Ge(0)] = 1.0
-    projected_gravity: Annotated[float, Ge(0)] = 0.05
+    enabled: bool = True  # False: clean observations (play, evaluation)
+    level: Annotated[float, Ge(0)] = 1.0  # multiplies every scale below
+    projected_gravity: Annotated[float, Ge(0)] = 0.05  # unit vector components
     ang_vel: Annotated[float, Ge(0)] = 0.2  # rad/s
     dof_pos: Annotated[float, Ge(0)] = 0.01  # rad
     dof_vel: Annotated[float, Ge(0)] = 1.5  # rad/s

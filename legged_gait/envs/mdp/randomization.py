@@ -23,7 +23,7 @@ Range = Annotated[tuple[float, float], Ordered()]  # (low, high), low <= high
 class DomainRandCfg:
     """Dynamics randomization and perturbations (walk-these-ways' Go1 ranges; the paper cites [wjzamp])."""
 
-    enabled: bool = True
+    enabled: bool = True  # False: the model's dynamics, no pushes, no external forces (play, evaluation)
     friction_range: Annotated[Range, Ge(0)] = (0.4, 1.25)  # foot friction coefficient
     added_mass_range: Range = (-1.0, 2.0)  # kg on the trunk
     com_offset_range: Range = (-0.03, 0.03)  # m, trunk COM shift per axis

@@ -192,7 +192,7 @@ class RewardTermCfg:
     """One reward term: its weight (sign included; 0 disables it) and, in subclasses, its function's parameters
     (every field but ``weight``, ``common_only`` and ``values`` is passed to the term function by name)."""
 
-    weight: float = 0.0
+    weight: float = 0.0  # multiplies the term's value (sign included; 0 disables the term); x dt per step
     common_only: bool = False  # True: zeroed for the adaptive group (the gait terms)
     # the sign of the function's values: "nonnegative" (a reward, or a cost with a negative weight, the legged_gym
     # convention) or "nonpositive" (a cost written as a reward, e.g. r^c); the term goes to the penalties r_- when
@@ -215,7 +215,7 @@ class TrackingTermCfg(RewardTermCfg):
     counter, saved with the checkpoint; 24 steps per PPO iteration)."""
 
     sigma: Annotated[float, Gt(0)] = 0.15  # lin [m/s], yaw [rad/s]
-    squared: bool = False
+    squared: bool = False  # True: legged_gym's exp(-||e||^2 / sigma) (see the class docstring)
     start_sigma: Annotated[float, Ge(0)] = 0.0  # squared kernel's sigma at the start [m^2/s^2]; 0: no curriculum
     anneal_steps: Annotated[tuple[int, int], Ordered(), Ge(0)] = (0, 0)  # policy steps: blend from .. to
 
@@ -273,7 +273,7 @@ class RewardCfg:
     """
 
     terms: RewardTerms = field(default_factory=RewardTerms)
-    total: RewardTotal = "positive_exp"
+    total: RewardTotal = "positive_exp"  # how the weighted terms combine into r_t (see the class docstring)
     # positive_exp: per-step penalty sum (x dt) that scales the reward by 1/e
     sigma_neg: Annotated[float, Gt(0)] = 0.02
     termination_penalty: Annotated[float, Ge(0)] = 0.0  # "sum" only: subtracted once on a non-time-out termination

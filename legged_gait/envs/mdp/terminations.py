@@ -22,7 +22,7 @@ from legged_gait.utils.config import Ge, Gt
 class TerminationCfg:
     """Episode end: 20 s, trunk contact with the ground, base too low, lost physics (overflow / non-finite)."""
 
-    episode_length_s: Annotated[float, Gt(0)] = 20.0
+    episode_length_s: Annotated[float, Gt(0)] = 20.0  # s, then a time-out (truncation)
     trunk_contact_force: Annotated[float, Ge(0)] = 1.0  # N
     min_base_height: float = 0.05  # m above the terrain: fell through / collapsed
 

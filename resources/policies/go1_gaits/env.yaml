@@ -79,9 +79,8 @@ terrain:
 terrain_curriculum:
   enabled: true
   max_init_level: 0
-  up_lin_track: 0.35
   up_distance_frac: 0.8
-  down_lin_track: 0.1
+  promote_distance: null
   down_distance_frac: 0.5
   min_command_distance: 2.0
   agile_switch: true
@@ -323,8 +322,10 @@ commands:
   - -1.0
   - 1.0
   curriculum: true
-  lin_threshold: 0.35
-  ang_threshold: 0.25
+  lin_error_threshold: 0.24
+  ang_error_threshold: 0.3
+  adaptive_heading: true
+  heading_stiffness: 0.5
   neighbor_cells: 1
   weight_step: 0.2
   small_command_threshold: 0.2
@@ -333,35 +334,52 @@ rewards:
     tracking_lin_vel:
       weight: 1.0
       common_only: false
+      values: nonnegative
       sigma: 0.25
       squared: true
+      start_sigma: 0.0
+      anneal_steps:
+      - 0
+      - 0
     tracking_ang_vel:
       weight: 0.5
       common_only: false
+      values: nonnegative
       sigma: 0.25
       squared: true
+      start_sigma: 0.0
+      anneal_steps:
+      - 0
+      - 0
     torques:
       weight: -0.0001
       common_only: false
+      values: nonnegative
     dof_acc:
       weight: -2.5e-07
       common_only: false
+      values: nonnegative
     dof_pos_change:
       weight: -0.1
       common_only: false
+      values: nonnegative
     action_rate:
       weight: 0.0
       common_only: false
+      values: nonnegative
     base_height:
       weight: -1.0
       common_only: false
+      values: nonnegative
     collision:
       weight: -0.1
       common_only: false
+      values: nonnegative
       threshold: 0.1
     gait_contact:
       weight: 1.0
       common_only: true
+      values: nonpositive
       force_sigma: 50.0
       vel_sigma: 1.25
   total: positive_exp
@@ -396,6 +414,7 @@ domain_rand:
   ext_force_point_range:
   - -0.1
   - 0.1
+  fixed_foot_friction: null
 termination:
   episode_length_s: 20.0
   trunk_contact_force: 1.0
