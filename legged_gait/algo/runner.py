@@ -110,6 +110,7 @@ class GaitLogger(Logger):
     """
 
     git_status_repos: list[str]
+    tot_time: float  # seconds of the iterations so far (rsl-rl starts it at the int 0)
     log_format: LogFormat = "compact"
 
     def _store_code_state(self) -> list[str]:

@@ -4,11 +4,14 @@
         --schedule "walk:2,trot:2,pace:2,pronk:2,bound:2,adaptive:2" --command 1,0,0 --freq 2 --video --plots
     python legged_gait/scripts/play.py --checkpoint C.pt --terrain stairs:0.1 --schedule "adaptive:8" --command 0.4,0,0
     python legged_gait/scripts/play.py --checkpoint C.pt --schedule "trot:2" --interactive   # then type gaits
+    python legged_gait/scripts/play.py --checkpoint C.pt --schedule "trot:1" --command 0.5,0,0 --viewer  # live, keys
 
 Schedule items are ``gait[@f]:seconds`` (gaits: walk trot pace pronk bound standing adaptive). Between segments z_t
 is slerped over ``--transition_s`` (see ``legged_gait.analysis.play``). ``--interactive`` reads further items from
-stdin after the schedule (empty line or q stops). The video tracks world 0 with MuJoCo's offscreen renderer
-(``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA; chosen before mujoco is imported). ``--video`` and
+stdin after the schedule (empty line or q stops). ``--viewer`` plays live in MuJoCo's viewer (a display needed):
+keys switch gait, f and command (``legged_gait.analysis.viewer``) until the window is closed. The video tracks
+world 0 with MuJoCo's offscreen renderer (``MUJOCO_GL`` defaults to osmesa on CPU, egl on CUDA, glfw for
+``--viewer``; chosen before mujoco is imported). ``--video`` and
 ``--plots`` without a value write into a new folder per run, ``logs/play/<date_time>/`` under the working directory
 (``play.mp4``, ``gait_diagram.png``, ``velocity_tracking.png``, ``trace.npz``): a second run overwrites nothing. The
 last line on stderr lists the files written. Evaluation settings: no domain randomization, pushes or observation
@@ -110,6 +113,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help=f"directory for gait_diagram.png, velocity_tracking.png, trace.npz (no value: {DEFAULT_PLOTS})",
     )
     p.add_argument("--interactive", action="store_true", help="read more gait items from stdin after the schedule")
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="live in MuJoCo's viewer (needs a display): starts with the schedule's first gait and --command; keys "
+        "switch gait (Page Up/Down), f (= -), v_x (Up/Down), v_y (, .), omega_z (Left/Right), zero command (Home); "
+        "runs until the window is closed",
+    )
     p.add_argument("--device", default=None, help="cpu or cuda[:N] (default: cuda:0 if available)")
     return p.parse_args(argv)
 
@@ -184,12 +194,30 @@ def _in_freq_range(items, freq_range, log):
         yield seg
 
 
+def check_viewer(args: argparse.Namespace) -> None:
+    """``--viewer``: a display and MuJoCo's GLFW backend (set here if ``MUJOCO_GL`` is unset, before mujoco is
+    imported), and none of the options it does not combine with; else :class:`CLIError` (one line)."""
+    import os
+
+    for flag, used in (("--interactive", args.interactive), ("--video", args.video)):
+        if used:
+            raise CLIError(f"--viewer and {flag} do not combine (the keys drive the viewer; record with --video alone)")
+    os.environ.setdefault("MUJOCO_GL", "glfw")
+    from legged_gait.analysis.viewer import display_problem
+
+    problem = display_problem()
+    if problem:
+        raise CLIError(problem)
+
+
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     from pathlib import Path
 
     try:
         device = check_device(args.device)  # torch only: mujoco is not imported yet
+        if args.viewer:
+            check_viewer(args)
     except CLIError as e:
         fail("play", e)
     from legged_gait.analysis.render import default_gl_backend
@@ -219,7 +247,7 @@ def main(argv: list[str] | None = None) -> dict:
         if args.num_envs < 1:
             raise CLIError(f"--num_envs: {args.num_envs} is not allowed; must be >= 1")
         total = sum(s.duration_s for s in segments)
-        duration = 3600.0 if args.interactive else total
+        duration = 3600.0 if args.interactive or args.viewer else total  # the env's episode: no time-out
         terrain = parse_terrain(args.terrain) if args.terrain else None
         cfg = resolve_env_cfg(args, duration, test_track=terrain is not None)
         command = check_play_inputs(args, cfg, segments)
@@ -257,7 +285,7 @@ def _play(args: argparse.Namespace, cfg, terrain, segments, command, device: str
     """Build the env, run the schedule (a ``KeyboardInterrupt`` during the rollout keeps what was measured), write the
     outputs and print the JSON result; returns it (``interrupted``: the signal that stopped the rollout, if any)."""
     from legged_gait.algo.policy_io import load_actor
-    from legged_gait.analysis.play import interactive_segments, run_play, segment_fidelity, write_plots
+    from legged_gait.analysis.play import interactive_segments, run_play
     from legged_gait.analysis.rollout import make_eval_env
 
     with stdout_to_stderr():
@@ -275,6 +303,9 @@ def _play(args: argparse.Namespace, cfg, terrain, segments, command, device: str
         if abs(fps - args.video_fps) > 1e-6:
             log(f"[play] video at {fps:g} fps (one frame every {every} policy steps; --video_fps {args.video_fps:g})")
         video = VideoRecorder(env.mjm, args.video, width=args.width, height=args.video_height, fps=fps)
+    if args.viewer:
+        trace = _view(args, cfg, env, actor, segments, command, log)
+        return _result(args, trace, None)
     items = interactive_segments(segments, default_duration=2.0, write=log) if args.interactive else segments
     if args.interactive:
         items = _in_freq_range(items, cfg.gait.freq_range, log)
@@ -298,6 +329,38 @@ def _play(args: argparse.Namespace, cfg, terrain, segments, command, device: str
             video.close()
             if trace is None and video.num_frames == 0:
                 video.path.unlink(missing_ok=True)  # interrupted before the first frame: no empty MP4 left
+    return _result(args, trace, video)
+
+
+def _view(args: argparse.Namespace, cfg, env, actor, segments, command, log):
+    """``--viewer``: the live loop in MuJoCo's passive viewer (`legged_gait.analysis.viewer.run_viewer`)."""
+    import mujoco.viewer
+
+    from legged_gait.analysis.viewer import ViewerControls, run_viewer
+
+    first = segments[0]
+    controls = ViewerControls.from_env_cfg(cfg, gait=first.gait, freq=first.freq or args.freq, command=command)
+    try:
+        with stdout_to_stderr():
+            return run_viewer(
+                env,
+                actor,
+                controls,
+                mujoco.viewer.launch_passive,
+                height=args.height,
+                transition_s=args.transition_s,
+                log=log,
+            )
+    except Exception as e:  # GLFW could not open a window (no usable display): one line, no traceback
+        if "glfw" in f"{type(e).__module__} {e}".lower() or "display" in str(e).lower():
+            fail("play", f"--viewer: MuJoCo's viewer could not open a window ({type(e).__name__}: {e})")
+        raise
+
+
+def _result(args: argparse.Namespace, trace, video) -> dict:
+    """The JSON result of a trace (and the video and plots written), printed on stdout; returns it."""
+    from legged_gait.analysis.play import segment_fidelity, write_plots
+
     out: dict = {
         "segments": trace.segments,
         "fell_steps": int(trace.fell.sum()),
