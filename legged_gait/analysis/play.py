@@ -332,8 +332,8 @@ def run_play(
 
     ``command`` (v_x, v_y, omega_z) applies to stepping and adaptive segments, standing gets zero. ``video``: a
     :class:`~legged_gait.analysis.render.VideoRecorder` of ``env.mjm`` fed world 0's qpos every ``video_every``
-    steps. ``log``: progress lines (default stderr). Returns world 0's
-    :class:`PlayTrace`. A ``KeyboardInterrupt`` (Ctrl-C, SIGINT, SIGTERM as
+    steps, with the text of :func:`overlay_lines` drawn into each frame. ``log``: progress lines (default stderr).
+    Returns world 0's :class:`PlayTrace`. A ``KeyboardInterrupt`` (Ctrl-C, SIGINT, SIGTERM as
     `legged_gait.utils.cli.Terminated`) ends the rollout: the trace of the steps so far is returned with
     ``interrupted`` set to the signal's name.
     """
@@ -349,6 +349,7 @@ def run_play(
             for _ in range(steps):
                 stepper.step()
                 if video is not None and stepper.steps % video_every == 0:
+                    video.overlay = overlay_lines(stepper)
                     video.frame_from_qpos(env.sim.qpos[0].cpu().numpy().astype(np.float64))
     except KeyboardInterrupt as e:
         if min(len(v) for v in stepper.rec.values()) == 0:
@@ -358,6 +359,23 @@ def run_play(
     trace = stepper.trace()
     trace.interrupted = interrupted
     return trace
+
+
+def overlay_lines(stepper: PlayStepper) -> list[tuple[str, str]]:
+    """(label, value) rows drawn into a video frame: gait, f, time, the command and the measured velocity (v_x,
+    v_y [m/s], omega_z [rad/s], base frame) of world 0 at the stepper's last step."""
+    seg = stepper.segment
+    gait = "-" if seg is None else seg.gait
+    freq = "-" if seg is None or seg.gait in ("standing", "adaptive") else f"{seg.freq or stepper.default_freq:g} Hz"
+    cmd = (0.0, 0.0, 0.0) if seg is not None and seg.gait == "standing" else stepper.command
+    v = stepper.measured_velocity()
+    return [
+        ("gait", gait),
+        ("f", freq),
+        ("t", f"{stepper.time_s:.2f} s"),
+        ("cmd", f"vx {cmd[0]:+.2f} vy {cmd[1]:+.2f} wz {cmd[2]:+.2f}"),
+        ("meas", f"vx {v[0]:+.2f} vy {v[1]:+.2f} wz {v[2]:+.2f}"),
+    ]
 
 
 def segment_fidelity(trace: PlayTrace, skip_s: float = 0.5) -> list[dict]:

@@ -2,7 +2,8 @@
 
 Set ``MUJOCO_GL`` before mujoco is first imported (``osmesa`` on CPU machines, ``egl`` with a GPU); the scripts do
 this with :func:`default_gl_backend`. The batch simulator's state is shown by copying one world's qpos into the
-native data each frame (:meth:`VideoRecorder.frame_from_qpos`).
+native data each frame (:meth:`VideoRecorder.frame_from_qpos`); frames show the scene's sky and an optional text
+overlay (:attr:`VideoRecorder.overlay`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,10 @@ def default_gl_backend(device: str | None) -> str:
 
 class VideoRecorder:
     """Offscreen frames of ``model`` with a camera tracking ``body`` (default the trunk), streamed into an MP4.
+
+    Frames show the scene's sky (`legged_gait.sim.scene.add_sky`: no black band above the horizon) and, when
+    :attr:`overlay` holds rows, a text box in the top-left corner drawn by MuJoCo's own font (``mjr_overlay``): play
+    sets it to the gait, f, the command and the measured velocity of each frame (no extra dependency).
 
     Args:
         model: a native ``mujoco.MjModel`` (e.g. ``env.mjm``: robot + terrain). Its headlight is brightened and its
@@ -57,13 +62,23 @@ class VideoRecorder:
         self._mj = mujoco
         self.model = model
         self.data = mujoco.MjData(model)
+        self.width, self.height = int(width), int(height)
         vis = model.vis
-        vis.global_.offwidth = max(int(vis.global_.offwidth), width)
-        vis.global_.offheight = max(int(vis.global_.offheight), height)
+        vis.global_.offwidth = max(int(vis.global_.offwidth), self.width)
+        vis.global_.offheight = max(int(vis.global_.offheight), self.height)
         vis.headlight.ambient[:] = 0.45
         vis.headlight.diffuse[:] = 0.7
         vis.headlight.specular[:] = 0.1
-        self.renderer = mujoco.Renderer(model, height=height, width=width)
+        # MuJoCo's offscreen pipeline (what mujoco.Renderer does), kept here so that text can be drawn into the
+        # frame between mjr_render and mjr_readPixels
+        self._gl: Any = mujoco.GLContext(self.width, self.height)
+        self._gl.make_current()
+        scale = mujoco.mjtFontScale.mjFONTSCALE_100 if self.height < 400 else mujoco.mjtFontScale.mjFONTSCALE_150
+        self._con: Any = mujoco.MjrContext(model, scale)  # the overlay's font: smaller in small frames
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
+        self.scene = mujoco.MjvScene(model, maxgeom=10_000)
+        self._pert = mujoco.MjvPerturb()
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self.camera.trackbodyid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
@@ -72,6 +87,8 @@ class VideoRecorder:
         self.option.geomgroup[3] = 1  # the robot's collision geoms (legs, feet) are its only leg visuals
         self.option.sitegroup[:] = 0
         self.grid = grid
+        self.overlay: list[tuple[str, str]] = []
+        """(label, value) rows drawn into the next frames (empty: no text box)."""
         self.fps = fps
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -80,21 +97,39 @@ class VideoRecorder:
         self._writer: Any = imageio.get_writer(str(self.path), fps=fps, codec="libx264", quality=7, macro_block_size=16)
         self.num_frames = 0
 
-    def frame(self, data=None) -> np.ndarray:
-        """Render ``data`` (default the recorder's own), append it to the video: (height, width, 3) uint8."""
+    def render(self, data=None) -> np.ndarray:
+        """The frame of ``data`` (default the recorder's own) with the grid and the overlay: (height, width, 3)
+        uint8, not appended to the video."""
+        mj = self._mj
         data = self.data if data is None else data
-        self.renderer.update_scene(data, camera=self.camera, scene_option=self.option)
+        if self._con is None:
+            raise RuntimeError("VideoRecorder: render after close")
+        self._gl.make_current()
+        mj.mjv_updateScene(self.model, data, self.option, self._pert, self.camera, mj.mjtCatBit.mjCAT_ALL, self.scene)
         if self.grid:
             self._draw_grid(data.xpos[self.camera.trackbodyid])
-        img = self.renderer.render()
+        mj.mjr_render(self._rect, self.scene, self._con)
+        if self.overlay:
+            labels = "\n".join(label for label, _ in self.overlay)
+            values = "\n".join(value for _, value in self.overlay)
+            mj.mjr_overlay(
+                mj.mjtFont.mjFONT_NORMAL, mj.mjtGridPos.mjGRID_TOPLEFT, self._rect, labels, values, self._con
+            )
+        img = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        mj.mjr_readPixels(img, None, self._rect, self._con)
+        return np.flipud(img)
+
+    def frame(self, data=None) -> np.ndarray:
+        """Render ``data`` (default the recorder's own), append it to the video: (height, width, 3) uint8."""
+        img = self.render(data)
         self._writer.append_data(img)
         self.num_frames += 1
         return img
 
     def _draw_grid(self, centre: np.ndarray, half: float = 4.0) -> None:
-        assert self.grid is not None
         """Add grid lines (spacing ``self.grid`` [m], +-``half`` m around ``centre``) to the scene."""
-        mj, scene, g = self._mj, self.renderer.scene, self.grid
+        assert self.grid is not None
+        mj, scene, g = self._mj, self.scene, self.grid
         x0, y0 = np.floor((centre[:2] - half) / g) * g
         ticks = np.arange(0.0, 2 * half + 1e-9, g)
         for axis in (0, 1):
@@ -131,9 +166,11 @@ class VideoRecorder:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
-        if self.renderer is not None:
-            self.renderer.close()
-            self.renderer = None
+        if self._con is not None:
+            self._gl.make_current()
+            self._con.free()
+            self._con = None
+            self._gl.free()
         return self.path
 
     def __enter__(self) -> VideoRecorder:

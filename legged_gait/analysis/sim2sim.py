@@ -262,6 +262,13 @@ def run_sim2sim(
             vel.append([v_base[0], v_base[1], data.qvel[5]])
             heights.append(float(data.qpos[2]))
             if video is not None:
+                video.overlay = [
+                    ("gait", gait),
+                    ("f", "-" if gait in ("standing", "adaptive") else f"{clock.freq:g} Hz"),
+                    ("t", f"{(k + 1) * go1.POLICY_DT:.2f} s"),
+                    ("cmd", f"vx {cmd[0]:+.2f} vy {cmd[1]:+.2f} wz {cmd[2]:+.2f}"),
+                    ("meas", f"vx {v_base[0]:+.2f} vy {v_base[1]:+.2f} wz {data.qvel[5]:+.2f}"),
+                ]
                 video.frame(data)
             finite = np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
             trunk_force = float(np.linalg.norm(data.sensordata[trunk_adr : trunk_adr + 3]))

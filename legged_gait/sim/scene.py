@@ -13,9 +13,30 @@ TERRAIN_CONTYPE = 0
 TERRAIN_CONAFFINITY = 1
 
 
+SKY_TOP, SKY_HORIZON = (0.55, 0.70, 0.88), (0.93, 0.95, 0.98)
+"""The sky's colours (a vertical gradient) behind rendered frames: without one, everything above the horizon and
+past the terrain's edge renders black (the video's black band)."""
+
+
 def load_robot_spec(xml: str | Path = GO1_XML) -> mujoco.MjSpec:
-    """The robot's MJCF as an editable spec."""
-    return mujoco.MjSpec.from_file(str(xml))
+    """The robot's MJCF as an editable spec, with the sky of :func:`add_sky`."""
+    spec = mujoco.MjSpec.from_file(str(xml))
+    add_sky(spec)
+    return spec
+
+
+def add_sky(spec: mujoco.MjSpec, width: int = 16) -> mujoco.MjsTexture:
+    """A skybox (a gradient from :data:`SKY_TOP` to :data:`SKY_HORIZON`, 6 faces of ``width`` px: 4.6 kB at 16):
+    visual only, physics and sensors are untouched; rendering interpolates the gradient, so a few pixels suffice."""
+    return spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=list(SKY_TOP),
+        rgb2=list(SKY_HORIZON),
+        width=width,
+        height=width,
+    )
 
 
 def add_floor(spec: mujoco.MjSpec, friction: float = 0.8, name: str = "floor") -> mujoco.MjsGeom:

@@ -48,3 +48,28 @@ def test_tracking_camera_keeps_the_moving_robot_in_the_frame(tmp_path):
     finally:
         rec.close()
     assert rec.num_frames == 30
+
+
+def test_frames_show_a_sky_and_the_overlay_text(tmp_path):
+    """No black band above the horizon (the scene's skybox, `legged_gait.sim.scene.add_sky`), and the overlay rows
+    are drawn into the top-left corner of the frame (MuJoCo's font), nowhere else."""
+    model = go1_on_floor()
+    assert model.ntex == 1 and model.tex_type[0] == mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
+    rec = VideoRecorder(model, tmp_path / "v.mp4", width=320, height=240, fps=10, elevation=-5.0)
+    try:
+        rec.data.qpos[:] = data.qpos
+        mujoco.mj_kinematics(model, rec.data)
+        mujoco.mj_comPos(model, rec.data)
+        plain = rec.render().astype(int)
+        rec.overlay = [("gait", "trot"), ("f", "2 Hz"), ("cmd", "vx +1.00"), ("meas", "vx +0.71")]
+        text = rec.frame().astype(int)
+    finally:
+        rec.close()
+    top = plain[:20]  # above the horizon at a -5 deg camera
+    assert (top.sum(-1) < 30).mean() == 0.0 and top[..., 2].mean() > 180  # sky blue, not black
+    changed = np.abs(text - plain).sum(-1) > 30
+    rows, cols = np.nonzero(changed)
+    assert changed.mean() > 0.01 and rows.max() < 120 and cols.max() < 200  # a text box in the top-left corner
+    assert rec.num_frames == 1

@@ -137,3 +137,30 @@ def test_without_a_display_play_viewer_is_one_line(monkeypatch, capsys, tmp_path
     with pytest.raises(SystemExit):
         play.main(["--checkpoint", str(tmp_path / "none.pt"), "--viewer", "--interactive", "--device", "cpu"])
     assert "--viewer and --interactive do not combine" in capsys.readouterr().err
+
+
+def test_play_draws_gait_frequency_command_and_measured_velocity_into_each_frame(play_env_and_actor):
+    """run_play sets the video's overlay before every frame: the segment's gait and f, the command and world 0's
+    measured velocity of that step (a stand-in recorder keeps what it was given)."""
+    from legged_gait.analysis.play import Segment, run_play
+
+    env, actor, _ = play_env_and_actor
+
+    class Recorder:
+        overlay: list = []
+
+        def __init__(self):
+            self.frames: list[list[tuple[str, str]]] = []
+
+        def frame_from_qpos(self, qpos):
+            self.frames.append(list(self.overlay))
+
+    video = Recorder()
+    segments = [Segment("walk", 0.04, 3.0), Segment("adaptive", 0.04)]
+    trace = run_play(env, actor, segments, command=(0.6, 0.1, -0.2), video=video, video_every=1, log=lambda m: None)
+    assert len(video.frames) == len(trace.time) == 4
+    first, last = dict(video.frames[0]), dict(video.frames[-1])
+    assert (first["gait"], first["f"], last["gait"], last["f"]) == ("walk", "3 Hz", "adaptive", "-")
+    assert first["cmd"] == "vx +0.60 vy +0.10 wz -0.20"
+    vx, vy, wz = trace.velocity[-1]
+    assert last["meas"] == f"vx {vx:+.2f} vy {vy:+.2f} wz {wz:+.2f}" and last["t"] == "0.08 s"

@@ -36,6 +36,7 @@ def test_play_writes_video_and_plots(random_checkpoint, tmp_path):
     reader.close()
     assert len(frames) == out["video_frames"] == 15  # 30 policy steps, every 2nd rendered at 25 fps
     assert frames[0].shape == (240, 320, 3) and frames[-1].std() > 5  # not a blank image
+    assert frames[0][:6, -60:, 2].mean() > 150  # the top-right corner shows the sky, not a black band
     for key in ("gait_diagram", "velocity_tracking"):
         assert imageio.imread(out[key]).ndim == 3
     # per stepping segment (not adaptive), after the transition: the gait measured against the commanded one
