@@ -51,3 +51,21 @@ def test_architecture_doc_names_only_real_files_and_symbols():
             defined = _defined(path)
             missing += [f"{ref}: {s}" for s in (x.strip() for x in symbols.split(",")) if s not in defined]
     assert not missing, f"docs/architecture.md cites what does not exist: {missing}"
+
+
+USER_DOCS = ("README.md", "docs/training.md", "docs/results/gpu_gaits/README.md")
+
+
+def test_user_docs_describe_training_on_any_gpu_machine_not_the_projects_infrastructure():
+    """Notes about this project's own build infrastructure (the package bundle, its device tool, a folder beside
+    the repository) live in docs/contributing.md, which names no path outside the repository (issue 34, item 7)."""
+    for doc in USER_DOCS:
+        text = (ROOT / doc).read_text().lower()
+        for phrase in ("../shared", "shared/gpu", "device tool", "package bundle", "bundle installed"):
+            assert phrase not in text, f"{doc} mentions {phrase!r}: that belongs in docs/contributing.md"
+    training = (ROOT / "docs" / "training.md").read_text()
+    assert "### Training on a GPU machine" in training and "docs/contributing.md" in training
+    contributing = (ROOT / "docs" / "contributing.md").read_text()
+    assert "Running a piece" in contributing and "package bundle" in contributing
+    outside = re.findall(r"(?<![\w.])(\.\./[\w./-]+|/tmp/[\w./-]*|/work/[\w./-]*|~/[\w./-]+)", contributing)
+    assert not outside, f"docs/contributing.md names paths outside the repository: {outside}"
