@@ -110,7 +110,6 @@ class GaitLogger(Logger):
     """
 
     git_status_repos: list[str]
-    tot_time: float  # seconds of the iterations so far (rsl-rl starts it at the int 0)
     log_format: LogFormat = "compact"
 
     def _store_code_state(self) -> list[str]:
@@ -157,7 +156,7 @@ class GaitLogger(Logger):
         collection_size = self.cfg["num_steps_per_env"] * self.num_envs * self.gpu_world_size
         iteration_time = collect_time + learn_time
         self.tot_timesteps += collection_size
-        self.tot_time += iteration_time
+        self.tot_time += iteration_time  # type: ignore[assignment]  # seconds; rsl-rl starts it at the int 0
         extras = self._episode_extras(it)
         losses, other = split_statistics(loss_dict)
         for key, value in losses.items():

@@ -56,6 +56,10 @@ def key_help() -> str:
     return "keys: " + "; ".join(text for _, text in KEYS.values())
 
 
+def _pair(r: Any) -> tuple[float, float]:
+    return float(r[0]), float(r[1])
+
+
 def _clamp(x: float, lo_hi: tuple[float, float]) -> float:
     return float(min(max(x, lo_hi[0]), lo_hi[1]))
 
@@ -91,13 +95,13 @@ class ViewerControls:
         """Controls bounded by an env config's ``gait.freq_range`` and ``commands.vx_limits / vy_range /
         wz_limits`` (the run's trained ranges)."""
         c, g = cfg.commands, cfg.gait
-        ranges = {
-            "freq_range": tuple(g.freq_range),
-            "vx_limits": tuple(c.vx_limits),
-            "vy_range": tuple(c.vy_range),
-            "wz_limits": tuple(c.wz_limits),
-        }
-        return cls(**ranges, **kwargs)
+        return cls(
+            freq_range=_pair(g.freq_range),
+            vx_limits=_pair(c.vx_limits),
+            vy_range=_pair(c.vy_range),
+            wz_limits=_pair(c.wz_limits),
+            **kwargs,
+        )
 
     @property
     def stepping(self) -> bool:
