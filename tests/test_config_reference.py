@@ -11,7 +11,8 @@ from pathlib import Path
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.config import EnvCfg
-from legged_gait.utils.config_doc import field_comments, reference_markdown, sections
+from legged_gait.scripts.config_reference import reference_markdown
+from legged_gait.utils.config_doc import field_comments, sections
 
 REPO = Path(__file__).resolve().parents[1]
 PAGE = REPO / "docs" / "config_reference.md"

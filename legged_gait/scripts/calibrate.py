@@ -18,6 +18,7 @@ import os
 import sys
 from pathlib import Path
 
+from legged_gait.envs.memory import check_memory
 from legged_gait.utils.cli import (
     CLIError,
     check_checkpoint,
@@ -31,7 +32,6 @@ from legged_gait.utils.cli import (
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError
-from legged_gait.utils.memory import check_memory
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

@@ -111,9 +111,9 @@ def changes_flags() -> dict[str, str]:
 
 def check_eval_memory(args: argparse.Namespace, settings, device: str) -> None:
     """Refuse (:class:`CLIError`) sizes whose largest batched env would not fit in the CPU's memory (one env per
-    condition holds all its runs x seeds x gaits [x speeds]; `legged_gait.utils.memory`)."""
+    condition holds all its runs x seeds x gaits [x speeds]; `legged_gait.envs.memory`)."""
     from legged_gait.analysis.rollout import eval_env_cfg
-    from legged_gait.utils.memory import available_memory, memory_estimate
+    from legged_gait.envs.memory import available_memory, memory_estimate
 
     if device != "cpu":
         return

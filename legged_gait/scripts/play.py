@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from legged_gait.envs.memory import check_memory
 from legged_gait.utils.cli import (
     EXIT_SIGINT,
     EXIT_SIGTERM,
@@ -60,7 +61,6 @@ from legged_gait.utils.cli import (
     stdout_to_stderr,
 )
 from legged_gait.utils.config import ConfigError
-from legged_gait.utils.memory import check_memory
 
 DEFAULT_ROOT = "logs/play"
 """Where ``--video`` / ``--plots`` without a value write: a new folder ``<date_time>`` per run (as train.py's runs),

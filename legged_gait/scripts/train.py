@@ -53,9 +53,7 @@ import numpy as np
 import torch
 
 from legged_gait.algo.policy_io import check_actor_weights
-from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
-from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
-from legged_gait.utils.memory import (  # noqa: F401  (re-exported: train.memory_estimate, train.check_memory, ...)
+from legged_gait.envs.memory import (  # noqa: F401  (re-exported: train.memory_estimate, train.check_memory, ...)
     ENV_STATE_BYTES_PER_ENV,
     MODEL_COPY_BYTES,
     MODEL_POOL_BYTES,
@@ -63,6 +61,8 @@ from legged_gait.utils.memory import (  # noqa: F401  (re-exported: train.memory
     check_memory,
     memory_estimate,
 )
+from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
+from legged_gait.utils.config import ConfigError, apply_overrides, check_config, dump_yaml, load_yaml
 
 DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
@@ -287,7 +287,7 @@ def resolve_configs(args: argparse.Namespace):
 
 
 def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
-    """Checks that need the resolved configs: the log root, the memory of a CPU run (`legged_gait.utils.memory`),
+    """Checks that need the resolved configs: the log root, the memory of a CPU run (`legged_gait.envs.memory`),
     the CAMP dataset and the resumed actor's weights."""
     from legged_gait.algo.camp import check_camp_dataset_file
     from legged_gait.tasks import check_condition_grid_matches

@@ -1,15 +1,12 @@
-"""The configuration reference, generated from the dataclasses: every field, its type, default, bound and meaning.
+"""The configuration reference's walker: every field of a config dataclass tree, its type, default, bound and meaning.
 
-The meaning of a field is what its source says about it: the comment on its line and the comment lines right above
-it, or a string literal right below it (an attribute docstring); a section's text is the first paragraph of its
+``python -m legged_gait.scripts.config_reference`` applies it to the env and train configs and the registered tasks
+(``docs/config_reference.md``; ``tests/test_config_reference.py`` checks that the committed page is its output). The
+meaning of a field is what its source says about it: the comment on its line and the comment lines right above it,
+or a string literal right below it (an attribute docstring); a section's text is the first paragraph of its
 dataclass's docstring. Bounds come from the ``Annotated`` metadata (`legged_gait.utils.config`: ``Ge``, ``Gt``,
-``Le``, ``Lt``, ``Ordered``, ``NonEmpty``, ``AllowInf``) and ``Literal`` choices. Defaults are those of a freshly
-built config (``EnvCfg()``, ``TrainCfg()``: the paper's values); the registered tasks' values that differ are listed
-beside them.
-
-    python -m legged_gait.scripts.config_reference > docs/config_reference.md
-
-``tests/test_config_reference.py`` checks that the committed page is this output.
+``Le``, ``Lt``, ``Ordered``, ``NonEmpty``, ``AllowInf``) and ``Literal`` choices. Defaults are those of the given
+instance (``EnvCfg()``, ``TrainCfg()``: the paper's values); the tasks' values that differ are listed beside them.
 """
 
 from __future__ import annotations
@@ -213,7 +210,8 @@ def sections(root: Any, prefix: str = "", tasks: dict[str, Any] | None = None) -
         yield from sections(value, path, task_values)
 
 
-def _table(section: SectionDoc, root_label: str) -> list[str]:
+def section_table(section: SectionDoc, root_label: str) -> list[str]:
+    """The Markdown lines of one section: a heading, the class summary and a table of its fields."""
     title = f"`{root_label}.{section.path}`" if section.path else f"`{root_label}` (top level)"
     lines = [f"### {title}: `{section.cls_name}`", ""]
     if section.summary:
@@ -228,37 +226,3 @@ def _table(section: SectionDoc, root_label: str) -> list[str]:
             default += "<br>" + "<br>".join(f"{t}: `{_cell(v, code=True)}`" for t, v in r.tasks.items())
         lines.append(f"| `{name}` | {_cell(r.type)} | {default} | {_cell(r.bounds)} | {_cell(r.meaning)} |")
     return [*lines, ""]
-
-
-def reference_markdown() -> str:
-    """The whole page: the env config (``env.yaml``, ``--set env.<path>=...``) and the train config
-    (``train.yaml``, ``--set <path>=...``), every field, with the registered tasks' values that differ."""
-    from legged_gait.algo.config import TrainCfg
-    from legged_gait.envs.config import EnvCfg
-    from legged_gait.tasks import get_task, list_tasks
-
-    names = [n for n in list_tasks() if not n.endswith("_play")]
-    env_tasks = {n: get_task(n).env_cfg() for n in names}
-    train_tasks = {n: get_task(n).train_cfg() for n in names}
-    out = [
-        "# Configuration reference",
-        "",
-        "<!-- generated: python -m legged_gait.scripts.config_reference > docs/config_reference.md; do not edit -->",
-        "",
-        "Every field of the two configs of a run, as written to its `env.yaml` and `train.yaml`: the type, the default "
-        "(the dataclass's, the paper's values; below it the registered tasks' values where they differ: "
-        f"{', '.join(f'`{n}`' for n in names)}), the bound the config checks (`legged_gait.utils.config`; every "
-        "float must also be finite unless `inf allowed`) and the meaning, from the source's comments and docstrings. "
-        "Change a field with `train.py --set env.<path>=<value>` (env) or `--set <path>=<value>` (train), e.g. "
-        "`--set env.terrain.num_rows=5 algorithm.camp.batch_size=2048`; the `_play` tasks are the training tasks "
-        "with randomization, noise and curricula off (`envs.config.play_variant`).",
-        "",
-        "## Env config (`env.yaml`, `--set env.<path>=...`)",
-        "",
-    ]
-    for section in sections(EnvCfg(), "", env_tasks):
-        out += _table(section, "env")
-    out += ["## Train config (`train.yaml`, `--set <path>=...`)", ""]
-    for section in sections(TrainCfg(), "", train_tasks):
-        out += _table(section, "train")
-    return "\n".join(out).rstrip("\n") + "\n"

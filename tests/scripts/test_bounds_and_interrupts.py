@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from legged_gait.analysis.smoke import write_random_checkpoint
+from legged_gait.envs import memory
 from legged_gait.scripts import calibrate, evaluate, play, train
-from legged_gait.utils import cli, memory
+from legged_gait.utils import cli
 
 REPO = Path(__file__).resolve().parents[2]
 
