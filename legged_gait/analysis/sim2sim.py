@@ -7,7 +7,9 @@ run by the controller itself. No simulator state besides those sensors enters th
 contacts and heights are never read); the true base velocity is used only to *score* tracking.
 
 Timing: policy at 50 Hz, physics at 200 Hz (4 ``mj_step`` per action), PD inside the model's position actuators
-(kp 20, kv 0.5) with ``ctrl = q_nominal + 0.25 * action`` (clipped by the actuators' ctrlrange), as in training.
+(kp 20, kv 0.5) with ``ctrl = q_nominal + action_scale * action`` (clipped by the actuators' ctrlrange), as in
+training; ``action_scale`` is per joint, the trained env's ``control.joint_scale()`` written into ``policy.json``
+(default ``go1.ACTION_SCALE``: 0.6 hip, 1.2 thigh, 1.4 calf [rad]).
 """
 
 from __future__ import annotations
@@ -276,6 +278,13 @@ def run_sim2sim(
             heights.append(float(data.qpos[2]))
             contacts.append([np.linalg.norm(data.sensordata[a : a + 3]) > contact_force for a in foot_adr])
             if video is not None:
+                video.overlay = [
+                    ("gait", gait),
+                    ("f", "-" if gait in ("standing", "adaptive") else f"{clock.freq:g} Hz"),
+                    ("t", f"{(k + 1) * go1.POLICY_DT:.2f} s"),
+                    ("cmd", f"vx {cmd[0]:+.2f} vy {cmd[1]:+.2f} wz {cmd[2]:+.2f}"),
+                    ("meas", f"vx {v_base[0]:+.2f} vy {v_base[1]:+.2f} wz {data.qvel[5]:+.2f}"),
+                ]
                 video.frame(data)
             finite = np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
             trunk_force = float(np.linalg.norm(data.sensordata[trunk_adr : trunk_adr + 3]))

@@ -183,3 +183,33 @@ def test_video_and_plots_without_the_viz_extra_are_one_line(monkeypatch, random_
     _exit_2(play.main, [*base, "--video", str(tmp_path / "v.mp4")], "--video needs", capsys, tmp_path)
     _exit_2(play.main, [*base, "--plots", str(tmp_path / "p")], "--plots needs", capsys, tmp_path)
     _exit_2(sim2sim.main, ["--policy", "p.pt", "--video", str(tmp_path / "v.mp4")], "--video needs", capsys)
+
+
+def test_help_and_docstrings_state_the_per_joint_action_scale(capsys):
+    """The joint target is nominal + action_scale * action with the run's per-joint scale (0.6 / 1.2 / 1.4 rad by
+    default, `ControlCfg.joint_scale`), not the 0.25 of an older model."""
+    from legged_gait.analysis import sim2sim as analysis_sim2sim
+    from legged_gait.envs.config import ControlCfg
+    from legged_gait.robots import go1
+
+    with pytest.raises(SystemExit):
+        export_policy.main(["--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    doc = " ".join((analysis_sim2sim.__doc__ or "").split())
+    hip, thigh, calf = ControlCfg().action_scale
+    assert ControlCfg().joint_scale() == list(go1.ACTION_SCALE) == [hip, thigh, calf] * 4
+    for text in (help_text, doc):
+        assert "0.25 * action" not in text
+        assert "action_scale * action" in text and f"{hip:g} hip, {thigh:g} thigh, {calf:g} calf" in text
+
+
+def test_export_and_sim2sim_end_with_the_paths_they_wrote(random_checkpoint, tmp_path, capsys):
+    paths = export_policy.main(["--checkpoint", str(random_checkpoint), "--out", str(tmp_path / "exp")])
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("[export_policy] wrote ")
+    assert all(paths[k] in last for k in ("onnx", "pt2", "jit", "json") if paths[k]), last
+    out = tmp_path / "r.json"
+    sim2sim.main(["--policy", str(paths["jit"]), "--duration", "0.1", "--out", str(out)])
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"[sim2sim] wrote {out}"
+    sim2sim.main(["--policy", str(paths["jit"]), "--duration", "0.1"])
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "[sim2sim] wrote no files"
