@@ -8,6 +8,9 @@
 #   bash tools/cpu_gaits.sh 300 --resume resources/policies/go1_gaits_cpu/model.pt
 # A resume takes the run's configs (env.yaml / train.yaml beside the checkpoint, or the ones saved in it); the --set
 # below then re-applies the recipe on top.
+# The tracking-kernel curriculum is scaled to the CPU's sample count: the task's blend (iterations 300-1000) is set for
+# 4096 envs; with 512 envs the same number of samples takes 8 x the iterations (2400-8000, in policy steps x 24). The
+# first pieces (iterations 0-396) ran with the task's blend.
 set -euo pipefail
 ITERS=${1:-300}; shift || true
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}  # small ops: intra-op threads only add overhead on a small, shared CPU
@@ -17,4 +20,6 @@ exec python legged_gait/scripts/train.py --task go1_gaits_flat --device cpu --nu
   "env.gait.condition_grid=$GRID" env.gait.height_range=[0.26,0.32] env.gait.standing_prob=0.05 \
   env.common_fraction=0.75 env.commands.init_vx=[-0.5,1.5] \
   algorithm.camp.batch_size=256 algorithm.camp.replay_buffer_size=20000 \
+  env.rewards.terms.tracking_lin_vel.anneal_steps=[57600,192000] \
+  env.rewards.terms.tracking_ang_vel.anneal_steps=[57600,192000] \
   algorithm.symmetry.mirror_loss_coef="${MIRROR:-5.0}" runner.save_interval=25 "$@"
