@@ -33,6 +33,7 @@ from legged_gait.motion.dataset import (
     speed_errors,
     stance_mask,
 )
+from legged_gait.motion.dataset_fidelity import fidelity_report
 from legged_gait.motion.tracking import TrackingCfg
 from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, TrackingRow, track_dataset, tracked_dataset
 from legged_gait.robots.go1 import CAMP_DATASET, NOMINAL_JOINT_POS, REPO_ROOT
@@ -160,6 +161,22 @@ def _stats(rows: list[TrackingRow], key: str) -> str:
     return f"{np.median(v):.3f} / {np.percentile(v, 95):.3f} / {v.max():.3f}"
 
 
+def fidelity_paragraph(data: dict, source: dict) -> str:
+    """The summary's line on whether the clips show their gaits (issue 31; the tables: ``fidelity.md``)."""
+    report = fidelity_report(data, source)
+    figures = {t["target"].split(" (")[0]: t for t in report["targets"]}
+    pattern = report["targets"][0]
+    roll = figures["base roll-rate std per gait / the optimization clips'"]
+    return (
+        "Gait fidelity, from the file's own foot forces (stance: vertical force > 1 N; issue 31): share of the clips"
+        " with one touch-down per cycle per foot, every phase offset and every foot's duty within 0.1 of the clip's"
+        f" gait {pattern['figure']} (the optimization clips: {pattern['reference']}); base roll-rate std per gait"
+        f" up to {roll['value']:.1f} x the optimization clips'; tables, jitter and the paper's conditions in"
+        " [`fidelity.md`](fidelity.md)"
+        " (`python -m legged_gait.scripts.dataset_fidelity --out docs/motion/fidelity.md`)."
+    )
+
+
 def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, command: str, minutes: float) -> str:
     cfg = TrackingCfg()
     kept = [r for r in rows if not r.problems]
@@ -230,6 +247,8 @@ def summary_markdown(rows: list[TrackingRow], source: dict, data: dict, args, co
             if r.clip in (346, 355)
         )
         + ".",
+        "",
+        fidelity_paragraph(data, source),
         "",
         "## Nominal pose and the clips' stance pose",
         "",
