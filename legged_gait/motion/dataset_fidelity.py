@@ -10,8 +10,8 @@ Per clip (``legged_gait.motion.dataset`` format: ``grf`` (C, F, 4, 3), ``states`
   1 for the schedule);
 * one touch-down per cycle: each foot's time line is cut into its step cycles at mid-swing (leg phase
   (1 + phi_stance) / 2, so each cycle holds one scheduled touch-down, early or late); every cycle that lies inside
-  the clip must hold exactly one touch-down (at the middle of its transition, (k - 1/2) / fps), for every foot
-  (:func:`cycle_touchdowns`);
+  the clip must hold exactly one touch-down (at the middle of its transition, (k - 1/2) / fps) and the two cycles
+  cut by the clip's ends at most one, for every foot (:func:`cycle_touchdowns`);
 * duty per foot and phase offsets (varphi_2..4 of FR, RL, RR against FL, from the circular mean of the touch-down
   phases): `legged_gait.utils.contacts.gait_fidelity` over whole cycles; an offset must be within
   ``tolerance`` (0.1 cycle, circular distance) of the clip's gait, a duty within ``tolerance`` of its phi_stance;
@@ -63,7 +63,7 @@ class ClipFidelity:
 
     touchdowns_per_cycle: np.ndarray  # (C, 4) touch-downs in the clip over the cycles it spans
     cycle_min: np.ndarray  # (C, 4) int, fewest touch-downs in one whole step cycle of the foot
-    cycle_max: np.ndarray  # (C, 4) int, most
+    cycle_max: np.ndarray  # (C, 4) int, most in one step cycle, those cut by the clip's ends included
     cycles: np.ndarray  # (C, 4) int, whole step cycles of the foot inside the clip
     duty: np.ndarray  # (C, 4) share of the whole cycles in contact
     offsets: np.ndarray  # (C, 3) measured varphi_2..4 in [0, 1) (NaN without touch-downs)
@@ -159,12 +159,10 @@ def clip_fidelity(
     per_cycle = touchdowns(contacts)[:, 1:].sum(axis=1) / cycles_spanned[:, None]
     counts, whole = cycle_touchdowns(contacts, gp, fps)
     big = np.iinfo(np.int64).max
-    cycle_min = np.where(whole, counts, big).min(axis=2)
-    cycle_max = np.where(whole, counts, -1).max(axis=2)
     n_whole = whole.sum(axis=2)
+    cycle_min = np.where(n_whole > 0, np.where(whole, counts, big).min(axis=2), 0)
+    cycle_max = counts.max(axis=2)  # the cycles cut by the clip's ends included
     one = np.all((n_whole > 0) & (cycle_min == 1) & (cycle_max == 1), axis=1)
-    cycle_min = np.where(n_whole > 0, cycle_min, 0)
-    cycle_max = np.where(n_whole > 0, cycle_max, 0)
     fid = gait_fidelity(contacts, gp[:, 4], 1.0 / fps, max_gap=0)
     offset_error = circular_distance(fid.offsets, gp[:, :3])
     duty_error = fid.duty - gp[:, 3:4]

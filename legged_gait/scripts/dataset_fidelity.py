@@ -82,8 +82,9 @@ def document(report: dict[str, Any], dataset: Path, trajopt: Path | None, comman
         + (f", swing gaps of <= {s['max_gap_frames']} frames filled" if s["max_gap_frames"] else " (no debouncing)")
         + ", at the clips' 50 Hz frames. Touch-downs per cycle: those in the clip's 100 transitions over the"
         " f x 2 s cycles they span. One touch-down per cycle: each foot's time line is cut into step cycles at"
-        " mid-swing, and every whole cycle inside the clip holds exactly one touch-down. Duty per foot and phase"
-        " offsets (FR, RL, RR against FL, circular mean of the touch-down phases) over whole cycles"
+        " mid-swing; every whole cycle inside the clip holds exactly one touch-down, the two cut by its ends at"
+        " most one. Duty per foot and phase offsets (FR, RL, RR against FL, circular mean of the touch-down"
+        " phases) over whole cycles"
         f" (`legged_gait.utils.contacts.gait_fidelity`); within {s['tolerance']:g} (cycle, duty) of the clip's gait"
         " parameters. Jitter: std of the base roll / pitch rate (CAMP state, body frame) over all frames of a"
         " gait's clips, against the same figure of the optimization clips; the share of the roll rate's power"
