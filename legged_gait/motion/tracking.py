@@ -24,6 +24,10 @@ Controller (a state feedback at 50 Hz, so "a policy could do it"; the reference 
   the foot *where it stands* (no target that asks a planted foot to slide); swing legs: the reference foot path
   in the base frame plus a capture-point step correction ``raibert_gain (v - v_ref) + step_position_gain
   (p - p_ref)`` of the COM, growing over the swing;
+* contact-phase-aware options (``TrackingCfg``, off by default, issue 31): ``min_stance_force`` presses every
+  supporting foot with at least that force; ``swing_world_height`` flies a swing foot at the reference's height
+  above the ground through the trunk's actual pose, ``landing_depth`` lowers its target over the last
+  ``landing_window`` of the swing (the soft PD's lag still lands it on time);
 * a torque ``tau`` is turned into a PD target as ``q_target = q_des + (tau + Kd qd_des) / Kp`` with ``q_des``,
   ``qd_des`` taken half a policy step ahead (the target is held for the step), then clipped to the band (and
   ``target_limit_margin`` inside the joint range).
@@ -108,6 +112,16 @@ class TrackingCfg:
     step_position_gain: Annotated[float, Ge(0)] = 0.5  # step correction per m of COM position error
     max_step_correction: Annotated[float, Ge(0)] = 0.08  # m
     early_touchdown: Annotated[float, Ge(0)] = 0.5  # a foot down after this share of its swing supports (1: never)
+    # landing: over the last ``landing_window`` of a swing the foot's target is lowered (base z) by up to
+    # ``landing_depth`` at the scheduled touch-down, so that the soft PD's lag still lands it on time (0: off)
+    landing_depth: Annotated[float, Ge(0)] = 0.0  # m
+    landing_window: Annotated[float, Gt(0), Le(1)] = 0.3  # share of the swing
+    # swing feet at the reference's height above the ground (world z, through the trunk's actual pose) instead of
+    # the reference's base-frame path: a trunk lower, pitched or rolled against the reference lands no foot early
+    swing_world_height: bool = False
+    # every supporting foot pushes at least this hard (N): the optimization may leave a stance foot nearly unloaded,
+    # which the PD robot turns into a foot that flickers on and off the ground (0: off)
+    min_stance_force: Annotated[float, Ge(0)] = 0.0
     stance_ik: bool = True  # stance-leg targets by IK over the planted foot (False: the reference joint angles)
     # the stance IK's base goal: the current pose moved towards the reference by at most this much
     pose_step: Annotated[float, Gt(0)] = 0.02  # m
@@ -295,6 +309,20 @@ def distribute_forces(
     weight = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0])  # torques (N m) count more than forces (N)
     h = (a.T * weight) @ a + cfg.force_damping * np.eye(3 * n)
     f = np.linalg.solve(h, (a.T * weight) @ wrench + cfg.force_damping * prior.reshape(-1)).reshape(n, 3)
+    low = f[:, 2] < cfg.min_stance_force
+    if cfg.min_stance_force > 0.0 and low.any():
+        # the light feet push the least force allowed, the others share what is left of the wrench
+        f[low] = [0.0, 0.0, min(cfg.min_stance_force, cfg.max_normal_force)]
+        rest = np.flatnonzero(~low)
+        if rest.size:
+            cols = (3 * rest[:, None] + np.arange(3)).reshape(-1)
+            fixed = np.flatnonzero(low)
+            fixed_cols = (3 * fixed[:, None] + np.arange(3)).reshape(-1)
+            a_rest = a[:, cols]
+            h = (a_rest.T * weight) @ a_rest + cfg.force_damping * np.eye(cols.size)
+            rhs = (a_rest.T * weight) @ (wrench - a[:, fixed_cols] @ f[fixed].reshape(-1))
+            f[rest] = np.linalg.solve(h, rhs + cfg.force_damping * prior[rest].reshape(-1)).reshape(-1, 3)
+            f[rest, 2] = np.maximum(f[rest, 2], cfg.min_stance_force)
     f[:, 2] = np.clip(f[:, 2], 0.0, cfg.max_normal_force)
     tangential = np.linalg.norm(f[:, :2], axis=1)
     limit = cfg.friction * f[:, 2]
@@ -468,7 +496,15 @@ class TrackingController:
                 if not scheduled[leg]:
                     sl = slice(3 * leg, 3 * leg + 3)
                     p = leg_fk(q_mid[sl], leg)
+                    if cfg.swing_world_height:
+                        z_ref = float((base_mid + rot_mid @ p)[2])
+                        p_w = base_pos + rot @ p
+                        p_w[2] = z_ref
+                        p = rot.T @ (p_w - base_pos)
                     p[:2] += progress[leg] * step_fix
+                    if cfg.landing_depth > 0.0:
+                        ramp = (progress[leg] - (1.0 - cfg.landing_window)) / cfg.landing_window
+                        p[2] -= cfg.landing_depth * float(np.clip(ramp, 0.0, 1.0))
                     q_des[sl], _ = leg_ik(p, leg)
         target = q_des + (tau + go1.KD * qd_des) / go1.KP
         clipped = np.clip(target, self.low, self.high)

@@ -23,6 +23,7 @@ from legged_gait.motion.dataset import (
     speed_errors,
     stance_mask,
 )
+from legged_gait.motion.dataset_fidelity import PATTERN_TOLERANCE, clip_fidelity, contact_flags, cycle_touchdowns
 from legged_gait.motion.kinematics import joint_limit_margin, quat_to_rotmat
 from legged_gait.motion.tracking import (
     VELOCITY_LIMITS,
@@ -116,6 +117,26 @@ def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: Tracki
     return out
 
 
+def fidelity_cost(tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE) -> float:
+    """How far a recording is from showing its gait (`legged_gait.motion.dataset_fidelity`, from its own foot
+    forces; 0 is best): 10 if it misses the pattern target, plus the touch-downs off one per whole step cycle (per
+    cycle, summed over the feet), the largest offset error and the largest |duty error| in units of ``tolerance``,
+    and the base roll- and pitch-rate std in rad/s (jitter)."""
+    clip = {
+        "grf": tracked.grf[None],
+        "states": tracked.states[None],
+        "gait_params": ref.gait_params[None],
+        "fps": np.array(FPS),
+    }
+    fid = clip_fidelity(clip, tolerance=tolerance)
+    counts, whole = cycle_touchdowns(contact_flags(clip["grf"]), clip["gait_params"], FPS)
+    off_cycles = np.where(whole, np.abs(counts - 1), 0).sum(axis=2) / np.maximum(whole.sum(axis=2), 1)
+    offset = np.nan_to_num(fid.offset_error, nan=0.5).max() / tolerance
+    duty = np.abs(fid.duty_error).max() / tolerance
+    jitter = float(fid.roll_rate_std[0] + fid.pitch_rate_std[0])
+    return float(10.0 * (not fid.pattern_ok[0]) + off_cycles.sum() + offset + duty + jitter)
+
+
 #: Controller settings tried in turn for a clip until one passes :func:`tracking_problems` (overrides of
 #: :class:`TrackingCfg`; the closed loop is sensitive to them, so a clip that one setting loses another may keep).
 TRACKING_VARIANTS: tuple[dict, ...] = (
@@ -182,14 +203,20 @@ def track_dataset(
     log=None,
     random_tries: int = 0,
     cache: Path | None = None,
+    select: str = "first",
 ) -> list[TrackingRow]:
     """Track every clip of ``data`` (or the indices ``clips``) with ``cfg`` and, if rejected, each of
     ``variants`` (overrides of ``cfg``) in turn, then up to ``random_tries`` settings of :func:`random_variant`
     (seeded by the clip's condition, command and height, so a run is reproducible); one :class:`TrackingRow` per
     clip (``tracked`` set for kept clips). ``cache``: a folder keeping each (clip, setting) outcome, keyed by
     the clip's arrays, the setting and the robot model, so an interrupted or extended run resumes (delete it after
-    changing the controller's code)."""
+    changing the controller's code). ``select``: ``"first"`` keeps the first setting that passes (the shipped
+    dataset's rule); ``"fidelity"`` tries every setting and keeps, of those that pass, the one of least
+    :func:`fidelity_cost` (the recording that best shows its gait)."""
     from dataclasses import replace
+
+    if select not in ("first", "fidelity"):
+        raise ValueError(f"track_dataset: select must be 'first' or 'fidelity', got {select!r}")
 
     sim = Go1Sim(cfg.floor_friction)
     rows = []
@@ -198,6 +225,7 @@ def track_dataset(
         ref = ClipReference.from_dataset(data, int(c))
         rng = np.random.default_rng(_clip_seed(ref))
         tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
+        best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked) of select="fidelity"
         for k, overrides in enumerate(tries):
             chosen = k
             setting = replace(cfg, **overrides)
@@ -216,8 +244,15 @@ def track_dataset(
                     path.write_bytes(pickle.dumps((tracked,)))
             metrics = tracking_metrics(tracked, ref)
             problems = tracking_problems(metrics, ref, setting)
-            if not problems:
-                break
+            if select == "first":
+                if not problems:
+                    break
+                continue
+            cost = fidelity_cost(tracked, ref) if not problems else np.inf
+            if best is None or cost < best[0] or (best[0] == np.inf and k == len(tries) - 1):
+                best = (cost, k, overrides, metrics, problems, tracked)
+        if select == "fidelity" and best is not None:
+            _, chosen, overrides, metrics, problems, tracked = best
         paper = bool(data["paper"][c]) if "paper" in data else False
         rows.append(
             TrackingRow(

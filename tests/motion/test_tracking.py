@@ -12,10 +12,17 @@ from legged_gait.motion.tracking import (
     ClipReference,
     Go1Sim,
     TrackingCfg,
+    distribute_forces,
     inverse_dynamics,
     track_clip,
 )
-from legged_gait.motion.tracking_dataset import track_dataset, tracked_dataset, tracking_metrics, tracking_problems
+from legged_gait.motion.tracking_dataset import (
+    fidelity_cost,
+    track_dataset,
+    tracked_dataset,
+    tracking_metrics,
+    tracking_problems,
+)
 from legged_gait.motion.trajopt import GRAVITY
 from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError, ensure_checked
@@ -137,6 +144,62 @@ def test_track_dataset_keeps_and_stores_clips(data, trot):
     assert out["source_clip"].tolist() == [r.clip for r in kept]
     err, allowed = speed_errors(out)
     assert np.all(err <= allowed)
+
+
+def test_track_dataset_can_keep_the_setting_that_best_shows_the_gait(data):
+    """select="fidelity" tries every setting and keeps, of those that pass, the one of least fidelity_cost; with a
+    single setting it keeps what select="first" keeps."""
+    cfg = replace(SHORT, lead_in_s=0.5)
+    variants = ({}, {"kp_attitude": 300.0, "kd_attitude": 30.0}, {"min_stance_force": 15.0})
+    (first,) = track_dataset(data, cfg, variants=variants[:1], clips=np.array([2]))
+    (same,) = track_dataset(data, cfg, variants=variants[:1], clips=np.array([2]), select="fidelity")
+    assert same.variant == first.variant == 0 and same.metrics == first.metrics
+    (best,) = track_dataset(data, cfg, variants=variants, clips=np.array([2]), select="fidelity")
+    ref = ClipReference.from_dataset(data, 2)
+    costs = []
+    sim = Go1Sim()
+    for overrides in variants:
+        setting = replace(cfg, **overrides)
+        tracked = track_clip(sim, ref, setting)
+        ok = not tracking_problems(tracking_metrics(tracked, ref), ref, setting)
+        costs.append(fidelity_cost(tracked, ref) if ok else np.inf)
+    assert best.variant == int(np.argmin(costs)) and np.isfinite(min(costs))
+    with pytest.raises(ValueError, match="select"):
+        track_dataset(data, cfg, variants=({},), clips=np.array([2]), select="best")
+
+
+def test_fidelity_cost_prefers_the_scheduled_contacts(trot, tracked):
+    """A recording whose feet follow the schedule costs less than one with a foot that lifts mid-stance."""
+    from legged_gait.motion.dataset import stance_mask
+
+    schedule = stance_mask(np.arange(tracked.grf.shape[0]) / FPS, trot.gait_params)
+    good = replace(
+        tracked, grf=np.where(schedule[..., None], [0.0, 0.0, 50.0], 0.0), states=np.zeros_like(tracked.states)
+    )
+    grf = good.grf.copy()
+    leg = 2
+    mid = next(k for k in range(2, len(schedule) - 2) if schedule[k - 2 : k + 3, leg].all())  # inside a stance
+    grf[mid, leg] = 0.0
+    bad = replace(good, grf=grf)
+    assert fidelity_cost(good, trot) < 2.0 and fidelity_cost(bad, trot) > 10.0
+
+
+def test_min_stance_force_presses_the_light_feet():
+    """Three feet in a row (levers +0.3, -0.1, -0.2 m about the pitch axis) under a wrench whose least-norm split
+    leaves the last foot light (12.6 N): with min_stance_force 15 N it pushes 15 N and the others still supply the
+    wrench (65 N and 20 N)."""
+    levers = np.array([0.3, -0.1, -0.2])
+    jac = np.zeros((9, 6))  # rows: 3 feet x (x, y, z); columns: base force (3), base torque (3)
+    for i, lever in enumerate(levers):
+        jac[3 * i : 3 * i + 3, 0:3] = np.eye(3)
+        jac[3 * i + 2, 4] = lever  # a vertical force at the lever pitches the base
+    wrench = np.array([0.0, 0.0, 100.0, 0.0, 14.5, 0.0])
+    prior = np.zeros((3, 3))
+    f0, r0 = distribute_forces(jac, wrench, prior, TrackingCfg())
+    f1, r1 = distribute_forces(jac, wrench, prior, TrackingCfg(min_stance_force=15.0))
+    assert f0[2, 2] == pytest.approx(12.6, abs=0.2) and np.abs(r0).max() < 0.1
+    np.testing.assert_allclose(f1[:, 2], [65.0, 20.0, 15.0], atol=0.2)
+    assert np.abs(r1).max() < 0.1
 
 
 def test_config_errors_name_the_field():
