@@ -12,7 +12,7 @@ checkpoint copied out of its run directory still knows what it was trained on. T
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import torch
 
@@ -25,6 +25,7 @@ TRAIN_YAML = "train.yaml"
 #: Checkpoint key of the embedded configs: {"env": dict, "train": dict}.
 CONFIGS_KEY = "configs"
 ConfigSource = Literal["run_dir", "checkpoint", "none"]
+T = TypeVar("T")
 
 
 def load_checkpoint_state(checkpoint: str | Path) -> dict[str, Any]:
@@ -44,33 +45,33 @@ def _embedded(state: dict[str, Any], key: str) -> dict | None:
     return configs.get(key) if isinstance(configs, dict) and isinstance(configs.get(key), dict) else None
 
 
+def _run_cfg(
+    cls: type[T], filename: str, key: str, checkpoint: str | Path, state: dict[str, Any] | None, validate: bool
+) -> tuple[T | None, ConfigSource]:
+    """(config of ``cls``, where it came from): ``filename`` beside the checkpoint, else ``configs[key]`` in it."""
+    path = Path(checkpoint).parent / filename
+    if path.is_file():
+        return load_yaml(cls, path, validate=validate), "run_dir"
+    state = load_checkpoint_state(checkpoint) if state is None else state
+    data = _embedded(state, key)
+    if data is None:
+        return None, "none"
+    return from_dict(cls, data, prefix=f"{checkpoint}:configs.{key}", validate=validate), "checkpoint"
+
+
 def run_env_cfg(
     checkpoint: str | Path, state: dict[str, Any] | None = None, validate: bool = False
 ) -> tuple[EnvCfg | None, ConfigSource]:
     """(env config, where it came from) of ``checkpoint``'s run; (None, "none") if neither the run directory nor the
     checkpoint has one. ``state``: the loaded checkpoint, if the caller has it (else it is read only when needed)."""
-    path = Path(checkpoint).parent / ENV_YAML
-    if path.is_file():
-        return load_yaml(EnvCfg, path, validate=validate), "run_dir"
-    state = load_checkpoint_state(checkpoint) if state is None else state
-    data = _embedded(state, "env")
-    if data is None:
-        return None, "none"
-    return from_dict(EnvCfg, data, prefix=f"{checkpoint}:configs.env", validate=validate), "checkpoint"
+    return _run_cfg(EnvCfg, ENV_YAML, "env", checkpoint, state, validate)
 
 
 def run_train_cfg(
     checkpoint: str | Path, state: dict[str, Any] | None = None, validate: bool = True
 ) -> tuple[TrainCfg | None, ConfigSource]:
     """(train config, where it came from) of ``checkpoint``'s run, as :func:`run_env_cfg`."""
-    path = Path(checkpoint).parent / TRAIN_YAML
-    if path.is_file():
-        return load_yaml(TrainCfg, path, validate=validate), "run_dir"
-    state = load_checkpoint_state(checkpoint) if state is None else state
-    data = _embedded(state, "train")
-    if data is None:
-        return None, "none"
-    return from_dict(TrainCfg, data, prefix=f"{checkpoint}:configs.train", validate=validate), "checkpoint"
+    return _run_cfg(TrainCfg, TRAIN_YAML, "train", checkpoint, state, validate)
 
 
 def describe_source(source: ConfigSource, checkpoint: str | Path, fallback: str) -> str:

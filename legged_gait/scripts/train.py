@@ -46,7 +46,6 @@ import shutil
 import signal
 import sys
 import time
-from datetime import datetime
 from pathlib import Path
 
 import numpy as np
@@ -61,7 +60,14 @@ from legged_gait.envs.memory import (  # noqa: F401  (re-exported: train.memory_
     check_memory,
     memory_estimate,
 )
-from legged_gait.utils.cli import CLIError, check_checkpoint, check_output_dir, check_plain_name, quiet_warp
+from legged_gait.utils.cli import (
+    CLIError,
+    check_checkpoint,
+    check_output_dir,
+    check_plain_name,
+    new_run_dir,
+    quiet_warp,
+)
 from legged_gait.utils.config import (
     ConfigError,
     apply_overrides,
@@ -443,18 +449,7 @@ def preflight(args: argparse.Namespace, env_cfg, train_cfg) -> None:
 def make_log_dir(log_root: str, task: str, run_name: str) -> Path:
     """A new run directory ``<log_root>/<task>/<date_time>[_<run_name>]``; ``_2``, ``_3``, ... if that exists
     (e.g. two runs started in the same second). Created with ``exist_ok=False``: never shared by two processes."""
-    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    base = f"{stamp}_{run_name}" if run_name else stamp
-    parent = Path(log_root) / task
-    parent.mkdir(parents=True, exist_ok=True)
-    for k in range(1, 10_000):
-        d = parent / (base if k == 1 else f"{base}_{k}")
-        try:
-            d.mkdir(exist_ok=False)
-            return d
-        except FileExistsError:
-            continue
-    raise RuntimeError(f"could not create a new run directory under {parent}")
+    return new_run_dir(Path(log_root) / task, run_name)
 
 
 def main(argv: list[str] | None = None) -> Path | None:

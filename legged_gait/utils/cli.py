@@ -23,6 +23,7 @@ import signal
 import sys
 import threading
 from collections.abc import Iterable, Iterator
+from datetime import datetime
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -212,17 +213,17 @@ def check_output_dir(path: str | os.PathLike, flag: str, shown: str | os.PathLik
     return p
 
 
-def new_run_dir(parent: str | os.PathLike) -> Path:
-    """A new folder ``<parent>/<date_time>`` (``_2``, ``_3``, ... if that exists: two runs in the same second), made
-    with ``exist_ok=False`` so that no two runs share one; a tool's default output folder (``logs/play/<date_time>``,
-    ``logs/evaluate/<date_time>``), as train.py makes ``logs/<task>/<date_time>``."""
-    from datetime import datetime
-
+def new_run_dir(parent: str | os.PathLike, suffix: str = "") -> Path:
+    """A new folder ``<parent>/<date_time>[_<suffix>]`` (``_2``, ``_3``, ... if that exists: two runs in the same
+    second), made with ``exist_ok=False`` so that no two runs share one: a tool's default output folder
+    (``logs/play/<date_time>``, ``logs/evaluate/<date_time>``) and train.py's run directories
+    (``logs/<task>/<date_time>_<run_name>``)."""
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    base = f"{stamp}_{suffix}" if suffix else stamp
     root = Path(parent)
     root.mkdir(parents=True, exist_ok=True)
     for k in range(1, 10_000):
-        d = root / (stamp if k == 1 else f"{stamp}_{k}")
+        d = root / (base if k == 1 else f"{base}_{k}")
         try:
             d.mkdir(exist_ok=False)
             return d

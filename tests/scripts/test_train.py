@@ -222,7 +222,9 @@ def test_run_directories_are_unique(tmp_path, monkeypatch):
 
             return datetime(2026, 1, 2, 3, 4, 5)
 
-    monkeypatch.setattr(train, "datetime", Frozen)
+    from legged_gait.utils import cli
+
+    monkeypatch.setattr(cli, "datetime", Frozen)
     dirs = [train.make_log_dir(str(tmp_path), "go1_gaits", "x") for _ in range(3)]
     assert [d.name for d in dirs] == ["2026-01-02_03-04-05_x", "2026-01-02_03-04-05_x_2", "2026-01-02_03-04-05_x_3"]
     assert all(d.is_dir() for d in dirs)
