@@ -44,7 +44,7 @@ EVAL_NOTES = (
 
 def eval_env_cfg(
     checkpoint: str | Path | None = None,
-    task: str = "go1_gaits",
+    task: str | None = None,
     num_envs: int | None = None,
     duration_s: float = 20.0,
     overrides: Sequence[str] = (),
@@ -52,8 +52,9 @@ def eval_env_cfg(
     test_track: bool = True,
     worlds: Sequence[WorldCfg] = (),
 ) -> EnvCfg:
-    """Env config for evaluation: the run's (``env.yaml`` beside ``checkpoint``, else the config saved in it, else
-    the task's defaults: `legged_gait.algo.run_files.run_env_cfg`) in its
+    """Env config for evaluation: the run's (``env.yaml`` beside ``checkpoint``, else the config saved in it:
+    `legged_gait.algo.run_files.run_env_cfg`), else the defaults of ``task`` (None: the checkpoint's recorded task,
+    else ``go1_gaits``) in its
     `play_variant`, with commands not resampled within the run and no time-out before ``duration_s`` [s].
 
     ``test_track``: the env will get a prebuilt track (``make_test_terrain``), so ``terrain.mesh_type`` is set to
@@ -61,11 +62,15 @@ def eval_env_cfg(
     as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
     exist at construction).
     """
-    from legged_gait.algo.run_files import run_env_cfg
+    from legged_gait.algo.run_files import checkpoint_task, load_checkpoint_state, run_env_cfg
     from legged_gait.tasks import get_task
 
-    saved = run_env_cfg(checkpoint)[0] if checkpoint is not None and Path(checkpoint).is_file() else None
-    cfg = saved if saved is not None else get_task(task).env_cfg()
+    saved, recorded = None, None
+    if checkpoint is not None and Path(checkpoint).is_file():
+        state = load_checkpoint_state(checkpoint)
+        saved, recorded = run_env_cfg(checkpoint, state)[0], checkpoint_task(checkpoint, state)
+    fallback = task or recorded or "go1_gaits"
+    cfg = saved if saved is not None else get_task(fallback).env_cfg()
     play_variant(cfg)
     if test_track:
         cfg.terrain.mesh_type = "terrain"

@@ -75,7 +75,12 @@ MIN_PIXELS, MAX_PIXELS = 16, 4096
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", default="go1_gaits", help="task of a checkpoint without env.yaml beside it")
+    p.add_argument(
+        "--task",
+        default=None,
+        help="task of a checkpoint without env.yaml beside it or configs saved in it (default: its recorded task, "
+        "else go1_gaits)",
+    )
     p.add_argument("--checkpoint", required=True)
     p.add_argument(
         "--schedule",
@@ -135,7 +140,8 @@ def parse_terrain(spec: str):
 
 
 def resolve_env_cfg(args: argparse.Namespace, duration_s: float, test_track: bool):
-    """The env config of the played run: its ``env.yaml`` beside the checkpoint, else ``--task``'s defaults."""
+    """The env config of the played run: its ``env.yaml`` beside the checkpoint, else the configs saved in it, else
+    ``--task``'s defaults (the checkpoint's recorded task without ``--task``)."""
     from legged_gait.analysis.rollout import eval_env_cfg
 
     return eval_env_cfg(
@@ -212,7 +218,6 @@ def check_viewer(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
-    from pathlib import Path
 
     try:
         device = check_device(args.device)  # torch only: mujoco is not imported yet
@@ -254,8 +259,11 @@ def main(argv: list[str] | None = None) -> dict:
         check_memory(cfg, None, device)
     except (CLIError, ConfigError, ValueError) as e:
         fail("play", e)
-    has_run_env = (Path(args.checkpoint).parent / "env.yaml").is_file()
-    source = "the run's env.yaml" if has_run_env else f"task {args.task}'s defaults (no env.yaml beside it)"
+    from legged_gait.algo.run_files import checkpoint_task, describe_source, run_env_cfg
+
+    _, where = run_env_cfg(args.checkpoint, ckpt)
+    fallback = args.task or checkpoint_task(args.checkpoint, ckpt) or "go1_gaits"
+    source = describe_source(where, args.checkpoint, f"task {fallback}'s defaults")
     del ckpt
     quiet_warp()
 

@@ -73,7 +73,6 @@ from legged_gait.utils.config import (
     apply_overrides,
     check_config,
     dump_yaml,
-    from_dict,
     load_yaml,
     to_dict,
 )
@@ -220,17 +219,16 @@ def _load_run_configs(run_dir: Path):
 
 
 def _checkpoint_configs(state: dict, checkpoint: str):
-    """(env_cfg, train_cfg) saved inside a checkpoint (``configs``, since 2026-12-18), or None."""
+    """(env_cfg, train_cfg) saved inside a checkpoint (``configs``, since 2026-12-18), or None; called when the run
+    directory has neither env.yaml nor train.yaml, so `run_files` finds the saved ones."""
     from legged_gait.algo.config import TrainCfg
-    from legged_gait.algo.run_files import CONFIGS_KEY
-    from legged_gait.envs.config import EnvCfg
+    from legged_gait.algo.run_files import run_env_cfg, run_train_cfg
 
-    configs = state.get(CONFIGS_KEY)
-    if not isinstance(configs, dict) or not isinstance(configs.get("env"), dict):
+    env, _ = run_env_cfg(checkpoint, state)
+    if env is None:
         return None
-    env = from_dict(EnvCfg, configs["env"], prefix="--resume: configs.env", validate=False)
-    train = from_dict(TrainCfg, configs.get("train") or {}, prefix="--resume: configs.train", validate=False)
-    return env, train
+    train, _ = run_train_cfg(checkpoint, state, validate=False)
+    return env, train if train is not None else TrainCfg()
 
 
 #: Fields that differ between runs of one task by design (sizes, seeds, names, evaluation worlds): not reported as a

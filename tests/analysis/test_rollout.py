@@ -137,3 +137,17 @@ def test_slerp_on_the_unit_sphere():
     out = slerp(z0, z0, torch.linspace(0, 1, 5))
     assert torch.allclose(out, z0, atol=1e-6)
     assert math.isclose(float(slerp(z0[:1], z1[:1], torch.tensor([0.25])).norm()), 1.0, abs_tol=1e-6)
+
+
+def test_a_checkpoint_alone_is_played_in_its_recorded_tasks_env(tmp_path):
+    """Issue 34 item 3: a checkpoint without env.yaml beside it and without saved configs (the shipped CPU trot, a
+    go1_gaits_flat run from before checkpoints carried them) is played in its recorded task's env, not go1_gaits'."""
+    import shutil
+
+    from legged_gait.analysis.rollout import eval_env_cfg
+    from legged_gait.robots.go1 import resource_path
+
+    alone = tmp_path / "model.pt"
+    shutil.copy(resource_path("policies", "go1_trot_cpu", "model.pt"), alone)
+    assert eval_env_cfg(alone, test_track=False).terrain.mesh_type == "plane"  # go1_gaits_flat
+    assert eval_env_cfg(alone, task="go1_gaits", test_track=False).terrain.mesh_type == "terrain"  # --task wins
