@@ -2,7 +2,10 @@
 # The CPU multi-gait run of issue 32 (docs/results/cpu_gaits/): go1_gaits_flat with all five common gaits at 2-4 Hz
 # (walk at phi_stance 0.75, trot / pace / bound at 0.5, pronk at 0.5 for 3-4 Hz and 0.375 / 0.625 at 2 Hz: the CAMP
 # dataset has no pronk clip at 2 Hz / 0.5) plus the adaptive group (gait generator), the CAMP style reward on with a
-# CPU-sized discriminator batch, the mirror loss, the gait-adherence gate; native MuJoCo backend, one torch thread.
+# CPU-sized discriminator batch, the mirror loss, the gait-adherence gate; native MuJoCo backend, one torch thread in
+# the rollout and two in the update, a discriminator step every second mini-batch and the mirror loss on a quarter of
+# each mini-batch (the learning phase 2.3 x faster: docs/results/cpu_gaits/README.md "CPU speed"; pieces 1-3 ran
+# without these three).
 #   bash tools/cpu_gaits.sh MAX_ITERATIONS [extra train.py args, e.g. --resume CKPT]
 # Pieces resume the newest committed checkpoint (resources/policies/go1_gaits_cpu/model.pt) with their own configs:
 #   bash tools/cpu_gaits.sh 300 --resume resources/policies/go1_gaits_cpu/model.pt
@@ -22,4 +25,6 @@ exec python legged_gait/scripts/train.py --task go1_gaits_flat --device cpu --nu
   algorithm.camp.batch_size=256 algorithm.camp.replay_buffer_size=20000 \
   env.rewards.terms.tracking_lin_vel.anneal_steps=[57600,192000] \
   env.rewards.terms.tracking_ang_vel.anneal_steps=[57600,192000] \
-  algorithm.symmetry.mirror_loss_coef="${MIRROR:-5.0}" runner.save_interval=25 "$@"
+  algorithm.symmetry.mirror_loss_coef="${MIRROR:-5.0}" runner.save_interval=25 \
+  algorithm.update_threads="${UPDATE_THREADS:-2}" algorithm.camp.disc_step_interval=2 \
+  algorithm.symmetry.mirror_loss_fraction=0.25 "$@"

@@ -49,6 +49,7 @@ Not supported (raised at construction): recurrent models, RND, symmetry data aug
 
 from __future__ import annotations
 
+import math
 import sys
 from typing import Any, cast
 
@@ -131,6 +132,7 @@ class CAMPPPO(PPO):
         hrl_phase1_iterations: int = 0,
         optimizer_impl: str = "auto",
         lr_schedule_on_device: bool = True,
+        update_threads: int = 0,
         gait_cfg: GaitCfg | None = None,
         **ppo_kwargs,
     ) -> None:
@@ -149,6 +151,7 @@ class CAMPPPO(PPO):
                 operations as rsl-rl's host code, so the same rates) and read by a fused optimizer from there: no
                 host sync per mini-batch; ``learning_rate`` is refreshed once per update. False: rsl-rl's host
                 comparison per mini-batch.
+            update_threads: torch intra-op threads during :meth:`update` on a CPU device (0: torch's setting).
             gait_cfg: The env's gait sampling (:meth:`construct_algorithm` passes ``env.cfg.gait``): with
                 ``camp_cfg["expert_weighting"] == "policy"`` the expert batches get its condition frequencies
                 (`legged_gait.algo.style_prior`); None: the default config with the dataset's grid.
@@ -166,6 +169,7 @@ class CAMPPPO(PPO):
         self.optimizer_impl = resolve_impl(optimizer_impl, self.optimizer, self.device)
         apply_impl(self.optimizer, self.optimizer_impl)
         self.lr_schedule_on_device = lr_schedule_on_device
+        self.update_threads = update_threads if torch.device(self.device).type == "cpu" else 0
         self._lr_opt = torch.tensor(self.learning_rate, dtype=torch.float32, device=self.device)  # what fused reads
         self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
         self._bind_optimizer_lr()
@@ -307,7 +311,18 @@ class CAMPPPO(PPO):
 
     # ------------------------------------------------------------------ update
     def update(self) -> dict[str, float]:
-        """PPO epochs (+ estimator loss, HRL weights) with one discriminator step per mini-batch."""
+        """PPO epochs (+ estimator loss, HRL weights) with a discriminator step after every
+        ``camp.disc_step_interval``-th mini-batch; on ``update_threads`` torch threads where set (CPU)."""
+        if not self.update_threads:
+            return self._update()
+        previous = torch.get_num_threads()
+        torch.set_num_threads(self.update_threads)
+        try:
+            return self._update()
+        finally:
+            torch.set_num_threads(previous)
+
+    def _update(self) -> dict[str, float]:
         phase = self.hrl_phase
         self._apply_phase(phase)
         st = self.storage
@@ -322,10 +337,11 @@ class CAMPPPO(PPO):
         ppo_sum = torch.zeros(len(PPO_STATS), device=self.device)
         disc_sum = torch.zeros(len(DISC_STATS), device=self.device)
         num_disc_steps = 0
-        for batch in st.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+        interval = self.camp_cfg.disc_step_interval
+        for i, batch in enumerate(st.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)):
             weights = self.sample_weights(cast(TensorDict, batch.observations)[OBS_GROUP], phase)
             ppo_sum += self._ppo_step(batch, weights)
-            disc = self._discriminator_step()
+            disc = self._discriminator_step() if (i + 1) % interval == 0 else None
             if disc is not None:
                 num_disc_steps += 1
                 disc_sum += torch.stack(list(disc))
@@ -452,18 +468,22 @@ class CAMPPPO(PPO):
         if cfg.get("use_data_augmentation"):
             raise NotImplementedError("CAMPPPO supports the symmetry mirror loss, not data augmentation")
         self.mirror_loss_coef = float(cfg.get("mirror_loss_coeff", 0.0)) if cfg.get("use_mirror_loss") else 0.0
+        self.mirror_loss_fraction = float(cfg.get("mirror_loss_fraction", 1.0))
         self._mirror_env = cfg.get("env")
         func = cfg.get("data_augmentation_func") or "legged_gait.envs.mirror:augment_mirror"
         self._mirror_func = resolve_callable(func) if self.mirror_loss_coef > 0.0 else None
 
     def _mirror_loss(self, obs: TensorDict, mean_actions: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
         """(weighted) mean over the batch of ||mu(M_o o) - M_a mu(o)||^2 / 12, the target detached (Mittal et al.
-        2024, rsl-rl's mirror loss): the actor's deterministic pass on the mirrored observations."""
+        2024, rsl-rl's mirror loss): the actor's deterministic pass on the mirrored observations. Taken on the first
+        ``mirror_loss_fraction`` of the (shuffled) rows, and on the actor's observation groups only."""
         b = obs.batch_size[0]
-        obs_aug, _ = self._mirror_func(env=self._mirror_env, obs=obs, actions=None)  # type: ignore[misc]
-        _, act_aug = self._mirror_func(env=self._mirror_env, obs=None, actions=mean_actions.detach())  # type: ignore[misc]
-        err = (self.actor(obs_aug[b:]) - act_aug[b:]).square().mean(dim=-1)
-        return weighted_mean(err, weights)
+        k = b if self.mirror_loss_fraction >= 1.0 else max(1, math.ceil(self.mirror_loss_fraction * b))
+        sub = cast(TensorDict, obs[:k].select(*self.actor.obs_groups))
+        obs_aug, _ = self._mirror_func(env=self._mirror_env, obs=sub, actions=None)  # type: ignore[misc]
+        _, act_aug = self._mirror_func(env=self._mirror_env, obs=None, actions=mean_actions[:k].detach())  # type: ignore[misc]
+        err = (self.actor(obs_aug[k:]) - act_aug[k:]).square().mean(dim=-1)
+        return weighted_mean(err, None if weights is None else weights[:k])
 
     def _adapt_learning_rate(
         self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None

@@ -105,6 +105,9 @@ class CAMPCfg:
     batch_size: Annotated[int, Ge(1)] = 4096
     batch_scaling: Literal["mini_batch", "fixed"] = "mini_batch"  # see batch_size
     state_normalization: bool = True  # running mean / std normalization of D's input states
+    # a discriminator step after every k-th PPO mini-batch (1: after each, the paper's AMP-style schedule; 2 halves
+    # D's share of the learning phase, for the CPU)
+    disc_step_interval: Annotated[int, Ge(1)] = 1
 
     def validate(self) -> None:
         """Cross-field check: the replay buffer holds a batch."""
@@ -147,6 +150,9 @@ class SymmetryCfg:
     """
 
     mirror_loss_coef: Annotated[float, Ge(0)] = 0.0  # 0: off (no extra forward pass)
+    # share of each PPO mini-batch the mirror loss is taken on (its first rows: mini-batches are shuffled, so a
+    # random subset); 1: all of it. The extra actor pass is ~1/3 of a CPU learning phase; 0.25 cuts it to ~1/12
+    mirror_loss_fraction: Annotated[float, Gt(0), Le(1)] = 1.0
     # "module:function" giving the mirror maps M_o, M_a (rsl-rl's symmetry signature)
     data_augmentation_func: Annotated[str, NonEmpty()] = "legged_gait.envs.mirror:augment_mirror"
 
@@ -159,6 +165,7 @@ class SymmetryCfg:
             "use_data_augmentation": False,
             "use_mirror_loss": True,
             "mirror_loss_coeff": self.mirror_loss_coef,
+            "mirror_loss_fraction": self.mirror_loss_fraction,
         }
 
 
@@ -188,6 +195,10 @@ class AlgorithmCfg:
     # learning rate kept on the device (no host sync per mini-batch; the same rates as rsl-rl's host code)
     optimizer_impl: OptimizerImpl = "auto"
     lr_schedule_on_device: bool = True  # see optimizer_impl
+    # torch intra-op threads while update() runs on a CPU device (0: leave torch's setting). The learning phase is
+    # large matrix products, which scale over cores; the rollout's small ops do not (tools/cpu_*.sh run it on one
+    # thread with OMP_NUM_THREADS=1 and the update on 2). Ignored on CUDA.
+    update_threads: Annotated[int, Ge(0)] = 0
     camp: CAMPCfg = field(default_factory=CAMPCfg)
     symmetry: SymmetryCfg = field(default_factory=SymmetryCfg)
 
