@@ -479,7 +479,7 @@ class CAMPPPO(PPO):
         ``mirror_loss_fraction`` of the (shuffled) rows, and on the actor's observation groups only."""
         b = obs.batch_size[0]
         k = b if self.mirror_loss_fraction >= 1.0 else max(1, math.ceil(self.mirror_loss_fraction * b))
-        sub = cast(TensorDict, obs[:k].select(*self.actor.obs_groups))
+        sub = obs[:k].select(*self.actor.obs_groups)
         obs_aug, _ = self._mirror_func(env=self._mirror_env, obs=sub, actions=None)  # type: ignore[misc]
         _, act_aug = self._mirror_func(env=self._mirror_env, obs=None, actions=mean_actions[:k].detach())  # type: ignore[misc]
         err = (self.actor(obs_aug[k:]) - act_aug[k:]).square().mean(dim=-1)
