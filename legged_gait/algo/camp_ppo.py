@@ -83,7 +83,16 @@ OBS_GROUP = "group"
 OBS_BASE_LIN_VEL = "base_lin_vel"
 EXTRA_TERMINAL_STATE = "camp_terminal_state"
 FRAMEWORKS = ("concurrent", "hrl")
-STEP_FREQ_INDEX = column_index("camp_cond", "f")  # the gait frequency f in g^p (0 = standing)
+
+
+def step_freq_index(groups: dict[str, Any] | None = None) -> int:
+    """Column of the gait frequency f (0 = standing) in g^p (``camp_cond``) of the observation table ``groups``
+    (the env's; None: the default table)."""
+    from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS
+
+    return column_index(OBS_CAMP_COND, "f", OBSERVATION_GROUPS if groups is None else groups)
+
+
 PPO_STATS = ("value", "surrogate", "entropy", "estimator", "mirror")  # "mirror": 0 unless the mirror loss is on
 DISC_STATS = {  # DiscriminatorLoss field -> loss-dict key
     "total": "disc",
@@ -134,6 +143,7 @@ class CAMPPPO(PPO):
         lr_schedule_on_device: bool = True,
         update_threads: int = 0,
         gait_cfg: GaitCfg | None = None,
+        observation_groups: dict[str, Any] | None = None,
         **ppo_kwargs,
     ) -> None:
         """Build PPO (``ppo_kwargs`` go to :class:`rsl_rl.algorithms.PPO`) and the CAMP parts.
@@ -155,6 +165,8 @@ class CAMPPPO(PPO):
             gait_cfg: The env's gait sampling (:meth:`construct_algorithm` passes ``env.cfg.gait``): with
                 ``camp_cfg["expert_weighting"] == "policy"`` the expert batches get its condition frequencies
                 (`legged_gait.algo.style_prior`); None: the default config with the dataset's grid.
+            observation_groups: The env's observation table (:meth:`construct_algorithm` passes
+                ``env.observation_groups``, the run's): where g^p's frequency column is; None: the default table.
         """
         if not isinstance(actor, GaitActor):
             raise TypeError(f"CAMPPPO needs a GaitActor, got {type(actor).__name__}")
@@ -174,6 +186,8 @@ class CAMPPPO(PPO):
         self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
         self._bind_optimizer_lr()
         self._init_mirror_loss(symmetry_cfg)
+        # the gait frequency f in g^p (0 = standing), in the env's observation table
+        self.step_freq_index = step_freq_index(observation_groups)
         if hasattr(critic, "bind_latent"):
             cast(Any, critic).bind_latent(actor.latent)  # the critic gets z_t as a function, not the actor's parameters
 
@@ -232,16 +246,22 @@ class CAMPPPO(PPO):
     @staticmethod
     def construct_algorithm(obs: TensorDict, env: Any, cfg: dict, device: str) -> PPO:
         """rsl-rl's construction (the runner calls it), with the env's gait config (``env.cfg.gait``, a `GaitCfg`)
-        passed as ``gait_cfg`` for the expert condition weighting; an env without one gets None."""
+        passed as ``gait_cfg`` for the expert condition weighting and its observation table
+        (``env.observation_groups``) as ``observation_groups``; an env without them gets None."""
+        extra: dict[str, Any] = {}
         gait_cfg = getattr(getattr(env, "cfg", None), "gait", None)
-        if not isinstance(gait_cfg, GaitCfg):
-            return PPO.construct_algorithm(obs, env, cfg, device)
+        if isinstance(gait_cfg, GaitCfg):
+            extra["gait_cfg"] = gait_cfg
+        groups = getattr(env, "observation_groups", None)
+        if isinstance(groups, dict):
+            extra["observation_groups"] = groups
         algorithm = cfg["algorithm"]
-        algorithm["gait_cfg"] = gait_cfg  # for this call only: not part of the saved train config
+        algorithm.update(extra)  # for this call only: not part of the saved train config
         try:
             return PPO.construct_algorithm(obs, env, cfg, device)
         finally:
-            algorithm.pop("gait_cfg", None)
+            for key in extra:
+                algorithm.pop(key, None)
 
     # ------------------------------------------------------------------ groups and phases
     @property
@@ -300,7 +320,7 @@ class CAMPPPO(PPO):
             batch = Transitions(self._prev_state, next_state, self._prev_cond)  # type: ignore[arg-type]
             # standing (f = 0, our addition to the paper's gaits) has no clip in the CAMP dataset: no style prior,
             # and its transitions stay out of the replay (D would learn "standing = policy")
-            stepping = self._prev_cond[:, STEP_FREQ_INDEX] > 0  # type: ignore[index]
+            stepping = self._prev_cond[:, self.step_freq_index] > 0  # type: ignore[index]
             r_style = style_reward(self.discriminator(*batch)) * stepping.to(rewards.dtype)
             bonus = torch.zeros_like(rewards.reshape(-1)).index_add_(0, ids, r_style * self.style_reward_scale)
             rewards = rewards + bonus.view_as(rewards)

@@ -48,9 +48,9 @@ def _normalizer_stats(module: nn.Module) -> dict[str, Any] | None:
     }
 
 
-def _group(name: str) -> ObsGroup:
-    """An observation group of the task's one layout table (the export lists its columns)."""
-    g = OBSERVATION_GROUPS[name]
+def _group(name: str, groups: dict[str, Any] | None = None) -> ObsGroup:
+    """An observation group of the run's layout table ``groups`` (None: the default; the export lists its columns)."""
+    g = (OBSERVATION_GROUPS if groups is None else groups)[name]
     assert isinstance(g, ObsGroup)
     return g
 
@@ -79,19 +79,28 @@ def policy_metadata(
     policy: DeployableGaitPolicy,
     action_scale: Sequence[float] | None = None,
     ranges: dict[str, Any] | None = None,
+    groups: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Input layout, normalization, joint order, nominal pose, action scale, PD gains and (``ranges``, see
-    :func:`trained_ranges`) the trained command and gait ranges of an exported policy."""
+    :func:`trained_ranges`) the trained command and gait ranges of an exported policy; the layout is that of the
+    observation table ``groups`` the policy was trained on (the run's: ``tasks.Run.observation_groups``; None: the
+    default table)."""
+    proprio = _group("proprio", groups)
+    if proprio.dim != policy.proprio_dim:
+        raise ValueError(
+            f"the policy's proprio input has {policy.proprio_dim} columns, the observation table's proprio group "
+            f"{proprio.dim}: export with the run's table (tasks.Run.observation_groups)"
+        )
     inputs = [
         {
             "name": "proprio_history",
             "shape": ["B", policy.history_dim],
             "layout": f"{policy.history_dim // policy.proprio_dim} x proprio, oldest first (last block = current)",
-            "proprio_layout": [f"{name} ({t.dim})" for name, t in _group("proprio").terms.items()],
-            "proprio_columns": _group("proprio").columns(),
+            "proprio_layout": [f"{name} ({t.dim})" for name, t in proprio.terms.items()],
+            "proprio_columns": proprio.columns(),
         },
-        {"name": "command", "shape": ["B", policy.command_dim], "layout": _group("command").columns()},
-        {"name": "gait", "shape": ["B", policy.gait_dim], "layout": _group("gait").columns()},
+        {"name": "command", "shape": ["B", policy.command_dim], "layout": _group("command", groups).columns()},
+        {"name": "gait", "shape": ["B", policy.gait_dim], "layout": _group("gait", groups).columns()},
         {
             "name": "mode",
             "shape": ["B", 1],
@@ -202,11 +211,13 @@ def export_policy(
     name: str = "policy",
     action_scale: Sequence[float] | None = None,
     ranges: dict[str, Any] | None = None,
+    groups: dict[str, Any] | None = None,
 ) -> dict[str, str | None]:
     """Write ``<name>.pt`` (TorchScript), ``<name>.pt2`` (``torch.export``), ``<name>.onnx`` and ``<name>.json``
     (interface, normalization, which file to deploy) to ``out_dir``. ``action_scale`` (12 values, the trained
     env's ``control.joint_scale()``; default ``go1.ACTION_SCALE``) goes into the JSON's joint-target contract,
-    ``ranges`` (:func:`trained_ranges`) into its ``trained_ranges``.
+    ``ranges`` (:func:`trained_ranges`) into its ``trained_ranges``, the columns of the observation table ``groups``
+    (the run's; None: the default) into its input layout.
 
     Returns the written paths (keys ``jit``, ``pt2``, ``onnx``, ``json``; a format whose exporter failed is None
     with the reason under ``<key>_error``, also recorded in the JSON). At least one of the three must succeed.
@@ -217,7 +228,7 @@ def export_policy(
     assert isinstance(policy, DeployableGaitPolicy)
 
     paths: dict[str, str | None] = {"jit": None, "pt2": None, "onnx": None, "json": str(out / f"{name}.json")}
-    meta = policy_metadata(policy, action_scale, ranges)
+    meta = policy_metadata(policy, action_scale, ranges, groups)
     meta["files"] = {
         "deploy": f"{name}.onnx",
         "onnx": None,

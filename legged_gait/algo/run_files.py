@@ -1,4 +1,7 @@
-"""What a checkpoint's run trained with: its task and its env / train configs, found in one place.
+"""The files of a run directory and what a checkpoint saved of its run: its task and its env / train configs.
+
+Read and written here, resolved in one place above (`legged_gait.tasks.run.Run`: the task, the fallbacks, the
+observation table).
 
 A run directory holds ``env.yaml`` and ``train.yaml`` (the resolved configs) beside its checkpoints, and every
 checkpoint written since 2026-12-18 also carries them (``configs``: the same two mappings) and its ``task``, so a
@@ -18,7 +21,7 @@ import torch
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.config import EnvCfg
-from legged_gait.utils.config import from_dict, load_yaml
+from legged_gait.utils.config import ConfigError, dump_yaml, from_dict, load_yaml
 
 ENV_YAML = "env.yaml"
 TRAIN_YAML = "train.yaml"
@@ -81,3 +84,41 @@ def describe_source(source: ConfigSource, checkpoint: str | Path, fallback: str)
     if source == "checkpoint":
         return f"the configs saved in {checkpoint} (no {ENV_YAML} beside it)"
     return f"{fallback} (neither {ENV_YAML} beside {checkpoint} nor configs saved in it)"
+
+
+def write_run_files(run_dir: str | Path, env_cfg: Any, train_cfg: Any) -> None:
+    """``env.yaml`` and ``train.yaml`` (the resolved configs) of a run directory."""
+    dump_yaml(env_cfg, Path(run_dir) / ENV_YAML)
+    dump_yaml(train_cfg, Path(run_dir) / TRAIN_YAML)
+
+
+def check_run_pair(run_dir: str | Path) -> None:
+    """ConfigError if the run directory has only one of ``env.yaml`` / ``train.yaml`` (a resume needs both)."""
+    files = [Path(run_dir) / ENV_YAML, Path(run_dir) / TRAIN_YAML]
+    if any(f.is_file() for f in files):
+        for f in files:
+            if not f.is_file():
+                raise ConfigError(
+                    f"--resume: {f} is missing (the run directory has only one of {ENV_YAML} / {TRAIN_YAML})"
+                )
+
+
+def raw_run_files(run_dir: str | Path) -> dict[str, dict]:
+    """The run directory's ``env.yaml`` / ``train.yaml`` as plain mappings (for the fields they lack)."""
+    import yaml
+
+    out = {}
+    for key, name in (("env", ENV_YAML), ("train", TRAIN_YAML)):
+        f = Path(run_dir) / name
+        data = yaml.safe_load(f.read_text()) if f.is_file() else None
+        out[key] = data if isinstance(data, dict) else {}
+    return out
+
+
+def env_yaml_near(path: str | Path, levels: int = 2) -> Path | None:
+    """The ``env.yaml`` beside ``path`` or up to ``levels - 1`` folders above it (an export in ``<run>/exported/``)."""
+    here = Path(path).resolve().parent
+    for folder in [here, *here.parents][:levels]:
+        if (folder / ENV_YAML).is_file():
+            return folder / ENV_YAML
+    return None

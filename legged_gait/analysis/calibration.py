@@ -50,6 +50,30 @@ class CalibrationCfg:
     in_range_margin: Annotated[float, Ge(0)] = 0.1  # m/s, rad/s around a condition's clip commands
 
 
+def calibration_run(
+    checkpoint: str | Path,
+    task: str | None = None,
+    num_envs: int = 256,
+    overrides: Sequence[str] = (),
+    seed: int = 0,
+):
+    """The `legged_gait.tasks.run.Run` of a replay: the checkpoint's run, its env config the task's (``task`` given:
+    its current config, as ``train.py --fresh_config`` would train it) or the run's (``env.yaml`` beside
+    ``checkpoint``, else saved in it, else its task's), with the curricula frozen; ``overrides``: env keys."""
+    from legged_gait.tasks.run import Run
+
+    run = Run.from_checkpoint(checkpoint, task, fresh_config=task is not None)
+    if task is not None:  # the weights' train config is still the run's (the actor must fit it)
+        run.train_cfg = Run.from_checkpoint(checkpoint).train_cfg
+    cfg = run.env_cfg
+    cfg.num_envs, cfg.seed, cfg.worlds = int(num_envs), int(seed), []
+    apply_overrides(cfg, list(overrides), validate=False)
+    cfg.terrain_curriculum.enabled = False  # judge and count, move nothing
+    cfg.commands.curriculum = False
+    check_config(cfg)
+    return run
+
+
 def calibration_env_cfg(
     checkpoint: str | Path,
     task: str | None = None,
@@ -57,23 +81,8 @@ def calibration_env_cfg(
     overrides: Sequence[str] = (),
     seed: int = 0,
 ):
-    """The training env config of a replay: the task's (``task`` given: its current config, as ``train.py
-    --fresh_config`` would train it) or the run's ``env.yaml`` beside ``checkpoint``, with the curricula frozen."""
-    from legged_gait.algo.run_files import checkpoint_task, load_checkpoint_state, run_env_cfg
-    from legged_gait.tasks import get_task
-
-    if task is not None:
-        cfg = get_task(task).env_cfg()
-    else:
-        state = load_checkpoint_state(checkpoint)
-        saved, _ = run_env_cfg(checkpoint, state)
-        cfg = saved if saved is not None else get_task(checkpoint_task(checkpoint, state) or "go1_gaits").env_cfg()
-    cfg.num_envs, cfg.seed, cfg.worlds = int(num_envs), int(seed), []
-    apply_overrides(cfg, list(overrides), validate=False)
-    cfg.terrain_curriculum.enabled = False  # judge and count, move nothing
-    cfg.commands.curriculum = False
-    check_config(cfg)
-    return cfg
+    """The env config of :func:`calibration_run` (same arguments)."""
+    return calibration_run(checkpoint, task, num_envs, overrides, seed).env_cfg
 
 
 def spread_levels(active: Tensor, num_rows: int) -> Tensor:
@@ -159,17 +168,16 @@ def calibrate(
     log=print,
 ) -> dict:
     """Replay ``checkpoint`` in the training env (see the module docstring); returns the report dict."""
-    from legged_gait.algo.camp_ppo import EXTRA_TERMINAL_STATE, OBS_CAMP_COND, OBS_CAMP_STATE, STEP_FREQ_INDEX
-    from legged_gait.algo.policy_io import load_actor, run_train_cfg
-    from legged_gait.envs.legged_env import GaitEnv
+    from legged_gait.algo.camp_ppo import EXTRA_TERMINAL_STATE, OBS_CAMP_COND, OBS_CAMP_STATE, step_freq_index
 
     cfg = ensure_checked(cfg or CalibrationCfg(), "calibration")
     torch.manual_seed(cfg.seed)
-    env_cfg = calibration_env_cfg(checkpoint, task, cfg.num_envs, overrides, cfg.seed)
+    run = calibration_run(checkpoint, task, cfg.num_envs, overrides, cfg.seed)
+    env_cfg, train_cfg = run.env_cfg, run.train_cfg
     state = torch.load(checkpoint, map_location=device, weights_only=False)
-    train_cfg = run_train_cfg(checkpoint)
-    actor, iteration = load_actor(checkpoint, device, train_cfg)
-    env = GaitEnv(env_cfg, device=device)
+    actor, iteration = run.load_actor(device)
+    env = run.make_env(device)
+    f_col = step_freq_index(env.observation_groups)
     if "env_state_dict" in state:  # the checkpoint's command grids (per-env state is re-initialised)
         env.load_state_dict(state["env_state_dict"])
     sampler = env.command_sampler
@@ -196,7 +204,7 @@ def calibrate(
             if probe is not None:
                 done = dones.bool().unsqueeze(-1)
                 next_state = torch.where(done, extras[EXTRA_TERMINAL_STATE], obs[OBS_CAMP_STATE])
-                sel = common & (prev_cond[:, STEP_FREQ_INDEX] > 0)  # stepping common worlds (a report: indexing ok)
+                sel = common & (prev_cond[:, f_col] > 0)  # stepping common worlds (a report: indexing ok)
                 probe.add(prev_state[sel], next_state[sel], prev_cond[sel], prev_cmd[sel])
             if (k + 1) % env.max_episode_length == 0:
                 log(f"[calibrate] episode {(k + 1) // env.max_episode_length}/{cfg.episodes} done")

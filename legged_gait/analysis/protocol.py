@@ -468,15 +468,15 @@ def evaluate(
     A ``KeyboardInterrupt`` (Ctrl-C, SIGINT; SIGTERM as `legged_gait.utils.cli.Terminated`) during a test keeps the
     conditions finished so far: they are written as above (the rest of the table reads N/A) with ``"interrupted"``
     set to the signal's name in the results, which are returned (the caller decides the exit status)."""
-    from legged_gait.algo.policy_io import load_actor
+    from legged_gait.tasks.run import Run
     from legged_gait.utils.cli import interrupt_reason
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    actor, iteration = load_actor(checkpoint, device)
+    actor, iteration = Run.from_checkpoint(checkpoint).load_actor(device)
     actors = [actor]
     if hrl_checkpoint is not None:
-        actors.append(load_actor(hrl_checkpoint, device)[0])
+        actors.append(Run.from_checkpoint(hrl_checkpoint).load_actor(device)[0])
     columns = table_columns(hrl_checkpoint is not None)
     cells: list[Cell] = []
     fidelity: list[FidelityRow] = []

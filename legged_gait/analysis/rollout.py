@@ -42,7 +42,7 @@ EVAL_NOTES = (
 # ---------------------------------------------------------------- env construction
 
 
-def eval_env_cfg(
+def eval_run(
     checkpoint: str | Path | None = None,
     task: str | None = None,
     num_envs: int | None = None,
@@ -51,26 +51,25 @@ def eval_env_cfg(
     seed: int = 0,
     test_track: bool = True,
     worlds: Sequence[WorldCfg] = (),
-) -> EnvCfg:
-    """Env config for evaluation: the run's (``env.yaml`` beside ``checkpoint``, else the config saved in it:
-    `legged_gait.algo.run_files.run_env_cfg`), else the defaults of ``task`` (None: the checkpoint's recorded task,
-    else ``go1_gaits``) in its
-    `play_variant`, with commands not resampled within the run and no time-out before ``duration_s`` [s].
+):
+    """The checkpoint's `legged_gait.tasks.run.Run` for evaluation (its task, observation table, train config), its
+    env config the run's (``Run.from_checkpoint``: ``env.yaml`` beside ``checkpoint``, else the config saved in it,
+    else the defaults of ``task``, else of the checkpoint's recorded task, else the default task's; no checkpoint:
+    ``task``'s) in its `play_variant`, with commands not resampled within the run and no time-out before
+    ``duration_s`` [s].
 
     ``test_track``: the env will get a prebuilt track (``make_test_terrain``), so ``terrain.mesh_type`` is set to
     ``terrain``; False keeps the config's own terrain (grid or plane). ``worlds``: ``EnvCfg.worlds`` (none: sampled
     as in training). ``num_envs`` (default: one per world) is raised to 2 if smaller (the env needs both groups to
     exist at construction).
     """
-    from legged_gait.algo.run_files import checkpoint_task, load_checkpoint_state, run_env_cfg
-    from legged_gait.tasks import get_task
+    from legged_gait.tasks.run import Run
 
-    saved, recorded = None, None
     if checkpoint is not None and Path(checkpoint).is_file():
-        state = load_checkpoint_state(checkpoint)
-        saved, recorded = run_env_cfg(checkpoint, state)[0], checkpoint_task(checkpoint, state)
-    fallback = task or recorded or "go1_gaits"
-    cfg = saved if saved is not None else get_task(fallback).env_cfg()
+        run = Run.from_checkpoint(checkpoint, task)
+    else:
+        run = Run.from_task(task, validate=False)
+    cfg = run.env_cfg
     play_variant(cfg)
     if test_track:
         cfg.terrain.mesh_type = "terrain"
@@ -83,14 +82,22 @@ def eval_env_cfg(
     if worlds:
         cfg.worlds = list(worlds)
     check_config(cfg)  # once, here
-    return cfg
+    return run
 
 
-def make_eval_env(cfg: EnvCfg, terrain=None, device: str = "cpu"):
-    """A `GaitEnv` of ``cfg`` on a prebuilt test track (``make_test_terrain``; None: the config's terrain)."""
+def eval_env_cfg(checkpoint: str | Path | None = None, task: str | None = None, **kwargs) -> EnvCfg:
+    """The env config of :func:`eval_run` (same arguments)."""
+    return eval_run(checkpoint, task, **kwargs).env_cfg
+
+
+def make_eval_env(cfg, terrain=None, device: str = "cpu"):
+    """The env of ``cfg`` (an `EnvCfg`: a `GaitEnv` with the default observation table; a `tasks.run.Run`: its
+    task's env with its table) on a prebuilt test track (``make_test_terrain``; None: the config's terrain)."""
     from legged_gait.envs.legged_env import GaitEnv
 
-    return GaitEnv(cfg, device=device, terrain=terrain)
+    if isinstance(cfg, EnvCfg):
+        return GaitEnv(cfg, device=device, terrain=terrain)
+    return cfg.make_env(device, terrain=terrain)
 
 
 def eval_env(
@@ -106,10 +113,8 @@ def eval_env(
     built with them in its config, on ``terrain`` (see :func:`eval_env_cfg`, :func:`make_eval_env`); ``overrides``:
     env config keys (e.g. ``domain_rand.fixed_foot_friction=1.0``)."""
     specs = pad_specs(specs, max(2, len(specs)))
-    cfg = eval_env_cfg(
-        checkpoint, duration_s=duration_s, seed=seed, worlds=[s.world() for s in specs], overrides=overrides
-    )
-    return make_eval_env(cfg, terrain, device=device), specs
+    run = eval_run(checkpoint, duration_s=duration_s, seed=seed, worlds=[s.world() for s in specs], overrides=overrides)
+    return make_eval_env(run, terrain, device=device), specs
 
 
 # ---------------------------------------------------------------- per-world specs

@@ -22,8 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS
-from legged_gait.envs.spec import HISTORY_LEN
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, HistoryGroup, ObsGroup
 from legged_gait.gaits import CAMP_STANCE, GAITS, STANDING_STANCE, WORLD_GAITS, gait_vector, leg_phases
 from legged_gait.robots import go1
 from legged_gait.utils.math import vec3
@@ -79,19 +78,61 @@ def gait_clock_for(
     return DeployGaitClock(GAITS[gait], freq, CAMP_STANCE[gait] if stance is None else stance, height, dt), 0.0
 
 
-#: Term names of o_t^p in the env's order (`OBSERVATION_GROUPS["proprio"]`): the deploy side builds the same vector.
-PROPRIO_TERMS = tuple(OBSERVATION_GROUPS["proprio"].terms)  # type: ignore[union-attr]
+#: The terms of o_t^p the deploy side can build from the robot's sensors (`DeployObservation.proprio`).
+DEPLOY_TERMS = ("projected_gravity", "base_ang_vel", "joint_pos_rel", "joint_vel", "last_action")
+
+
+@dataclass(frozen=True)
+class DeployLayout:
+    """What the policy was trained to read: the term names of o_t^p in the env's order and the history length.
+
+    From the run's observation table (:meth:`from_groups`, ``tasks.Run.observation_groups``) or from an export's
+    ``policy.json`` (:meth:`from_policy_json`); :meth:`default` is the default table's (42 columns, 5 frames)."""
+
+    proprio_terms: tuple[str, ...]
+    history_len: int
+
+    @classmethod
+    def from_groups(cls, groups: dict, history_group: str = "proprio_history") -> DeployLayout:
+        hist = groups[history_group]
+        assert isinstance(hist, HistoryGroup)
+        proprio = groups[hist.source]
+        assert isinstance(proprio, ObsGroup)
+        return cls(tuple(proprio.terms), int(hist.length))
+
+    @classmethod
+    def default(cls) -> DeployLayout:
+        return cls.from_groups(OBSERVATION_GROUPS)
+
+    @classmethod
+    def from_policy_json(cls, meta: dict) -> DeployLayout | None:
+        """The layout written by ``export_policy`` (``inputs[0]``: ``proprio_layout`` "name (dim)" and the
+        history's shape); None if ``meta`` lacks it (an older export: the default table's then)."""
+        try:
+            (hist,) = [i for i in meta["inputs"] if i.get("name") == "proprio_history"]
+            names, dims = [], []
+            for entry in hist["proprio_layout"]:
+                name, _, dim = str(entry).rpartition(" (")
+                names.append(name)
+                dims.append(int(dim.rstrip(")")))
+            width = int(hist["shape"][1])
+        except (KeyError, TypeError, ValueError, IndexError):
+            return None
+        if not dims or sum(dims) <= 0 or width % sum(dims):
+            return None
+        return cls(tuple(names), width // sum(dims))
 
 
 class DeployObservation:
-    """The robot-side proprioception o_t^p (42) and its 5-step history from sensors of a native MuJoCo model.
+    """The robot-side proprioception o_t^p and its history from sensors of a native MuJoCo model.
 
-    Layout (= the env's ``proprio``): projected gravity (3) from the IMU quaternion, gyro (3), joint positions minus
-    nominal (12), joint velocities (12), previous action (12). The history is filled with the first observation
-    after :meth:`reset`, like the env does at an episode start.
+    Layout (``layout``, default the default table's = the env's ``proprio``): projected gravity (3) from the IMU
+    quaternion, gyro (3), joint positions minus nominal (12), joint velocities (12), previous action (12), in the
+    order and selection of the trained table; 5 frames. The history is filled with the first observation after
+    :meth:`reset`, like the env does at an episode start.
     """
 
-    def __init__(self, model):
+    def __init__(self, model, layout: DeployLayout | None = None):
         import mujoco
 
         def sensor(name: str) -> slice:
@@ -109,14 +150,19 @@ class DeployObservation:
         self._qadr = np.array([model.jnt_qposadr[j] for j in jids])
         self._vadr = np.array([model.jnt_dofadr[j] for j in jids])
         self.nominal = np.asarray(go1.NOMINAL_JOINT_POS, dtype=np.float64)
-        self.history: deque[np.ndarray] = deque(maxlen=HISTORY_LEN)
+        self.layout = DeployLayout.default() if layout is None else layout
+        unknown = [t for t in self.layout.proprio_terms if t not in DEPLOY_TERMS]
+        if unknown:
+            raise KeyError(f"the deploy side cannot measure the proprio term(s) {unknown}; it builds {DEPLOY_TERMS}")
+        self.history: deque[np.ndarray] = deque(maxlen=self.layout.history_len)
 
     def joint_pos(self, data) -> np.ndarray:
         """(12,) joint encoder positions [rad], model order."""
         return data.qpos[self._qadr].copy()
 
     def proprio(self, data, last_action: np.ndarray) -> np.ndarray:
-        """(42,) o_t^p from the sensors of ``data`` (after ``mj_forward``/``mj_step``) and the previous action."""
+        """o_t^p (42 columns in the default layout) from the sensors of ``data`` (after ``mj_forward`` /
+        ``mj_step``) and the previous action."""
         w, x, y, z = data.sensordata[self._quat] / np.linalg.norm(data.sensordata[self._quat])
         # third row of R(q) (body -> world) is the world z axis in body coordinates; gravity is -z
         gravity = -np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
@@ -128,17 +174,17 @@ class DeployObservation:
             "joint_vel": data.qvel[self._vadr],
             "last_action": last_action,
         }
-        return np.concatenate([terms[name] for name in PROPRIO_TERMS]).astype(np.float32)  # the env's order
+        return np.concatenate([terms[name] for name in self.layout.proprio_terms]).astype(np.float32)  # the env's
 
     def reset(self, data, last_action: np.ndarray) -> np.ndarray:
         o = self.proprio(data, last_action)
         self.history.clear()
-        for _ in range(HISTORY_LEN):
+        for _ in range(self.layout.history_len):
             self.history.append(o)
         return np.concatenate(list(self.history))
 
     def update(self, data, last_action: np.ndarray) -> np.ndarray:
-        """Append the current o_t^p; returns the (210,) history, oldest first."""
+        """Append the current o_t^p; returns the history (210 columns in the default layout), oldest first."""
         if not self.history:
             return self.reset(data, last_action)
         self.history.append(self.proprio(data, last_action))
@@ -209,6 +255,7 @@ def run_sim2sim(
     min_base_height: float = 0.05,
     log: Callable[[str], None] | None = None,
     action_scale=None,
+    layout: DeployLayout | None = None,
 ) -> Sim2SimResult:
     """Run ``policy`` (TorchScript, ``(proprio_history, command, gait, mode) -> action``) in native MuJoCo.
 
@@ -217,6 +264,8 @@ def run_sim2sim(
     non-finite state; the run stops there. A foot is in contact above ``contact_force`` [N] (the measured gait).
     ``transient_s`` (default min(1 s, duration / 2)) is skipped by the RMSE.
     ``action_scale`` (12,): the policy's joint-target scale (its ``policy.json``); default ``go1.ACTION_SCALE``.
+    ``layout``: the observation layout the policy was trained on (its ``policy.json``, `DeployLayout`); default the
+    default table's.
     """
     import mujoco
 
@@ -228,7 +277,7 @@ def run_sim2sim(
     decimation = int(round(go1.POLICY_DT / model.opt.timestep))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home"))
-    obs_pipe = DeployObservation(model)
+    obs_pipe = DeployObservation(model, layout)
     data.ctrl[:] = obs_pipe.nominal
     mujoco.mj_forward(model, data)
     clock, mode = gait_clock_for(gait, freq, stance, height)

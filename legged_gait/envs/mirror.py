@@ -22,12 +22,12 @@ gait (phi_1; varphi_2, varphi_3, varphi_4)  the legs swap phases: the new FL is 
 height scan                                the point at (x, y) takes the value of (x, -y)
 =========================================  ====================================================================
 
-The observation maps are derived once from the column names of the observation table
-(`legged_gait.envs.mdp.observations.OBSERVATION_GROUPS`): a column gets its source column and sign from its name
-(:func:`mirror_column`); a column whose name says nothing known raises, so a new observation term must say how it
-mirrors. The phase columns of the gait groups are not a signed permutation (they depend on varphi_2) and are mapped by
-:func:`mirror_phase_columns`. Every map is an involution (tests/envs/test_mirror.py checks it, and that the MDP
-commutes with it: observations, rewards and physics).
+The observation maps are derived once per table from the column names of the observation table (the env's,
+``env.observation_groups``: a task may bring its own; default `legged_gait.envs.mdp.observations.OBSERVATION_GROUPS`):
+a column gets its source column and sign from its name (:func:`mirror_column`); a column whose name says nothing known
+raises, so a new observation term must say how it mirrors. The phase columns of the gait groups are not a signed
+permutation (they depend on varphi_2) and are mapped by :func:`mirror_phase_columns`. Every map is an involution
+(tests/envs/test_mirror.py checks it, and that the MDP commutes with it: observations, rewards and physics).
 
 :func:`augment_mirror` has the signature of rsl-rl's symmetry ``data_augmentation_func``; CAMPPPO's mirror loss
 (``algorithm.symmetry``) uses :func:`mirror_observations` and :func:`mirror_actions`.
@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import cast
 
 import torch
@@ -177,11 +176,22 @@ def group_mirror(name: str, groups: dict[str, Group] = OBSERVATION_GROUPS) -> Gr
     return GroupMirror(tuple(perm), tuple(sign), phase)
 
 
-@lru_cache(maxsize=64)
-def _mirror_tensors(name: str, device: str) -> tuple[Tensor, Tensor, tuple[int, int, int, int, int] | None]:
-    m = group_mirror(name)
-    dev = torch.device(device)
-    return torch.tensor(m.perm, dtype=torch.long, device=dev), torch.tensor(m.sign, device=dev), m.phase
+#: (id of a table, group, device) -> (the table, perm, sign, phase): the maps of each table are derived once (the
+#: table is kept, so its id is not reused while cached).
+_MIRROR_CACHE: dict[tuple[int, str, str], tuple[dict, Tensor, Tensor, tuple[int, int, int, int, int] | None]] = {}
+
+
+def _mirror_tensors(
+    name: str, device: str, groups: dict[str, Group] = OBSERVATION_GROUPS
+) -> tuple[Tensor, Tensor, tuple[int, int, int, int, int] | None]:
+    key = (id(groups), name, device)
+    hit = _MIRROR_CACHE.get(key)
+    if hit is None or hit[0] is not groups:
+        m = group_mirror(name, groups)
+        dev = torch.device(device)
+        perm = torch.tensor(m.perm, dtype=torch.long, device=dev)
+        hit = _MIRROR_CACHE[key] = (groups, perm, torch.tensor(m.sign, device=dev), m.phase)
+    return hit[1], hit[2], hit[3]
 
 
 def mirror_phase_columns(x: Tensor, phase: tuple[int, int, int, int, int]) -> Tensor:
@@ -209,12 +219,7 @@ def mirror_group(name: str, x: Tensor, groups: dict[str, Group] = OBSERVATION_GR
     if isinstance(g, HistoryGroup):
         frames = x.reshape(*x.shape[:-1], g.length, -1)
         return mirror_group(g.source, frames, groups).reshape(x.shape)
-    if groups is not OBSERVATION_GROUPS:  # another layout: no cache
-        m = group_mirror(name, groups)
-        perm = torch.tensor(m.perm, dtype=torch.long, device=x.device)
-        sign, phase = torch.tensor(m.sign, dtype=x.dtype, device=x.device), m.phase
-    else:
-        perm, sign, phase = _mirror_tensors(name, str(x.device))
+    perm, sign, phase = _mirror_tensors(name, str(x.device), groups)
     out = x[..., perm] * sign.to(x.dtype)
     return out if phase is None else mirror_phase_columns(out, phase)
 
@@ -291,7 +296,9 @@ def augment_mirror(
     env=None, obs: TensorDict | None = None, actions: Tensor | None = None
 ) -> tuple[TensorDict | None, Tensor | None]:
     """rsl-rl's symmetry ``data_augmentation_func``: ``[x; mirror(x)]`` along the batch for ``obs`` and ``actions``
-    (None stays None). ``env`` is not needed (the layout is the observation table's)."""
-    obs_aug = None if obs is None else cast(TensorDict, torch.cat([obs, mirror_observations(obs)], dim=0))
+    (None stays None). The observation maps are those of ``env``'s table (``env.observation_groups``: the run's);
+    an env without one (or None): the default table."""
+    groups = getattr(env, "observation_groups", None) or OBSERVATION_GROUPS
+    obs_aug = None if obs is None else cast(TensorDict, torch.cat([obs, mirror_observations(obs, groups)], dim=0))
     act_aug = None if actions is None else torch.cat([actions, mirror_actions(actions)], dim=0)
     return obs_aug, act_aug

@@ -44,26 +44,25 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     try:
-        from legged_gait.algo.policy_io import run_train_cfg
-        from legged_gait.analysis.rollout import eval_env_cfg
+        from legged_gait.analysis.rollout import eval_run
+        from legged_gait.utils.config import check_config
 
         device = check_device(args.device)
         ckpt = check_checkpoint(args.checkpoint)
-        train_cfg = run_train_cfg(args.checkpoint)
-        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
-        eval_env_cfg(args.checkpoint)  # a malformed env.yaml beside it fails here, naming the file
+        run = eval_run(args.checkpoint)  # a malformed env.yaml / train.yaml beside it fails here, naming the file
+        train_cfg = check_config(run.train_cfg)
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint", run.observation_groups)
         if args.duration_s <= 0 or args.warmup_s < 0:
             raise CLIError("--duration_s must be > 0 and --warmup_s >= 0")
     except (CLIError, ConfigError, ValueError) as e:
         fail("analyze_latent", e)
     del ckpt
     quiet_warp()
-    from legged_gait.algo.policy_io import load_actor
     from legged_gait.analysis.latent_space import analyze, default_skills
 
     out = Path(args.out) if args.out else Path(args.checkpoint).parent / "latent"
     with stdout_to_stderr():
-        actor, it = load_actor(args.checkpoint, device, train_cfg=train_cfg)
+        actor, it = run.load_actor(device)
         files = analyze(
             actor,
             out,

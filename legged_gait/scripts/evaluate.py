@@ -132,16 +132,16 @@ def check_eval_memory(args: argparse.Namespace, settings, device: str) -> None:
 
 def preflight(args: argparse.Namespace) -> str:
     """Device, both checkpoints (readable, weights fit the run's train.yaml) and the run's env.yaml; the device."""
-    from legged_gait.algo.policy_io import run_train_cfg
-    from legged_gait.analysis.rollout import eval_env_cfg
+    from legged_gait.analysis.rollout import eval_run
+    from legged_gait.utils.config import check_config
 
     device = check_device(args.device)
     for flag, path in (("--checkpoint", args.checkpoint), ("--hrl_checkpoint", args.hrl_checkpoint)):
         if path is None:
             continue
         ckpt = check_checkpoint(path, flag)
-        check_actor_weights(ckpt, run_train_cfg(path), path, flag)
-        eval_env_cfg(path)  # a malformed env.yaml beside it fails here, naming the file
+        run = eval_run(path)  # a malformed env.yaml / train.yaml beside it fails here, naming the file
+        check_actor_weights(ckpt, check_config(run.train_cfg), path, flag, run.observation_groups)
     return device
 
 

@@ -8,7 +8,8 @@ Writes ``<name>.onnx`` (deploy this one: onnxruntime / TensorRT), ``<name>.pt2``
 takes (proprio_history (B, 210), command (B, 3), gait (B, 8), mode (B, 1): 0 gait encoder, 1 gait generator) and
 returns deterministic actions (B, 12); joint targets = nominal + action_scale * action, ``action_scale`` per joint
 (the run's ``control.action_scale``: 0.6 hip, 1.2 thigh, 1.4 calf [rad] by default; in the JSON). The JSON also holds
-the command and gait ranges the policy was trained on (``trained_ranges``, from the run's ``env.yaml``), which
+the command and gait ranges the policy was trained on (``trained_ranges``, from the run's ``env.yaml``) and the
+input layout of the run's observation table (its task's: ``tasks.Run``), which
 ``sim2sim.py`` checks its inputs against wherever the export is copied. stdout holds the JSON of the written paths;
 bad input (checkpoint, ``--name``, an ``--out`` that cannot be written) is one line on stderr and exit code 2.
 """
@@ -34,19 +35,17 @@ from legged_gait.utils.cli import (
 from legged_gait.utils.config import ConfigError
 
 
-def _run_env(checkpoint: str):
-    """(env config, source) of the env the policy was trained in: the run's ``env.yaml`` beside the checkpoint, else
-    the configs saved in the checkpoint, else the checkpoint's task's (or ``go1_gaits``') defaults."""
-    from legged_gait.algo.run_files import checkpoint_task, load_checkpoint_state, run_env_cfg
-    from legged_gait.tasks import get_task
+def _run_env(run) -> tuple:
+    """(env config, source) of the env the policy was trained in (``run``: the checkpoint's `tasks.Run`): the run's
+    ``env.yaml`` beside the checkpoint, else the configs saved in the checkpoint, else its task's defaults."""
+    from legged_gait.utils.config import check_config
 
-    state = load_checkpoint_state(checkpoint)
-    cfg, source = run_env_cfg(checkpoint, state, validate=True)
-    if cfg is not None:
-        where = "the run's env.yaml" if source == "run_dir" else "the configs saved in the checkpoint"
-        return cfg, f"{where} ({checkpoint})"
-    task = checkpoint_task(checkpoint, state) or "go1_gaits"
-    return get_task(task).env_cfg(), f"the {task} task's defaults (no env.yaml beside the checkpoint, none saved in it)"
+    checkpoint = run.checkpoint
+    if run.source in ("run_dir", "checkpoint"):
+        check_config(run.env_cfg)
+        where = "the run's env.yaml" if run.source == "run_dir" else "the configs saved in the checkpoint"
+        return run.env_cfg, f"{where} ({checkpoint})"
+    return run.env_cfg, f"the {run.task} task's defaults (no env.yaml beside the checkpoint, none saved in it)"
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -57,15 +56,18 @@ def main(argv: list[str] | None = None) -> dict:
     args = p.parse_args(argv)
 
     try:
-        from legged_gait.algo.policy_io import run_train_cfg
+        from legged_gait.tasks.run import Run
+        from legged_gait.utils.config import check_config
 
         check_plain_name(args.name, "--name")
         ckpt = check_checkpoint(args.checkpoint)
-        train_cfg = run_train_cfg(args.checkpoint)
-        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
+        run = Run.from_checkpoint(args.checkpoint, state=ckpt)
+        train_cfg = check_config(run.train_cfg)
+        groups = run.observation_groups
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint", groups)
         out = Path(args.out) if args.out else Path(args.checkpoint).parent / "exported"
         check_output_dir(out, "--out" if args.out else "--out (default <checkpoint dir>/exported)")
-        env_cfg, env_source = _run_env(args.checkpoint)
+        env_cfg, env_source = _run_env(run)
     except (CLIError, ConfigError, ValueError) as e:
         fail("export_policy", e)
     del ckpt
@@ -73,13 +75,14 @@ def main(argv: list[str] | None = None) -> dict:
     from legged_gait.algo.policy_io import load_actor
 
     with stdout_to_stderr():
-        actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg)
+        actor, it = load_actor(args.checkpoint, "cpu", train_cfg=train_cfg, groups=groups)
         paths = export_policy(
             actor,
             out,
             name=args.name,
             action_scale=env_cfg.control.joint_scale(),
             ranges=trained_ranges(env_cfg, env_source),
+            groups=groups,
         )
     json_path = Path(str(paths["json"]))
     meta = json.loads(json_path.read_text())

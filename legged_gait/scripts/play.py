@@ -139,14 +139,20 @@ def parse_terrain(spec: str):
         raise CLIError(f"--terrain: {spec!r}: {e} (flat | rough:A | stairs:H | slope:DEG)") from e
 
 
-def resolve_env_cfg(args: argparse.Namespace, duration_s: float, test_track: bool):
-    """The env config of the played run: its ``env.yaml`` beside the checkpoint, else the configs saved in it, else
-    ``--task``'s defaults (the checkpoint's recorded task without ``--task``)."""
-    from legged_gait.analysis.rollout import eval_env_cfg
+def resolve_run(args: argparse.Namespace, duration_s: float, test_track: bool):
+    """The played run (`legged_gait.tasks.run.Run`: task, observation table, train config) with its env config: its
+    ``env.yaml`` beside the checkpoint, else the configs saved in it, else ``--task``'s defaults (the checkpoint's
+    recorded task without ``--task``), for playing (`analysis.rollout.eval_run`)."""
+    from legged_gait.analysis.rollout import eval_run
 
-    return eval_env_cfg(
+    return eval_run(
         args.checkpoint, task=args.task, num_envs=args.num_envs, duration_s=duration_s, test_track=test_track
     )
+
+
+def resolve_env_cfg(args: argparse.Namespace, duration_s: float, test_track: bool):
+    """The env config of :func:`resolve_run`."""
+    return resolve_run(args, duration_s, test_track).env_cfg
 
 
 def check_play_inputs(args: argparse.Namespace, cfg, segments=()) -> tuple[float, float, float]:
@@ -239,11 +245,14 @@ def main(argv: list[str] | None = None) -> dict:
             check_extra("--plots", "matplotlib")
             check_output_dir(DEFAULT_ROOT if args.plots == RUN_DIR else args.plots, "--plots")
         ckpt = check_checkpoint(args.checkpoint)
-        from legged_gait.algo.policy_io import check_actor_weights, run_train_cfg  # imports mujoco: after the GL choice
+        from legged_gait.algo.policy_io import check_actor_weights  # imports mujoco: after the GL choice
         from legged_gait.analysis.play import parse_schedule
+        from legged_gait.tasks.run import Run
+        from legged_gait.utils.config import check_config
 
-        train_cfg = run_train_cfg(args.checkpoint)
-        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint")
+        saved = Run.from_checkpoint(args.checkpoint, args.task, state=ckpt)  # its train config and table
+        train_cfg = check_config(saved.train_cfg)
+        check_actor_weights(ckpt, train_cfg, args.checkpoint, "--checkpoint", saved.observation_groups)
         try:
             segments = parse_schedule(args.schedule)
         except ValueError as e:
@@ -254,16 +263,14 @@ def main(argv: list[str] | None = None) -> dict:
         total = sum(s.duration_s for s in segments)
         duration = 3600.0 if args.interactive or args.viewer else total  # the env's episode: no time-out
         terrain = parse_terrain(args.terrain) if args.terrain else None
-        cfg = resolve_env_cfg(args, duration, test_track=terrain is not None)
+        run = resolve_run(args, duration, test_track=terrain is not None)
+        run.train_cfg = train_cfg
+        cfg = run.env_cfg
         command = check_play_inputs(args, cfg, segments)
         check_memory(cfg, None, device)
     except (CLIError, ConfigError, ValueError) as e:
         fail("play", e)
-    from legged_gait.algo.run_files import checkpoint_task, describe_source, run_env_cfg
-
-    _, where = run_env_cfg(args.checkpoint, ckpt)
-    fallback = args.task or checkpoint_task(args.checkpoint, ckpt) or "go1_gaits"
-    source = describe_source(where, args.checkpoint, f"task {fallback}'s defaults")
+    source = run.describe_source()
     del ckpt
     quiet_warp()
 
@@ -277,7 +284,7 @@ def main(argv: list[str] | None = None) -> dict:
         args.plots = str(run_dir) if args.plots == RUN_DIR else args.plots
     try:
         with interruptible():  # Ctrl-C, kill -INT (also of a job started with `&`), SIGTERM
-            out = _play(args, cfg, terrain, segments, command, device, train_cfg, source, log)
+            out = _play(args, run, terrain, segments, command, device, source, log)
     except KeyboardInterrupt as e:  # before the first policy step: nothing measured, nothing written
         if run_dir is not None and not any(run_dir.iterdir()):
             run_dir.rmdir()
@@ -289,16 +296,17 @@ def main(argv: list[str] | None = None) -> dict:
     return out
 
 
-def _play(args: argparse.Namespace, cfg, terrain, segments, command, device: str, train_cfg, source: str, log) -> dict:
-    """Build the env, run the schedule (a ``KeyboardInterrupt`` during the rollout keeps what was measured), write the
-    outputs and print the JSON result; returns it (``interrupted``: the signal that stopped the rollout, if any)."""
-    from legged_gait.algo.policy_io import load_actor
+def _play(args: argparse.Namespace, run, terrain, segments, command, device: str, source: str, log) -> dict:
+    """Build the env of ``run`` (`legged_gait.tasks.run.Run`), run the schedule (a ``KeyboardInterrupt`` during the
+    rollout keeps what was measured), write the outputs and print the JSON result; returns it (``interrupted``: the
+    signal that stopped the rollout, if any)."""
     from legged_gait.analysis.play import interactive_segments, run_play
     from legged_gait.analysis.rollout import make_eval_env
 
+    cfg = run.env_cfg
     with stdout_to_stderr():
-        env = make_eval_env(cfg, terrain, device=device)
-        actor, it = load_actor(args.checkpoint, device, train_cfg=train_cfg)
+        env = make_eval_env(run, terrain, device=device)
+        actor, it = run.load_actor(device)
     log(f"[play] {args.checkpoint} (iteration {it}), env of {source}, {env.num_envs} worlds, {device}")
 
     video = None

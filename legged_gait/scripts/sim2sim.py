@@ -9,10 +9,11 @@ in the model's position actuators; its inputs are the IMU orientation (-> projec
 previous action and the controller's own gait clock (see ``legged_gait.analysis.sim2sim``). Prints (and with ``--out``
 writes) whether the robot stayed up and the velocity-tracking RMSE (true base velocity, scoring only). ``--policy``
 takes the TorchScript ``policy.pt``, the ``torch.export`` program ``policy.pt2`` or the deployable ``policy.onnx``
-(run in onnxruntime: ``pip install 'legged_gait[onnx]'``) of ``export_policy.py``. stdout holds the JSON result
-(strict JSON: a number that could not be measured is null); bad input (numbers that are not finite or lie outside
+(run in onnxruntime: ``pip install 'legged_gait[onnx]'``) of ``export_policy.py``; the observations are built in
+the layout its ``policy.json`` names (the trained run's table; an older export: the default). stdout holds the JSON
+result (strict JSON: a number that could not be measured is null); bad input (numbers that are not finite or lie outside
 the ranges the policy was trained on: the ``trained_ranges`` of its ``policy.json``, for an older export without them
-the ``env.yaml`` beside it or one folder up, else the go1_gaits defaults, said on stderr; a training checkpoint
+the ``env.yaml`` beside it or one folder up, else the default task's defaults, said on stderr; a training checkpoint
 instead of an export; outputs that cannot be written) is one line on stderr and exit code 2.
 """
 
@@ -151,16 +152,24 @@ def trained_ranges(policy_path: str, log=None):
 
 def trained_env_cfg(policy_path: str):
     """The env config the policy was trained in: ``env.yaml`` beside it (``resources/policies/<name>/``) or one
-    folder up (``logs/<task>/<run>/exported/``), else the ``go1_gaits`` task's defaults. Returns (cfg, source)."""
+    folder up (``logs/<task>/<run>/exported/``), else the default task's defaults. Returns (cfg, source)."""
+    from legged_gait.algo.run_files import env_yaml_near
     from legged_gait.envs.config import EnvCfg
-    from legged_gait.tasks import get_task
+    from legged_gait.tasks import DEFAULT_TASK, get_task
     from legged_gait.utils.config import load_yaml
 
-    here = Path(policy_path).resolve().parent
-    for path in (here / "env.yaml", here.parent / "env.yaml"):
-        if path.is_file():
-            return load_yaml(EnvCfg, path, validate=False), str(path)
-    return get_task("go1_gaits").env_cfg(), "the go1_gaits task's defaults"
+    path = env_yaml_near(policy_path)
+    if path is not None:
+        return load_yaml(EnvCfg, path, validate=False), str(path)
+    return get_task(DEFAULT_TASK).env_cfg(), f"the {DEFAULT_TASK} task's defaults"
+
+
+def policy_layout(policy_path: str):
+    """The observation layout the policy was trained on (`legged_gait.analysis.sim2sim.DeployLayout`): from its
+    ``policy.json`` (``export_policy.py`` writes the run's table), else (none, an older export) the default."""
+    from legged_gait.analysis.sim2sim import DeployLayout
+
+    return DeployLayout.from_policy_json(_policy_meta(policy_path)) or DeployLayout.default()
 
 
 def check_inputs(args: argparse.Namespace, cfg, source: str) -> tuple[float, float, float]:
@@ -221,6 +230,7 @@ def main(argv: list[str] | None = None) -> dict:
             video_path=args.video,
             log=lambda msg: print(msg, file=sys.stderr),
             action_scale=_policy_action_scale(args.policy),
+            layout=policy_layout(args.policy),
         )
     except (CLIError, ConfigError, ValueError, FileNotFoundError) as e:
         fail("sim2sim", e)

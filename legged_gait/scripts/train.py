@@ -60,6 +60,7 @@ from legged_gait.envs.memory import (  # noqa: F401  (re-exported: train.memory_
     check_memory,
     memory_estimate,
 )
+from legged_gait.tasks import DEFAULT_TASK  # noqa: F401  (re-exported: the task without --task)
 from legged_gait.utils.cli import (
     CLIError,
     check_checkpoint,
@@ -70,16 +71,11 @@ from legged_gait.utils.cli import (
 )
 from legged_gait.utils.config import (
     ConfigError,
-    apply_overrides,
-    check_config,
-    dump_yaml,
-    load_yaml,
     to_dict,
 )
 
 DEFAULT_LOG_ROOT = "logs"
 """Relative to the working directory (not inside the installed package)."""
-DEFAULT_TASK = "go1_gaits"
 CHECKPOINT_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict", "iter")
 # --device cpu without --num_envs: the task's 4096 envs would take minutes per iteration on a few cores; 512 envs
 # gave the most env steps/s on the 2-core dev machine (native MuJoCo backend, docs/benchmarks.md)
@@ -203,34 +199,6 @@ def _num_envs_override(overrides: list[str]) -> int | None:
     return value
 
 
-def _load_run_configs(run_dir: Path):
-    """(env_cfg, train_cfg) of a run directory, or None if it has neither file; ConfigError names a bad file (or
-    value). The cross-field checks are left to ``resolve_configs``, which checks the resolved configs once."""
-    from legged_gait.algo.config import TrainCfg
-    from legged_gait.envs.config import EnvCfg
-
-    env_yaml, train_yaml = run_dir / "env.yaml", run_dir / "train.yaml"
-    if not env_yaml.is_file() and not train_yaml.is_file():
-        return None
-    for f in (env_yaml, train_yaml):
-        if not f.is_file():
-            raise ConfigError(f"--resume: {f} is missing (the run directory has only one of env.yaml / train.yaml)")
-    return load_yaml(EnvCfg, env_yaml, validate=False), load_yaml(TrainCfg, train_yaml, validate=False)
-
-
-def _checkpoint_configs(state: dict, checkpoint: str):
-    """(env_cfg, train_cfg) saved inside a checkpoint (``configs``, since 2026-12-18), or None; called when the run
-    directory has neither env.yaml nor train.yaml, so `run_files` finds the saved ones."""
-    from legged_gait.algo.config import TrainCfg
-    from legged_gait.algo.run_files import run_env_cfg, run_train_cfg
-
-    env, _ = run_env_cfg(checkpoint, state)
-    if env is None:
-        return None
-    train, _ = run_train_cfg(checkpoint, state, validate=False)
-    return env, train if train is not None else TrainCfg()
-
-
 #: Fields that differ between runs of one task by design (sizes, seeds, names, evaluation worlds): not reported as a
 #: difference between a resumed run's configs and its task's.
 PER_RUN_FIELDS = (
@@ -273,18 +241,6 @@ def config_differences(run_env, run_train, task: str, run_raw: dict | None = Non
     return diffs, missing
 
 
-def _raw_run_files(run_dir: Path) -> dict:
-    """The run directory's env.yaml / train.yaml as plain mappings (for the fields they lack)."""
-    import yaml
-
-    out = {}
-    for key, name in (("env", "env.yaml"), ("train", "train.yaml")):
-        f = run_dir / name
-        data = yaml.safe_load(f.read_text()) if f.is_file() else None
-        out[key] = data if isinstance(data, dict) else {}
-    return out
-
-
 def _note_stale_configs(args: argparse.Namespace, env_cfg, train_cfg, raw: dict | None) -> None:
     """A plain resume trains the run's configs: say where they differ from the task's current ones."""
     diffs, missing = config_differences(env_cfg, train_cfg, args.task, raw)
@@ -320,20 +276,14 @@ def _grid_of_the_dataset(args: argparse.Namespace, env_cfg, train_cfg) -> None:
         )
 
 
-def _task_of_run_dir(checkpoint: Path) -> str | None:
-    """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
-    from legged_gait.tasks import list_tasks
-
-    name = checkpoint.resolve().parent.parent.name
-    return name if name in list_tasks() else None
-
-
 def resolve_configs(args: argparse.Namespace):
     """(env_cfg, train_cfg) from the task (or the resumed run), CLI flags and overrides; checked once, at the end.
 
-    Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task``.
+    Also checks the resumed checkpoint (``args.checkpoint`` holds it, loaded on the CPU) and sets ``args.task`` and
+    ``args.run`` (the `legged_gait.tasks.run.Run` whose configs these are: the env it builds, its files).
     """
-    from legged_gait.tasks import get_task, resolve_condition_grid, split_overrides, task_configs
+    from legged_gait.tasks import get_task, resolve_condition_grid
+    from legged_gait.tasks.run import Run, task_of_run_dir
 
     resolve_distributed(args)
     if args.device != "cpu" and not args.device.startswith("cuda"):
@@ -362,11 +312,11 @@ def resolve_configs(args: argparse.Namespace):
     if args.command_grids != "checkpoint" and args.resume is None:
         raise ConfigError("--command_grids: only with --resume (a fresh run starts from the initial cells)")
     args.checkpoint, args.notes = None, []
+    task = args.task
     if args.resume is not None:
         args.checkpoint = check_checkpoint(args.resume, "--resume", required=CHECKPOINT_KEYS)
-        ckpt_task = args.checkpoint.get("task") or _task_of_run_dir(Path(args.resume))
+        ckpt_task = args.checkpoint.get("task") or task_of_run_dir(args.resume)
         if args.task is None:
-            args.task = ckpt_task or DEFAULT_TASK
             if ckpt_task:
                 args.notes.append(f"--resume: task {ckpt_task} (from the checkpoint)")
         elif ckpt_task is not None and ckpt_task != args.task:
@@ -377,33 +327,29 @@ def resolve_configs(args: argparse.Namespace):
                     "configs from these weights"
                 )
             args.notes.append(f"--resume: weights of task {ckpt_task}, configs of --task {args.task} (--fresh_config)")
-    args.task = args.task or DEFAULT_TASK
-    get_task(args.task)  # unknown task: ConfigError naming it
-    run_cfgs, raw = None, None
-    if args.resume is not None and not args.fresh_config:
-        run_dir = Path(args.resume).parent
-        run_cfgs = _load_run_configs(run_dir)
-        if run_cfgs is not None:
-            raw = _raw_run_files(run_dir)
-        else:  # a checkpoint copied out of its run directory: the configs saved in it, else the task's (said)
-            run_cfgs = _checkpoint_configs(args.checkpoint, args.resume)
-            if run_cfgs is not None:
-                args.notes.append(f"--resume: the configs saved in {args.resume} (no env.yaml / train.yaml beside it)")
-                raw = args.checkpoint.get("configs")
-            else:
-                args.notes.append(
-                    f"--resume: neither env.yaml / train.yaml beside {args.resume} nor configs saved in it (a "
-                    f"checkpoint before 2026-12-18): training task {args.task}'s current configs"
-                )
-    if run_cfgs is not None:
-        env_cfg, train_cfg = run_cfgs
-        env_o, train_o = split_overrides(args.overrides)
-        apply_overrides(env_cfg, env_o, validate=False)
-        apply_overrides(train_cfg, train_o, validate=False)
-        if args.num_envs is not None:
-            env_cfg.num_envs = args.num_envs
+    if task is not None:
+        get_task(task)  # unknown task: ConfigError naming it
+    if args.resume is not None:
+        run = Run.from_checkpoint(
+            args.resume,
+            task,
+            args.overrides,
+            args.num_envs,
+            fresh_config=args.fresh_config,
+            state=args.checkpoint,
+            pair=True,
+        )
+        if run.source == "checkpoint":
+            args.notes.append(f"--resume: the configs saved in {args.resume} (no env.yaml / train.yaml beside it)")
+        elif run.source == "none":
+            args.notes.append(
+                f"--resume: neither env.yaml / train.yaml beside {args.resume} nor configs saved in it (a "
+                f"checkpoint before 2026-12-18): training task {run.task}'s current configs"
+            )
     else:
-        env_cfg, train_cfg = task_configs(args.task, args.overrides, num_envs=args.num_envs, validate=False)
+        run = Run.from_task(task, args.overrides, num_envs=args.num_envs, validate=False)
+    args.task, args.run = run.task, run
+    env_cfg, train_cfg = run.env_cfg, run.train_cfg
     if args.max_iterations is not None:
         train_cfg.runner.max_iterations = args.max_iterations
     if args.seed is not None:
@@ -418,11 +364,10 @@ def resolve_configs(args: argparse.Namespace):
         env_cfg.seed += args.rank
         env_cfg.terrain.seed += args.rank
     resolve_condition_grid(env_cfg, train_cfg)
-    if run_cfgs is not None:
+    if run.source in ("run_dir", "checkpoint"):
         _grid_of_the_dataset(args, env_cfg, train_cfg)
-        _note_stale_configs(args, env_cfg, train_cfg, raw)
-    check_config(env_cfg)
-    check_config(train_cfg)
+        _note_stale_configs(args, env_cfg, train_cfg, run.raw)
+    run.check()
     return env_cfg, train_cfg
 
 
@@ -484,14 +429,12 @@ def main(argv: list[str] | None = None) -> Path | None:
                 f"{resumed_dir}: {names}",
                 file=sys.stderr,
             )
-    from legged_gait.tasks import get_task
-
+    run = args.run
     seed_everything(train_cfg.seed)
     log_dir = None
     if args.rank == 0:  # the configs written are rank 0's (seeds without offset)
         log_dir = make_log_dir(args.log_root, args.task, train_cfg.runner.run_name)
-        dump_yaml(env_cfg, log_dir / "env.yaml")
-        dump_yaml(train_cfg, log_dir / "train.yaml")
+        run.write(log_dir)
     tag = f"[train rank {args.rank}/{args.world_size}]" if args.distributed else "[train]"
     where = f"logging to {log_dir}" if log_dir is not None else "rank 0 logs"
     print(f"{tag} task {args.task}, {env_cfg.num_envs} envs on {args.device}; {where}", flush=True)
@@ -500,13 +443,12 @@ def main(argv: list[str] | None = None) -> Path | None:
     try:
         try:
             t0 = time.time()
-            env = get_task(args.task).env_cls(env_cfg, device=args.device)
+            env = run.make_env(args.device)
             print(f"{tag} env ready in {time.time() - t0:.1f} s (includes kernel compilation)", flush=True)
             runner = GaitRunner(
                 env, train_cfg.to_rsl_rl_dict(), log_dir=None if log_dir is None else str(log_dir), device=args.device
             )
-            runner.task_name = args.task
-            runner.run_configs = {"env": to_dict(env_cfg), "train": to_dict(train_cfg)}
+            runner.task_name, runner.run_configs = run.task, run.configs()
             if args.resume:
                 # distributed: every rank loads the same checkpoint onto its own device
                 try:

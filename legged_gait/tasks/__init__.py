@@ -4,6 +4,10 @@ env config, train config) triple; ``go1/`` registers the Go1 gait tasks.
     env = make_env("go1_gaits", num_envs=64, device="cpu", overrides=["terrain.num_rows=4"])
     env_cfg, train_cfg = task_configs("go1_gaits", overrides=["env.seed=3", "algorithm.camp.batch_size=512"])
 
+A run (a new one of a task, or the one that wrote a checkpoint) is a :class:`~legged_gait.tasks.run.Run`
+(``tasks/run.py``; ``from legged_gait.tasks import Run`` imports it on first use: it loads the simulator's modules):
+its task, configs and observation table, the env it builds and the run directory's files.
+
 Overrides are ``key=value`` strings; keys start with ``env.`` or name a train-config field (``runner.``,
 ``algorithm.``, ``actor.``, ``critic.``, ``seed``). Unknown tasks and keys raise ``ConfigError``. Both are config
 boundaries: the resolved configs are checked once (``legged_gait.utils.config.check_config``).
@@ -19,10 +23,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from legged_gait.tasks.registry import _REGISTRY, Task, register
+from legged_gait.tasks.registry import _REGISTRY, DEFAULT_TASK, Task, register
 from legged_gait.utils.config import ConfigError, apply_overrides, check_config, ensure_checked
 
 __all__ = [
+    "DEFAULT_TASK",
+    "Run",
     "Task",
     "check_condition_grid_matches",
     "get_task",
@@ -148,6 +154,14 @@ def make_env(
     if task.observation_groups is not None and "observation_groups" not in env_kwargs:
         env_kwargs["observation_groups"] = task.observation_groups()
     return task.env_cls(env_cfg, device=device, **env_kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Run":  # on first use: tasks/run.py imports the env's modules (and mujoco)
+        from legged_gait.tasks.run import Run
+
+        return Run
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 _loaded = False

@@ -23,6 +23,9 @@ class Task:
     observation_groups: Callable[[], dict[str, Any]] | None = None
 
 
+#: The task of a tool given neither ``--task`` nor a checkpoint that recorded one.
+DEFAULT_TASK = "go1_gaits"
+
 _REGISTRY: dict[str, Task] = {}
 
 
