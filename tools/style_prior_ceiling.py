@@ -34,7 +34,7 @@ from legged_gait.algo.camp import (
 from legged_gait.algo.config import CAMPCfg
 from legged_gait.algo.style_prior import ceiling_summary, ceiling_table, expert_dataset, policy_condition_probs
 from legged_gait.envs.mdp.gait import GaitCfg
-from legged_gait.tasks import task_configs
+from legged_gait.tasks import DEFAULT_TASK, task_configs
 
 
 def measure(
@@ -42,7 +42,7 @@ def measure(
 ) -> dict:
     """Ceiling rows and summaries of the task config with ``overrides``; with ``train_steps``, also the r^s per
     condition of discriminators trained with either weighting (:func:`trained_style_rewards`)."""
-    env_cfg, train_cfg = task_configs("go1_gaits", overrides=overrides)
+    env_cfg, train_cfg = task_configs(DEFAULT_TASK, overrides=overrides)
     camp = train_cfg.algorithm.camp
     dataset = expert_dataset(camp, env_cfg.gait)  # as CAMPPPO builds it (expert_weighting of the config)
     probs = policy_condition_probs(env_cfg.gait, dataset.conditions)

@@ -10,8 +10,6 @@ from pathlib import Path
 
 import torch
 
-from legged_gait.utils.config import dump_yaml
-
 
 def write_random_checkpoint(out_dir: str | Path, task: str = "go1_gaits_flat", seed: int = 0) -> Path:
     """Write ``out_dir/model_0.pt`` (actor weights only, ``iter`` 0) with the task's configs; returns its path.
@@ -19,6 +17,7 @@ def write_random_checkpoint(out_dir: str | Path, task: str = "go1_gaits_flat", s
     Idempotent: an existing ``model_0.pt`` in ``out_dir`` is returned as is.
     """
     from legged_gait.algo.policy_io import build_actor
+    from legged_gait.algo.run_files import write_run_files
     from legged_gait.tasks import task_configs
 
     out = Path(out_dir)
@@ -29,8 +28,7 @@ def write_random_checkpoint(out_dir: str | Path, task: str = "go1_gaits_flat", s
     env_cfg, train_cfg = task_configs(task)
     torch.manual_seed(seed)
     actor = build_actor(train_cfg, "cpu")
-    dump_yaml(env_cfg, out / "env.yaml")
-    dump_yaml(train_cfg, out / "train.yaml")
+    write_run_files(out, env_cfg, train_cfg)
     tmp = path.with_name(path.name + ".tmp")
     torch.save({"actor_state_dict": actor.state_dict(), "iter": 0}, tmp)
     tmp.replace(path)

@@ -32,6 +32,7 @@ import mujoco
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
+from legged_gait.tasks import DEFAULT_TASK
 from legged_gait.utils.cli import json_text
 
 
@@ -267,13 +268,13 @@ class _ShapeEnv:
 
 
 def build_filled_algorithm(num_envs: int, steps_per_env: int, device: str, overrides: list[str], seed: int = 0):
-    """CAMPPPO of the go1_gaits train config (paper networks, CAMP on) with ``overrides`` (``algorithm.*`` keys of
+    """CAMPPPO of the default task's train config (paper networks, CAMP on) with ``overrides`` (``algorithm.*`` keys of
     `TrainCfg`), its storage filled by ``steps_per_env`` rollout steps of random observations (through ``act`` and
     ``process_env_step``: style rewards, replay inserts) and the returns computed: ready for ``update()``."""
     from legged_gait.algo.camp_ppo import CAMPPPO
     from legged_gait.tasks import task_configs
 
-    _, train_cfg = task_configs("go1_gaits", overrides=overrides)
+    _, train_cfg = task_configs(DEFAULT_TASK, overrides=overrides)
     train_cfg.runner.num_steps_per_env = steps_per_env
     cfg = train_cfg.to_rsl_rl_dict()
     cfg["multi_gpu"] = None
@@ -398,7 +399,7 @@ def main(argv: list[str] | None = None) -> None:
     ph.add_argument("--ctrl_noise", type=float, default=0.05, help="ctrl = key ctrl + this x N(0,1) (0: constant)")
     ph.add_argument("--backend", nargs="+", choices=["mujoco", "warp"], default=None, help=BACKEND_HELP)
     ev = sub.add_parser("env")
-    ev.add_argument("--task", default="go1_gaits")
+    ev.add_argument("--task", default=DEFAULT_TASK)
     ev.add_argument("--num_envs", type=int, nargs="+", default=[4096])
     ev.add_argument("--device", default="cuda:0")
     ev.add_argument("--steps", type=int, default=200)
@@ -477,7 +478,7 @@ def check_args(args: argparse.Namespace) -> None:
             task_configs(args.task, getattr(args, "overrides", []))
         elif args.mode == "learn":
             for v in args.variants or []:
-                task_configs("go1_gaits", [o for o in v.partition(":")[2].split(",") if o])
+                task_configs(DEFAULT_TASK, [o for o in v.partition(":")[2].split(",") if o])
     except ConfigError as e:
         text = str(e)
         if text.startswith("task:"):  # "task: 'nope' is not registered; ..."

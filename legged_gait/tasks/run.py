@@ -26,6 +26,7 @@ from legged_gait.algo import run_files
 from legged_gait.algo.config import TrainCfg
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group
+from legged_gait.tasks.configs import get_task, list_tasks, split_overrides, task_configs
 from legged_gait.tasks.registry import DEFAULT_TASK, Task
 from legged_gait.utils.config import apply_overrides, check_config, to_dict
 
@@ -37,15 +38,11 @@ RunSource = Literal["task", "run_dir", "checkpoint", "none"]
 
 def task_of_run_dir(checkpoint: str | Path) -> str | None:
     """Task of a checkpoint saved before checkpoints recorded it: ``<log_root>/<task>/<run>/model_<it>.pt``."""
-    from legged_gait.tasks import list_tasks
-
     name = Path(checkpoint).resolve().parent.parent.name
     return name if name in list_tasks() else None
 
 
 def _apply(env_cfg: EnvCfg, train_cfg: TrainCfg, overrides, num_envs: int | None) -> None:
-    from legged_gait.tasks import split_overrides
-
     env_o, train_o = split_overrides(list(overrides or []))
     apply_overrides(env_cfg, env_o, validate=False)
     apply_overrides(train_cfg, train_o, validate=False)
@@ -78,8 +75,6 @@ class Run:
         """A new run of task ``name`` (None: `DEFAULT_TASK`): defaults, ``num_envs``, then ``overrides`` (``env.*``
         and train keys, `tasks.split_overrides`), the condition grid of its CAMP dataset; checked once
         (``validate=False``: the caller changes the configs further and calls :meth:`check`)."""
-        from legged_gait.tasks import task_configs
-
         name = name or DEFAULT_TASK
         env_cfg, train_cfg = task_configs(name, list(overrides or []), num_envs=num_envs, validate=validate)
         return cls(name, env_cfg, train_cfg)
@@ -104,8 +99,6 @@ class Run:
         ``--fresh_config``, calibrate's ``--task``). ``state``: the loaded checkpoint, if the caller has it.
         ``pair``: the run directory must have both ``env.yaml`` and ``train.yaml`` or neither (a resume).
         """
-        from legged_gait.tasks import get_task
-
         path = Path(checkpoint)
         state = run_files.load_checkpoint_state(path) if state is None else state
         recorded = run_files.checkpoint_task(path, state) or task_of_run_dir(path)
@@ -139,8 +132,6 @@ class Run:
     @property
     def spec(self) -> Task:
         """The registered task."""
-        from legged_gait.tasks import get_task
-
         return get_task(self.task)
 
     @property
