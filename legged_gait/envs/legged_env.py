@@ -1,17 +1,16 @@
 """GaitEnv: the go1_gaits task as an `rsl_rl.env.VecEnv` on the mujoco-warp batch simulator.
 
-The env class assembles; the terms live in `legged_gait.envs.mdp` (gait clock, rewards, commands,
-curricula, randomization) and `legged_gait.envs.terrain`. One policy step:
+The env class assembles. The terms live in `legged_gait.envs.mdp` and read the env through the typed contract of
+`legged_gait.envs.data` (``env.data``: `RobotData`, frame-suffixed; ``env.commands``, ``env.gait``, ...):
+observations (`mdp.observations.OBSERVATION_GROUPS`), rewards (`mdp.rewards`), terminations (`mdp.terminations`),
+commands, curricula, randomization; the terrain in `legged_gait.envs.terrain`. Around them: the episode logger
+(`envs/episode_log.py`), the terrain curriculum's episodes (`envs/terrain_episodes.py`) and the play API
+(`envs/play.py`). One policy step:
 
     actions -> PD targets (ctrl view) -> BatchSim.step (captured graph, 4 substeps)
     -> RobotData from the zero-copy views -> gait clock -> terminations -> rewards
     -> masked resets (no index lists, no host sync) -> sim.forward (sensors of the reset worlds)
     -> observations
-
-The terms live in `legged_gait.envs.mdp` and read the env through the typed contract of
-`legged_gait.envs.data` (``env.data``: `RobotData`, frame-suffixed; ``env.commands``, ``env.gait``, ...):
-observations (`mdp.observations.OBSERVATION_GROUPS`), rewards (`mdp.rewards`), terminations
-(`mdp.terminations`), commands, curricula, randomization.
 
 Everything after the physics is batched torch code without host syncs; on CUDA it is captured once as two
 torch CUDA graphs (``cfg.sim.graph_env_step``: `_update_and_reset`, `_observe`) around the captured forward
@@ -26,7 +25,6 @@ adaptive group (terrain curriculum, gait generator). Membership is fixed for the
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import torch
@@ -36,32 +34,31 @@ from torch import Tensor
 
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.data import CONTACT_BODIES, MDPEnv, RobotData
+from legged_gait.envs.episode_log import EpisodeLogger
 from legged_gait.envs.mdp.commands import CommandSampler, curriculum_ids, gait_agreement
-from legged_gait.envs.mdp.curriculum import TerrainCurriculum, commanded_displacement
+from legged_gait.envs.mdp.curriculum import TerrainCurriculum
 from legged_gait.envs.mdp.gait import GaitClock
-from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group, ObservationManager
+from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, Group, ObservationManager, group_dim
 from legged_gait.envs.mdp.randomization import RANDOMIZED_FIELDS, DynamicsRandomizer
-from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, kernel_blend, lin_vel_error
-from legged_gait.envs.mdp.terminations import TERMINATION_CAUSES, TerminationManager
+from legged_gait.envs.mdp.rewards import RewardManager, ang_vel_error, lin_vel_error
+from legged_gait.envs.mdp.terminations import TerminationManager
+from legged_gait.envs.play import PlayAPI
 from legged_gait.envs.spec import NUM_ACTIONS
-from legged_gait.envs.terrain import TERRAIN_TYPES, HeightMap, Terrain, add_terrain_to_spec, generate_terrain
+from legged_gait.envs.step_graph import GRAPH_FLAG_KEY, GRAPH_WARMUP_STEPS, GraphedStep
+from legged_gait.envs.terrain import HeightMap, Terrain, add_terrain_to_spec, generate_terrain
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
+from legged_gait.envs.terrain_episodes import TerrainEpisodes
 from legged_gait.envs.worlds import apply_worlds
-from legged_gait.gaits import GAIT_NAMES, STANDING_ID
 from legged_gait.robots import go1
 from legged_gait.sim import make_sim
 from legged_gait.sim.scene import load_robot_spec
 from legged_gait.utils.config import ensure_checked
 from legged_gait.utils.math import quat_from_yaw, quat_to_mat, rotate_inverse, uniform, yaw_from_quat
 
-__all__ = ["TERMINATION_CAUSES", "GaitEnv", "terrain_summary"]
-#: Eager env steps before the post-physics graph is captured (warms the allocator and lazy buffers).
-GRAPH_WARMUP_STEPS = 3
-#: ``extras["log"]`` key (TensorBoard scalar): 1 while the env step runs (or warms up to run) as a CUDA graph, 0 eager.
-GRAPH_FLAG_KEY = "Perf/env_step_graph"
+__all__ = ["GRAPH_FLAG_KEY", "GRAPH_WARMUP_STEPS", "GaitEnv", "terrain_summary"]
 
 
-class GaitEnv(VecEnv):
+class GaitEnv(GraphedStep, PlayAPI, VecEnv):
     """Go1 learning many gaits on flat ground (common group) and terrains (adaptive group).
 
     Args:
@@ -127,22 +124,11 @@ class GaitEnv(VecEnv):
         # ---------------------------------------------------------------- terms
         self.gait = GaitClock(n, cfg.gait, device=dev)
         self.command_sampler = CommandSampler(n, cfg.commands, dt=self.dt, device=dev)
-        col_types = [TERRAIN_TYPES[int(t)] for t in self.terrain.col_types]  # one vocabulary (terrain/kinds.py)
-        self.terrain_curriculum = TerrainCurriculum(
-            self.terrain.num_rows,
-            self.terrain.num_cols,
-            n,
-            cfg.terrain_curriculum,
-            active=~self.is_common.cpu(),
-            column_types=col_types,
-            device=dev,
-            tile_size=cfg.terrain.tile_size,
-        )
         self.has_terrain = cfg.terrain.mesh_type == "terrain"
-        self.tile_origins = torch.as_tensor(self.terrain.tile_origins, dtype=torch.float32, device=dev)
-        self.flat_origins = torch.as_tensor(self.terrain.flat_origins, dtype=torch.float32, device=dev)
-        self._all_ids = torch.arange(n, device=dev)
-        self._flat_slot = self._all_ids % self.flat_origins.shape[0]
+        self.terrain_episodes = TerrainEpisodes(
+            self.terrain, cfg.terrain_curriculum, self.is_common, self.has_terrain, cfg.terrain.tile_size, dev
+        )
+        self.terrain_curriculum: TerrainCurriculum = self.terrain_episodes.curriculum
         self.reward_manager = RewardManager.from_cfg(cfg.rewards, self.dt, num_envs=n, device=dev)
         self.termination_manager = TerminationManager(cfg.termination, n, dev)
         self.observation_groups = dict(OBSERVATION_GROUPS if observation_groups is None else observation_groups)
@@ -156,25 +142,20 @@ class GaitEnv(VecEnv):
         self.commands = torch.zeros(n, 3, device=dev)
         self.command_held = torch.zeros(n, dtype=torch.bool, device=dev)  # worlds never resampling it (cfg.worlds)
         self.env_origins = torch.zeros(n, 3, device=dev)
-        self.spawn_xy = torch.zeros(n, 2, device=dev)  # where the episode started (terrain curriculum distance)
         self._episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
         # steps each episode has really run since its reset (rsl-rl randomizes episode_length_buf at the start of a
         # fresh run, so the first episodes are shorter than their episode_length_buf says)
         self._steps_alive = torch.zeros(n, dtype=torch.long, device=dev)
         self.time_outs = torch.zeros(n, dtype=torch.bool, device=dev)
         self.overflowed = torch.zeros(n, dtype=torch.bool, device=dev)
-        self._lin_err_sum = torch.zeros(n, device=dev)  # episode sum of ||v_xy^cmd - v_xy|| [m/s] (diagnostics)
         # policy steps since training started (drives the reward-kernel curriculum; saved with the checkpoint)
         self.common_step_counter = torch.zeros((), dtype=torch.long, device=dev)
-        # the episode's commanded displacement (world xy): sum of R(yaw_t) v_xy^cmd dt, the robot's own heading
-        self._cmd_disp_w = torch.zeros(n, 2, device=dev)
-        self._contact_sum = torch.zeros(n, device=dev)  # episode sum of the unweighted r^c (gait diagnostics)
         self._rewards = torch.zeros(n, device=dev)  # this step's r_t and dones, kept between the two graph stages
         self._dones = torch.zeros(n, dtype=torch.bool, device=dev)
-        self._camp_terminal = torch.zeros(n, 30, device=dev)
+        self._camp_terminal = torch.zeros(n, group_dim("camp_state", self.observation_groups), device=dev)
         self._push_steps = max(1, int(round(cfg.domain_rand.push_interval_s / self.dt)))
         self.extras: dict = {"log": {}}
-        self._ema_state: dict[str, Tensor] = {}
+        self.episode_log = EpisodeLogger(n, dev)
         self.forced_gait = False  # play/eval: keep the gait set by `set_gait`, don't resample on reset
         self._log_keys: list[str] | None = None
         self._post_graphs: tuple | None = None  # torch CUDA graphs of `_update_and_reset` and `_observe`
@@ -204,47 +185,6 @@ class GaitEnv(VecEnv):
     def get_observations(self) -> TensorDict:
         return self.obs
 
-    def step(self, actions: Tensor) -> tuple[TensorDict, Tensor, Tensor, dict]:
-        self._pre_physics(actions)
-        self.sim.step()
-        if self._post_graphs is None:
-            if self.use_env_graph:
-                if self._eager_steps < GRAPH_WARMUP_STEPS:  # warm-up: allocator, lazily built buffers, kernels
-                    self._eager_steps += 1
-                else:
-                    self._capture_or_fall_back()
-            elif self.cfg.sim.graph_env_step == "required":
-                raise RuntimeError(
-                    f"sim.graph_env_step='required': the env step cannot be CUDA-graphed on device {self.device} "
-                    "(graphs need CUDA); use true or false there"
-                )
-        if self._post_graphs is None:
-            obs, rewards, dones, extras = self._post_physics()
-            extras["log"][GRAPH_FLAG_KEY] = 1.0 if self.use_env_graph else 0.0  # 1 during the warm-up steps
-            return obs, rewards, dones, extras
-        update, observe = self._post_graphs
-        update.replay()
-        self.sim.forward(self._dones)
-        observe.replay()
-        return self._graph_outputs()
-
-    def _capture_or_fall_back(self) -> None:
-        """Capture the post-physics step; on failure say so once in the run's log (stdout) and in TensorBoard
-        (``Perf/env_step_graph`` = 0) and run eagerly from here on, or raise if ``sim.graph_env_step`` is
-        ``"required"``."""
-        try:
-            self._capture_post_physics()
-        except Exception as e:  # a capture-unsafe op (RuntimeError / torch.AcceleratorError), or anything else
-            self.use_env_graph, self._post_graphs, self._graph_out = False, None, None
-            why = f"CUDA graph capture of the env step failed: {type(e).__name__}: {e}"
-            if self.cfg.sim.graph_env_step == "required":
-                raise RuntimeError(f"sim.graph_env_step='required': {why}") from e
-            msg = f"[GaitEnv] WARNING: {why} -- running the env step eagerly (slower; {GRAPH_FLAG_KEY} = 0)"
-            print(msg, flush=True)  # the training log
-            print(msg, file=sys.stderr, flush=True)
-            return
-        print(f"[GaitEnv] env step captured as CUDA graphs after {self._eager_steps} eager steps", flush=True)
-
     def _pre_physics(self, actions: Tensor) -> None:
         """Actions -> PD targets and the external force (eager: a few kernels)."""
         cfg, d = self.cfg, self.data
@@ -254,37 +194,6 @@ class GaitEnv(VecEnv):
         d.last_joint_pos.copy_(d.joint_pos)
         self.sim.ctrl.copy_(self.nominal_joint_pos + self.action_scale * d.action)
         self.randomizer.apply_external_force(d.base_pos_w, d.base_rot_w)
-
-    def _post_physics(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
-        """The step after the physics, eagerly: `_update_and_reset`, forward pass, `_observe`."""
-        self._update_and_reset()
-        self.sim.forward(self._dones)
-        return self._observe()
-
-    def _capture_post_physics(self) -> None:
-        """Capture `_update_and_reset` and `_observe` as torch CUDA graphs. The physics of this step has been
-        launched (capturing executes nothing); the caller replays the graphs right after, around the forward
-        pass, which performs this step."""
-        stream = torch.cuda.current_stream(self.device)
-        update, observe = torch.cuda.CUDAGraph(), torch.cuda.CUDAGraph()
-        with torch.cuda.graph(update, stream=stream):
-            self._update_and_reset()
-        with torch.cuda.graph(observe, stream=stream):
-            out = self._observe()
-        self._post_graphs = (update, observe)
-        self._graph_out = out
-
-    def _graph_outputs(self) -> tuple[TensorDict, Tensor, Tensor, dict]:
-        """Copies of the graph's output buffers (they are overwritten by the next replay; rsl-rl keeps
-        references to observations across a step)."""
-        assert self._graph_out is not None and self._log_keys is not None
-        obs, rewards, dones, extras = self._graph_out
-        out_extras = {k: v.clone() for k, v in extras.items() if k != "log"}
-        log_buf = extras["log_buffer"].clone()
-        out_extras["log"] = {k: log_buf[i] for i, k in enumerate(self._log_keys)}
-        out_extras["log"][GRAPH_FLAG_KEY] = 1.0
-        out_extras.pop("log_buffer")
-        return obs.clone(), rewards.clone(), dones.clone(), out_extras
 
     def _update_and_reset(self) -> None:
         """State, terminations, rewards, resets, commands and pushes of the step just simulated (results in
@@ -310,17 +219,14 @@ class GaitEnv(VecEnv):
         if cfg.rewards.total == "sum" and cfg.rewards.termination_penalty > 0.0:
             rewards = rewards - cfg.rewards.termination_penalty * terminated.float()
         rewards = torch.where(lost, torch.zeros_like(rewards), rewards)
-        raw = self.reward_manager.raw
         lin_err, ang_err = lin_vel_error(self), ang_vel_error(self)
         agreement = gait_agreement(
             self.data.foot_force_w, self.gait.contact_des(), cfg.commands.contact_force_threshold
         )
         self.command_sampler.accumulate(lin_err, ang_err, agreement)
         self.command_sampler.set_fell(terminated & ~time_outs)
-        self._lin_err_sum += lin_err
-        self._cmd_disp_w += commanded_displacement(yaw_from_quat(self.data.base_quat_w), self.commands[:, :2], self.dt)
-        if "gait_contact" in raw:
-            self._contact_sum += raw["gait_contact"]
+        self.episode_log.accumulate(lin_err, self.reward_manager.raw)
+        self.terrain_episodes.step(yaw_from_quat(self.data.base_quat_w), self.commands[:, :2], self.dt)
 
         self._camp_terminal.copy_(self.observation_manager.group(self, "camp_state"))  # s_{t+1} before the reset
         self.extras = {"log": {}, "time_outs": self.time_outs.clone(), "overflowed": self.overflowed.clone()}
@@ -400,31 +306,20 @@ class GaitEnv(VecEnv):
         command and dynamics. Everything is masked tensor code; worlds outside ``mask`` are untouched."""
         n, dev, cfg = self.num_envs, self.device, self.cfg
         if log:
-            self._log_episodes(mask)
+            self.episode_log.log_ended(self, mask, self.extras["log"])
         # terrain curriculum from the episode that just ended (adaptive group): distance from the spawn point
-        if self.has_terrain:
-            run_fraction = self.run_fraction()
-            dist = torch.linalg.norm(self.data.base_pos_w[:, :2] - self.spawn_xy, dim=-1)
-            cmd_dist = torch.linalg.norm(self._cmd_disp_w, dim=-1)
-            up, down, judged = self.terrain_curriculum.judge(dist, cmd_dist, run_fraction)
-            whole = self.whole_episode()
-            up, down, judged = up & whole, down & whole, judged & whole
-            ended = mask & (self.episode_length_buf > 0)
-            self.terrain_curriculum.record(ended, up, down, judged)
-            self.terrain_curriculum.update(up & ended, down & ended)
-
+        ended = mask & (self.episode_length_buf > 0)
+        self.terrain_episodes.end_episodes(
+            ended, self.data.base_pos_w[:, :2], self.run_fraction(), self.whole_episode()
+        )
         # origins: adaptive envs on their tile, common envs on the flat area
-        if self.has_terrain:
-            tile = self.tile_origins[self.terrain_curriculum.levels, self.terrain_curriculum.types]
-            origin = torch.where(self.is_common.unsqueeze(-1), self.flat_origins[self._flat_slot], tile)
-        else:
-            origin = torch.zeros(n, 3, device=dev)
+        origin = self.terrain_episodes.origins(self.is_common)
         self.env_origins.copy_(torch.where(mask.unsqueeze(-1), origin, self.env_origins))
 
         # new state
         ic = cfg.init
         xy = self.env_origins[:, :2] + uniform((n, 2), -ic.xy_noise, ic.xy_noise, dev)
-        self.spawn_xy.copy_(torch.where(mask.unsqueeze(-1), xy, self.spawn_xy))
+        self.terrain_episodes.start_episodes(mask, xy)
         ground = self.height_map.query(xy) if self.has_terrain else torch.zeros(n, device=dev)
         qpos = self.home_qpos.expand(n, -1).clone()
         qpos[:, :2] = xy
@@ -446,9 +341,7 @@ class GaitEnv(VecEnv):
         self.data.last_action.masked_fill_(m1, 0.0)
         self.episode_length_buf.masked_fill_(mask, 0)
         self._steps_alive.masked_fill_(mask, 0)
-        for acc in (self._lin_err_sum, self._contact_sum):
-            acc.masked_fill_(mask, 0.0)
-        self._cmd_disp_w.masked_fill_(mask.unsqueeze(-1), 0.0)
+        self.episode_log.restart(mask)
 
     def whole_episode(self) -> Tensor:
         """(N,) bool: the episode started at step 0. rsl-rl starts a fresh run with random ``episode_length_buf``,
@@ -467,153 +360,47 @@ class GaitEnv(VecEnv):
         new = self.command_sampler.sample_where(mask, cids)
         self.commands.copy_(torch.where(mask.unsqueeze(-1), new, self.commands))
 
-    def _log_episodes(self, mask: Tensor) -> None:
-        """Episode statistics into ``extras["log"]`` as 0-dim tensors (no host sync).
-
-        The runner averages ``extras["log"]`` over the steps of an iteration, most of which end no episode;
-        episode quantities are therefore logged as a running mean (EMA over finished episodes, updated only
-        on steps where some env of the selection finished), curriculum quantities as they are.
-
-        Per gait (``walk`` .. ``bound``, ``standing``) and for the adaptive group: episode length [s],
-        mean lin velocity error ||v_xy^cmd - v_xy|| [m/s], contact-schedule match (mean unweighted r^c, 0 = perfect,
-        common gaits only) and the fraction of episodes that ended by each cause (``TERMINATION_CAUSES``).
-        """
-        log = self.extras["log"]
-        count = mask.float().sum()
-        for key, value in self.reward_manager.reset_where(mask).items():
-            log[key] = self._ema(key, value, count)
-        steps = self.episode_length_buf.clamp(min=1).float()
-        lin = self._lin_err_sum / steps
-        contact = self._contact_sum / steps
-        groups = {name: self.is_common & (self.gait.gait_id == gid) for gid, name in enumerate(GAIT_NAMES)}
-        groups["standing"] = self.is_common & (self.gait.gait_id == STANDING_ID)
-        groups["adaptive"] = ~self.is_common
-        causes = self.termination_manager.causes.float()
-        for name, sel in groups.items():
-            w = (mask & sel).float()
-            c = w.sum()
-            cc = c.clamp(min=1.0)
-            log[f"Gait_LinVelError/{name}"] = self._ema(f"Gait_LinVelError/{name}", (lin * w).sum() / cc, c)
-            log[f"Gait_Length_s/{name}"] = self._ema(f"Gait_Length_s/{name}", (steps * w).sum() / cc * self.dt, c)
-            if name not in ("adaptive", "standing"):
-                log[f"Gait_Contact/{name}"] = self._ema(f"Gait_Contact/{name}", (contact * w).sum() / cc, c)
-            ends = (causes * w.unsqueeze(-1)).sum(0) / cc
-            for i, cause in enumerate(TERMINATION_CAUSES):
-                log[f"Termination_{cause}/{name}"] = self._ema(f"Termination_{cause}/{name}", ends[i], c)
-        log["Episode/length_s"] = self._ema(
-            "Episode/length_s", (steps * mask).sum() / count.clamp(min=1.0) * self.dt, count
-        )
-        ends = (causes * mask.float().unsqueeze(-1)).sum(0) / count.clamp(min=1.0)
-        for i, cause in enumerate(TERMINATION_CAUSES):
-            log[f"Episode/termination_{cause}"] = self._ema(f"Episode/termination_{cause}", ends[i], count)
-        if self.cfg.terrain.mesh_type != "plane":  # the flat task has no terrain levels to report
-            log.update(self.terrain_curriculum.stats())
-        lin_term = self.cfg.rewards.terms.tracking_lin_vel
-        if lin_term.start_sigma > 0.0:
-            log["Curriculum/tracking_kernel_blend"] = kernel_blend(self.common_step_counter, lin_term.anneal_steps)
-        log.update(self.command_sampler.range_stats())
-        log["Episode/overflowed_worlds"] = self.overflowed.float().sum()
-
-    def _ema(self, key: str, value: Tensor, count: Tensor, rate: float = 0.05) -> Tensor:
-        """Running mean of ``value`` over steps with ``count > 0`` (first sample taken as is). The state is
-        updated in place (it is read again by the next captured step)."""
-        prev = self._ema_state.get(key)
-        if prev is None:  # a normal tensor even when first made under inference mode: later steps update it in place
-            with torch.inference_mode(False):
-                prev = self._ema_state[key] = torch.full((), float("nan"), device=self.device)
-        new = torch.where(torch.isnan(prev), value, prev + rate * (value - prev))
-        prev.copy_(torch.where(count > 0, new, prev))
-        return torch.nan_to_num(prev, nan=0.0)
-
-    # ------------------------------------------------------------------ play / evaluation API
-    def set_gait(
-        self,
-        gait: str,
-        freq: float | None = None,
-        stance: float | None = None,
-        height: float | None = None,
-        env_ids: Tensor | None = None,
-    ) -> None:
-        """Fix the gait of ``env_ids`` (all if None) for play/evaluation; resets no longer resample it."""
-        self.forced_gait = True
-        self.gait.set(env_ids, gait, freq=freq, stance=stance, height=height)
-        self._set_obs("gait", self.gait.gait_obs())  # the current observation shows the new gait at once
-        self._set_obs("camp_cond", self.gait.camp_cond())
-
-    def set_groups(self, is_common: Tensor) -> None:
-        """Reassign worlds to the common (gait encoder) or adaptive (gait generator) group (play/evaluation).
-
-        ``is_common (N,)`` bool: True = common group (``obs["group"] == 0``, z_t from the gait encoder under the
-        actor's ``"group"`` source), False = adaptive group (``obs["group"] == 1``, gait generator). Updates the
-        current observation at once. Spawn origins and command sampling of later resets follow the new groups;
-        the terrain curriculum's set of active worlds (training only) is left as built.
-        """
-        mask = torch.as_tensor(is_common, dtype=torch.bool, device=self.device).reshape(self.num_envs)
-        self.is_common.copy_(mask)
-        self.gait.is_common.copy_(mask)
-        self.num_common = int(mask.sum())  # a count from here on: common worlds need not be ids [0, num_common)
-        self._set_obs("group", (~self.is_common).float().unsqueeze(-1))
-
-    def reset(self, mask: Tensor | None = None) -> TensorDict:
-        """Reset the worlds in ``mask (N,)`` (None: all) now, as at construction: new origins (at the terrain
-        curriculum's current levels), states, gaits, commands and dynamics; the curricula do not judge the episodes cut
-        short and nothing is logged. Returns the observations. For tools (calibration replays) that set curriculum
-        state first; training never calls it."""
-        mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device) if mask is None else mask
-        self.episode_length_buf.masked_fill_(mask, 0)  # cut episodes are not judged
-        self._reset_where(mask, log=False)
-        self.sim.forward(mask)
-        self._refresh_state(reset_mask=mask)
-        self._compute_observations(reset_mask=mask)
-        return self.obs
-
-    def set_commands(self, commands: Tensor) -> None:
-        """Overwrite the velocity commands (N, 3) (play/evaluation; resampling still happens every segment
-        unless ``cfg.commands.resample_time_s`` is raised)."""
-        self.commands.copy_(commands.to(self.device).expand_as(self.commands))
-        self._set_obs("command", self.commands.clone())
-
-    def _set_obs(self, key: str, value: Tensor) -> None:
-        """Overwrite one observation group now: in place once the step is graph-captured (the graph keeps writing
-        the captured buffer), else by rebinding (observations made under ``torch.inference_mode`` cannot be
-        written in place outside it)."""
-        if self._post_graphs is not None:
-            self.obs[key].copy_(value)
-        else:
-            self.obs[key] = value
-
-    # ------------------------------------------------------------------ checkpointing of curricula
-    #: Per-env episode state restored on resume, so that the episodes in flight continue under the commands,
-    #: origins and spawn points they were scored against (``episode_length_buf`` included).
-    _EPISODE_STATE = (
-        "commands",
-        "env_origins",
-        "spawn_xy",
-        "episode_length_buf",
-        "_steps_alive",
-        "_lin_err_sum",
-        "_cmd_disp_w",
-    )
+    # ------------------------------------------------------------------ checkpoint state
+    #: Per-env episode state of the env restored on resume, so that the episodes in flight continue under the
+    #: commands and origins they were scored against; the spawn points and commanded displacements are the terrain
+    #: curriculum's (``terrain_curriculum``), the diagnostic sums the episode logger's (``episode_log``).
+    _EPISODE_STATE = ("commands", "env_origins", "episode_length_buf", "_steps_alive")
+    #: Checkpoints before the terrain curriculum and the logger owned theirs kept them in ``episode``: old key ->
+    #: (owner's state_dict key, its name there).
+    _LEGACY_EPISODE_KEYS = {
+        "spawn_xy": ("terrain_curriculum", "spawn_xy"),
+        "_cmd_disp_w": ("terrain_curriculum", "cmd_disp_w"),
+        "_lin_err_sum": ("episode_log", "lin_err_sum"),
+    }
 
     def state_dict(self) -> dict:
         return {
-            "terrain_curriculum": self.terrain_curriculum.state_dict(),
+            "terrain_curriculum": self.terrain_episodes.state_dict(),
             "command_sampler": self.command_sampler.state_dict(),
             "gait": self.gait.state_dict(),
             "episode": {name: getattr(self, name).clone() for name in self._EPISODE_STATE},
+            "episode_log": self.episode_log.state_dict(),
             "common_step_counter": self.common_step_counter.clone(),
         }
 
     def load_state_dict(self, state: dict) -> None:
         """Restore the curricula, gait clock and episode state. A state saved with another ``num_envs`` (resume
         CPU -> GPU, 1 -> N GPUs) loads too: per-env tensors are re-initialised, the command grids kept
-        (``TensorState``), episodes start afresh."""
-        self.terrain_curriculum.load_state_dict(state["terrain_curriculum"], per_env="reinit")
+        (``TensorState``), episodes start afresh. Older checkpoints' layouts load (``_LEGACY_EPISODE_KEYS``)."""
+        episode = dict(state.get("episode", {}))  # absent in checkpoints written before it existed
+        owners = {
+            "terrain_curriculum": dict(state["terrain_curriculum"]),
+            "episode_log": dict(state.get("episode_log", {})),
+        }
+        for old, (owner, name) in self._LEGACY_EPISODE_KEYS.items():
+            if old in episode:
+                owners[owner].setdefault(name, episode.pop(old))
+        self.terrain_episodes.load_state_dict(owners["terrain_curriculum"])
         self.command_sampler.load_state_dict(state["command_sampler"], per_env="reinit")
         self.gait.load_state_dict(state["gait"], per_env="reinit")
+        self.episode_log.load_state_dict(owners["episode_log"])
         if "common_step_counter" in state:  # absent before 2026-12-17: the kernel curriculum starts at the resume
             self.common_step_counter.copy_(state["common_step_counter"].to(self.device))
-        episode = state.get("episode", {})  # absent in checkpoints written before it existed
         if all(v.shape[0] == self.num_envs for v in episode.values()):  # other num_envs: episodes start afresh
             for name, value in episode.items():
                 current = getattr(self, name, None) if name in self._EPISODE_STATE else None

@@ -46,12 +46,15 @@ gives them one strict round trip:
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import functools
+import importlib
 import math
 import numbers
 import types
 import typing
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args, get_origin, get_type_hints
 
@@ -171,7 +174,10 @@ class AllowInf(Bound):
 
 
 def to_dict(cfg: Any) -> Any:
-    """Recursively turn a dataclass (or lists/dicts/tuples of them) into plain Python containers."""
+    """Recursively turn a dataclass (or lists/dicts/tuples of them) into plain Python containers; a function
+    (a ``Callable`` field, e.g. a reward term's ``func``) becomes its import path ``"module:name"``."""
+    if isinstance(cfg, types.FunctionType):
+        return function_path(cfg)
     if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
         return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
     if isinstance(cfg, dict):
@@ -179,6 +185,31 @@ def to_dict(cfg: Any) -> Any:
     if isinstance(cfg, list | tuple):
         return [to_dict(v) for v in cfg]
     return cfg
+
+
+def function_path(fn: Callable[..., Any]) -> str:
+    """``"module:qualname"`` of a function (how a ``Callable`` field is written to YAML; :func:`resolve_function`
+    reads it back)."""
+    return f"{fn.__module__}:{fn.__qualname__}"
+
+
+def resolve_function(path: str, value: Any) -> Callable[..., Any]:
+    """A ``Callable`` field's value: a callable as it is, or the function named by an import path
+    ``"module:name"`` (as :func:`to_dict` writes it); ConfigError naming ``path`` otherwise."""
+    if callable(value):
+        return value
+    if not isinstance(value, str) or value.count(":") != 1:
+        raise ConfigError(f"{path}: expected a function or its import path 'module:name', got {value!r}")
+    module_name, qualname = value.split(":")
+    try:
+        obj: Any = importlib.import_module(module_name)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f"{path}: cannot import {value!r} ({type(e).__name__}: {e})") from None
+    if not callable(obj):
+        raise ConfigError(f"{path}: {value!r} is not a function")
+    return obj
 
 
 def _join(prefix: str, name: str) -> str:
@@ -205,6 +236,8 @@ def _check_value(path: str, tp: Any, value: Any, allow_inf: bool = False) -> Any
             if isinstance(bound, Bound):
                 bound.check(path, value)
         return value
+    if origin is collections.abc.Callable:
+        return resolve_function(path, value)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:

@@ -161,7 +161,7 @@ def test_terrain_env_runs_two_seconds_without_nans(terrain_env):
     assert "Episode_Reward/tracking_lin_vel" in log and "Curriculum/terrain_level_mean" in log
     # adaptive envs stand on their terrain tiles, common envs on the flat area
     adaptive = ~env.is_common
-    assert (env.env_origins[adaptive, 0] < env.flat_origins[:, 0].min()).all() or (
+    assert (env.env_origins[adaptive, 0] < env.terrain_episodes.flat_origins[:, 0].min()).all() or (
         env.env_origins[adaptive, 1] != env.env_origins[~adaptive][0, 1]
     ).any()
 

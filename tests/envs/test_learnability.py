@@ -149,8 +149,10 @@ def test_resume_restores_the_episodes_in_flight():
     state = a.state_dict()
     b = make_env("go1_gaits_flat", num_envs=4, device="cpu", overrides=["seed=7"])
     b.load_state_dict(state)
-    for name in ("commands", "env_origins", "spawn_xy", "episode_length_buf"):
+    for name in ("commands", "env_origins", "episode_length_buf"):
         torch.testing.assert_close(getattr(b, name), getattr(a, name))
+    for name in ("spawn_xy", "cmd_disp_w"):  # the terrain curriculum's episode state
+        torch.testing.assert_close(getattr(b.terrain_episodes, name), getattr(a.terrain_episodes, name))
     torch.testing.assert_close(b.get_observations()["command"], a.commands)
     c = make_env("go1_gaits_flat", num_envs=2, device="cpu")  # another env count: episodes start afresh
     c.load_state_dict(

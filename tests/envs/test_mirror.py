@@ -16,7 +16,7 @@ import torch
 from tensordict import TensorDict
 
 from legged_gait.envs.mdp.observations import OBSERVATION_GROUPS, HistoryGroup, ObsGroup
-from legged_gait.envs.mdp.rewards import REWARD_TERMS
+from legged_gait.envs.mdp.rewards import RewardCfg
 from legged_gait.envs.mirror import (
     augment_mirror,
     group_mirror,
@@ -300,11 +300,12 @@ def test_observations_rewards_and_physics_commute_with_the_mirror(mirror_env):
         _close(env.sim.qvel[dst], mirror_qvel(env.sim.qvel[src]), f"{when}: qvel", **PHYS_TOL)
         # (a) observations, every group column by column
         _assert_observations_mirror(obs, src, dst, when)
-        # (b) rewards: every term of the manager and every registered term (zero-weight ones too), and the total
+        # (b) rewards: every term of the manager and every term of the reward table (zero-weight ones too), and the total
         for term, raw in env.reward_manager.raw.items():
             _close(raw[dst], raw[src], f"{when}: reward {term}", **OBS_TOL)
-        for term, fn in REWARD_TERMS.items():
-            r = fn(env)
+        for term, cfg in RewardCfg().term_dict().items():
+            assert cfg.func is not None
+            r = cfg.func(env)
             _close(r[dst], r[src], f"{when}: reward function {term}", **OBS_TOL)
         _close(rewards[dst], rewards[src], f"{when}: total reward", **OBS_TOL)
     # the robots moved: the test compared a trajectory, not a resting pose

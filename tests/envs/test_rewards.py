@@ -22,7 +22,7 @@ DT = 0.02
 
 def terms(**weights: float) -> dict[str, RewardTermCfg]:
     """The task's term configs (parameters at their defaults) with the given weights; unknown names get a plain
-    `RewardTermCfg` (the manager must reject them)."""
+    `RewardTermCfg` without a function (the manager must reject them)."""
     table = RewardCfg().term_dict()
     out = {}
     for name, w in weights.items():
@@ -143,7 +143,7 @@ def test_dt_scaling_and_total_is_sum_of_terms():
 def test_manager_skips_zero_scales_and_rejects_unknown_terms():
     mgr = RewardManager(terms(torques=-1e-4, collision=0.0), DT)
     assert mgr.term_names == ["torques"]
-    with pytest.raises(ConfigError, match="jump"):
+    with pytest.raises(ConfigError, match=r"jump\.func"):
         RewardManager(terms(jump=1.0), DT)
 
     @dataclass
@@ -151,7 +151,7 @@ def test_manager_skips_zero_scales_and_rejects_unknown_terms():
         sigmaa: float = 1.0  # the function's parameter is "sigma"
 
     with pytest.raises(ConfigError, match="sigmaa"):
-        RewardManager({"tracking_lin_vel": Misspelt(weight=1.0)}, DT)
+        RewardManager({"tracking_lin_vel": Misspelt(func=R.tracking_lin_vel, weight=1.0)}, DT)
 
 
 def test_episode_sums_and_reset():
@@ -209,7 +209,8 @@ def test_cfg_overrides_merge_and_validate():
 def test_every_term_config_matches_its_function():
     """Each term config's parameters are its function's keyword arguments, with the same defaults."""
     for name, term in RewardCfg().term_dict().items():
-        fn = R.get_reward_fn(name)
+        fn = term.func
+        assert fn is not None and fn.__name__ == name, name  # the paper's terms: the function of the same name
         sig = inspect.signature(fn).parameters
         for key, value in term_params(term).items():
             assert key in sig, (name, key)
@@ -305,31 +306,24 @@ def test_the_penalty_side_comes_from_the_term_config():
     no hand-kept list of signed terms."""
     assert not hasattr(R, "SIGNED_TERMS")
 
-    @R.reward_term
     def toy_cost(env) -> torch.Tensor:  # a cost written as a reward: <= 0, weight +1
         return -torch.ones(env.num_envs)
 
-    try:
-        env = make_env()
-        env.commands[:, 0] = 0.0  # perfect tracking: r_+ = 1 x dt
-        cost = {"toy_cost": RewardTermCfg(weight=1.0, values="nonpositive")}
-        mgr = RewardManager({**terms(tracking_lin_vel=1.0), **cost}, DT, total="positive_exp", sigma_neg=0.02)
-        assert mgr.penalties == {"toy_cost"}
-        total = mgr.compute(env)
-        torch.testing.assert_close(total, torch.full((2,), DT * math.exp(-DT / 0.02)))
-        # the same function declared as a reward (the default) would be added to r_+
-        plain = RewardManager(
-            {**terms(tracking_lin_vel=1.0), "toy_cost": RewardTermCfg(weight=1.0)}, DT, total="positive_exp"
-        )
-        assert plain.penalties == set()
-        assert (
-            RewardTermCfg(weight=-0.1).is_penalty()
-            and not RewardTermCfg(weight=-0.1, values="nonpositive").is_penalty()
-        )
-        assert RewardCfg().terms.gait_contact.is_penalty()  # r^c: weight +1, values in [-4, 0]
-        assert "values" not in term_params(RewardCfg().terms.gait_contact)
-    finally:
-        R.REWARD_TERMS.pop("toy_cost")
+    env = make_env()
+    env.commands[:, 0] = 0.0  # perfect tracking: r_+ = 1 x dt
+    cost = {"toy_cost": RewardTermCfg(func=toy_cost, weight=1.0, values="nonpositive")}
+    mgr = RewardManager({**terms(tracking_lin_vel=1.0), **cost}, DT, total="positive_exp", sigma_neg=0.02)
+    assert mgr.penalties == {"toy_cost"}
+    total = mgr.compute(env)
+    torch.testing.assert_close(total, torch.full((2,), DT * math.exp(-DT / 0.02)))
+    # the same function declared as a reward (the default) would be added to r_+
+    plain = RewardManager(
+        {**terms(tracking_lin_vel=1.0), "toy_cost": RewardTermCfg(func=toy_cost, weight=1.0)}, DT, total="positive_exp"
+    )
+    assert plain.penalties == set()
+    assert RewardTermCfg(weight=-0.1).is_penalty() and not RewardTermCfg(weight=-0.1, values="nonpositive").is_penalty()
+    assert RewardCfg().terms.gait_contact.is_penalty()  # r^c: weight +1, values in [-4, 0]
+    assert "values" not in term_params(RewardCfg().terms.gait_contact)
 
 
 @pytest.mark.parametrize("term", ["tracking_lin_vel", "tracking_ang_vel", "gait_contact"])

@@ -90,6 +90,8 @@ def _persistent_buffers(env) -> dict[str, int]:
         "gait": env.gait,
         "commands": env.command_sampler,
         "terrain": env.terrain_curriculum,
+        "terrain_episodes": env.terrain_episodes,
+        "episode_log": env.episode_log,
         "rand": env.randomizer,
         "data": env.data,
         "terminations": env.termination_manager,
@@ -101,7 +103,7 @@ def _persistent_buffers(env) -> dict[str, int]:
                 ptrs[f"{prefix}.{k}"] = v.data_ptr()
     for k, v in env.reward_manager.episode_sums.items():
         ptrs[f"rewards.{k}"] = v.data_ptr()
-    for k, v in env._ema_state.items():
+    for k, v in env.episode_log.ema_state.items():
         ptrs[f"ema.{k}"] = v.data_ptr()
     for k, v in env.observation_manager.history.items():
         ptrs[f"history.{k}"] = v.data_ptr()
@@ -210,10 +212,10 @@ def test_logging_state_is_complete_after_the_first_step():
     """What a captured step logs and keeps must exist before the capture (after the eager warm-up steps)."""
     e = make_env("go1_gaits", num_envs=4, device="cpu", overrides=["sim.backend=warp", "terrain.num_rows=2"])
     e.step(torch.zeros(4, 12))
-    ema, log = set(e._ema_state), set(e.extras["log"])
+    ema, log = set(e.episode_log.ema_state), set(e.extras["log"])
     for _ in range(3):
         e.step(torch.zeros(4, 12))
-        assert set(e._ema_state) == ema and set(e.extras["log"]) == log
+        assert set(e.episode_log.ema_state) == ema and set(e.extras["log"]) == log
 
 
 def test_post_physics_makes_no_tensor_from_host_data(env):

@@ -11,20 +11,12 @@ from legged_gait.envs.mdp.commands import (
 )
 from legged_gait.envs.mdp.curriculum import TERRAIN_TYPES, TerrainCurriculum, TerrainCurriculumCfg
 from legged_gait.envs.mdp.gait import GaitCfg, GaitClock, advance_phase, contact_schedule
-from legged_gait.envs.mdp.rewards import (
-    REWARD_TERMS,
-    RewardCfg,
-    RewardManager,
-    RewardTermCfg,
-    RewardTerms,
-    get_reward_fn,
-)
+from legged_gait.envs.mdp.rewards import RewardCfg, RewardManager, RewardTermCfg, RewardTerms, reward_term
 
 __all__ = [
     "AGILE_CID",
     "CURRICULUM_NAMES",
     "FIXED_CID",
-    "REWARD_TERMS",
     "STANDING_CID",
     "TERRAIN_TYPES",
     "CommandCfg",
@@ -40,5 +32,5 @@ __all__ = [
     "advance_phase",
     "contact_schedule",
     "curriculum_ids",
-    "get_reward_fn",
+    "reward_term",
 ]

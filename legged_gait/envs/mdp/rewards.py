@@ -1,10 +1,13 @@
 """Reward terms (paper, Table "Reward terms used for learning multiple gaits") and their manager.
 
 One function per term, ``<name>(env, **params) -> Tensor (N,)``, *unweighted*; penalties return a
-non-negative cost and get a negative weight (legged_gym convention). Each term's weight and parameters sit
-together in ``RewardCfg.terms.<name>`` (a `RewardTermCfg`: ``rewards.terms.tracking_lin_vel.sigma=0.25``).
-``RewardManager`` finds the functions by name, multiplies them by ``weight * dt`` and combines them
-(``RewardCfg.total``). The style reward r^s (weight 0.5) is added by the algorithm (``algo/camp_ppo.py``).
+non-negative cost and get a negative weight (legged_gym convention). A term's config (`RewardTermCfg`, one entry of
+``RewardCfg.terms``) holds its function (``func``, as an observation term's `ObsTerm.func` and a termination term's
+`TerminationTerm.func`), its weight and its parameters: ``rewards.terms.tracking_lin_vel.sigma=0.25``.
+``RewardManager`` calls each ``func`` with the term's parameters, multiplies it by ``weight * dt`` and combines the
+terms (``RewardCfg.total``). A task adds a term in its own file: a `RewardTerms` subclass with one more field
+(``RewardTermCfg(func=my_term, weight=...)``). The style reward r^s (weight 0.5) is added by the algorithm
+(``algo/camp_ppo.py``).
 
 Norms: the paper's, ``||x||_2`` (not squared), for the tracking kernels, the joint position change, the
 base height and the contact terms. Two terms keep the squared norm on purpose: the torque (1e-4) and joint
@@ -19,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -32,20 +34,6 @@ from legged_gait.envs.data import MDPEnv
 from legged_gait.utils.config import ConfigError, Ge, Gt, Ordered
 
 RewardFn = Callable[..., Tensor]
-REWARD_TERMS: dict[str, RewardFn] = {}
-
-
-def reward_term(fn: RewardFn) -> RewardFn:
-    """Register ``fn`` under its name so the manager can find it (also usable by other modules)."""
-    REWARD_TERMS[fn.__name__] = fn
-    return fn
-
-
-def get_reward_fn(name: str) -> RewardFn:
-    """The registered reward function called ``name``; ConfigError naming the term if there is none."""
-    if name not in REWARD_TERMS:
-        raise ConfigError(f"rewards.terms.{name}: no reward function of that name; known: {sorted(REWARD_TERMS)}")
-    return REWARD_TERMS[name]
 
 
 # ---------------------------------------------------------------- r^g: task
@@ -85,12 +73,6 @@ def annealed_kernel(
     return final * w + tracking_kernel(err, start_sigma, True) * (1.0 - w)
 
 
-def tracking_reward_at(error: float, sigma: float, squared: bool) -> float:
-    """The kernel's value at a velocity error [m/s or rad/s] (for docs and tests of the kernels)."""
-    return math.exp(-(error**2 if squared else error) / sigma)
-
-
-@reward_term
 def tracking_lin_vel(
     env: MDPEnv,
     sigma: float = 0.15,
@@ -104,7 +86,6 @@ def tracking_lin_vel(
     return annealed_kernel(lin_vel_error(env), sigma, squared, start_sigma, anneal_steps, env)
 
 
-@reward_term
 def tracking_ang_vel(
     env: MDPEnv,
     sigma: float = 0.15,
@@ -119,37 +100,31 @@ def tracking_ang_vel(
 # ---------------------------------------------------------------- r^l: regularisation (costs >= 0)
 
 
-@reward_term
 def torques(env: MDPEnv) -> Tensor:
     """sum_j tau_j^2 [N^2 m^2] (squared: the weight is walk-these-ways' for the square). Weight -1e-4."""
     return torch.sum(torch.square(env.data.joint_torque), dim=1)
 
 
-@reward_term
 def dof_acc(env: MDPEnv) -> Tensor:
     """sum_j qdd_j^2 with qdd = (qd_t - qd_{t-1}) / dt [rad^2/s^4] (squared: legged_gym's weight). Weight -2.5e-7."""
     return torch.sum(torch.square((env.data.joint_vel - env.data.last_joint_vel) / env.dt), dim=1)
 
 
-@reward_term
 def dof_pos_change(env: MDPEnv) -> Tensor:
     """||q_{t-1} - q_t||_2 [rad], the joint position change over one policy step (paper). Weight -0.1."""
     return torch.linalg.norm(env.data.last_joint_pos - env.data.joint_pos, dim=1)
 
 
-@reward_term
 def action_rate(env: MDPEnv) -> Tensor:
     """sum_j (a_{t-1,j} - a_{t,j})^2 (legged_gym's action rate; not in the paper, weight 0 by default)."""
     return torch.sum(torch.square(env.data.last_action - env.data.action), dim=1)
 
 
-@reward_term
 def base_height(env: MDPEnv) -> Tensor:
     """|h_b^cmd - h_b| [m], h_b^cmd from the gait clock (0.3 m for the adaptive group). Weight -1.0."""
     return torch.abs(env.gait.height_cmd - env.data.base_height)
 
 
-@reward_term
 def collision(env: MDPEnv, threshold: float = 0.1) -> Tensor:
     """Number of penalised bodies (trunk, thighs, calves) with contact force norm > ``threshold`` [N]. Weight -0.1."""
     return torch.sum((torch.norm(env.data.contact_force_w, dim=-1) > threshold).float(), dim=1)
@@ -170,7 +145,6 @@ def foot_slip_cost(foot_vel: Tensor, contact_des: Tensor, sigma: float) -> Tenso
     return torch.sum(contact_des * (1.0 - torch.exp(-v / sigma)), dim=1)
 
 
-@reward_term
 def gait_contact(env: MDPEnv, force_sigma: float = 50.0, vel_sigma: float = 1.25) -> Tensor:
     """The paper's r^c in [-4, 0] (walk-these-ways' shaped contact terms, summed over legs, not averaged).
 
@@ -189,9 +163,12 @@ def gait_contact(env: MDPEnv, force_sigma: float = 50.0, vel_sigma: float = 1.25
 
 @dataclass
 class RewardTermCfg:
-    """One reward term: its weight (sign included; 0 disables it) and, in subclasses, its function's parameters
-    (every field but ``weight``, ``common_only`` and ``values`` is passed to the term function by name)."""
+    """One reward term: its function, its weight (sign included; 0 disables it) and, in subclasses, the function's
+    parameters (every field but ``func``, ``weight``, ``common_only`` and ``values`` is passed to ``func`` by name)."""
 
+    # the term's function, func(env, **params) -> (N,) unweighted (env.yaml: its import path "module:name");
+    # a term with a nonzero weight needs one
+    func: RewardFn | None = None
     weight: float = 0.0  # multiplies the term's value (sign included; 0 disables the term); x dt per step
     common_only: bool = False  # True: zeroed for the adaptive group (the gait terms)
     # the sign of the function's values: "nonnegative" (a reward, or a cost with a negative weight, the legged_gym
@@ -233,24 +210,27 @@ class GaitContactTermCfg(RewardTermCfg):
     values: Literal["nonnegative", "nonpositive"] = "nonpositive"  # r^c in [-4, 0], weight +1: a penalty
 
 
-def _term(cls: type[RewardTermCfg], weight: float, **params: Any):
-    return field(default_factory=lambda: cls(weight=weight, **params))
+def reward_term(func: RewardFn, weight: float, cls: type[RewardTermCfg] = RewardTermCfg, **params: Any) -> Any:
+    """A `RewardTerms` field: the term ``func`` with its ``weight`` and parameters (``cls``: its config class)."""
+    return field(default_factory=lambda: cls(func=func, weight=weight, **params))
 
 
 @dataclass
 class RewardTerms:
-    """The paper's reward table, one entry per term (name = the term function): weight and parameters together.
-    r^s (0.5) lives in the algorithm (``algorithm.camp.style_reward_weight``)."""
+    """The paper's reward table, one entry per term (its name: the logged ``Episode_Reward/<name>``): function,
+    weight and parameters together. A task adds a term by subclassing it with one more field
+    (``my_term: RewardTermCfg = reward_term(my_term, 0.1)``). r^s (0.5) lives in the algorithm
+    (``algorithm.camp.style_reward_weight``)."""
 
-    tracking_lin_vel: TrackingTermCfg = _term(TrackingTermCfg, 1.0)
-    tracking_ang_vel: TrackingTermCfg = _term(TrackingTermCfg, 0.5)
-    torques: RewardTermCfg = _term(RewardTermCfg, -1e-4)
-    dof_acc: RewardTermCfg = _term(RewardTermCfg, -2.5e-7)
-    dof_pos_change: RewardTermCfg = _term(RewardTermCfg, -0.1)
-    action_rate: RewardTermCfg = _term(RewardTermCfg, 0.0)  # not in the paper
-    base_height: RewardTermCfg = _term(RewardTermCfg, -1.0)
-    collision: CollisionTermCfg = _term(CollisionTermCfg, -0.1)
-    gait_contact: GaitContactTermCfg = _term(GaitContactTermCfg, 1.0)
+    tracking_lin_vel: TrackingTermCfg = reward_term(tracking_lin_vel, 1.0, TrackingTermCfg)
+    tracking_ang_vel: TrackingTermCfg = reward_term(tracking_ang_vel, 0.5, TrackingTermCfg)
+    torques: RewardTermCfg = reward_term(torques, -1e-4)
+    dof_acc: RewardTermCfg = reward_term(dof_acc, -2.5e-7)
+    dof_pos_change: RewardTermCfg = reward_term(dof_pos_change, -0.1)
+    action_rate: RewardTermCfg = reward_term(action_rate, 0.0)  # not in the paper
+    base_height: RewardTermCfg = reward_term(base_height, -1.0)
+    collision: CollisionTermCfg = reward_term(collision, -0.1, CollisionTermCfg)
+    gait_contact: GaitContactTermCfg = reward_term(gait_contact, 1.0, GaitContactTermCfg)
 
 
 RewardTotal = Literal["positive_exp", "sum", "clip_positive"]
@@ -318,6 +298,12 @@ class RewardCfg:
         )
         return data
 
+    def validate(self) -> None:
+        """Every term with a weight has a function."""
+        for name, term in self.term_dict().items():
+            if term.weight != 0.0 and term.func is None:
+                raise ConfigError(f"terms.{name}.func: a term with a nonzero weight needs a function")
+
     def term_dict(self) -> dict[str, RewardTermCfg]:
         """{term name: its config}, in table order."""
         return {f.name: getattr(self.terms, f.name) for f in dataclasses.fields(self.terms)}
@@ -328,8 +314,9 @@ class RewardCfg:
 
 
 def term_params(term: RewardTermCfg) -> dict[str, Any]:
-    """The keyword arguments a term's config passes to its function (all fields but the weight, group and sign)."""
-    manager_fields = ("weight", "common_only", "values")
+    """The keyword arguments a term's config passes to its function (all fields but the function, weight, group and
+    sign)."""
+    manager_fields = ("func", "weight", "common_only", "values")
     return {f.name: getattr(term, f.name) for f in dataclasses.fields(term) if f.name not in manager_fields}
 
 
@@ -344,8 +331,8 @@ class RewardManager:
     in ``episode_sums``; the unweighted values of the last step in ``raw``.
 
     Args:
-        terms: {term name: `RewardTermCfg`} (e.g. ``RewardCfg.term_dict()``); zero weights are skipped, unknown
-            names and parameters raise ConfigError.
+        terms: {term name: `RewardTermCfg`} (e.g. ``RewardCfg.term_dict()``); zero weights are skipped; a term
+            without a function, or with parameters its function does not take, raises ConfigError.
         dt: policy step [s].
         num_envs, device: allocate the episode sums now; otherwise at the first ``compute``.
     """
@@ -369,7 +356,7 @@ class RewardManager:
         self.scales = {name: float(t.weight) for name, t in active.items()}
         self.common_only = {name for name, t in active.items() if t.common_only}
         self.penalties = {name for name, t in active.items() if t.is_penalty()}  # from each term's config
-        self.functions = {name: self._bind(name, term_params(t)) for name, t in active.items()}
+        self.functions = {name: self._bind(name, t) for name, t in active.items()}
         self.episode_sums: dict[str, Tensor] = {}
         self.raw: dict[str, Tensor] = {}
         if num_envs is not None:
@@ -381,9 +368,12 @@ class RewardManager:
         return cls(cfg.term_dict(), dt, num_envs=num_envs, device=device, total=cfg.total, sigma_neg=cfg.sigma_neg)
 
     @staticmethod
-    def _bind(name: str, kwargs: dict[str, Any]) -> Callable[[Any], Tensor]:
-        """The function of term ``name`` with its keyword arguments bound; ConfigError on unknown arguments."""
-        fn = get_reward_fn(name)
+    def _bind(name: str, term: RewardTermCfg) -> Callable[[Any], Tensor]:
+        """The function of term ``name`` with its keyword arguments bound; ConfigError without a function or on
+        unknown arguments."""
+        fn, kwargs = term.func, term_params(term)
+        if fn is None:
+            raise ConfigError(f"rewards.terms.{name}.func: the term has a weight but no function")
         accepted = set(inspect.signature(fn).parameters) - {"env"}
         unknown = set(kwargs) - accepted
         if unknown:

@@ -1,8 +1,9 @@
 """Termination terms: why an episode ends (trunk contact, fall, lost physics, time-out).
 
 One function per cause, ``term(env: MDPEnv, **params) -> Tensor (N,) bool``; `termination_terms` binds the
-parameters from `TerminationCfg` (one table: the order of ``TERMINATION_CAUSES`` is the order of the per-cause
-diagnostics). A time-out term truncates (PPO bootstraps it); the others terminate.
+parameters from `TerminationCfg` (one table: its order is the order of the per-cause diagnostics, which read the
+names from the env's `TerminationManager.names`). A time-out term truncates (PPO bootstraps it); the others
+terminate.
 """
 
 from __future__ import annotations
@@ -66,12 +67,9 @@ def termination_terms(cfg: TerminationCfg) -> dict[str, TerminationTerm]:
     }
 
 
-#: Why an episode ended, in the order of `TerminationManager.causes`' columns (logged per gait).
-TERMINATION_CAUSES: tuple[str, ...] = tuple(termination_terms(TerminationCfg()))
-
-
 class TerminationManager:
-    """Evaluates the termination terms; ``causes (N, K)`` bool holds the last step's verdict per term (in place)."""
+    """Evaluates the termination terms; ``causes (N, K)`` bool holds the last step's verdict per term (in place), in
+    the order of ``names`` (why an episode ended, logged per gait)."""
 
     def __init__(self, cfg: TerminationCfg, num_envs: int, device: torch.device):
         self.terms = termination_terms(cfg)
