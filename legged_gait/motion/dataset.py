@@ -10,7 +10,8 @@ key             shape / dtype      content
 ==============  =================  ========================================================================
 ``states``      (C, F, 30) f32     CAMP state = joint pos (12, absolute, rad, model order), joint vel (12,
                                    rad/s), base linear velocity (3, m/s), base angular velocity (3, rad/s),
-                                   both velocities in the base frame (same layout as the ``camp_state`` obs)
+                                   both velocities in the base frame (``CAMP_STATE_LAYOUT``, the table the
+                                   ``camp_state`` obs is built from)
 ``base_pos``    (C, F, 3) f32      trunk origin in the world, m (ground plane z = 0)
 ``base_quat``   (C, F, 4) f32      trunk orientation (w, x, y, z), base -> world
 ``grf``         (C, F, 4, 3) f32   ground reaction force on each foot (world frame, N) from the optimization
@@ -50,12 +51,32 @@ CAMP_FREQS = (2.0, 4.0)  # Hz, slow and fast clip per gait
 FPS = 50
 CLIP_DURATION = 2.0  # s
 NUM_FRAMES = int(round(CLIP_DURATION * FPS)) + 1
-STATE_DIM = 30
-# slices of the 30-d CAMP state
-JOINT_POS = slice(0, 12)
-JOINT_VEL = slice(12, 24)
-BASE_LIN_VEL = slice(24, 27)
-BASE_ANG_VEL = slice(27, 30)
+#: The CAMP state s_t, in order: (quantity, width). The one table of its layout: the dataset's ``states`` columns
+#: (`make_clip`) and the env's ``camp_state`` observation group (`legged_gait.envs.mdp.observations`, one term per
+#: entry, same names) both read it. Joint quantities in model joint order, velocities in the base frame.
+CAMP_STATE_LAYOUT: tuple[tuple[str, int], ...] = (
+    ("joint_pos", len(JOINT_NAMES)),  # rad, absolute
+    ("joint_vel", len(JOINT_NAMES)),  # rad/s
+    ("base_lin_vel", 3),  # m/s
+    ("base_ang_vel", 3),  # rad/s
+)
+
+
+def _layout_slices(layout: tuple[tuple[str, int], ...]) -> dict[str, slice]:
+    out, start = {}, 0
+    for name, width in layout:
+        out[name] = slice(start, start + width)
+        start += width
+    return out
+
+
+#: {quantity: its columns of the CAMP state}
+CAMP_STATE_SLICES: dict[str, slice] = _layout_slices(CAMP_STATE_LAYOUT)
+STATE_DIM = sum(width for _, width in CAMP_STATE_LAYOUT)
+JOINT_POS = CAMP_STATE_SLICES["joint_pos"]
+JOINT_VEL = CAMP_STATE_SLICES["joint_vel"]
+BASE_LIN_VEL = CAMP_STATE_SLICES["base_lin_vel"]
+BASE_ANG_VEL = CAMP_STATE_SLICES["base_ang_vel"]
 
 REQUIRED_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", "fps", "joint_names")
 OPTIONAL_KEYS = ("command", "base_height", "paper", "source_clip")
@@ -124,7 +145,13 @@ def make_clip(
     )
     rot = quat_to_rotmat(samples["base_quat"])
     lin_vel_body = np.einsum("fji,fj->fi", rot, samples["base_lin_vel"])
-    states = np.concatenate([joint_pos, joint_vel, lin_vel_body, samples["base_ang_vel"]], axis=-1)
+    parts = {
+        "joint_pos": joint_pos,
+        "joint_vel": joint_vel,
+        "base_lin_vel": lin_vel_body,
+        "base_ang_vel": samples["base_ang_vel"],
+    }
+    states = np.concatenate([parts[name] for name, _ in CAMP_STATE_LAYOUT], axis=-1)
     return {
         "name": name,
         "gait_params": np.asarray(params, dtype=np.float64),

@@ -30,6 +30,11 @@ gives them one strict round trip:
   *relative to that dataclass* (``"dt: ..."``); the walker prefixes where the dataclass sits (``"gait.dt: ..."``).
   They run after every field check of the tree, children before parents, so they may rely on the field bounds.
 
+* a ``Callable`` field (a reward term's ``func``) holds a function; YAML holds its import path ``"module:name"``
+  (:func:`to_dict` writes it, the check imports it back).
+* keys of older layouts (a run's env.yaml of before a rename) are declared per class in a ``LEGACY_KEYS`` table
+  (:class:`Moved`, :class:`Dropped`) and rewritten with a DeprecationWarning before they are set.
+
 **When**: a config tree is checked once per build, where it is resolved.
 
 * :func:`check_config` walks a tree once: every field, then every ``validate()``. The boundaries that resolve a
@@ -54,6 +59,7 @@ import math
 import numbers
 import types
 import typing
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args, get_origin, get_type_hints
@@ -401,11 +407,11 @@ def _build(cls: type[T], data: dict[str, Any] | None, prefix: str) -> T:
 def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
     """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one.
 
-    A config class may define ``upgrade_legacy(data, prefix) -> data`` (a staticmethod): it rewrites keys of an older
-    layout (a run's env.yaml, an old override) into the current one before they are set."""
-    upgrade = getattr(type(cfg), "upgrade_legacy", None)
-    if upgrade is not None:
-        data = upgrade(dict(data), prefix)
+    A config class may declare ``LEGACY_KEYS`` (see :class:`Dropped`, :class:`Moved`): keys of an older layout (a run's
+    env.yaml, an old override) are rewritten into the current one before they are set."""
+    legacy = getattr(type(cfg), "LEGACY_KEYS", None)
+    if legacy:
+        data = upgrade_legacy_keys(cfg, data, legacy, prefix)
     hints = _hints(type(cfg))
     names = [f.name for f in dataclasses.fields(cfg)]
     for key, value in data.items():
@@ -417,6 +423,80 @@ def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
             _set(current, value, path)
         else:
             setattr(cfg, key, _check_value(path, hints[key], value))
+
+
+# ---------------------------------------------------------------- keys of older layouts
+
+
+@dataclasses.dataclass(frozen=True)
+class Dropped:
+    """A ``LEGACY_KEYS`` entry: the old key is no longer read; it is dropped with a DeprecationWarning saying
+    ``why``."""
+
+    why: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Moved:
+    """A ``LEGACY_KEYS`` entry: the old key's value now lives at ``targets`` (dotted paths below the config class).
+
+    ``each``: ``"value"`` the value goes to every target; ``"item"`` the old value is a mapping and each item
+    ``{name: v}`` goes to the targets with ``{}`` replaced by ``name``; ``"listed"`` the old value is a list of
+    names and every field of the dataclass at the ``{}`` gets True if listed, False otherwise."""
+
+    targets: tuple[str, ...]
+    each: Literal["value", "item", "listed"] = "value"
+
+
+Legacy = Dropped | Moved
+
+
+def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _put(tree: dict[str, Any], path: str, value: Any) -> None:
+    *parents, leaf = path.split(".")
+    for p in parents:
+        tree = tree.setdefault(p, {})
+    tree[leaf] = value
+
+
+def upgrade_legacy_keys(cfg: Any, data: dict[str, Any], legacy: dict[str, Legacy], prefix: str) -> dict[str, Any]:
+    """``data`` with the old keys of ``legacy`` (the class's ``LEGACY_KEYS``) rewritten (:class:`Moved`) or dropped
+    (:class:`Dropped`), one DeprecationWarning naming them; values given under the new keys win over moved ones."""
+    found = [k for k in legacy if k in data]
+    if not found:
+        return data
+    data = dict(data)
+    moved: dict[str, Any] = {}
+    notes: list[str] = []
+    where = f"{prefix}." if prefix else ""
+    for key in found:
+        rule, value = legacy[key], data.pop(key)
+        if isinstance(rule, Dropped):
+            notes.append(f"{where}{key}: {rule.why}; dropped")
+            continue
+        for target in rule.targets:
+            if rule.each == "value":
+                _put(moved, target, value)
+            elif rule.each == "item":
+                for name, v in (value or {}).items():
+                    _put(moved, target.format(name), v)
+            else:  # "listed": every field of the dataclass holding the "{}" entries
+                holder: Any = cfg
+                for part in target.split(".{}")[0].split("."):
+                    holder = getattr(holder, part)
+                listed = set(value or [])
+                for f in dataclasses.fields(holder):
+                    _put(moved, target.format(f.name), f.name in listed)
+        shown = ", ".join(where + t.replace("{}", "<name>") for t in rule.targets)
+        notes.append(f"{where}{key}: deprecated; read as {shown}")
+    warnings.warn("; ".join(notes), DeprecationWarning, stacklevel=4)
+    return _deep_merge(moved, data)
 
 
 def from_dict(cls: type[T], data: dict[str, Any] | None, *, prefix: str = "", validate: bool = True) -> T:

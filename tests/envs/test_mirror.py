@@ -300,7 +300,7 @@ def test_observations_rewards_and_physics_commute_with_the_mirror(mirror_env):
         _close(env.sim.qvel[dst], mirror_qvel(env.sim.qvel[src]), f"{when}: qvel", **PHYS_TOL)
         # (a) observations, every group column by column
         _assert_observations_mirror(obs, src, dst, when)
-        # (b) rewards: every term of the manager and every term of the reward table (zero-weight ones too), and the total
+        # (b) rewards: every term of the manager and of the reward table (zero-weight ones too), and the total
         for term, raw in env.reward_manager.raw.items():
             _close(raw[dst], raw[src], f"{when}: reward {term}", **OBS_TOL)
         for term, cfg in RewardCfg().term_dict().items():

@@ -78,6 +78,7 @@ def test_the_tasks_term_is_scored_and_logged(env):
     assert "Episode_Reward/upright_bonus" in logged  # the manager's per-term episode sums, logged as the others
     assert float(logged["Episode_Reward/upright_bonus"]) == pytest.approx(float(sums[ended].mean()), rel=1e-5)
 
+
 def test_the_tasks_env_yaml_names_its_function_and_loads_back(tmp_path):
     cfg = bonus_env_cfg()
     text = dump_yaml(cfg, tmp_path / "env.yaml")

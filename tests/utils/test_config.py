@@ -385,3 +385,38 @@ def test_shipped_run_configs_load(run):
     env_cfg = load_yaml(EnvCfg, run)
     train_cfg = load_yaml(TrainCfg, run.parent / "train.yaml")
     assert is_checked(env_cfg) and is_checked(train_cfg)
+
+
+def test_legacy_keys_are_one_declarative_table():
+    """``LEGACY_KEYS``: old keys moved (to every target, per mapping item, per listed name) or dropped, with one
+    DeprecationWarning naming them; a value under the new key wins over a moved one (issue 33)."""
+    from legged_gait.utils.config import Dropped, Moved
+
+    @dataclass
+    class Term:
+        weight: float = 0.0
+        on: bool = False
+        sigma: float = 1.0
+
+    @dataclass
+    class Terms:
+        a: Term = field(default_factory=Term)
+        b: Term = field(default_factory=lambda: Term(on=True))
+
+    @dataclass
+    class Toy:
+        terms: Terms = field(default_factory=Terms)
+        LEGACY_KEYS: ClassVar[dict] = {
+            "scales": Moved(("terms.{}.weight",), each="item"),
+            "only": Moved(("terms.{}.on",), each="listed"),
+            "sigma": Moved(("terms.a.sigma", "terms.b.sigma")),
+            "gate": Dropped("no gate any more"),
+        }
+
+    old = {"scales": {"a": 2.0, "b": 3.0}, "only": ["a"], "sigma": 0.5, "gate": 0.7, "terms": {"b": {"sigma": 0.25}}}
+    with pytest.warns(DeprecationWarning, match=r"toy\.scales: deprecated; read as toy\.terms\.<name>\.weight") as w:
+        cfg = from_dict(Toy, old, prefix="toy")
+    assert len(w) == 1 and "toy.gate: no gate any more; dropped" in str(w[0].message)
+    assert (cfg.terms.a.weight, cfg.terms.b.weight) == (2.0, 3.0)
+    assert cfg.terms.a.on and not cfg.terms.b.on  # listed: True, every other field False
+    assert (cfg.terms.a.sigma, cfg.terms.b.sigma) == (0.5, 0.25)  # the new key wins

@@ -47,16 +47,15 @@ No host syncs in ``sample``/``update``/``accumulate``/``finish_segment`` (cell u
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, ClassVar
 
 import torch
 from torch import Tensor
 
 from legged_gait.gaits import GAIT_NAMES, NUM_GAITS
-from legged_gait.utils.config import ConfigError, Ge, Gt, Le, Ordered, ensure_checked
+from legged_gait.utils.config import ConfigError, Dropped, Ge, Gt, Le, Legacy, Ordered, ensure_checked
 from legged_gait.utils.state import TensorState
 
 CURRICULUM_NAMES: tuple[str, ...] = (*GAIT_NAMES, "standing", "agile", "fixed")
@@ -137,23 +136,15 @@ class CommandCfg:
     gait_agreement_threshold: Annotated[float, Ge(0), Le(1)] = 0.70
     contact_force_threshold: Annotated[float, Gt(0)] = 1.0  # ||f_i|| [N] above which a foot counts as in contact
 
-    @staticmethod
-    def upgrade_legacy(data: dict, prefix: str = "") -> dict:
-        """Runs before 2026-12-17 thresholded the segment-mean tracking *reward* (``lin_threshold``,
-        ``ang_threshold``, values of a kernel): dropped with a warning, the velocity-error thresholds take over."""
-        legacy = [k for k in ("lin_threshold", "ang_threshold") if k in data]
-        for k in legacy:
-            data.pop(k)
-        if legacy:
-            where = f"{prefix}." if prefix else ""
-            warnings.warn(
-                f"{where}{{{', '.join(legacy)}}}: reward-valued thresholds are no longer used; the curriculum "
-                f"judges velocity errors ({where}lin_error_threshold / ang_error_threshold, defaults 0.24 m/s / "
-                "0.30 rad/s)",
-                DeprecationWarning,
-                stacklevel=3,
-            )
-        return data
+    #: Runs before 2026-12-17 thresholded the segment-mean tracking *reward* (values of a kernel): dropped, the
+    #: velocity-error thresholds take over.
+    LEGACY_KEYS: ClassVar[dict[str, Legacy]] = {
+        k: Dropped(
+            "reward-valued thresholds are no longer used; the curriculum judges velocity errors (lin_error_threshold "
+            "/ ang_error_threshold, defaults 0.24 m/s / 0.30 rad/s)"
+        )
+        for k in ("lin_threshold", "ang_threshold")
+    }
 
     def validate(self) -> None:
         """Cross-field checks: the grid and the ranges on its cell edges."""

@@ -19,16 +19,15 @@ No host syncs in ``judge``/``update``/``record``.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, ClassVar
 
 import torch
 from torch import Tensor
 
 from legged_gait.envs.terrain.kinds import TERRAIN_TYPES
-from legged_gait.utils.config import ConfigError, Ge, Gt, ensure_checked
+from legged_gait.utils.config import ConfigError, Dropped, Ge, Gt, Legacy, ensure_checked
 from legged_gait.utils.state import TensorState
 
 #: Decay per `TerrainCurriculum.record` call (one per env step) of the logged promotion rates (~1000 steps).
@@ -59,22 +58,14 @@ class TerrainCurriculumCfg:
     min_command_distance: Annotated[float, Ge(0)] = 2.0
     agile_switch: bool = True  # rough-flat envs past the roughest level switch to agile commands
 
-    @staticmethod
-    def upgrade_legacy(data: dict, prefix: str = "") -> dict:
-        """Runs before 2026-12-17 also gated promotion on a tracking reward (``up_lin_track``, ``down_lin_track``):
-        dropped with a warning (the rule is on distances alone)."""
-        legacy = [k for k in ("up_lin_track", "down_lin_track") if k in data]
-        for k in legacy:
-            data.pop(k)
-        if legacy:
-            where = f"{prefix}." if prefix else ""
-            warnings.warn(
-                f"{where}{{{', '.join(legacy)}}}: the terrain curriculum no longer gates on a tracking reward; "
-                "dropped (promotion and demotion are judged on distances)",
-                DeprecationWarning,
-                stacklevel=3,
-            )
-        return data
+    #: Runs before 2026-12-17 also gated promotion on a tracking reward: dropped (the rule is on distances alone).
+    LEGACY_KEYS: ClassVar[dict[str, Legacy]] = {
+        k: Dropped(
+            "the terrain curriculum no longer gates on a tracking reward (promotion and demotion are judged on "
+            "distances)"
+        )
+        for k in ("up_lin_track", "down_lin_track")
+    }
 
     def validate(self) -> None:
         """Cross-field check: the down threshold lies below the up one."""

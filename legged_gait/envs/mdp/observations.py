@@ -7,7 +7,9 @@ derives the dims from it, the export JSON lists its columns and the deploy pipel
 assembles o_t^p in its order. A history group repeats another group's *noisy* values of the last ``length``
 steps, oldest first (``proprio_history`` = 5 x ``proprio``).
 
-Light module: torch only (no simulator), so models and exports can read the layout without building an env.
+The ``camp_state`` group is built from `legged_gait.motion.dataset.CAMP_STATE_LAYOUT`, the table the CAMP dataset's
+``states`` follow too. Light module: torch and numpy only (no simulator), so models and exports can read the layout
+without building an env.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from torch import Tensor
 
 from legged_gait.envs.data import MDPEnv
 from legged_gait.envs.terrain.height import NUM_SCAN_POINTS
+from legged_gait.motion.dataset import CAMP_STATE_LAYOUT
 from legged_gait.robots import go1
 from legged_gait.utils.config import Ge
 from legged_gait.utils.math import rotate_inverse
@@ -165,6 +168,24 @@ def _vec(name: str, dim: int = 3) -> tuple[str, ...]:
     return tuple(f"{name}_{a}" for a in _XYZ[:dim])
 
 
+#: The terms of the CAMP state's quantities (names of `legged_gait.motion.dataset.CAMP_STATE_LAYOUT`).
+CAMP_STATE_TERMS: dict[str, ObsTerm] = {
+    "joint_pos": ObsTerm(joint_pos, len(_JOINTS), tuple(f"{j}_pos" for j in _JOINTS)),
+    "joint_vel": ObsTerm(joint_vel, len(_JOINTS), tuple(f"{j}_vel" for j in _JOINTS)),
+    "base_lin_vel": ObsTerm(base_lin_vel, 3, _vec("lin_vel_b")),
+    "base_ang_vel": ObsTerm(base_ang_vel, 3, _vec("ang_vel_b")),
+}
+
+
+def camp_state_group() -> ObsGroup:
+    """The ``camp_state`` group: s_t in the order and widths of the dataset's ``CAMP_STATE_LAYOUT`` (one table)."""
+    terms = {name: CAMP_STATE_TERMS[name] for name, _ in CAMP_STATE_LAYOUT}
+    widths = {name: t.dim for name, t in terms.items()}
+    if widths != dict(CAMP_STATE_LAYOUT):
+        raise ValueError(f"camp_state terms {widths} do not match CAMP_STATE_LAYOUT {dict(CAMP_STATE_LAYOUT)}")
+    return ObsGroup(terms)
+
+
 #: The observation layout of the gait tasks (see the module docstring). Column names are those of the export JSON.
 OBSERVATION_GROUPS: dict[str, Group] = {
     "proprio": ObsGroup(
@@ -199,14 +220,7 @@ OBSERVATION_GROUPS: dict[str, Group] = {
     ),
     "height_scan": ObsGroup({"height_scan": ObsTerm(height_scan, NUM_SCAN_POINTS, noise="height_scan")}),
     "group": ObsGroup({"agent_group": ObsTerm(agent_group, 1, ("adaptive",))}),
-    "camp_state": ObsGroup(
-        {
-            "joint_pos": ObsTerm(joint_pos, 12, tuple(f"{j}_pos" for j in _JOINTS)),
-            "joint_vel": ObsTerm(joint_vel, 12, tuple(f"{j}_vel" for j in _JOINTS)),
-            "base_lin_vel": ObsTerm(base_lin_vel, 3, _vec("lin_vel_b")),
-            "base_ang_vel": ObsTerm(base_ang_vel, 3, _vec("ang_vel_b")),
-        }
-    ),
+    "camp_state": camp_state_group(),
     "camp_cond": ObsGroup(
         {"camp_condition": ObsTerm(camp_condition, 5, ("phi_2", "phi_3", "phi_4", "phi_stance", "f"))}
     ),

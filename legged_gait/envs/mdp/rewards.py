@@ -22,16 +22,15 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import torch
 from torch import Tensor
 
 from legged_gait.envs.data import MDPEnv
-from legged_gait.utils.config import ConfigError, Ge, Gt, Ordered
+from legged_gait.utils.config import ConfigError, Ge, Gt, Legacy, Moved, Ordered
 
 RewardFn = Callable[..., Tensor]
 
@@ -258,45 +257,16 @@ class RewardCfg:
     sigma_neg: Annotated[float, Gt(0)] = 0.02
     termination_penalty: Annotated[float, Ge(0)] = 0.0  # "sum" only: subtracted once on a non-time-out termination
 
-    #: The flat layout before per-term configs (runs of 2026-12-15 and earlier): old key -> (term(s), parameter).
-    _LEGACY_PARAMS = {
-        "tracking_sigma": (("tracking_lin_vel", "tracking_ang_vel"), "sigma"),
-        "tracking_squared": (("tracking_lin_vel", "tracking_ang_vel"), "squared"),
-        "gait_force_sigma": (("gait_contact",), "force_sigma"),
-        "gait_vel_sigma": (("gait_contact",), "vel_sigma"),
-        "collision_threshold": (("collision",), "threshold"),
+    #: The flat layout before per-term configs (runs of 2026-12-15 and earlier), read into ``terms.<term>.<field>``.
+    LEGACY_KEYS: ClassVar[dict[str, Legacy]] = {
+        "scales": Moved(("terms.{}.weight",), each="item"),
+        "common_only": Moved(("terms.{}.common_only",), each="listed"),
+        "tracking_sigma": Moved(("terms.tracking_lin_vel.sigma", "terms.tracking_ang_vel.sigma")),
+        "tracking_squared": Moved(("terms.tracking_lin_vel.squared", "terms.tracking_ang_vel.squared")),
+        "gait_force_sigma": Moved(("terms.gait_contact.force_sigma",)),
+        "gait_vel_sigma": Moved(("terms.gait_contact.vel_sigma",)),
+        "collision_threshold": Moved(("terms.collision.threshold",)),
     }
-
-    @staticmethod
-    def upgrade_legacy(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-        """Rewrite the old flat keys (``scales.<term>``, ``tracking_sigma``, ``common_only``, ...) into
-        ``terms.<term>.<field>``, with a warning naming the new keys (used by `legged_gait.utils.config`)."""
-        legacy = [k for k in ("scales", "common_only", *RewardCfg._LEGACY_PARAMS) if k in data]
-        if not legacy:
-            return data
-        terms: dict[str, dict[str, Any]] = {}
-        for name, weight in (data.pop("scales", None) or {}).items():
-            terms.setdefault(name, {})["weight"] = weight
-        for key, (names, param) in RewardCfg._LEGACY_PARAMS.items():
-            if key in data:
-                value = data.pop(key)
-                for name in names:
-                    terms.setdefault(name, {})[param] = value
-        if "common_only" in data:
-            only = set(data.pop("common_only") or [])
-            for name in (f.name for f in dataclasses.fields(RewardTerms)):
-                terms.setdefault(name, {})["common_only"] = name in only
-        for name, fields_ in (data.get("terms") or {}).items():
-            terms.setdefault(name, {}).update(fields_)
-        data["terms"] = terms
-        where = f"{prefix}." if prefix else ""
-        warnings.warn(
-            f"{where}{{{', '.join(legacy)}}}: the flat reward layout is deprecated; "
-            f"read as {where}terms.<term>.<weight|param>",
-            DeprecationWarning,
-            stacklevel=3,
-        )
-        return data
 
     def validate(self) -> None:
         """Every term with a weight has a function."""
