@@ -30,6 +30,11 @@ gives them one strict round trip:
   *relative to that dataclass* (``"dt: ..."``); the walker prefixes where the dataclass sits (``"gait.dt: ..."``).
   They run after every field check of the tree, children before parents, so they may rely on the field bounds.
 
+* a ``Callable`` field (a reward term's ``func``) holds a function; YAML holds its import path ``"module:name"``
+  (:func:`to_dict` writes it, the check imports it back).
+* keys of older layouts (a run's env.yaml of before a rename) are declared per class in a ``LEGACY_KEYS`` table
+  (:class:`Moved`, :class:`Dropped`) and rewritten with a DeprecationWarning before they are set.
+
 **When**: a config tree is checked once per build, where it is resolved.
 
 * :func:`check_config` walks a tree once: every field, then every ``validate()``. The boundaries that resolve a
@@ -46,12 +51,16 @@ gives them one strict round trip:
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import functools
+import importlib
 import math
 import numbers
 import types
 import typing
+import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args, get_origin, get_type_hints
 
@@ -171,7 +180,10 @@ class AllowInf(Bound):
 
 
 def to_dict(cfg: Any) -> Any:
-    """Recursively turn a dataclass (or lists/dicts/tuples of them) into plain Python containers."""
+    """Recursively turn a dataclass (or lists/dicts/tuples of them) into plain Python containers; a function
+    (a ``Callable`` field, e.g. a reward term's ``func``) becomes its import path ``"module:name"``."""
+    if isinstance(cfg, types.FunctionType):
+        return function_path(cfg)
     if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
         return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
     if isinstance(cfg, dict):
@@ -179,6 +191,31 @@ def to_dict(cfg: Any) -> Any:
     if isinstance(cfg, list | tuple):
         return [to_dict(v) for v in cfg]
     return cfg
+
+
+def function_path(fn: Callable[..., Any]) -> str:
+    """``"module:qualname"`` of a function (how a ``Callable`` field is written to YAML; :func:`resolve_function`
+    reads it back)."""
+    return f"{fn.__module__}:{fn.__qualname__}"
+
+
+def resolve_function(path: str, value: Any) -> Callable[..., Any]:
+    """A ``Callable`` field's value: a callable as it is, or the function named by an import path
+    ``"module:name"`` (as :func:`to_dict` writes it); ConfigError naming ``path`` otherwise."""
+    if callable(value):
+        return value
+    if not isinstance(value, str) or value.count(":") != 1:
+        raise ConfigError(f"{path}: expected a function or its import path 'module:name', got {value!r}")
+    module_name, qualname = value.split(":")
+    try:
+        obj: Any = importlib.import_module(module_name)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f"{path}: cannot import {value!r} ({type(e).__name__}: {e})") from None
+    if not callable(obj):
+        raise ConfigError(f"{path}: {value!r} is not a function")
+    return obj
 
 
 def _join(prefix: str, name: str) -> str:
@@ -205,6 +242,8 @@ def _check_value(path: str, tp: Any, value: Any, allow_inf: bool = False) -> Any
             if isinstance(bound, Bound):
                 bound.check(path, value)
         return value
+    if origin is collections.abc.Callable:
+        return resolve_function(path, value)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
@@ -368,11 +407,11 @@ def _build(cls: type[T], data: dict[str, Any] | None, prefix: str) -> T:
 def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
     """Set the values of ``data`` (nested mappings update nested dataclasses in place), checking each one.
 
-    A config class may define ``upgrade_legacy(data, prefix) -> data`` (a staticmethod): it rewrites keys of an older
-    layout (a run's env.yaml, an old override) into the current one before they are set."""
-    upgrade = getattr(type(cfg), "upgrade_legacy", None)
-    if upgrade is not None:
-        data = upgrade(dict(data), prefix)
+    A config class may declare ``LEGACY_KEYS`` (see :class:`Dropped`, :class:`Moved`): keys of an older layout (a run's
+    env.yaml, an old override) are rewritten into the current one before they are set."""
+    legacy = getattr(type(cfg), "LEGACY_KEYS", None)
+    if legacy:
+        data = upgrade_legacy_keys(cfg, data, legacy, prefix)
     hints = _hints(type(cfg))
     names = [f.name for f in dataclasses.fields(cfg)]
     for key, value in data.items():
@@ -384,6 +423,80 @@ def _set(cfg: Any, data: dict[str, Any], prefix: str) -> None:
             _set(current, value, path)
         else:
             setattr(cfg, key, _check_value(path, hints[key], value))
+
+
+# ---------------------------------------------------------------- keys of older layouts
+
+
+@dataclasses.dataclass(frozen=True)
+class Dropped:
+    """A ``LEGACY_KEYS`` entry: the old key is no longer read; it is dropped with a DeprecationWarning saying
+    ``why``."""
+
+    why: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Moved:
+    """A ``LEGACY_KEYS`` entry: the old key's value now lives at ``targets`` (dotted paths below the config class).
+
+    ``each``: ``"value"`` the value goes to every target; ``"item"`` the old value is a mapping and each item
+    ``{name: v}`` goes to the targets with ``{}`` replaced by ``name``; ``"listed"`` the old value is a list of
+    names and every field of the dataclass at the ``{}`` gets True if listed, False otherwise."""
+
+    targets: tuple[str, ...]
+    each: Literal["value", "item", "listed"] = "value"
+
+
+Legacy = Dropped | Moved
+
+
+def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _put(tree: dict[str, Any], path: str, value: Any) -> None:
+    *parents, leaf = path.split(".")
+    for p in parents:
+        tree = tree.setdefault(p, {})
+    tree[leaf] = value
+
+
+def upgrade_legacy_keys(cfg: Any, data: dict[str, Any], legacy: dict[str, Legacy], prefix: str) -> dict[str, Any]:
+    """``data`` with the old keys of ``legacy`` (the class's ``LEGACY_KEYS``) rewritten (:class:`Moved`) or dropped
+    (:class:`Dropped`), one DeprecationWarning naming them; values given under the new keys win over moved ones."""
+    found = [k for k in legacy if k in data]
+    if not found:
+        return data
+    data = dict(data)
+    moved: dict[str, Any] = {}
+    notes: list[str] = []
+    where = f"{prefix}." if prefix else ""
+    for key in found:
+        rule, value = legacy[key], data.pop(key)
+        if isinstance(rule, Dropped):
+            notes.append(f"{where}{key}: {rule.why}; dropped")
+            continue
+        for target in rule.targets:
+            if rule.each == "value":
+                _put(moved, target, value)
+            elif rule.each == "item":
+                for name, v in (value or {}).items():
+                    _put(moved, target.format(name), v)
+            else:  # "listed": every field of the dataclass holding the "{}" entries
+                holder: Any = cfg
+                for part in target.split(".{}")[0].split("."):
+                    holder = getattr(holder, part)
+                listed = set(value or [])
+                for f in dataclasses.fields(holder):
+                    _put(moved, target.format(f.name), f.name in listed)
+        shown = ", ".join(where + t.replace("{}", "<name>") for t in rule.targets)
+        notes.append(f"{where}{key}: deprecated; read as {shown}")
+    warnings.warn("; ".join(notes), DeprecationWarning, stacklevel=4)
+    return _deep_merge(moved, data)
 
 
 def from_dict(cls: type[T], data: dict[str, Any] | None, *, prefix: str = "", validate: bool = True) -> T:
