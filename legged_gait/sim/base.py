@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -50,6 +51,38 @@ def check_sim_args(
         raise ValueError(f"randomized_fields: {unknown} not allowed; choose from {list(RANDOMIZABLE_FIELDS)}")
     if nthread is not None and nthread < 1:
         raise ValueError(f"nthread: must be >= 1, got {nthread}")
+
+
+@dataclass(frozen=True)
+class SimArgs:
+    """The options of a batch simulator, one set for both backends (`make_sim` builds it once and hands it to the
+    backend it picks; each backend reads the fields it uses).
+
+    Args:
+        decimation: physics substeps per `step()` call.
+        nconmax: contacts allocated per world (Warp; all worlds share one pool of ``nconmax * num_envs``).
+        njmax: constraint rows allocated per world (Warp).
+        randomized_fields: model fields given a per-world copy (see `RANDOMIZABLE_FIELDS`).
+        use_graph: capture `step()` and `reset()` as CUDA graphs (Warp; ignored on the CPU).
+        nthread: threads of the native rollout pool (default: one per usable core).
+        model_pool_bytes: memory for the native backend's per-world model copies when ``randomized_fields`` is not
+            empty.
+    """
+
+    decimation: int = 4
+    nconmax: int = 32
+    njmax: int = 160
+    randomized_fields: Sequence[str] = ()
+    use_graph: bool = True
+    nthread: int | None = None
+    model_pool_bytes: int = 512 << 20
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "randomized_fields", tuple(self.randomized_fields))
+
+    def check(self, num_envs: int) -> None:
+        """The one argument check (`check_sim_args`): ``ValueError`` naming the argument."""
+        check_sim_args(num_envs, self.decimation, self.randomized_fields, self.nthread)
 
 
 class SimBase:

@@ -13,8 +13,6 @@ env's tensor code and the physics. On the CPU (tests, CI) the same calls run eag
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import mujoco
 import torch
 import warp as wp
@@ -23,7 +21,7 @@ wp.config.log_level = wp.LOG_WARNING  # before warp initialises: no banner, no p
 
 import mujoco_warp as mjw  # noqa: E402
 
-from legged_gait.sim.base import SimBase, check_sim_args  # noqa: E402
+from legged_gait.sim.base import SimArgs, SimBase  # noqa: E402
 
 # Overflow bits that mean lost contacts/constraints (the world's physics is wrong until it is reset).
 # ITERATIONS / LS_ITERATIONS only say the solver used all its iterations; they are not data loss.
@@ -56,11 +54,8 @@ class BatchSim(SimBase):
         mjm: the compiled host model (build it with `mujoco.MjSpec` so terrain can be added first).
         num_envs: number of worlds.
         device: ``"cuda:0"`` or ``"cpu"``.
-        decimation: physics substeps per `step()` call.
-        nconmax: contacts allocated per world (all worlds share one pool of ``nconmax * num_envs``).
-        njmax: constraint rows allocated per world.
-        randomized_fields: model fields given a per-world copy (see `RANDOMIZABLE_FIELDS`).
-        use_graph: capture `step()` and `reset()` as CUDA graphs (ignored on the CPU).
+        args: the options (`SimArgs`); this backend reads ``decimation``, ``nconmax``, ``njmax``,
+            ``randomized_fields`` and ``use_graph`` (ignored on the CPU).
 
     Torch views (all shaped ``(num_envs, ...)``, float32 unless said): ``qpos (N, nq)``, ``qvel (N, nv)``,
     ``qacc (N, nv)``, ``ctrl (N, nu)``, ``actuator_force (N, nu)``, ``xpos (N, nbody, 3)``,
@@ -78,14 +73,12 @@ class BatchSim(SimBase):
         self,
         mjm: mujoco.MjModel,
         num_envs: int,
-        device: str = "cuda:0",
-        decimation: int = 4,
-        nconmax: int = 32,
-        njmax: int = 160,
-        randomized_fields: Sequence[str] = (),
-        use_graph: bool = True,
+        device: str,
+        args: SimArgs,
     ) -> None:
-        check_sim_args(num_envs, decimation, randomized_fields)
+        args.check(num_envs)
+        decimation, nconmax, njmax = args.decimation, args.nconmax, args.njmax
+        randomized_fields, use_graph = args.randomized_fields, args.use_graph
         self.mjm = mjm
         self.num_envs = num_envs
         self.decimation = decimation

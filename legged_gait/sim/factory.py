@@ -2,58 +2,27 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Any
 
 import mujoco
 import torch
 
-from legged_gait.sim.base import SimBase, resolve_backend
+from legged_gait.sim.base import SimArgs, SimBase, resolve_backend
 
 
 def make_sim(
-    mjm: mujoco.MjModel,
-    num_envs: int,
-    device: str | torch.device = "cuda:0",
-    *,
-    backend: str = "auto",
-    decimation: int = 4,
-    nconmax: int = 32,
-    njmax: int = 160,
-    randomized_fields: Sequence[str] = (),
-    use_graph: bool = True,
-    nthread: int | None = None,
-    model_pool_bytes: int = 512 << 20,
+    mjm: mujoco.MjModel, num_envs: int, device: str | torch.device = "cuda:0", *, backend: str = "auto", **options: Any
 ) -> SimBase:
     """``num_envs`` copies of ``mjm`` on ``device``: `NativeBatchSim` (``backend="mujoco"``, CPU only) or the
-    mujoco-warp `BatchSim` (``"warp"``); ``"auto"``: mujoco on the CPU, warp elsewhere. Each backend checks its
-    arguments with the one `check_sim_args` (``ValueError`` naming the argument). ``nconmax``, ``njmax``,
-    ``use_graph``: the Warp backend's (accepted and ignored by the native one); ``nthread``, ``model_pool_bytes``:
-    the native backend's."""
-    kind = resolve_backend(backend, device)
-    if kind == "mujoco":
+    mujoco-warp `BatchSim` (``"warp"``); ``"auto"``: mujoco on the CPU, warp elsewhere. ``options``: the fields of
+    `SimArgs` (``decimation``, ``nconmax``, ``njmax``, ``randomized_fields``, ``use_graph``, ``nthread``,
+    ``model_pool_bytes``; ``TypeError`` for another name), built once and passed to the backend, which reads the
+    ones it uses and checks them with the one `check_sim_args` (``ValueError`` naming the argument)."""
+    args = SimArgs(**options)
+    if resolve_backend(backend, device) == "mujoco":
         from legged_gait.sim.native import NativeBatchSim
 
-        return NativeBatchSim(
-            mjm,
-            num_envs,
-            str(device),
-            decimation=decimation,
-            nconmax=nconmax,
-            njmax=njmax,
-            randomized_fields=randomized_fields,
-            use_graph=use_graph,
-            nthread=nthread,
-            model_pool_bytes=model_pool_bytes,
-        )
+        return NativeBatchSim(mjm, num_envs, str(device), args)
     from legged_gait.sim.batch_sim import BatchSim
 
-    return BatchSim(
-        mjm,
-        num_envs,
-        str(device),
-        decimation=decimation,
-        nconmax=nconmax,
-        njmax=njmax,
-        randomized_fields=randomized_fields,
-        use_graph=use_graph,
-    )
+    return BatchSim(mjm, num_envs, str(device), args)

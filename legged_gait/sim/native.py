@@ -45,14 +45,13 @@ from __future__ import annotations
 
 import copy
 import os
-from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 import torch
 from mujoco import rollout as mj_rollout
 
-from legged_gait.sim.base import BACKENDS, RANDOMIZABLE_FIELDS, SimBase, check_sim_args, resolve_backend
+from legged_gait.sim.base import BACKENDS, RANDOMIZABLE_FIELDS, SimArgs, SimBase, resolve_backend
 
 __all__ = ["BACKENDS", "RANDOMIZABLE_FIELDS", "NativeBatchSim", "resolve_backend"]
 
@@ -119,14 +118,10 @@ def _quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 class NativeBatchSim(SimBase):
     """`num_envs` copies of one MuJoCo model stepped with native MuJoCo on a CPU thread pool.
 
-    Made by ``make_sim(..., backend="mujoco")`` (the default on ``device="cpu"``); same arguments, views and
-    methods as the Warp `BatchSim` (`SimBase`), plus:
-
-    Args:
-        nthread: threads of the rollout pool (default: one per usable core).
-        model_pool_bytes: memory for per-world model copies when ``randomized_fields`` is not empty.
-
-    ``nconmax``, ``njmax`` and ``use_graph`` are accepted and ignored (see the module docstring).
+    Made by ``make_sim(..., backend="mujoco")`` (the default on ``device="cpu"``); same arguments (`SimArgs`),
+    views and methods as the Warp `BatchSim` (`SimBase`). Of `SimArgs` it reads ``decimation``,
+    ``randomized_fields``, ``nthread`` and ``model_pool_bytes``; ``nconmax``, ``njmax`` and ``use_graph`` are
+    ignored (see the module docstring).
     """
 
     backend = "mujoco"
@@ -136,17 +131,13 @@ class NativeBatchSim(SimBase):
         self,
         mjm: mujoco.MjModel,
         num_envs: int,
-        device: str = "cpu",
-        decimation: int = 4,
-        nconmax: int = 32,
-        njmax: int = 160,
-        randomized_fields: Sequence[str] = (),
-        use_graph: bool = True,
-        nthread: int | None = None,
-        model_pool_bytes: int = 512 << 20,
+        device: str,
+        args: SimArgs,
     ) -> None:
         resolve_backend("mujoco", device)  # ValueError off the CPU
-        check_sim_args(num_envs, decimation, randomized_fields, nthread)
+        args.check(num_envs)
+        decimation, nconmax, njmax, nthread = args.decimation, args.nconmax, args.njmax, args.nthread
+        randomized_fields, model_pool_bytes = args.randomized_fields, args.model_pool_bytes
         self._check_actuators(mjm)
         self.mjm = mjm
         self.num_envs = n = num_envs

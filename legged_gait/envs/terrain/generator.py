@@ -307,6 +307,22 @@ def _record(tile_extras: dict[str, np.ndarray], extras: dict[str, float], i: int
         tile_extras.setdefault(key, np.zeros(shape))[i, j] = value
 
 
+def _make_tile(
+    cfg: TerrainCfg, name: str, i: int, j: int, tile_params: np.ndarray, tile_extras: dict[str, np.ndarray]
+) -> np.ndarray:
+    """The one per-tile step of both geometries: tile (row ``i``, column ``j``) of kind ``name`` at its level
+    (row 0 the easiest, the last row the hardest), from the tile's own generator; records its level parameter in
+    ``tile_params`` and what the kind reports in ``tile_extras``. Returns the kind's output: node heights
+    ``(n+1, n+1)`` (heightfield kinds) or boxes ``(K, 2, 3)`` in tile-centred xy (box kinds)."""
+    rows = cfg.num_rows
+    kind = KINDS[name]
+    p = _lerp(getattr(cfg, kind.level_param), i / (rows - 1) if rows > 1 else 1.0)
+    tile, extras = kind.tile(cfg, _tile_rng(cfg.seed, i, j), p)
+    _record(tile_extras, extras, i, j)
+    tile_params[i, j] = p
+    return tile
+
+
 def flat_spawn_origins(cfg: TerrainCfg) -> np.ndarray:
     """(num_flat_slots, 3) spawn points of the flat area (m): a square-ish grid at spacing ``flat_spacing``,
     centred on the grid's x range, starting ``flat_gap`` beyond the height map's -y edge, at z = 0."""
@@ -376,13 +392,8 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
             col += 1
         heights = np.full((R * n_hf + 1, (col - start) * n_hf + 1), -np.inf)
         for j in range(start, col):
-            kind = KINDS[kinds[j]]
             for i in range(R):
-                d = i / (R - 1) if R > 1 else 1.0
-                p = _lerp(getattr(cfg, kind.level_param), d)
-                tile, extras = kind.tile(cfg, _tile_rng(cfg.seed, i, j), p)
-                _record(tile_extras, extras, i, j)
-                tile_params[i, j] = p
+                tile = _make_tile(cfg, kinds[j], i, j, tile_params, tile_extras)
                 a, b = i * n_hf, (j - start) * n_hf
                 view = heights[a : a + n_hf + 1, b : b + n_hf + 1]
                 np.maximum(view, tile, out=view)
@@ -397,16 +408,10 @@ def generate_terrain(cfg: TerrainCfg | None = None) -> Terrain:
 
     # boxes: stairs and discrete blocks
     for j, name in enumerate(kinds):
-        kind = KINDS[name]
-        if kind.geometry != "boxes":
+        if KINDS[name].geometry != "boxes":
             continue
         for i in range(R):
-            d = i / (R - 1) if R > 1 else 1.0
-            h = _lerp(getattr(cfg, kind.level_param), d)
-            part, extras = kind.tile(cfg, _tile_rng(cfg.seed, i, j), h)
-            _record(tile_extras, extras, i, j)
-            tile_params[i, j] = h
-            part = part.copy()
+            part = _make_tile(cfg, name, i, j, tile_params, tile_extras).copy()
             part[:, 0, :2] += centres[i, j]
             box_parts.append(part)
             box_kind.extend([name] * len(part))
