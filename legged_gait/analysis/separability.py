@@ -7,9 +7,9 @@ binary cross-entropy, no gradient penalty) learns to separate transitions (s_t, 
 1, e.g. the dataset) from set B (label 0, e.g. the simulated robot tracking the same clips, or a policy run under
 the same conditions and commands), and is scored on *held-out clips*: the two sets are paired clip by clip
 (clip i of A and clip i of B share condition and command) and every ``holdout_every``-th clip index of both
-(``legged_gait.scripts.camp_signal.split``) is never trained on. Reported: the balanced held-out accuracy
-(0.5 = indistinguishable, 1 = always told apart) on the whole state and on each part of it (joint positions,
-joint velocities, base velocities).
+(``motion.dataset.holdout_split``, as in ``analysis.camp_signal``) is never trained on. Reported: the balanced
+held-out accuracy (0.5 = indistinguishable, 1 = always told apart) on the whole state and on each part of it
+(joint positions, joint velocities, base velocities).
 
 Inputs are clip arrays ``states`` (C, F, 30) with a per-clip validity mask (a fallen or missing rollout is left
 out of both sets), ``gait_params`` (C, 5) and ``gait_names`` (C,).
@@ -46,7 +46,7 @@ class ClassifierCfg:
     batch_size: Annotated[int, Ge(2)] = 512  # per class
     learning_rate: Annotated[float, Gt(0)] = 1e-3
     weight_decay: Annotated[float, Ge(0)] = 1e-4
-    holdout_every: Annotated[int, Ge(2)] = 5  # every n-th clip index is held out (camp_signal.split)
+    holdout_every: Annotated[int, Ge(2)] = 5  # every n-th clip index is held out (holdout_split)
     seed: int = 0
 
 

@@ -1,9 +1,11 @@
 """Reports of the CAMP dataset pipeline (`camp_pipeline.py`): the summary tables, gait diagrams and the coverage
-plot (matplotlib is imported where a plot is drawn)."""
+plot, which the tracked dataset's report (`tracking_report.py`) draws too (`plot_condition_grid`; matplotlib is
+imported where a plot is drawn)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -126,32 +128,67 @@ def condition_table(conditions: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def plot_coverage(conditions: list[dict], path: Path) -> None:
-    """One panel per gait: the grid conditions (phi_stance, f), coloured by the fastest forward speed found,
-    annotated with the number of clips (x: no clip)."""
+class GridPoint(NamedTuple):
+    """One condition of a coverage plot: its gait (panel), (phi_stance, f), the colour value (None: drawn as a
+    red x) and the text written on the marker."""
+
+    gait: str
+    stance: float
+    freq: float
+    value: float | None
+    label: str
+
+
+def plot_condition_grid(
+    points: list[GridPoint],
+    path: Path,
+    *,
+    vmax: float,
+    colorbar_label: str,
+    marker_size: float,
+    fontsize: float | None = None,
+) -> None:
+    """The coverage plot (``grid_coverage.png``) of both dataset stages: one panel per gait (in order of
+    appearance), a marker per (phi_stance, f) condition coloured by its value in [0, ``vmax``] and labelled, a red
+    x where the condition has no value."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = list(dict.fromkeys(c["name"] for c in conditions))
+    names = list(dict.fromkeys(p.gait for p in points))
     fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), sharey=True, squeeze=False)
-    vmax_all = max([max([r["vx"] for r in c["rows"]], default=0.0) for c in conditions] + [0.1])
     for ax, name in zip(axes[0], names):
-        for c in (c for c in conditions if c["name"] == name):
-            vmax = max([r["vx"] for r in c["rows"]], default=0.0)
-            if c["rows"]:
-                sc = ax.scatter(c["stance"], c["freq"], c=[vmax], vmin=0, vmax=vmax_all, s=260, cmap="viridis")
-                ax.annotate(str(len(c["rows"])), (c["stance"], c["freq"]), ha="center", va="center", color="w")
+        for p in (p for p in points if p.gait == name):
+            if p.value is not None:
+                sc = ax.scatter(p.stance, p.freq, c=[p.value], vmin=0, vmax=vmax, s=marker_size, cmap="viridis")
+                ax.annotate(p.label, (p.stance, p.freq), ha="center", va="center", color="w", fontsize=fontsize)
             else:
-                ax.scatter(c["stance"], c["freq"], marker="x", color="tab:red", s=80)
+                ax.scatter(p.stance, p.freq, marker="x", color="tab:red", s=80)
         ax.set_title(name)
         ax.set_xlabel("phi_stance")
         ax.set_xlim(0.18, 0.82)
         ax.set_ylim(0.5, 4.5)
     axes[0][0].set_ylabel("f [Hz]")
-    if any(c["rows"] for c in conditions):
-        fig.colorbar(sc, ax=axes[0].tolist(), label="fastest forward v_x [m/s]", shrink=0.8)
+    if any(p.value is not None for p in points):
+        fig.colorbar(sc, ax=axes[0].tolist(), label=colorbar_label, shrink=0.8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
+
+
+def plot_coverage(conditions: list[dict], path: Path) -> None:
+    """The optimization's coverage plot: the grid conditions (phi_stance, f) per gait, coloured by the fastest
+    forward speed found, annotated with the number of clips (x: no clip)."""
+    vmax_all = max([max([r["vx"] for r in c["rows"]], default=0.0) for c in conditions] + [0.1])
+    points = [
+        GridPoint(
+            c["name"],
+            c["stance"],
+            c["freq"],
+            max(r["vx"] for r in c["rows"]) if c["rows"] else None,
+            str(len(c["rows"])),
+        )
+        for c in conditions
+    ]
+    plot_condition_grid(points, path, vmax=vmax_all, colorbar_label="fastest forward v_x [m/s]", marker_size=260)

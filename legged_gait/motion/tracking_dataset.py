@@ -163,6 +163,10 @@ RANDOM_RANGES = {
 }
 
 
+#: the random settings a dataset run tries after the variants (``track_camp_dataset --random-tries``, motion_gap)
+RANDOM_TRIES = 12
+
+
 def _clip_seed(ref: ClipReference) -> int:
     """Seed of a clip's random settings from its condition, command and height (not its index in a file)."""
     key = np.concatenate([ref.gait_params, ref.command, [ref.base_height]]).astype(np.float32).tobytes()

@@ -33,11 +33,12 @@ import numpy as np
 import torch
 
 from legged_gait.analysis.separability import ClassifierCfg, separability
+from legged_gait.motion.camp_pipeline import TRAJOPT_DATASET
 from legged_gait.motion.dataset import BASE_ANG_VEL, JOINT_VEL, load_camp_dataset
 from legged_gait.motion.tracking import TrackingCfg
-from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, track_dataset
+from legged_gait.motion.tracking_dataset import RANDOM_TRIES, TRACKING_VARIANTS, track_dataset
+from legged_gait.motion.tracking_report import mean_stance_pose
 from legged_gait.robots.go1 import CAMP_DATASET, POLICIES_DIR, REPO_ROOT
-from legged_gait.scripts.track_camp_dataset import RANDOM_TRIES, TRAJOPT_DATASET, mean_stance_pose
 from legged_gait.utils.cli import json_text
 
 DOCS_FIGURE = REPO_ROOT / "docs" / "motion" / "motion_gap.png"

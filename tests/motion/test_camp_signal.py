@@ -9,8 +9,8 @@ other-gait negatives 0.44 and 0.49 below."""
 import numpy as np
 import pytest
 
+from legged_gait.analysis.camp_signal import SignalCfg, run
 from legged_gait.motion.dataset import load_camp_dataset
-from legged_gait.scripts.camp_signal import SignalCfg, run
 
 
 @pytest.fixture(scope="module")

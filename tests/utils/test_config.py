@@ -286,8 +286,8 @@ def test_train_cfg_rejects_bad_values_naming_the_full_path(override, message):
 
 
 def test_script_and_solver_configs_are_checked():
+    from legged_gait.analysis.camp_signal import SignalCfg
     from legged_gait.motion.trajopt import TOConfig
-    from legged_gait.scripts.camp_signal import SignalCfg
 
     with pytest.raises(ConfigError, match=r"^holdout_every: 1 is not allowed; must be >= 2$"):
         check_config(SignalCfg(holdout_every=1))

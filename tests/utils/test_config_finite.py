@@ -13,13 +13,13 @@ import pytest
 
 from legged_gait.algo.config import TrainCfg
 from legged_gait.analysis.calibration import CalibrationCfg
+from legged_gait.analysis.camp_signal import SignalCfg
 from legged_gait.analysis.conditions import EvalSettings
 from legged_gait.analysis.separability import ClassifierCfg
 from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.worlds import WorldCfg
 from legged_gait.motion.tracking import TrackingCfg
 from legged_gait.motion.trajopt import TOConfig
-from legged_gait.scripts.camp_signal import SignalCfg
 from legged_gait.tasks import task_configs
 from legged_gait.utils.config import AllowInf, ConfigError, _hints, apply_overrides, check_config, load_yaml
 

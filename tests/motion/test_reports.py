@@ -1,0 +1,87 @@
+"""The dataset reports in the package (issue 33, item 5): both stages' coverage plots are one drawing
+(`camp_report.plot_condition_grid`), and the tracked dataset's conditions, pose and rows come from
+`motion/tracking_report.py` (what ``scripts/track_camp_dataset.py`` writes)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from legged_gait.gaits import ENV_GAIT_NAMES
+from legged_gait.motion import camp_report, tracking_report
+from legged_gait.motion.dataset import JOINT_POS, gait_params
+from legged_gait.motion.tracking_dataset import TrackingRow
+
+
+def _row(clip: int, name: str, freq: float, kept: bool) -> TrackingRow:
+    return TrackingRow(
+        clip=clip,
+        name=name,
+        gait_params=gait_params(name, freq),
+        command=np.array([0.5, 0.0, 0.0]),
+        base_height=0.3,
+        paper=False,
+        variant=0,
+        setting={},
+        metrics={"joint_rms": 0.01},
+        problems=[] if kept else ["joint RMS error 0.5 rad"],
+    )
+
+
+ROWS = [_row(0, "trotting", 2.0, True), _row(1, "trotting", 2.0, False), _row(2, "bounding", 3.0, False)]
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    calls = []
+    for module in (camp_report, tracking_report):
+        monkeypatch.setattr(module, "plot_condition_grid", lambda points, path, **kw: calls.append((points, kw)))
+    return calls
+
+
+def test_tracking_conditions_and_their_coverage_plot(drawn, tmp_path):
+    conditions = tracking_report.tracking_conditions(ROWS)
+    assert [(c["gait"], c["source"], len(c["kept"]), len(c["dropped"])) for c in conditions] == [
+        ("trotting", 1 + 1, 1, 1),
+        ("bounding", 1, 0, 1),
+    ]
+    bounding = gait_params("bounding", 3.0)
+    assert tracking_report.infeasible_conditions(ROWS) == {
+        ENV_GAIT_NAMES["bounding"]: [(round(float(bounding[3]), 4), 3.0)]
+    }
+    tracking_report.plot_tracking_coverage(conditions, tmp_path / "grid_coverage.png")
+    ((points, kw),) = drawn
+    assert [(p.gait, p.value, p.label) for p in points] == [("trotting", 0.5, "1/2"), ("bounding", None, "0/1")]
+    assert kw["vmax"] == 1 and kw["colorbar_label"] == "kept / source clips"
+
+
+def test_the_optimization_coverage_plot_is_the_same_drawing(drawn, tmp_path):
+    conditions = [
+        {"name": "trotting", "freq": 2.0, "stance": 0.5, "rows": [{"vx": 0.4}, {"vx": 1.2}]},
+        {"name": "trotting", "freq": 4.0, "stance": 0.5, "rows": []},
+    ]
+    camp_report.plot_coverage(conditions, tmp_path / "grid_coverage.png")
+    ((points, kw),) = drawn
+    assert [(p.gait, p.value, p.label) for p in points] == [("trotting", 1.2, "2"), ("trotting", None, "0")]
+    assert kw["vmax"] == 1.2 and kw["colorbar_label"] == "fastest forward v_x [m/s]"
+
+
+def test_coverage_plot_is_written(tmp_path):
+    points = [
+        camp_report.GridPoint("trotting", 0.5, 2.0, 0.5, "1/2"),
+        camp_report.GridPoint("pacing", 0.5, 1.0, None, "0"),
+    ]
+    camp_report.plot_condition_grid(points, tmp_path / "c.png", vmax=1, colorbar_label="x", marker_size=300)
+    assert (tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_mean_stance_pose_and_rows():
+    params = gait_params("pronking", 2.0)[None]  # every foot in stance together
+    states = np.zeros((1, 51, 30))
+    states[0, :, JOINT_POS] = np.arange(12)
+    pose = tracking_report.mean_stance_pose(states, params)
+    np.testing.assert_allclose(pose, np.arange(12))
+    rows = json.loads(json.dumps(tracking_report.tracking_rows(ROWS[:1])))
+    assert rows[0]["gait"] == "trotting" and rows[0]["problems"] == [] and len(rows[0]["gait_params"]) == 5
