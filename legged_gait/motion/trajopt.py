@@ -39,9 +39,8 @@ deterministic for a given seed. casadi is imported lazily (optional extra "motio
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 
@@ -54,10 +53,18 @@ from legged_gait.motion.kinematics import (
     rpy_rates_to_body_omega,
     rpy_to_quat,
 )
+from legged_gait.motion.trajopt_nlp import (
+    GRAVITY,
+    BodyModel,
+    CycleProblem,
+    CycleSchedule,
+    build_problem,
+    dynamics_function,
+    load_casadi,
+    solve_problem,
+)
 from legged_gait.robots.go1 import FOOT_RADIUS, LEG_FRONT, LEG_SIDE, NOMINAL_JOINT_POS, THIGH_LENGTH, THIGH_OFFSET_Y
 from legged_gait.utils.config import Ge, Gt, ensure_checked
-
-GRAVITY = 9.81  # m/s^2
 
 # link inertial figures of shared/reference/unitree_go1.md (left-front leg; y mirrored for right legs)
 TRUNK_MASS = 5.204
@@ -390,49 +397,64 @@ class TOSolution:
         }
 
 
-def _casadi():
-    try:
-        import casadi
-    except ImportError as err:  # optional extra
-        raise ImportError("trajectory optimization needs casadi: pip install 'legged_gait[motion]'") from err
-    return casadi
-
-
-def _rpy_rotation(ca, rpy):
-    """Symbolic R = Rz(yaw) Ry(pitch) Rx(roll) (3, 3)."""
-    cr, sr = ca.cos(rpy[0]), ca.sin(rpy[0])
-    cp, sp = ca.cos(rpy[1]), ca.sin(rpy[1])
-    cy, sy = ca.cos(rpy[2]), ca.sin(rpy[2])
-    return ca.vertcat(
-        ca.horzcat(cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-        ca.horzcat(sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-        ca.horzcat(-sp, cp * sr, cp * cr),
+def _schedule(params: np.ndarray, command: tuple[float, float, float], config: TOConfig) -> CycleSchedule:
+    """The fixed part of the cycle's problem: nodes, swing profiles, loaded (node, foot) pairs, the linear map from
+    the footholds to the swing feet and the cycle map G."""
+    nodes = cycle_nodes(params, config.node_dt)
+    period = 1.0 / params[4]
+    h = period / nodes
+    t_nodes = np.arange(nodes) * h
+    off = swing_offsets(t_nodes, params, command[0] * period, swing_apex(params, config))  # (N, 4)
+    # swing foot xy = A F + b (F the stance-0 foothold): A, b from G^n, G^(n+1) of the cycle map
+    rot_n, shift_n = foothold_maps(off["n"], period, command)
+    rot_n1, shift_n1 = foothold_maps(off["n"] + 1, period, command)
+    sig = off["sigma"][..., None]
+    rot_cycle, shift_cycle = foothold_maps(np.array(1), period, command)
+    return CycleSchedule(
+        nodes=nodes,
+        period=period,
+        h=h,
+        command=command,
+        t_nodes=t_nodes,
+        swing=off,
+        loaded=force_nodes(params, nodes),  # (N, 4)
+        feet_nom=nominal_feet(config.base_height),
+        lin_a=(1.0 - sig[..., None]) * rot_n + sig[..., None] * rot_n1,  # (N, 4, 2, 2)
+        lin_b=(1.0 - sig) * shift_n + sig * shift_n1,  # (N, 4, 2)
+        rot_cycle=rot_cycle,
+        shift_cycle=shift_cycle,
+        turning=abs(command[2]) > 1e-12,
     )
 
 
-def _dynamics_function(ca, mass: float, inertia: np.ndarray):
-    """CasADi function xdot = F(x (12), forces (12, world N, leg-major), feet (12, world m))."""
-    x = ca.SX.sym("x", 12)
-    forces = ca.SX.sym("f", 12)
-    feet = ca.SX.sym("p", 12)
-    pos, vel, rpy, omega = x[0:3], x[3:6], x[6:9], x[9:12]
-    rot = _rpy_rotation(ca, rpy)
-    total_force = ca.DM.zeros(3)
-    torque = ca.DM.zeros(3)
-    for i in range(4):
-        fi = forces[3 * i : 3 * i + 3]
-        total_force = total_force + fi
-        torque = torque + ca.cross(feet[3 * i : 3 * i + 3] - pos, fi)
-    acc = total_force / mass + ca.DM([0.0, 0.0, -GRAVITY])
-    roll, pitch = rpy[0], rpy[1]
-    rpy_rate = ca.vertcat(
-        omega[0] + ca.tan(pitch) * (ca.sin(roll) * omega[1] + ca.cos(roll) * omega[2]),
-        ca.cos(roll) * omega[1] - ca.sin(roll) * omega[2],
-        (ca.sin(roll) * omega[1] + ca.cos(roll) * omega[2]) / ca.cos(pitch),
-    )
-    inertia_dm = ca.DM(inertia)
-    domega = ca.solve(inertia_dm, rot.T @ torque - ca.cross(omega, inertia_dm @ omega))
-    return ca.Function("srb", [x, forces, feet], [ca.vertcat(vel, acc, rpy_rate, domega)])
+def _initial_guess(
+    params: np.ndarray, cycle: CycleSchedule, com_offset: np.ndarray, config: TOConfig, seed: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fixed initial guess (constant twist at the nominal height, the weight shared among the loaded feet,
+    footholds under the nominal feet at mid-stance) plus the seeded perturbation: state (12, N), forces (3, n) in
+    units of m g, footholds (2, 4)."""
+    command, nodes, turning, loaded = cycle.command, cycle.nodes, cycle.turning, cycle.loaded
+    n_loaded = int(loaded.sum())
+    rng = np.random.default_rng(seed)
+    x0 = np.zeros((12, nodes))
+    origin, heading = planar_pose(cycle.t_nodes, command)
+    rot_t = _rot2(heading)  # (N, 2, 2)
+    base0 = origin - (0.0 if turning else com_offset[:2])  # nominal trunk origin (COM at the origin if straight)
+    x0[0:2] = (base0 + rot_t @ com_offset[:2]).T
+    x0[2] = config.base_height + com_offset[2]
+    x0[3:5] = (rot_t @ np.array(command[:2])).T
+    x0[8] = heading
+    x0[11] = command[2]
+    x0 += config.init_noise * rng.standard_normal(x0.shape)
+    share = loaded / np.maximum(loaded.sum(axis=1, keepdims=True), 1)  # (N, 4) fraction of the weight
+    f0 = np.zeros((3, max(n_loaded, 1)))
+    f0[2, :n_loaded] = share[loaded]
+    f0[2, :n_loaded] += config.init_noise * rng.standard_normal(n_loaded)
+    mid_stance = (params[3] / 2 - np.concatenate([[0.0], params[:3]])) * cycle.period  # (4,) s, stance 0 mid time
+    origin_m, heading_m = planar_pose(mid_stance, command)
+    base_m = origin_m - (0.0 if turning else com_offset[:2])
+    fh0 = (base_m + np.einsum("lij,lj->li", _rot2(heading_m), cycle.feet_nom[:, :2])).T  # (2, 4)
+    return x0, f0, fh0 + config.init_noise * rng.standard_normal(fh0.shape)
 
 
 def solve_gait(
@@ -446,164 +468,66 @@ def solve_gait(
     """Optimize one periodic cycle of the gait ``params`` (5,) = (phi_2, phi_3, phi_4, phi_stance, f [Hz]) under
     the body twist command (``speed`` = v_x, ``lateral`` = v_y m/s, ``yaw_rate`` = omega_z rad/s; trunk origin,
     base frame) at the base height ``config.base_height``. Deterministic for a given ``seed`` (perturbation of the
-    initial guess)."""
-    ca = _casadi()
+    initial guess). Steps: the schedule (`_schedule`), the problem (`trajopt_nlp.build_problem`), the initial
+    guess (`_initial_guess`), IPOPT (`trajopt_nlp.solve_problem`), the solution read back (`_solution`)."""
+    ca = load_casadi()
     config = ensure_checked(config or TOConfig())
     params = np.asarray(params, dtype=np.float64)
-    nodes = cycle_nodes(params, config.node_dt)
-    period = 1.0 / params[4]
-    h = period / nodes
-    stride = speed * period
     command = (float(speed), float(lateral), float(yaw_rate))
     mass, com_offset, inertia = composite_rigid_body()
-    weight = mass * GRAVITY
-    dynamics = _dynamics_function(ca, mass, inertia)
+    body = BodyModel(mass, com_offset, inertia, mass * GRAVITY, dynamics_function(ca, mass, inertia))
+    cycle = _schedule(params, command, config)
+    problem = build_problem(ca, cycle, body, config)
+    guess = _initial_guess(params, cycle, com_offset, config, seed)
+    sol, solve_time, stats = solve_problem(problem, guess, config)
+    return _solution(params, config, cycle, body, problem, sol, solve_time, stats)
 
-    t_nodes = np.arange(nodes) * h
-    off = swing_offsets(t_nodes, params, stride, swing_apex(params, config))  # (N, 4)
-    loaded = force_nodes(params, nodes)  # (N, 4)
-    feet_nom = nominal_feet(config.base_height)
-    # swing foot xy = A F + b (F the stance-0 foothold): A, b from G^n, G^(n+1) of the cycle map
-    rot_n, shift_n = foothold_maps(off["n"], period, command)
-    rot_n1, shift_n1 = foothold_maps(off["n"] + 1, period, command)
-    sig = off["sigma"][..., None]
-    lin_a = (1.0 - sig[..., None]) * rot_n + sig[..., None] * rot_n1  # (N, 4, 2, 2)
-    lin_b = (1.0 - sig) * shift_n + sig * shift_n1  # (N, 4, 2)
-    rot_cycle, shift_cycle = foothold_maps(np.array(1), period, command)
-    turning = abs(command[2]) > 1e-12
 
-    opti = ca.Opti()
-    state = opti.variable(12, nodes)
-    footholds = opti.variable(2, 4)
-    n_loaded = int(loaded.sum())
-    force_var = opti.variable(3, max(n_loaded, 1))  # units of m g
-    index = -np.ones((nodes, 4), dtype=int)
-    index[loaded] = np.arange(n_loaded)
-
-    def force(k: int, i: int):
-        return force_var[:, index[k, i]] * weight if index[k, i] >= 0 else ca.DM.zeros(3)
-
-    def feet_at(k: int):
-        return [ca.vertcat(ca.DM(lin_a[k, i]) @ footholds[:, i] + ca.DM(lin_b[k, i]), off["z"][k, i]) for i in range(4)]
-
-    def mapped_rate(xd):  # G applied to a symbolic state derivative (12,): velocity and acceleration rotated
-        rot = ca.DM(rot_cycle)
-        return ca.vertcat(rot @ xd[0:2], xd[2], rot @ xd[3:5], xd[5:12])
-
-    def mapped(x):  # G applied to a symbolic state (12,)
-        rot = ca.DM(rot_cycle)
-        return ca.vertcat(
-            rot @ x[0:2] + ca.DM(shift_cycle), x[2], rot @ x[3:5], x[5], x[6:8], x[8] + command[2] * period, x[9:12]
-        )
-
-    xdot = [
-        dynamics(state[:, k], ca.vertcat(*[force(k, i) for i in range(4)]), ca.vertcat(*feet_at(k)))
-        for k in range(nodes)
-    ]
-    cost = 0
-    for k in range(nodes):
-        k1 = (k + 1) % nodes
-        x_next = mapped(state[:, 0]) if k1 == 0 else state[:, k1]
-        xdot_next = mapped_rate(xdot[0]) if k1 == 0 else xdot[k1]
-        opti.subject_to(x_next - state[:, k] == 0.5 * h * (xdot[k] + xdot_next))
-        pos, vel, rpy, omega = state[0:3, k], state[3:6, k], state[6:9, k], state[9:12, k]
-        rot = _rpy_rotation(ca, rpy)
-        base_z = pos[2] - (rot @ ca.DM(com_offset))[2]
-        feet = feet_at(k)
-        for i in range(4):
-            rel = rot.T @ (feet[i] - pos) + ca.DM(com_offset) - ca.DM(HIPS[i])  # foot w.r.t. hip, base frame
-            box = ca.DM(list(config.reach_box))
-            nominal = ca.DM(feet_nom[i] - HIPS[i])
-            opti.subject_to(opti.bounded(nominal - box, rel, nominal + box))
-            opti.subject_to(ca.sumsqr(rel) - THIGH_OFFSET_Y**2 <= config.max_extension**2)
-            cost += config.w_foot * ca.sumsqr((rel[0:2] - nominal[0:2]) / 0.05)
-            if index[k, i] >= 0:
-                fk = force_var[:, index[k, i]]
-                opti.subject_to(opti.bounded(0, fk[2], config.max_normal_force / weight))
-                opti.subject_to(opti.bounded(-config.mu * fk[2], fk[0:2], config.mu * fk[2]))
-                cost += config.w_force * ca.sumsqr(fk)
-            df = force(k1, i) - force(k, i)
-            cost += config.w_force_rate * ca.sumsqr(df / weight)
-        cost += config.w_height * ((base_z - config.base_height) / 0.02) ** 2
-        cost += config.w_attitude * ca.sumsqr((rpy - ca.DM([0.0, 0.0, command[2] * t_nodes[k]])) / 0.1)
-        cost += config.w_omega * ca.sumsqr(omega - ca.DM([0.0, 0.0, command[2]]))
-        base_vel = rot.T @ vel - ca.cross(omega, ca.DM(com_offset))  # trunk-origin velocity, base frame
-        cost += config.w_velocity * ca.sumsqr((base_vel - ca.DM([command[0], command[1], 0.0])) / 0.1)
-    if not turning:  # G is a translation: fix the free one
-        opti.subject_to(state[0, 0] == 0)  # gauge: x(0) = 0
-        opti.subject_to(ca.sum2(state[1, :]) == 0)  # gauge: mean lateral position 0
-    else:  # G is a rotation about a point: put the trunk origin on the commanded circle (exact average twist)
-        opti.subject_to(state[0:2, 0] - (_rpy_rotation(ca, state[6:9, 0]) @ ca.DM(com_offset))[0:2] == 0)
-    opti.minimize(cost / nodes)
-
-    # fixed initial guess + seeded perturbation
-    rng = np.random.default_rng(seed)
-    x0 = np.zeros((12, nodes))
-    origin, heading = planar_pose(t_nodes, command)
-    rot_t = _rot2(heading)  # (N, 2, 2)
-    base0 = origin - (0.0 if turning else com_offset[:2])  # nominal trunk origin (COM at the origin if straight)
-    x0[0:2] = (base0 + rot_t @ com_offset[:2]).T
-    x0[2] = config.base_height + com_offset[2]
-    x0[3:5] = (rot_t @ np.array(command[:2])).T
-    x0[8] = heading
-    x0[11] = command[2]
-    x0 += config.init_noise * rng.standard_normal(x0.shape)
-    share = loaded / np.maximum(loaded.sum(axis=1, keepdims=True), 1)  # (N, 4) fraction of the weight
-    f0 = np.zeros((3, max(n_loaded, 1)))
-    f0[2, :n_loaded] = share[loaded]
-    f0[2, :n_loaded] += config.init_noise * rng.standard_normal(n_loaded)
-    mid_stance = (params[3] / 2 - np.concatenate([[0.0], params[:3]])) * period  # (4,) s, stance 0 mid time
-    origin_m, heading_m = planar_pose(mid_stance, command)
-    base_m = origin_m - (0.0 if turning else com_offset[:2])
-    fh0 = (base_m + np.einsum("lij,lj->li", _rot2(heading_m), feet_nom[:, :2])).T  # (2, 4)
-    opti.set_initial(state, x0)
-    opti.set_initial(force_var, f0)
-    opti.set_initial(footholds, fh0 + config.init_noise * rng.standard_normal(fh0.shape))
-    opti.solver(
-        "ipopt",
-        {"expand": True, "print_time": False, "error_on_fail": False},
-        {"print_level": 0, "sb": "yes", "max_iter": config.max_iter, "tol": config.tol},
-    )
-    start = time.perf_counter()
-    try:
-        sol = opti.solve()
-    except RuntimeError:  # IPOPT gave up (e.g. infeasible): keep the last iterate, success = False
-        sol = opti.debug
-    solve_time = time.perf_counter() - start
-    stats = opti.stats()
-
+def _solution(
+    params: np.ndarray,
+    config: TOConfig,
+    cycle: CycleSchedule,
+    body: BodyModel,
+    problem: CycleProblem,
+    sol: Any,
+    solve_time: float,
+    stats: dict[str, Any],
+) -> TOSolution:
+    """The `TOSolution` of a solve: node states, forces (N), footholds, the dynamics' state derivative along the
+    solution, the largest constraint violation and IPOPT's figures."""
+    opti, nodes, command = problem.opti, cycle.nodes, cycle.command
     g = np.atleast_1d(sol.value(opti.g))
     lbg, ubg = np.atleast_1d(sol.value(opti.lbg)), np.atleast_1d(sol.value(opti.ubg))
     violation = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
-    x_val = np.asarray(sol.value(state)).reshape(12, nodes)
-    fh_val = np.asarray(sol.value(footholds)).reshape(2, 4)
-    fv_val = np.asarray(sol.value(force_var)).reshape(3, -1)
+    x_val = np.asarray(sol.value(problem.state)).reshape(12, nodes)
+    fh_val = np.asarray(sol.value(problem.footholds)).reshape(2, 4)
+    fv_val = np.asarray(sol.value(problem.force_var)).reshape(3, -1)
     forces = np.zeros((nodes, 4, 3))
-    forces[loaded] = fv_val[:, :n_loaded].T * weight
-    feet_val, _ = feet_positions(fh_val.T, off, period, command)
+    forces[cycle.loaded] = fv_val[:, : problem.n_loaded].T * body.weight
+    feet_val, _ = feet_positions(fh_val.T, cycle.swing, cycle.period, command)
     state_dot = np.stack(
         [
-            np.asarray(dynamics(x_val[:, k], forces[k].reshape(12), feet_val[k].reshape(12))).ravel()
+            np.asarray(body.dynamics(x_val[:, k], forces[k].reshape(12), feet_val[k].reshape(12))).ravel()
             for k in range(nodes)
         ]
     )
     return TOSolution(
         params=params,
-        speed=float(speed),
+        speed=command[0],
         config=config,
         state=x_val.T.copy(),
         state_dot=state_dot,
         forces=forces,
         footholds=fh_val.T.copy(),
-        mass=mass,
-        com_offset=com_offset,
-        inertia=inertia,
+        mass=body.mass,
+        com_offset=body.com_offset,
+        inertia=body.inertia,
         status=str(stats["return_status"]),
         success=bool(stats["success"]),
         iterations=int(stats["iter_count"]),
         cost=float(sol.value(opti.f)),
         max_violation=violation,
         solve_time=solve_time,
-        lateral=float(lateral),
-        yaw_rate=float(yaw_rate),
+        lateral=command[1],
+        yaw_rate=command[2],
     )
