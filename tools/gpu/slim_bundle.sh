@@ -6,7 +6,7 @@
 # training run on the GPU never loads (sizes uncompressed): warp-clang.so (67 MB, Warp's CPU-kernel compiler; Warp
 # loads it only if present), mujoco/studio (28 MB, the viewer app), PyOpenGL and glfw (18 MB, windowed/EGL
 # rendering: videos are rendered on the CPU), tensorboard and its server/markdown/werkzeug (the GPU image has its own).
-# On the GPU machine, back to back: call K carries .gpu/sK and runs `bash .gpu/sK/keep`; the call bringing the last
+# Split into parts by tools/gpu/split_bundle.sh --parts. On the GPU machine, back to back: call K carries .gpu/sK and runs `bash .gpu/sK/keep`; the call bringing the last
 # part unpacks /tmp/gpusite (then `export PYTHONPATH=/tmp/gpusite:$PWD`).
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
@@ -31,24 +31,7 @@ site=$work/gpusite
 rm -rf $site/warp/examples $site/warp/tests $site/bin $site/warp/bin/warp-clang.so $site/mujoco/studio \
   $site/OpenGL $site/glfw $site/tensorboard $site/tensorboard_data_server $site/markdown $site/werkzeug
 tar -cf - -C $work gpusite | xz -T0 -9 > $work/bundle.tar.xz
-rm -rf .gpu/s[0-9]* && split -b "$part_bytes" -d -a 2 $work/bundle.tar.xz .gpu/part.
-n=$(ls .gpu/part.* | wc -l)
-i=1
-for p in .gpu/part.*; do
-  mkdir -p ".gpu/s$i"; mv "$p" ".gpu/s$i/"
-  cat > ".gpu/s$i/keep" <<KEEP
-#!/usr/bin/env bash
-# GPU machine: keeps this part in /tmp/gpuparts; with all $n parts there, unpacks /tmp/gpusite (once per machine).
-set -euo pipefail
-if [[ -f /tmp/gpusite/.ok ]]; then echo "gpusite already installed"; exit 0; fi
-mkdir -p /tmp/gpuparts
-for p in .gpu/s*/part.*; do [[ -f "\$p" ]] && cp "\$p" /tmp/gpuparts/ && echo "kept \$p"; done
-if [[ \$(ls /tmp/gpuparts | wc -l) -ge $n ]]; then
-  cat /tmp/gpuparts/part.* | xz -dc | tar -x -C /tmp
-  touch /tmp/gpusite/.ok; rm -rf /tmp/gpuparts; echo "gpusite installed"
-fi
-KEEP
-  chmod +x ".gpu/s$i/keep"; i=$((i + 1))
-done
+bash tools/gpu/split_bundle.sh --parts s "$part_bytes" $work/bundle.tar.xz  # the parts and their `keep`
+n=$(ls -d .gpu/s[0-9]* | wc -l)
 ls -la .gpu/s*/
 echo "bundle $(du -b $work/bundle.tar.xz | cut -f1) B in $n parts: carry .gpu/s1 .. .gpu/s$n, one per call"
