@@ -12,6 +12,8 @@
 * :mod:`~legged_gait.analysis.sim2sim`: the exported policy in native MuJoCo with the deploy-time observations;
 * :mod:`~legged_gait.analysis.render`, :mod:`~legged_gait.analysis.plots`: offscreen video, figures;
 * :mod:`~legged_gait.analysis.smoke`: randomly initialised checkpoints for pipeline checks and tests.
+* :mod:`~legged_gait.analysis.camp_signal`: the CAMP style reward's signal on the dataset (a discriminator trained
+  against policy-like negatives, scored on held-out clips; ``scripts/camp_signal.py``).
 
 Everything imports lazily from the scripts under ``legged_gait/scripts``; nothing here needs a GPU.
 """
