@@ -271,13 +271,10 @@ def terrain_summary_rows(terrain: dict[str, list[dict]]) -> list[tuple[str, int,
     rows = []
     for name, levels in terrain.items():
         n = sum(r["episodes"] for r in levels)
-        rows.append(
-            (
-                name,
-                n,
-                *(sum(r[key] * r["episodes"] for r in levels) / n for key in ("promoted", "demoted", "unjudged")),
-            )
+        promoted, demoted, unjudged = (
+            float(sum(r[key] * r["episodes"] for r in levels) / n) for key in ("promoted", "demoted", "unjudged")
         )
+        rows.append((name, n, promoted, demoted, unjudged))
     return rows
 
 

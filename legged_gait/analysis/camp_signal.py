@@ -269,8 +269,9 @@ def run(data: dict[str, np.ndarray], cfg: SignalCfg, baseline: bool = True, log=
         batch, _ = paper_set.all_transitions()
         base["uniform_on_full"] = float(style_rewards(bdisc, uniform_conditions(batch, gen)).mean())
         # held-out clips of the full dataset whose condition is one of the paper's table conditions
-        table = {tuple(np.round(c, 4)) for c in data["gait_params"][paper]}
-        at_table = [i for i in held_idx if tuple(np.round(data["gait_params"][i], 4)) in table]
+        params = np.round(np.asarray(data["gait_params"], dtype=float), 4).tolist()
+        table = {tuple(params[i]) for i in paper}
+        at_table = [i for i in held_idx if tuple(params[i]) in table]
         base["full_clips_at_paper_conditions"] = {"vx": [], "r_s": []}
         if at_table:
             sub = ClipSet(data, np.array(at_table))
