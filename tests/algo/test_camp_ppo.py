@@ -10,7 +10,7 @@ import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from legged_gait.algo.camp import discriminator_loss, style_reward
-from legged_gait.algo.camp_ppo import CAMPPPO, STEP_FREQ_INDEX, weighted_mean, weighted_standardize
+from legged_gait.algo.camp_ppo import CAMPPPO, weighted_mean, weighted_standardize
 from legged_gait.algo.runner import GaitRunner
 from tests.algo.dummy_env import DummyEnv, small_train_cfg, write_synthetic_camp_dataset
 
@@ -117,7 +117,7 @@ def test_only_stepping_transitions_enter_the_replay_and_the_style_statistics(dat
     assert len(alg.replay) == len(stepping)
     stored = alg.replay.latest(len(stepping))
     torch.testing.assert_close(stored.state, obs["camp_state"][stepping])  # in env order, contiguous
-    assert bool((stored.cond[:, STEP_FREQ_INDEX] > 0).all())
+    assert bool((stored.cond[:, alg.step_freq_index] > 0).all())
     with torch.no_grad():
         expected_style = style_reward(alg.discriminator(*stored)).mean().item()
     with torch.inference_mode():
