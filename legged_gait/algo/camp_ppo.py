@@ -42,14 +42,13 @@ initialized: every rank adds the pooled statistics of all ranks' batches. Each r
 mini-batch, so the averaged gradient is that of the mean of the ranks' losses (equal shares of envs per rank).
 
 Left-right symmetry (``algorithm.symmetry``, off by default): rsl-rl's mirror loss on every PPO mini-batch
-(:meth:`_mirror_loss`); rsl-rl's symmetry data augmentation is not supported.
+(`legged_gait.algo.mirror_loss`); rsl-rl's symmetry data augmentation is not supported.
 
 Not supported (raised at construction): recurrent models, RND, symmetry data augmentation.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 from typing import Any, cast
 
@@ -57,9 +56,10 @@ import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
-from rsl_rl.utils import reduce_gradients_in_buckets, resolve_callable
+from rsl_rl.utils import reduce_gradients_in_buckets
 from tensordict import TensorDict
 
+from legged_gait.algo.batch_stats import weighted_mean, weighted_standardize
 from legged_gait.algo.camp import (
     ConditionalDiscriminator,
     DiscriminatorLoss,
@@ -70,8 +70,10 @@ from legged_gait.algo.camp import (
     style_reward,
 )
 from legged_gait.algo.config import CAMPCfg
+from legged_gait.algo.lr_schedule import AdaptiveKLRate
+from legged_gait.algo.mirror_loss import MirrorLoss
 from legged_gait.algo.models import GaitActor
-from legged_gait.algo.optim import apply_impl, float_lr_groups, lr_accepts_tensor, resolve_impl
+from legged_gait.algo.optim import apply_impl, float_lr_groups, resolve_impl
 from legged_gait.algo.style_prior import expert_dataset
 from legged_gait.envs.mdp.gait import GaitCfg
 from legged_gait.envs.spec import column_index
@@ -104,24 +106,6 @@ DISC_STATS = {  # DiscriminatorLoss field -> loss-dict key
     "expert_accuracy": "disc_accuracy_expert",
     "policy_accuracy": "disc_accuracy_policy",
 }
-
-
-def weighted_mean(x: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
-    """Mean of (B,) ``x``; with (B,) 0/1 ``weights`` the mean over the weighted rows."""
-    if weights is None:
-        return x.mean()
-    return (x * weights).sum() / weights.sum().clamp_min(1.0)
-
-
-def weighted_standardize(x: torch.Tensor, weights: torch.Tensor | None, eps: float = 1e-8) -> torch.Tensor:
-    """(x - mean) / (std + eps) with statistics over the weighted rows (``weights`` broadcastable to ``x``)."""
-    if weights is None:
-        return (x - x.mean()) / (x.std() + eps)
-    w = weights.expand_as(x)
-    n = w.sum().clamp_min(2.0)
-    mean = (x * w).sum() / n
-    var = ((x - mean).square() * w).sum() / (n - 1.0)
-    return (x - mean) / (var.sqrt() + eps)
 
 
 class CAMPPPO(PPO):
@@ -174,7 +158,7 @@ class CAMPPPO(PPO):
             raise ValueError(f"framework {framework!r} is not allowed; choose one of {list(FRAMEWORKS)}")
         if ppo_kwargs.get("rnd_cfg"):
             raise NotImplementedError("CAMPPPO does not support rnd_cfg")
-        symmetry_cfg = ppo_kwargs.pop("symmetry_cfg", None)  # the mirror loss only, see _mirror_loss
+        symmetry_cfg = ppo_kwargs.pop("symmetry_cfg", None)  # the mirror loss only (MirrorLoss)
         if actor.is_recurrent or getattr(critic, "is_recurrent", False):
             raise NotImplementedError("CAMPPPO supports feed-forward models only")
         super().__init__(actor, cast(Any, critic), storage, **ppo_kwargs)
@@ -182,10 +166,9 @@ class CAMPPPO(PPO):
         apply_impl(self.optimizer, self.optimizer_impl)
         self.lr_schedule_on_device = lr_schedule_on_device
         self.update_threads = update_threads if torch.device(self.device).type == "cpu" else 0
-        self._lr_opt = torch.tensor(self.learning_rate, dtype=torch.float32, device=self.device)  # what fused reads
-        self._lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # the schedule's state
-        self._bind_optimizer_lr()
-        self._init_mirror_loss(symmetry_cfg)
+        self._kl_rate = AdaptiveKLRate(self.optimizer, self.learning_rate, self.device)  # rsl-rl's rule, see there
+        self._kl_rate.bind(self._lr_on_device)
+        self.mirror = MirrorLoss(symmetry_cfg)
         # the gait frequency f in g^p (0 = standing), in the env's observation table
         self.step_freq_index = step_freq_index(observation_groups)
         if hasattr(critic, "bind_latent"):
@@ -379,7 +362,7 @@ class CAMPPPO(PPO):
         )
         values = host.tolist()  # the one host sync of the update
         loss_dict = dict(zip(PPO_STATS, values[: len(PPO_STATS)]))
-        if self.mirror_loss_coef == 0.0:
+        if not self.mirror.on:
             del loss_dict["mirror"]
         if num_disc_steps:
             loss_dict.update(zip(DISC_STATS.values(), values[len(PPO_STATS) : len(PPO_STATS) + len(DISC_STATS)]))
@@ -432,9 +415,9 @@ class CAMPPPO(PPO):
                 # a coefficient of 0 turns the loss off: no term, so the estimator gets no gradient (None, as in
                 # rsl-rl's PPO) rather than a zero one, which Adam would still count and AdamW would decay
                 loss = loss + self.estimator_loss_coef * estimator_loss
-            if self.mirror_loss_coef > 0.0:  # left-right symmetry (after everything read from the actor's pass)
-                mirror_loss = self._mirror_loss(obs, self.actor.output_mean, weights)
-                loss = loss + self.mirror_loss_coef * mirror_loss
+            if self.mirror.on:  # left-right symmetry (after everything read from the actor's pass)
+                mirror_loss = self.mirror(self.actor, obs, self.actor.output_mean, weights)
+                loss = loss + self.mirror.coef * mirror_loss
 
         self.optimizer.zero_grad()
         loss.backward()
@@ -443,75 +426,32 @@ class CAMPPPO(PPO):
         nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
-        mirror = mirror_loss if self.mirror_loss_coef > 0.0 else torch.zeros_like(value_loss)
+        mirror = mirror_loss if self.mirror.on else torch.zeros_like(value_loss)
         return torch.stack([value_loss, surrogate_loss, entropy_mean, estimator_loss, mirror]).detach()  # PPO_STATS
 
     @property
     def learning_rate(self) -> float:
         """The PPO learning rate (rsl-rl's attribute). With the device schedule it lives in a float64 device tensor
         and reading it is a host sync (the runner reads it once per iteration to log it); setting it sets both."""
-        lr = self.__dict__.get("_lr")
-        if lr is not None and self._lr_on_device:
-            return float(lr)
-        return self.__dict__["_learning_rate"]
+        rate = self.__dict__.get("_kl_rate")
+        return self.__dict__["_learning_rate"] if rate is None else rate.read(self._lr_on_device)
 
     @learning_rate.setter
     def learning_rate(self, value: float) -> None:
         self.__dict__["_learning_rate"] = float(value)
-        lr = self.__dict__.get("_lr")
-        if lr is not None:
-            lr.fill_(float(value))
-            self._bind_optimizer_lr()
+        rate = self.__dict__.get("_kl_rate")
+        if rate is not None:
+            rate.set(value, self._lr_on_device)
 
     @property
     def _lr_on_device(self) -> bool:
         return self.lr_schedule_on_device and self.desired_kl is not None and self.schedule == "adaptive"
 
-    def _bind_optimizer_lr(self) -> None:
-        """Give the optimizer the schedule's rate: the device tensor itself where its kernels read one there (fused),
-        else a host float (free on the CPU, a sync on CUDA)."""
-        if not self._lr_on_device:
-            return
-        if lr_accepts_tensor(self.optimizer):
-            self._lr_opt.copy_(self._lr)
-            lr: float | torch.Tensor = self._lr_opt
-        else:
-            lr = float(self._lr)
-        for group in self.optimizer.param_groups:
-            group["lr"] = lr
-
-    # ------------------------------------------------------------------ left-right symmetry (issue 21, item 11)
-    def _init_mirror_loss(self, symmetry_cfg: dict | None) -> None:
-        """Mirror loss of rsl-rl's ``symmetry_cfg`` (``algorithm.symmetry``): ``use_mirror_loss`` with its
-        ``mirror_loss_coeff`` and ``data_augmentation_func``; data augmentation is not supported."""
-        cfg = dict(symmetry_cfg or {})
-        if cfg.get("use_data_augmentation"):
-            raise NotImplementedError("CAMPPPO supports the symmetry mirror loss, not data augmentation")
-        self.mirror_loss_coef = float(cfg.get("mirror_loss_coeff", 0.0)) if cfg.get("use_mirror_loss") else 0.0
-        self.mirror_loss_fraction = float(cfg.get("mirror_loss_fraction", 1.0))
-        self._mirror_env = cfg.get("env")
-        func = cfg.get("data_augmentation_func") or "legged_gait.envs.mirror:augment_mirror"
-        self._mirror_func = resolve_callable(func) if self.mirror_loss_coef > 0.0 else None
-
-    def _mirror_loss(self, obs: TensorDict, mean_actions: torch.Tensor, weights: torch.Tensor | None) -> torch.Tensor:
-        """(weighted) mean over the batch of ||mu(M_o o) - M_a mu(o)||^2 / 12, the target detached (Mittal et al.
-        2024, rsl-rl's mirror loss): the actor's deterministic pass on the mirrored observations. Taken on the first
-        ``mirror_loss_fraction`` of the (shuffled) rows, and on the actor's observation groups only."""
-        b = obs.batch_size[0]
-        k = b if self.mirror_loss_fraction >= 1.0 else max(1, math.ceil(self.mirror_loss_fraction * b))
-        sub = obs[:k].select(*self.actor.obs_groups)
-        obs_aug, _ = self._mirror_func(env=self._mirror_env, obs=sub, actions=None)  # type: ignore[misc]
-        _, act_aug = self._mirror_func(env=self._mirror_env, obs=None, actions=mean_actions[:k].detach())  # type: ignore[misc]
-        err = (self.actor(obs_aug[k:]) - act_aug[k:]).square().mean(dim=-1)
-        return weighted_mean(err, None if weights is None else weights[:k])
-
     def _adapt_learning_rate(
         self, old_params: tuple[torch.Tensor, ...], new_params: tuple[torch.Tensor, ...], weights: torch.Tensor | None
     ) -> None:
-        """rsl-rl's adaptive KL schedule, with the KL averaged over the weighted samples (and over the ranks).
-
-        On the device (``lr_schedule_on_device``) the same comparisons and float64 arithmetic as rsl-rl's host code
-        give the same rates without reading the KL on the host."""
+        """rsl-rl's adaptive KL schedule (`legged_gait.algo.lr_schedule`), with the KL averaged over the weighted
+        samples (and over the ranks)."""
         if self.desired_kl is None or self.schedule != "adaptive":
             return
         with torch.inference_mode():
@@ -519,28 +459,8 @@ class CAMPPPO(PPO):
             if self.is_multi_gpu:
                 torch.distributed.all_reduce(kl_mean, op=torch.distributed.ReduceOp.SUM)
                 kl_mean /= self.gpu_world_size
-            if self.lr_schedule_on_device:
-                if self.gpu_global_rank == 0:
-                    lr = self._lr
-                    down = (lr / 1.5).clamp(min=1e-5)
-                    up = (lr * 1.5).clamp(max=1e-2)
-                    grow = (self.desired_kl / 2.0 > kl_mean) & (kl_mean > 0.0)
-                    lr.copy_(torch.where(kl_mean > self.desired_kl * 2.0, down, torch.where(grow, up, lr)))
-                if self.is_multi_gpu:
-                    torch.distributed.broadcast(self._lr, src=0)
-                self._bind_optimizer_lr()
-                return
-            if self.gpu_global_rank == 0:
-                if kl_mean > self.desired_kl * 2.0:
-                    self.learning_rate = max(1e-5, self.learning_rate / 1.5)
-                elif self.desired_kl / 2.0 > kl_mean > 0.0:
-                    self.learning_rate = min(1e-2, self.learning_rate * 1.5)
-            if self.is_multi_gpu:
-                lr = torch.tensor(self.learning_rate, dtype=torch.float64, device=self.device)  # exact (rsl-rl: fp32)
-                torch.distributed.broadcast(lr, src=0)
-                self.learning_rate = lr.item()
-            for group in self.optimizer.param_groups:
-                group["lr"] = self.learning_rate
+            world = self.gpu_world_size if self.is_multi_gpu else 1
+            self._kl_rate.step(kl_mean, self.desired_kl, self._lr_on_device, self.gpu_global_rank, world)
 
     def _replay_has_data(self) -> bool:
         """Whether the replay holds a transition (on every rank: the discriminator step is collective)."""
@@ -610,7 +530,7 @@ class CAMPPPO(PPO):
         if load_cfg is None or load_cfg.get("optimizer"):  # the checkpoint's groups replaced ours
             apply_impl(self.optimizer, self.optimizer_impl)
             # as rsl-rl: the adaptive schedule goes on from `learning_rate`, not from the checkpoint's group rate
-            self._bind_optimizer_lr()
+            self._kl_rate.bind(self._lr_on_device)
         if load_cfg is None or load_cfg.get("discriminator"):
             if "camp_state_dict" in loaded_dict:
                 self.disc_trainer.load_state_dict(loaded_dict["camp_state_dict"], strict=strict)

@@ -81,16 +81,16 @@ def test_the_update_runs_on_update_threads_and_gives_the_setting_back(dataset):
 
 def test_the_mirror_loss_on_a_share_of_the_mini_batch_is_the_loss_of_its_first_rows(dataset):
     alg = filled(dataset, symmetry=SymmetryCfg(mirror_loss_coef=1.0, mirror_loss_fraction=0.25))
-    assert alg.mirror_loss_fraction == 0.25
+    assert alg.mirror.fraction == 0.25
     batch = alg.storage.observations.flatten(0, 1)[:64].clone()
     alg.actor(batch, stochastic_output=True)
     mean = alg.actor.output_mean.detach()
     head = batch[:16]
     expected = (alg.actor(mirror_observations(head)) - mirror_actions(mean[:16])).square().mean()
-    torch.testing.assert_close(alg._mirror_loss(batch, mean, None), expected)
+    torch.testing.assert_close(alg.mirror(alg.actor, batch, mean, None), expected)
     weights = (torch.arange(64) % 2).float()
     per_row = (alg.actor(mirror_observations(head)) - mirror_actions(mean[:16])).square().mean(-1)
-    torch.testing.assert_close(alg._mirror_loss(batch, mean, weights), per_row[1::2].mean())
+    torch.testing.assert_close(alg.mirror(alg.actor, batch, mean, weights), per_row[1::2].mean())
     assert alg.update()["mirror"] > 0.0
 
 

@@ -174,6 +174,7 @@ def tiny_train_cfg(dataset, algorithm: str) -> dict:
             "hrl_phase1_iterations",
             "optimizer_impl",
             "lr_schedule_on_device",
+            "update_threads",
         ):
             del cfg["algorithm"][key]
         cfg["algorithm"]["class_name"] = "rsl_rl.algorithms:PPO"
