@@ -68,7 +68,7 @@ def test_a_short_update_with_the_mirror_loss_makes_the_actor_more_symmetric(upda
     assert on["before"] > 1e-3  # a random actor is not symmetric
     # measured: 0.019 -> 0.0022 with the loss, 0.019 -> 0.019 without (one update: 20 gradient steps)
     assert on["after"] < 0.3 * on["before"] and on["after"] < 0.3 * off["after"]
-    assert on["alg"].mirror_loss_coef == 50.0 and off["alg"].mirror_loss_coef == 0.0
+    assert on["alg"].mirror.coef == 50.0 and off["alg"].mirror.coef == 0.0
     assert on["losses"]["mirror"] > 0.0 and "mirror" not in off["losses"]  # reported per update: Loss/mirror
 
 
@@ -77,12 +77,12 @@ def test_the_mirror_loss_is_its_definition_and_trains_through_the_mirrored_pass(
     batch = updates[50.0]["probe"][:64]
     alg.actor(batch, stochastic_output=True)
     mean = alg.actor.output_mean.detach()
-    loss = alg._mirror_loss(batch, mean, None)
+    loss = alg.mirror(alg.actor, batch, mean, None)
     expected = (alg.actor(mirror_observations(batch)) - mirror_actions(mean)).square().mean()
     torch.testing.assert_close(loss, expected)
     weights = (torch.arange(64) % 2).float()  # HRL weights: the mean over the weighted rows
     per_row = (alg.actor(mirror_observations(batch)) - mirror_actions(mean)).square().mean(-1)
-    torch.testing.assert_close(alg._mirror_loss(batch, mean, weights), per_row[1::2].mean())
+    torch.testing.assert_close(alg.mirror(alg.actor, batch, mean, weights), per_row[1::2].mean())
     alg.actor.zero_grad()
     loss.backward()  # the target is detached: the gradient comes through the pass on the mirrored observations
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in alg.actor.parameters())
