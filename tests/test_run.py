@@ -35,7 +35,7 @@ def small_task():
     tasks.list_tasks()  # the built-in tasks first
     tasks.register(TASK, GaitEnv, go1_gaits_flat_env_cfg, go1_gaits_train_cfg, observation_groups=proprio_without_gyro)
     yield TASK
-    tasks._REGISTRY.pop(TASK)
+    tasks.unregister(TASK)
 
 
 @pytest.fixture(scope="module")

@@ -32,4 +32,4 @@ def test_a_task_overrides_the_observation_table():
         torch.testing.assert_close(obs["toy"][:, 0], env.data.base_height)
         assert "toy" not in tasks.make_env("go1_gaits_flat", num_envs=2, device="cpu").get_observations().keys()
     finally:
-        tasks._REGISTRY.pop("toy_obs_task")
+        tasks.unregister("toy_obs_task")

@@ -31,7 +31,7 @@ from legged_gait.tasks.configs import (
     split_overrides,
     task_configs,
 )
-from legged_gait.tasks.registry import _REGISTRY, DEFAULT_TASK, Task, register  # noqa: F401  (_REGISTRY: tests)
+from legged_gait.tasks.registry import DEFAULT_TASK, Task, register, unregister
 
 __all__ = [
     "DEFAULT_TASK",
@@ -42,6 +42,7 @@ __all__ = [
     "list_tasks",
     "make_env",
     "register",
+    "unregister",
     "resolve_condition_grid",
     "split_overrides",
     "task_configs",

@@ -41,3 +41,9 @@ def register(
     if name in _REGISTRY:
         raise ValueError(f"task {name!r} is already registered")
     _REGISTRY[name] = Task(name, env_cls, env_cfg, train_cfg, description, observation_groups)
+
+
+def unregister(name: str) -> None:
+    """Remove a task registered with :func:`register` (a notebook's or a test's own task)."""
+    if _REGISTRY.pop(name, None) is None:
+        raise ValueError(f"task {name!r} is not registered; registered: {sorted(_REGISTRY)}")

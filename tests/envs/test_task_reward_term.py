@@ -16,7 +16,7 @@ from legged_gait.envs.config import EnvCfg
 from legged_gait.envs.data import MDPEnv
 from legged_gait.envs.legged_env import GaitEnv
 from legged_gait.envs.mdp.rewards import RewardCfg, RewardTermCfg, RewardTerms, reward_term
-from legged_gait.tasks import list_tasks, make_env, register
+from legged_gait.tasks import list_tasks, make_env, register, unregister
 from legged_gait.utils.config import ConfigError, dump_yaml, from_dict
 
 TASK = "test_upright_bonus"
@@ -59,7 +59,8 @@ def bonus_env_cfg() -> BonusEnvCfg:
 def env():
     if TASK not in list_tasks():
         register(TASK, GaitEnv, bonus_env_cfg, TrainCfg, "go1_gaits_flat with an upright bonus (test)")
-    return make_env(TASK, num_envs=4, device="cpu")
+    yield make_env(TASK, num_envs=4, device="cpu")
+    unregister(TASK)  # the registry is the process's: later tests (the config reference) see the built-in tasks
 
 
 def test_the_tasks_term_is_scored_and_logged(env):
