@@ -114,6 +114,7 @@ def test_log_format_full_prints_rsl_rls_block(tmp_path, capsys):
 def test_export_scalars_reads_an_old_runs_loss_tags_under_the_new_names(tmp_path):
     from torch.utils.tensorboard import SummaryWriter
 
+    from legged_gait.analysis.scalars import read_scalars
     from legged_gait.scripts import export_scalars
 
     writer = SummaryWriter(log_dir=str(tmp_path))
@@ -121,7 +122,7 @@ def test_export_scalars_reads_an_old_runs_loss_tags_under_the_new_names(tmp_path
         writer.add_scalar("Loss/style_reward", 0.5 + it, it)
         writer.add_scalar("Loss/disc", 1.0, it)
     writer.close()
-    scalars = export_scalars.read_scalars(tmp_path)
+    scalars = read_scalars(tmp_path)
     assert [v for _, _, v in scalars["CAMP/style_reward"]] == [0.5, 1.5, 2.5]
     assert "Loss/style_reward" not in scalars and "Loss/disc" in scalars
     assert "CAMP/style_reward" in export_scalars.DEFAULT_TAGS and "CAMP/disc_accuracy" in export_scalars.DEFAULT_TAGS
