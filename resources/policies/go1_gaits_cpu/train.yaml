@@ -1,7 +1,7 @@
 seed: 1
 runner:
   num_steps_per_env: 24
-  max_iterations: 2000
+  max_iterations: 3000
   save_interval: 25
   experiment_name: go1_gaits
   run_name: cpu_gaits
@@ -42,6 +42,7 @@ algorithm:
   hrl_phase1_iterations: 25000
   optimizer_impl: auto
   lr_schedule_on_device: true
+  update_threads: 1
   camp:
     dataset_path: resources/robots/go1/camp_dataset.npz
     dataset_subset: all
@@ -61,8 +62,10 @@ algorithm:
     batch_size: 256
     batch_scaling: mini_batch
     state_normalization: true
+    disc_step_interval: 2
   symmetry:
     mirror_loss_coef: 5.0
+    mirror_loss_fraction: 0.25
     data_augmentation_func: legged_gait.envs.mirror:augment_mirror
 actor:
   class_name: legged_gait.algo.models:GaitActor
