@@ -3,7 +3,8 @@
 # (plus the gait generator at 1 m/s) with the table against the targets, and the env's gait-fidelity table.
 #   bash tools/cpu_gaits_eval.sh [earlier run directories ...] logs/go1_gaits_flat/<run>
 # The newest checkpoint of the last run directory is published; the curves are those of every run directory given
-# (a run and its resumptions, concatenated). OUTD (default docs/results/cpu_gaits): where figures go; POL (default
+# (a run and its resumptions, concatenated; an earlier run may be given as the scalars.csv of its export, e.g.
+# docs/results/cpu_gaits/scalars.csv copied aside, when its event files are gone). OUTD (default docs/results/cpu_gaits): where figures go; POL (default
 # resources/policies/go1_gaits_cpu): where the checkpoint and its exports go; CKPT: another checkpoint to publish.
 set -euo pipefail
 [ $# -ge 1 ] || { echo "usage: $0 [earlier runs ...] RUN" >&2; exit 2; }
