@@ -82,6 +82,15 @@ def gait_clock_for(
 DEPLOY_TERMS = ("projected_gravity", "base_ang_vel", "joint_pos_rel", "joint_vel", "last_action")
 
 
+#: How exports before the observation table named their proprio terms in ``policy.json`` (the shipped GPU policy's
+#: export): those descriptions, read as today's term names.
+LEGACY_PROPRIO_NAMES = {
+    "base_ang_vel, base frame": "base_ang_vel",
+    "joint_pos - nominal": "joint_pos_rel",
+    "previous_action": "last_action",
+}
+
+
 @dataclass(frozen=True)
 class DeployLayout:
     """What the policy was trained to read: the term names of o_t^p in the env's order and the history length.
@@ -113,7 +122,7 @@ class DeployLayout:
             names, dims = [], []
             for entry in hist["proprio_layout"]:
                 name, _, dim = str(entry).rpartition(" (")
-                names.append(name)
+                names.append(LEGACY_PROPRIO_NAMES.get(name, name))
                 dims.append(int(dim.rstrip(")")))
             width = int(hist["shape"][1])
         except (KeyError, TypeError, ValueError, IndexError):

@@ -67,3 +67,18 @@ def test_gait_clock_choices():
     with pytest.raises(ValueError):
         gait_clock_for("gallop")
     assert DeployGaitClock((0.5, 0.5, 0.0), 2.0, 0.5, 0.3).observation().shape == (8,)
+
+
+@pytest.mark.parametrize("policy", ["go1_gaits", "go1_gaits_cpu", "go1_trot_cpu"])
+def test_every_shipped_export_reads_as_a_layout_the_deploy_side_builds(policy):
+    """An export from before the observation table (the GPU policy's) names its proprio terms in prose; they read
+    as today's term names, so sim2sim runs every shipped export."""
+    import json
+
+    from legged_gait.analysis.sim2sim import DeployLayout
+    from legged_gait.robots.go1 import POLICIES_DIR
+
+    meta = json.loads((POLICIES_DIR / policy / "policy.json").read_text())
+    layout = DeployLayout.from_policy_json(meta)
+    assert layout == DeployLayout.default()
+    DeployObservation(go1_on_floor(), layout)  # raises for a term it cannot measure
