@@ -81,30 +81,7 @@ def check_runs(runs: list[Path]) -> None:
 
 def plot_curves(merged: Series, tags: tuple[str, ...], path: Path) -> bool:
     """Write the curves of ``tags`` that were logged; False (nothing written) if none was."""
-    tags = tuple(t for t in tags if t in merged)
-    if not tags:
-        return False
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    cols = 3
-    rows = (len(tags) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
-    for ax, tag in zip(axes.flat, tags):
-        steps = [r[0] for r in merged[tag]]
-        values = [r[2] for r in merged[tag]]
-        ax.plot(steps, values, lw=1.2)
-        ax.set_title(tag, fontsize=9)
-        ax.set_xlabel("iteration", fontsize=8)
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(tags) :]:
-        ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return True
+    return plot_arms({"": merged}, tags, path)
 
 
 def load_arm(runs: list[Path], steps: tuple[int, int]) -> Series:
@@ -129,10 +106,8 @@ def compare_table(arms: dict[str, Series], tags: tuple[str, ...], tail: int) -> 
     for series in arms.values():
         steps = sorted({r[0] for tag in TIME_TAGS for r in series.get(tag, [])})
         its.append(f"{steps[0]}-{steps[-1]}" if steps else "-")
-        sums = [
-            sum(v for v in (dict((r[0], r[2]) for r in series.get(t, [])).get(s) for t in TIME_TAGS) if v)
-            for s in steps
-        ]
+        by_tag = {t: {r[0]: r[2] for r in series.get(t, [])} for t in TIME_TAGS}
+        sums = [sum(by_tag[t].get(step, 0.0) for t in TIME_TAGS) for step in steps]
         per_it.append(f"{statistics.median(sums):.2f}" if sums else "-")
         wall.append(f"{sum(sums) / 60:.1f}" if sums else "-")
     lines.append("| iterations | " + " | ".join(its) + " |")
@@ -141,26 +116,32 @@ def compare_table(arms: dict[str, Series], tags: tuple[str, ...], tail: int) -> 
     return "\n".join(lines) + "\n"
 
 
-def plot_arms(arms: dict[str, Series], tags: tuple[str, ...], path: Path) -> None:
+def plot_arms(arms: dict[str, Series], tags: tuple[str, ...], path: Path) -> bool:
+    """One panel per tag that some arm logged, the arms overlaid (a legend unless the only arm is unlabelled);
+    False (nothing written) if none of ``tags`` was logged."""
+    tags = tuple(t for t in tags if any(t in s for s in arms.values()))
+    if not tags:
+        return False
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tags = tuple(t for t in tags if any(t in s for s in arms.values()))
     cols = 3
-    rows = max(1, (len(tags) + cols - 1) // cols)
+    rows = (len(tags) + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
     for ax, tag in zip(axes.flat, tags):
         for label, series in arms.items():
             if tag in series:
-                ax.plot([r[0] for r in series[tag]], [r[2] for r in series[tag]], lw=1.1, label=label)
+                ax.plot([r[0] for r in series[tag]], [r[2] for r in series[tag]], lw=1.1, label=label or None)
         ax.set_title(tag, fontsize=9)
         ax.set_xlabel("iteration", fontsize=8)
         ax.grid(alpha=0.3)
-    axes.flat[0].legend(fontsize=8)
+    if any(arms):
+        axes.flat[0].legend(fontsize=8)
     for ax in list(axes.flat)[len(tags) :]:
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return True
