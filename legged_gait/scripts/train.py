@@ -341,7 +341,7 @@ def resolve_configs(args: argparse.Namespace):
         )
         if run.source == "checkpoint":
             args.notes.append(f"--resume: the configs saved in {args.resume} (no env.yaml / train.yaml beside it)")
-        elif run.source == "none":
+        elif run.source == "none" and not args.fresh_config:  # --fresh_config reads no run configs on purpose
             args.notes.append(
                 f"--resume: neither env.yaml / train.yaml beside {args.resume} nor configs saved in it (a "
                 f"checkpoint before 2026-12-18): training task {run.task}'s current configs"

@@ -430,6 +430,8 @@ def test_a_plain_resume_says_where_the_runs_configs_differ_from_the_tasks(first_
     args = train.parse_args(["--resume", str(run / "model_2.pt"), "--device", "cpu", "--fresh_config"])
     train.resolve_configs(args)
     assert not any("differ from task" in n for n in args.notes)
+    # the run's env.yaml / train.yaml are there but unread on purpose: no note that they are missing
+    assert not any("neither env.yaml" in n for n in args.notes)
 
 
 def test_the_readmes_resume_of_the_shipped_policy_resolves():

@@ -2,7 +2,8 @@
 ``python tools/gpu/iteration_times.py train.log NUM_ENVS [NAME] [SKIP]``.
 
 Medians over the iterations after the first ``SKIP`` (default 2: kernel warm-up, graph capture) of steps/s,
-collection and learning seconds; the env-step graph line of the log ("captured" / "capture ... failed")."""
+collection and learning seconds (``--log_format full``), or of seconds per iteration (the compact log); the
+env-step graph line of the log ("captured" / "capture ... failed")."""
 
 from __future__ import annotations
 
@@ -16,7 +17,11 @@ def parse(text: str) -> dict[str, list[float]]:
     text = re.sub(r"\x1b\[[0-9;]*m", "", text)
     keys = {"Steps per second:": "steps_per_s", "Collection time:": "collection_s", "Learning time:": "learning_s"}
     out: dict[str, list[float]] = {v: [] for v in keys.values()}
+    out["s_per_it"] = []  # the compact one-line-per-iteration log (train.py's default since issue 34)
     for line in text.splitlines():
+        compact = re.search(r"\|\s*([0-9.]+) s/it\b", line)
+        if compact:
+            out["s_per_it"].append(float(compact.group(1)))
         for label, key in keys.items():
             if label in line:
                 m = re.search(r"([0-9.]+)s?\s*$", line.strip())
@@ -31,7 +36,8 @@ def main() -> None:
     skip = int(sys.argv[4]) if len(sys.argv) > 4 else 2
     text = open(path, errors="replace").read()
     series = parse(text)
-    row: dict = {"figure": f"train_{name}", "num_envs": num_envs, "iterations": len(series["steps_per_s"])}
+    iterations = max(len(series["steps_per_s"]), len(series["s_per_it"]))
+    row: dict = {"figure": f"train_{name}", "num_envs": num_envs, "iterations": iterations}
     for key, values in series.items():
         kept = values[skip:] or values
         if kept:

@@ -6,7 +6,9 @@
 #   RESUME   a checkpoint to resume with the task's current config (--fresh_config), or "auto": the newest checkpoint
 #            under /tmp/logs from an earlier call on this warm machine (its run's configs)
 #   TRAIN_ENVS (env var, default 4096), TASK (default go1_gaits), COMMAND_GRIDS (checkpoint|initial, default initial for
-#   a RESUME path: the recipe of docs/training.md "What a resume trains", with the 500-iteration kernel blend below)
+#   a RESUME path: the recipe of docs/training.md "What a resume trains", with the 500-iteration kernel blend below),
+#   FRESH_CONFIG=0: resume a RESUME path with its run's configs and curriculum state instead (env.yaml / train.yaml
+#   beside it), as a later piece of the same run
 # Writes under $OUT: gpu.txt, train.log, run.tgz (configs + TensorBoard events), model.pt (the newest checkpoint).
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
@@ -18,6 +20,8 @@ args=(--num_envs "${TRAIN_ENVS:-4096}" --max_iterations 100000 --log_root /tmp/l
 if [[ "$RESUME" == auto ]]; then
   RESUME=$(ls -t /tmp/logs/*/*/*.pt 2>/dev/null | head -1)
   [[ -n "$RESUME" ]] || { echo "no checkpoint under /tmp/logs" | tee -a "$OUT/gpu.txt"; exit 1; }
+  args+=(--resume "$RESUME")
+elif [[ "${FRESH_CONFIG:-1}" == 0 ]]; then  # the checkpoint's own run: its configs and curriculum state
   args+=(--resume "$RESUME")
 else
   args+=(--task "${TASK:-go1_gaits}" --resume "$RESUME" --fresh_config --command_grids "${COMMAND_GRIDS:-initial}")

@@ -13,7 +13,9 @@
 #   5 end-to-end training at 4096 / 8192 / 16384 envs (go1_gaits, sim.graph_env_step=required), then 4096 again
 #     with runner.check_for_nan=false
 # Writes $OUT/bench.jsonl (one JSON line per figure, "figure" names it), $OUT/<stage>.err, $OUT/train_<n>.log,
-# $OUT/profile_learn.txt, $OUT/profile_env.txt, $OUT/stages.txt (start, end, rc of each stage) and a summary on stdout.
+# $OUT/profile_learn.txt, $OUT/profile_env.txt, $OUT/stages.txt (start, end, rc of each stage) and a summary on stdout;
+# at the end all but bench.jsonl and gpu.txt are packed into $OUT/logs.tgz (a call returns only ~8 files: on
+# 2026-12-24 the profiles and training logs of 16 loose files stayed on the machine).
 set -uo pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 BUDGET=${1:-480}; T0=$SECONDS
@@ -67,7 +69,7 @@ for run in 4096 8192 16384 4096_nonan; do
   cap=$(( l < 150 ? l : 150 ))
   echo "start train_$run at $((SECONDS - T0)) s" >> "$OUT/stages.txt"
   timeout -s INT -k 10 "$cap" python legged_gait/scripts/train.py --task go1_gaits --num_envs "$n" \
-    --max_iterations "$its" --log_root /tmp/tp_logs --run_name "tp$run" \
+    --max_iterations "$its" --log_root /tmp/tp_logs --run_name "tp$run" --log_format full \
     --set env.sim.graph_env_step=required "${extra[@]}" > "$OUT/train_$run.log" 2>&1
   echo "end train_$run at $((SECONDS - T0)) s (rc $?)" >> "$OUT/stages.txt"
   python tools/gpu/iteration_times.py "$OUT/train_$run.log" "$n" "$run" >> "$J" 2>> "$OUT/stages.txt"
@@ -76,3 +78,6 @@ nvidia-smi --query-gpu=memory.used --format=csv,noheader | sed 's/^/memory.used 
 echo "total $((SECONDS - T0)) s" | tee -a "$OUT/stages.txt"
 cat "$OUT/stages.txt"
 python tools/gpu/summary.py "$J"
+# a call brings back only a few files: everything but the figures and the card travels as one archive
+(cd "$OUT" && tar czf logs.tgz --exclude=logs.tgz --exclude=bench.jsonl --exclude=gpu.txt -- * \
+  && find . -maxdepth 1 -type f ! -name logs.tgz ! -name bench.jsonl ! -name gpu.txt -delete)
