@@ -8,7 +8,8 @@
 #   1 bare mujoco-warp vs BatchSim (4096/8192; the wrapper also without resets and with constant ctrl, to split the
 #     gap into wrapper cost and workload)
 #   2 env eager vs graph-captured, the same env (go1_gaits_flat, go1_gaits at 4096)
-#   3 learning phase A/B at 4096 x 24: rsl-rl's optimizer kernels + host KL schedule vs fused + device schedule
+#   3 learning phase A/B at 4096 x 24: rsl-rl's optimizer kernels + host KL schedule vs fused + device schedule, and
+#     2 mini-batches instead of 4 (half the launches)
 #   4 torch.profiler of the replayed env step (go1_gaits, 4096): $OUT/profile_env.txt
 #   5 end-to-end training at 4096 / 8192 / 16384 envs (go1_gaits, sim.graph_env_step=required), then 4096 again
 #     with runner.check_for_nan=false
@@ -51,8 +52,9 @@ run env_flat 60 150 python $B env --task go1_gaits_flat --num_envs 4096 --steps 
 run env_full 60 150 python $B env --task go1_gaits --num_envs 4096 --steps 200 --graph_ab
 
 # 3. learning phase: before (rsl-rl's optimizer kernels, KL compared on the host each mini-batch) / after (defaults)
-run learn 60 150 python $B learn --num_envs 4096 --steps_per_env 24 --repeats 5 --top 30 \
-  --variant "rsl:algorithm.optimizer_impl=default,algorithm.lr_schedule_on_device=false" --variant fast
+run learn 80 180 python $B learn --num_envs 4096 --steps_per_env 24 --repeats 5 --top 30 \
+  --variant "rsl:algorithm.optimizer_impl=default,algorithm.lr_schedule_on_device=false" --variant fast \
+  --variant "mb2:algorithm.num_mini_batches=2"  # half the mini-batch steps: is the phase launch-bound (half the time)?
 cp "$OUT/learn.err" "$OUT/profile_learn.txt" 2>/dev/null
 
 # 4. profile of the replayed env step (top ops by CUDA time)
