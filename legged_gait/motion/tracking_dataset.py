@@ -117,11 +117,12 @@ def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: Tracki
     return out
 
 
-def fidelity_cost(tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE) -> float:
-    """How far a recording is from showing its gait (`legged_gait.motion.dataset_fidelity`, from its own foot
-    forces; 0 is best): 10 if it misses the pattern target, plus the touch-downs off one per whole step cycle (per
-    cycle, summed over the feet), the largest offset error and the largest |duty error| in units of ``tolerance``,
-    and the base roll- and pitch-rate std in rad/s (jitter)."""
+def fidelity_score(
+    tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE
+) -> tuple[bool, float]:
+    """Whether a recording meets the pattern target (`dataset_fidelity.clip_fidelity`'s ``pattern_ok``: one
+    touch-down per cycle per foot, every phase offset and every foot's duty within ``tolerance``) and its
+    :func:`fidelity_cost`."""
     clip = {
         "grf": tracked.grf[None],
         "states": tracked.states[None],
@@ -134,7 +135,16 @@ def fidelity_cost(tracked: TrackedClip, ref: ClipReference, tolerance: float = P
     offset = np.nan_to_num(fid.offset_error, nan=0.5).max() / tolerance
     duty = np.abs(fid.duty_error).max() / tolerance
     jitter = float(fid.roll_rate_std[0] + fid.pitch_rate_std[0])
-    return float(10.0 * (not fid.pattern_ok[0]) + off_cycles.sum() + offset + duty + jitter)
+    ok = bool(fid.pattern_ok[0])
+    return ok, float(10.0 * (not ok) + off_cycles.sum() + offset + duty + jitter)
+
+
+def fidelity_cost(tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE) -> float:
+    """How far a recording is from showing its gait (`legged_gait.motion.dataset_fidelity`, from its own foot
+    forces; 0 is best): 10 if it misses the pattern target, plus the touch-downs off one per whole step cycle (per
+    cycle, summed over the feet), the largest offset error and the largest |duty error| in units of ``tolerance``,
+    and the base roll- and pitch-rate std in rad/s (jitter)."""
+    return fidelity_score(tracked, ref, tolerance)[1]
 
 
 #: Controller settings tried in turn for a clip until one passes :func:`tracking_problems` (overrides of
@@ -167,6 +177,343 @@ RANDOM_RANGES = {
 RANDOM_TRIES = 12
 
 
+#: The production search's settings (``track_dataset(select="shortlist")``), tried in this order until one passes
+#: :func:`tracking_problems` and meets the pattern target: name -> overrides of :class:`TrackingCfg` (issue 31).
+#: Chosen on the 20-clip sample of ``tools/fidelity_sample.py`` (``docs/motion/fidelity_sample.md``) from its part-B
+#: settings (``TRACKING_VARIANTS`` x the contact-phase-aware ones, random settings with and without them) by
+#: ``tools/shortlist_from_sample.py``: first, greedily, the settings that meet the pattern target on the most sample
+#: clips not met yet (3 meet it on all 13 clips that any setting does), then every other setting that part B kept
+#: for a clip, by the number of sample clips it meets the target on. Random values rounded to 4 significant
+#: digits. Names: ``randomN`` part B's random setting #N, ``clipC_random`` the ``random_variant`` drawn for source
+#: clip C, ``pressF`` ``min_stance_force`` F N, ``world_swing`` ``swing_world_height``, ``land`` ``landing_depth``.
+TRACKING_SHORTLIST: dict[str, dict] = {
+    # part B #44, kept for clip 751; meets the target on 10 of 20 sample clips, passes on 14
+    "random44_press22_land": {
+        "kp_height": 330.1,
+        "kd_height": 47.14,
+        "kp_planar": 31.37,
+        "kd_planar": 18.53,
+        "kp_attitude": 1195.0,
+        "kd_attitude": 16.26,
+        "kp_yaw": 19.01,
+        "kd_yaw": 6.884,
+        "raibert_gain": 0.2259,
+        "step_position_gain": 0.4392,
+        "early_touchdown": 0.553,
+        "target_limit_margin": 0.01019,
+        "lead_in_s": 1.589,
+        "max_step_correction": 0.06801,
+        "stance_ik": True,
+        "min_stance_force": 21.57,
+        "swing_world_height": False,
+        "landing_depth": 0.02422,
+        "landing_window": 0.5595,
+    },
+    # part B #24, kept for no clip; meets the target on 7 of 20 sample clips, passes on 12
+    "stiff_attitude_long_lead": {
+        "kp_attitude": 300.0,
+        "kd_attitude": 30.0,
+        "target_limit_margin": 0.02,
+        "lead_in_s": 1.5,
+    },
+    # part B #33, kept for clip 316; meets the target on 7 of 20 sample clips, passes on 10
+    "random33_press15_world_swing_land": {
+        "kp_height": 565.4,
+        "kd_height": 18.44,
+        "kp_planar": 57.77,
+        "kd_planar": 20.6,
+        "kp_attitude": 938.1,
+        "kd_attitude": 19.45,
+        "kp_yaw": 20.7,
+        "kd_yaw": 12.16,
+        "raibert_gain": 0.2771,
+        "step_position_gain": 0.2661,
+        "early_touchdown": 0.5234,
+        "target_limit_margin": 0.03542,
+        "lead_in_s": 1.897,
+        "max_step_correction": 0.04405,
+        "stance_ik": False,
+        "min_stance_force": 15.36,
+        "swing_world_height": True,
+        "landing_depth": 0.03596,
+        "landing_window": 0.2064,
+    },
+    # part B #38, kept for clip 403; meets the target on 10 of 20 sample clips, passes on 13
+    "random38_press15": {
+        "kp_height": 196.3,
+        "kd_height": 31.1,
+        "kp_planar": 30.99,
+        "kd_planar": 6.787,
+        "kp_attitude": 1170.0,
+        "kd_attitude": 22.08,
+        "kp_yaw": 15.13,
+        "kd_yaw": 11.67,
+        "raibert_gain": 0.2935,
+        "step_position_gain": 0.5899,
+        "early_touchdown": 0.3918,
+        "target_limit_margin": 0.015,
+        "lead_in_s": 1.509,
+        "max_step_correction": 0.05951,
+        "stance_ik": True,
+        "min_stance_force": 15.06,
+        "swing_world_height": False,
+        "landing_depth": 0.003613,
+        "landing_window": 0.4,
+    },
+    # part B #46, kept for clip 7; meets the target on 8 of 20 sample clips, passes on 12
+    "random46_press23_world_swing_land": {
+        "kp_height": 405.2,
+        "kd_height": 36.73,
+        "kp_planar": 35.01,
+        "kd_planar": 6.646,
+        "kp_attitude": 422.2,
+        "kd_attitude": 22.17,
+        "kp_yaw": 25.91,
+        "kd_yaw": 15.82,
+        "raibert_gain": 0.2771,
+        "step_position_gain": 0.152,
+        "early_touchdown": 0.554,
+        "target_limit_margin": 0.0557,
+        "lead_in_s": 0.7048,
+        "max_step_correction": 0.07126,
+        "stance_ik": False,
+        "min_stance_force": 22.53,
+        "swing_world_height": True,
+        "landing_depth": 0.01195,
+        "landing_window": 0.5287,
+    },
+    # part B #14, kept for clip 488; meets the target on 7 of 20 sample clips, passes on 15
+    "limit_margin_world_swing_land": {
+        "target_limit_margin": 0.02,
+        "swing_world_height": True,
+        "landing_depth": 0.02,
+        "landing_window": 0.5,
+    },
+    # part B #40, kept for clip 0; meets the target on 7 of 20 sample clips, passes on 13
+    "random40_press12_land": {
+        "kp_height": 381.7,
+        "kd_height": 23.31,
+        "kp_planar": 40.19,
+        "kd_planar": 11.36,
+        "kp_attitude": 606.2,
+        "kd_attitude": 29.88,
+        "kp_yaw": 17.06,
+        "kd_yaw": 8.923,
+        "raibert_gain": 0.05917,
+        "step_position_gain": 0.8081,
+        "early_touchdown": 0.4933,
+        "target_limit_margin": 0.0791,
+        "lead_in_s": 0.7744,
+        "max_step_correction": 0.1363,
+        "stance_ik": False,
+        "min_stance_force": 12.03,
+        "swing_world_height": False,
+        "landing_depth": 0.03014,
+        "landing_window": 0.462,
+    },
+    # part B #7, kept for clip 77; meets the target on 7 of 20 sample clips, passes on 12
+    "stiff_attitude_press15_world_swing_land": {
+        "kp_attitude": 300.0,
+        "kd_attitude": 30.0,
+        "min_stance_force": 15.0,
+        "swing_world_height": True,
+        "landing_depth": 0.02,
+        "landing_window": 0.5,
+    },
+    # part B #26, kept for clips 3, 620; meets the target on 7 of 20 sample clips, passes on 12
+    "stiff_attitude_long_lead_world_swing_land": {
+        "kp_attitude": 300.0,
+        "kd_attitude": 30.0,
+        "target_limit_margin": 0.02,
+        "lead_in_s": 1.5,
+        "swing_world_height": True,
+        "landing_depth": 0.02,
+        "landing_window": 0.5,
+    },
+    # part B #54 (random_variant of clip 2), kept for clip 2; meets the target on 7 of 20 sample clips, passes on 11
+    "clip2_random": {
+        "kp_height": 169.0,
+        "kd_height": 58.7,
+        "kp_planar": 28.8,
+        "kd_planar": 8.232,
+        "kp_attitude": 369.3,
+        "kd_attitude": 33.69,
+        "kp_yaw": 27.08,
+        "kd_yaw": 4.964,
+        "raibert_gain": 0.1202,
+        "step_position_gain": 0.4182,
+        "early_touchdown": 0.3133,
+        "target_limit_margin": 0.06845,
+        "lead_in_s": 0.7223,
+        "max_step_correction": 0.09195,
+        "stance_ik": True,
+    },
+    # part B #41, kept for clip 5; meets the target on 7 of 20 sample clips, passes on 8
+    "random41_press20_world_swing_land": {
+        "kp_height": 532.3,
+        "kd_height": 16.42,
+        "kp_planar": 47.73,
+        "kd_planar": 10.19,
+        "kp_attitude": 471.1,
+        "kd_attitude": 39.67,
+        "kp_yaw": 44.3,
+        "kd_yaw": 7.841,
+        "raibert_gain": 0.1268,
+        "step_position_gain": 0.8775,
+        "early_touchdown": 0.2521,
+        "target_limit_margin": 0.05667,
+        "lead_in_s": 1.684,
+        "max_step_correction": 0.1199,
+        "stance_ik": True,
+        "min_stance_force": 19.92,
+        "swing_world_height": True,
+        "landing_depth": 0.01812,
+        "landing_window": 0.367,
+    },
+    # part B #50 (random_variant of clip 163), kept for clip 163; meets the target on 6 of 20 sample clips, passes on 12
+    "clip163_random": {
+        "kp_height": 513.8,
+        "kd_height": 35.47,
+        "kp_planar": 36.01,
+        "kd_planar": 11.27,
+        "kp_attitude": 737.0,
+        "kd_attitude": 37.48,
+        "kp_yaw": 17.47,
+        "kd_yaw": 9.244,
+        "raibert_gain": 0.1734,
+        "step_position_gain": 0.01609,
+        "early_touchdown": 0.7614,
+        "target_limit_margin": 0.02136,
+        "lead_in_s": 1.699,
+        "max_step_correction": 0.05973,
+        "stance_ik": False,
+    },
+    # part B #53 (random_variant of clip 675), kept for clip 675; meets the target on 6 of 20 sample clips, passes on 12
+    "clip675_random": {
+        "kp_height": 253.4,
+        "kd_height": 15.26,
+        "kp_planar": 18.68,
+        "kd_planar": 8.335,
+        "kp_attitude": 757.5,
+        "kd_attitude": 12.51,
+        "kp_yaw": 21.01,
+        "kd_yaw": 8.414,
+        "raibert_gain": 0.1028,
+        "step_position_gain": 0.4045,
+        "early_touchdown": 0.2936,
+        "target_limit_margin": 0.03056,
+        "lead_in_s": 1.3,
+        "max_step_correction": 0.08155,
+        "stance_ik": True,
+    },
+    # part B #51 (random_variant of clip 8), kept for clip 8; meets the target on 5 of 20 sample clips, passes on 11
+    "clip8_random": {
+        "kp_height": 574.4,
+        "kd_height": 41.75,
+        "kp_planar": 32.43,
+        "kd_planar": 6.999,
+        "kp_attitude": 431.8,
+        "kd_attitude": 21.63,
+        "kp_yaw": 15.02,
+        "kd_yaw": 10.59,
+        "raibert_gain": 0.09564,
+        "step_position_gain": 0.2204,
+        "early_touchdown": 0.4013,
+        "target_limit_margin": 0.02756,
+        "lead_in_s": 1.147,
+        "max_step_correction": 0.09305,
+        "stance_ik": True,
+    },
+    # part B #49 (random_variant of clip 4), kept for clip 4; meets the target on 5 of 20 sample clips, passes on 10
+    "clip4_random": {
+        "kp_height": 201.9,
+        "kd_height": 23.41,
+        "kp_planar": 39.2,
+        "kd_planar": 7.317,
+        "kp_attitude": 404.3,
+        "kd_attitude": 10.5,
+        "kp_yaw": 37.22,
+        "kd_yaw": 6.626,
+        "raibert_gain": 0.2416,
+        "step_position_gain": 0.7408,
+        "early_touchdown": 0.7089,
+        "target_limit_margin": 0.06381,
+        "lead_in_s": 0.8148,
+        "max_step_correction": 0.09571,
+        "stance_ik": False,
+    },
+    # part B #29, kept for clip 1; meets the target on 5 of 20 sample clips, passes on 9
+    "random29_press13_world_swing_land": {
+        "kp_height": 269.5,
+        "kd_height": 15.6,
+        "kp_planar": 17.82,
+        "kd_planar": 15.2,
+        "kp_attitude": 735.8,
+        "kd_attitude": 23.47,
+        "kp_yaw": 25.53,
+        "kd_yaw": 15.94,
+        "raibert_gain": 0.2943,
+        "step_position_gain": 0.6855,
+        "early_touchdown": 0.5903,
+        "target_limit_margin": 0.05508,
+        "lead_in_s": 1.083,
+        "max_step_correction": 0.05351,
+        "stance_ik": False,
+        "min_stance_force": 13.13,
+        "swing_world_height": True,
+        "landing_depth": 0.02429,
+        "landing_window": 0.5558,
+    },
+    # part B #47, kept for clip 9; meets the target on 4 of 20 sample clips, passes on 6
+    "random47_press2_world_swing_land": {
+        "kp_height": 337.5,
+        "kd_height": 29.04,
+        "kp_planar": 21.39,
+        "kd_planar": 6.636,
+        "kp_attitude": 307.5,
+        "kd_attitude": 22.34,
+        "kp_yaw": 19.55,
+        "kd_yaw": 15.47,
+        "raibert_gain": 0.03224,
+        "step_position_gain": 0.4521,
+        "early_touchdown": 0.4368,
+        "target_limit_margin": 0.01858,
+        "lead_in_s": 1.623,
+        "max_step_correction": 0.1044,
+        "stance_ik": False,
+        "min_stance_force": 2.07,
+        "swing_world_height": True,
+        "landing_depth": 0.02599,
+        "landing_window": 0.3707,
+    },
+    # part B #45, kept for clip 226; meets the target on 2 of 20 sample clips, passes on 5
+    "random45_press6": {
+        "kp_height": 169.0,
+        "kd_height": 39.37,
+        "kp_planar": 23.64,
+        "kd_planar": 7.652,
+        "kp_attitude": 764.5,
+        "kd_attitude": 16.54,
+        "kp_yaw": 23.7,
+        "kd_yaw": 14.8,
+        "raibert_gain": 0.05979,
+        "step_position_gain": 0.5122,
+        "early_touchdown": 0.2144,
+        "target_limit_margin": 0.01307,
+        "lead_in_s": 1.825,
+        "max_step_correction": 0.1189,
+        "stance_ik": True,
+        "min_stance_force": 5.561,
+        "swing_world_height": False,
+        "landing_depth": 0.0006073,
+        "landing_window": 0.4852,
+    },
+}
+
+#: the rules of ``track_dataset(select=...)``
+SELECTIONS = ("first", "fidelity", "shortlist")
+
+
 def _clip_seed(ref: ClipReference) -> int:
     """Seed of a clip's random settings from its condition, command and height (not its index in a file)."""
     key = np.concatenate([ref.gait_params, ref.command, [ref.base_height]]).astype(np.float32).tobytes()
@@ -183,8 +530,8 @@ def random_variant(rng: np.random.Generator, cfg: TrackingCfg) -> dict:
 
 @dataclass
 class TrackingRow:
-    """The outcome for one source clip: its index, the variant that was kept (or the last one tried), metrics
-    and problems (empty: kept)."""
+    """The outcome for one source clip: its index, the variant that was kept (or the last one tried), metrics,
+    problems (empty: kept) and how many settings were tried."""
 
     clip: int
     name: str
@@ -197,30 +544,53 @@ class TrackingRow:
     metrics: dict
     problems: list[str]
     tracked: TrackedClip | None = None
+    tried: int = 0  # how many settings were tracked for the clip (track_dataset's search)
+
+
+def _tracked(sim: Go1Sim, ref: ClipReference, setting: TrackingCfg, cache: Path | None) -> TrackedClip:
+    """``track_clip`` of one (clip, setting), through the folder ``cache`` if given."""
+    if cache is None:
+        return track_clip(sim, ref, setting)
+    key = hashlib.sha1(
+        ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode() + sim.fingerprint.encode()
+    ).hexdigest()[:20]
+    path = Path(cache) / f"{key}.pkl"
+    if path.is_file():
+        return pickle.loads(path.read_bytes())[0]
+    tracked = track_clip(sim, ref, setting)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(pickle.dumps((tracked,)))
+    return tracked
 
 
 def track_dataset(
     data: dict[str, np.ndarray],
     cfg: TrackingCfg = DEFAULT_TRACKING,
-    variants: tuple[dict, ...] = TRACKING_VARIANTS,
+    variants: tuple[dict, ...] | None = None,
     clips: np.ndarray | None = None,
     log=None,
     random_tries: int = 0,
     cache: Path | None = None,
     select: str = "first",
 ) -> list[TrackingRow]:
-    """Track every clip of ``data`` (or the indices ``clips``) with ``cfg`` and, if rejected, each of
-    ``variants`` (overrides of ``cfg``) in turn, then up to ``random_tries`` settings of :func:`random_variant`
-    (seeded by the clip's condition, command and height, so a run is reproducible); one :class:`TrackingRow` per
-    clip (``tracked`` set for kept clips). ``cache``: a folder keeping each (clip, setting) outcome, keyed by
-    the clip's arrays, the setting and the robot model, so an interrupted or extended run resumes (delete it after
-    changing the controller's code). ``select``: ``"first"`` keeps the first setting that passes (the shipped
+    """Track every clip of ``data`` (or the indices ``clips``) with the settings ``variants`` (overrides of
+    ``cfg``; default: :data:`TRACKING_SHORTLIST` for ``select="shortlist"``, else :data:`TRACKING_VARIANTS`), then
+    up to ``random_tries`` settings of :func:`random_variant` (seeded by the clip's condition, command and height,
+    so a run is reproducible); one :class:`TrackingRow` per clip (``tracked`` set for kept clips). ``cache``: a
+    folder keeping each (clip, setting) outcome, keyed by the clip's arrays, the setting and the robot model, so an
+    interrupted or extended run resumes (delete it after changing the controller's code). ``select`` (one of
+    :data:`SELECTIONS`): ``"first"`` keeps the first setting that passes :func:`tracking_problems` (the shipped
     dataset's rule); ``"fidelity"`` tries every setting and keeps, of those that pass, the one of least
-    :func:`fidelity_cost` (the recording that best shows its gait)."""
+    :func:`fidelity_cost` (the recording that best shows its gait); ``"shortlist"`` (the production search) tries
+    the settings in order and stops at the first that passes and meets the pattern target
+    (:func:`fidelity_score`), else keeps, of those that pass, the one of least cost. A clip that no setting passes
+    is dropped with the last setting's problems."""
     from dataclasses import replace
 
-    if select not in ("first", "fidelity"):
-        raise ValueError(f"track_dataset: select must be 'first' or 'fidelity', got {select!r}")
+    if select not in SELECTIONS:
+        raise ValueError(f"track_dataset: select must be one of {', '.join(map(repr, SELECTIONS))}, got {select!r}")
+    if variants is None:
+        variants = tuple(TRACKING_SHORTLIST.values()) if select == "shortlist" else TRACKING_VARIANTS
 
     sim = Go1Sim(cfg.floor_friction)
     rows = []
@@ -229,33 +599,23 @@ def track_dataset(
         ref = ClipReference.from_dataset(data, int(c))
         rng = np.random.default_rng(_clip_seed(ref))
         tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
-        best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked) of select="fidelity"
+        best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked) of fidelity / shortlist
         for k, overrides in enumerate(tries):
             chosen = k
             setting = replace(cfg, **overrides)
-            path = None
-            if cache is not None:
-                key = hashlib.sha1(
-                    ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode() + sim.fingerprint.encode()
-                ).hexdigest()[:20]
-                path = Path(cache) / f"{key}.pkl"
-            if path is not None and path.is_file():
-                tracked = pickle.loads(path.read_bytes())[0]
-            else:
-                tracked = track_clip(sim, ref, setting)
-                if path is not None:
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    path.write_bytes(pickle.dumps((tracked,)))
+            tracked = _tracked(sim, ref, setting, cache)
             metrics = tracking_metrics(tracked, ref)
             problems = tracking_problems(metrics, ref, setting)
             if select == "first":
                 if not problems:
                     break
                 continue
-            cost = fidelity_cost(tracked, ref) if not problems else np.inf
+            met, cost = fidelity_score(tracked, ref) if not problems else (False, np.inf)
             if best is None or cost < best[0] or (best[0] == np.inf and k == len(tries) - 1):
                 best = (cost, k, overrides, metrics, problems, tracked)
-        if select == "fidelity" and best is not None:
+            if select == "shortlist" and met:
+                break
+        if select != "first" and best is not None:
             _, chosen, overrides, metrics, problems, tracked = best
         paper = bool(data["paper"][c]) if "paper" in data else False
         rows.append(
@@ -271,12 +631,13 @@ def track_dataset(
                 metrics,
                 problems,
                 None if problems else tracked,
+                k + 1,
             )
         )
         if log is not None:
             log(
                 f"clip {n + 1}/{len(idx)} ({c}, {ref.name}): "
-                f"{'kept' if not problems else problems[0]} (variant {chosen})"
+                f"{'kept' if not problems else problems[0]} (variant {chosen}, {k + 1} tried)"
             )
     return rows
 

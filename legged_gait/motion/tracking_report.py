@@ -13,7 +13,7 @@ from legged_gait.motion.camp_report import GridPoint, display_path, plot_conditi
 from legged_gait.motion.dataset import JOINT_POS, speed_errors, stance_mask
 from legged_gait.motion.dataset_fidelity import fidelity_report
 from legged_gait.motion.tracking import TrackingCfg
-from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, TrackingRow
+from legged_gait.motion.tracking_dataset import TRACKING_SHORTLIST, TRACKING_VARIANTS, TrackingRow
 from legged_gait.robots.go1 import NOMINAL_JOINT_POS
 
 
@@ -110,6 +110,35 @@ def fidelity_paragraph(data: dict, source: dict) -> str:
     )
 
 
+def _search_text(select: str, n_settings: int | None, random_tries: int) -> str:
+    """The summary's sentence on how a clip's controller setting was chosen (``track_dataset(select=...)``)."""
+    if select == "shortlist":
+        n = len(TRACKING_SHORTLIST) if n_settings is None else n_settings
+        return (
+            f"Each clip was tried with the settings of `TRACKING_SHORTLIST` ({n} in all) in order"
+            + (f", then with up to {random_tries} seeded random settings" if random_tries else "")
+            + ", stopping at the first that passes and meets the pattern target (one touch-down per cycle per foot,"
+            " every phase offset and duty within 0.1), else keeping of those that pass the one of least"
+            " `fidelity_cost`; kept clips by the setting kept (index into that list)"
+        )
+    n = len(TRACKING_VARIANTS) if n_settings is None else n_settings
+    head = (
+        "A rejected clip is retried with the other controller settings of `TRACKING_VARIANTS`"
+        if select == "first"
+        else "Each clip was tried with every controller setting of `TRACKING_VARIANTS`"
+    )
+    tail = (
+        "kept clips by the setting that passed"
+        if select == "first"
+        else "of those that pass, the one of least `fidelity_cost` kept; kept clips by the setting kept"
+    )
+    index = f"#0 the default, #1-{n - 1} the variants, #{n}+ random" if n > 1 else "#0 the default, #1+ random"
+    return (
+        f"{head} ({n} in all), then with up to {random_tries} seeded random settings (`random_variant`: gains x"
+        f" 1/2 .. 2, step correction, touch-down and lead-in ranges); {tail} ({index})"
+    )
+
+
 def tracking_summary(
     rows: list[TrackingRow],
     source: dict,
@@ -118,9 +147,12 @@ def tracking_summary(
     random_tries: int,
     command: str,
     minutes: float,
+    select: str = "first",
+    n_settings: int | None = None,
 ) -> str:
     """``summary.md`` of a tracking run: ``rows`` (every source clip's outcome), the ``source`` clips, the kept
-    ``data``; ``paths`` = (source file, written dataset), ``random_tries`` and ``command`` as run."""
+    ``data``; ``paths`` = (source file, written dataset), ``random_tries``, ``command``, the rule ``select`` of
+    ``track_dataset`` and the number of fixed settings it tried (``n_settings``) as run."""
     source_path, out_path = paths
     cfg = TrackingCfg()
     kept = [r for r in rows if not r.problems]
@@ -164,11 +196,9 @@ def tracking_summary(
         " 10 % of the command (at least 0.05 m/s: the dataset's speed check), yaw rate within"
         f" max({cfg.yaw_rate_tolerance:g} rad/s, 10 %), trunk >= {100 * cfg.min_trunk_clearance:g} cm above the"
         " ground, no thigh, calf or trunk contact, joints inside their range (up to 0.02 rad of MuJoCo's soft"
-        " limit) and below the motors' speed limits. A rejected clip is retried with the other controller settings"
-        " of `TRACKING_VARIANTS`"
-        f" ({len(TRACKING_VARIANTS)} in all), then with up to {random_tries} seeded random settings"
-        " (`random_variant`: gains x 1/2 .. 2, step correction, touch-down and lead-in ranges); kept clips by the"
-        " setting that passed (#0 the default, #1-7 the variants, #8+ random): "
+        " limit) and below the motors' speed limits. "
+        + _search_text(select, n_settings, random_tries)
+        + ": "
         + ", ".join(f"#{k} {v}" for k, v in sorted(variants.items()))
         + ".",
         "",
@@ -256,6 +286,7 @@ def tracking_rows(rows: list[TrackingRow]) -> list[dict]:
             "command": np.asarray(r.command).tolist(),
             "base_height": r.base_height,
             "variant": r.variant,
+            "tried": r.tried,
             "metrics": r.metrics,
             "problems": r.problems,
         }

@@ -5,19 +5,27 @@ Input: the trajectory-optimization file (``--source``, written by ``legged_gait.
 default ``build/camp_trajopt.npz``). Per clip the tracker drives the MuJoCo Go1 through PD targets at 50 Hz inside
 the policy's action band, records 2 s after a lead-in and checks the recording against the clip
 (``tracking_problems``); a rejected clip is tried again with each controller variant of ``TRACKING_VARIANTS`` and
-dropped if none passes. Output: the dataset of the kept clips (``--out``, default the shipped
-``resources/robots/go1/camp_dataset.npz``: simulated CAMP states, trunk pose and foot forces, the source clip's
-condition, command and height), its summary (``--docs``/summary.md, with the dropped clips and why) and
-``grid_coverage.png`` (kept clips per condition). Exit code 1 if a paper clip is dropped.
+dropped if none passes. ``--select shortlist`` (the production search of issue 31) tries the settings of
+``TRACKING_SHORTLIST`` (then the ``--random-tries`` seeded random settings) in order instead and stops at the first
+that passes and shows the clip's gait pattern (one touch-down per cycle per foot, phase offsets and duties within
+0.1), else keeps the passing one of least ``fidelity_cost``; ``--workers`` splits the clips over processes.
+Output: the dataset of the kept clips (``--out``, default the shipped ``resources/robots/go1/camp_dataset.npz``:
+simulated CAMP states, trunk pose and foot forces, the source clip's condition, command and height), its summary
+(``--docs``/summary.md, with the dropped clips and why) and ``grid_coverage.png`` (kept clips per condition).
+Exit code 1 if a paper clip is dropped.
 
     python -m legged_gait.scripts.generate_camp_dataset                 # the source (~37 min), build/camp_trajopt.npz
     python -m legged_gait.scripts.track_camp_dataset                    # the shipped dataset (~30 min, 2 cores)
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
+    python -m legged_gait.scripts.track_camp_dataset --select shortlist --workers 2 --out build/camp_dataset3.npz \
+        --docs build/camp_dataset3 --rows build/camp_dataset3/rows.json
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
+import os
 import sys
 import time
 import zipfile
@@ -29,7 +37,15 @@ from legged_gait.motion.camp_pipeline import TRAJOPT_DATASET
 from legged_gait.motion.camp_report import display_path
 from legged_gait.motion.dataset import load_camp_dataset, save_camp_dataset
 from legged_gait.motion.tracking import TrackingCfg
-from legged_gait.motion.tracking_dataset import RANDOM_TRIES, TRACKING_VARIANTS, track_dataset, tracked_dataset
+from legged_gait.motion.tracking_dataset import (
+    RANDOM_TRIES,
+    SELECTIONS,
+    TRACKING_SHORTLIST,
+    TRACKING_VARIANTS,
+    TrackingRow,
+    track_dataset,
+    tracked_dataset,
+)
 from legged_gait.motion.tracking_report import (
     infeasible_conditions,
     plot_tracking_coverage,
@@ -54,8 +70,61 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--random-tries", type=int, default=RANDOM_TRIES, help="seeded random settings tried after the variants"
     )
+    parser.add_argument(
+        "--select",
+        choices=SELECTIONS,
+        default="first",
+        help="which setting a clip keeps: 'first' the first that passes the tracking checks (TRACKING_VARIANTS, the"
+        " shipped dataset's rule), 'fidelity' of all that pass the one that best shows its gait, 'shortlist' the"
+        " production search: TRACKING_SHORTLIST in order, stopping at the first that passes and meets the pattern"
+        " target, else the passing one that best shows its gait",
+    )
     parser.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (resumable runs)")
-    return parser.parse_args(argv)
+    parser.add_argument(
+        "--workers", type=int, default=1, help="processes tracking the clips (every WORKERS-th clip each); same output"
+    )
+    args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
+    return args
+
+
+def _worker_log(msg: str) -> None:
+    print(f"[worker {os.getpid()}] {msg}", file=sys.stderr, flush=True)
+
+
+def _track_chunk(job: tuple) -> list[TrackingRow]:
+    """``track_dataset`` of one worker's clips: ``job`` = (source, clips, variants, random_tries, cache, select)."""
+    source, clips, variants, random_tries, cache, select = job
+    return track_dataset(source, TrackingCfg(), variants, clips, _worker_log, random_tries, cache, select)
+
+
+def track_in_processes(
+    source: dict[str, np.ndarray],
+    clips: np.ndarray,
+    variants: tuple[dict, ...],
+    random_tries: int,
+    cache: Path | None,
+    select: str,
+    workers: int,
+    pool_map=None,
+) -> list[TrackingRow]:
+    """``track_dataset`` of ``clips`` split over ``workers`` processes (worker i tracks clips[i::workers], so gaits
+    and frequencies spread evenly); the rows come back in the order of ``clips``, as one process gives them (each
+    clip's search is independent and seeded by the clip). ``pool_map``: a ``map`` to use instead of a process
+    pool's (tests)."""
+    jobs = [(source, clips[i::workers], variants, random_tries, cache, select) for i in range(workers)]
+    jobs = [j for j in jobs if len(j[1])]
+    if pool_map is None:
+        with multiprocessing.Pool(len(jobs)) as pool:
+            parts = pool.map(_track_chunk, jobs)
+    else:
+        parts = list(pool_map(_track_chunk, jobs))
+    rows: list[TrackingRow | None] = [None] * len(clips)
+    for i, part in enumerate(parts):
+        rows[i :: len(jobs)] = part
+    assert all(r is not None for r in rows)
+    return [r for r in rows if r is not None]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,9 +135,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[{time.perf_counter() - start:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
     source = load_camp_dataset(args.source, check_speed=False)
-    variants = ({},) if args.no_variants else TRACKING_VARIANTS
-    clips = None if args.clips is None else np.array(args.clips)
-    rows = track_dataset(source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache)
+    settings = TRACKING_SHORTLIST if args.select == "shortlist" else dict(enumerate(TRACKING_VARIANTS))
+    variants = ({},) if args.no_variants else tuple(settings.values())
+    clips = np.arange(len(source["gait_names"])) if args.clips is None else np.array(args.clips)
+    if args.workers > 1:
+        log(f"tracking {len(clips)} clips in {args.workers} processes")
+        rows = track_in_processes(source, clips, variants, args.random_tries, args.cache, args.select, args.workers)
+    else:
+        rows = track_dataset(source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache, args.select)
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
         return 1
@@ -81,7 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     command = " ".join(["python -m legged_gait.scripts.track_camp_dataset", *argv_shown]).strip()
     minutes = (time.perf_counter() - start) / 60
     args.docs.mkdir(parents=True, exist_ok=True)
-    summary = tracking_summary(rows, source, data, (args.source, args.out), args.random_tries, command, minutes)
+    summary = tracking_summary(
+        rows, source, data, (args.source, args.out), args.random_tries, command, minutes, args.select, len(variants)
+    )
     (args.docs / "summary.md").write_text(summary)
     plot_tracking_coverage(tracking_conditions(rows), args.docs / "grid_coverage.png")
     if args.rows is not None:
