@@ -6,11 +6,15 @@ Sample: per paper condition (five gaits at 2 / 4 Hz, the gait's CAMP stance) the
 of those clips (the first controller setting that passes the tracking checks); "after" tracks them again with
 ``track_dataset(select=...)`` (``--select fidelity``: every setting of ``TRACKING_VARIANTS`` + ``--random-tries``
 random ones, the passing one of least ``fidelity_cost`` kept), ``TrackingCfg`` overrides ``--set key=value`` and
-(``--contact-aware``) the variants crossed with the contact-phase-aware settings of :data:`CONTACT_AWARE`.
+(``--contact-aware``) the variants crossed with the contact-phase-aware settings of :data:`CONTACT_AWARE`;
+``--select shortlist``: the production search (``TRACKING_SHORTLIST`` in order, stopping at the first setting that
+passes and meets the pattern target). ``--cache``: a folder keeping every tracked (clip, setting), so reruns are
+free (not for timings). ``--clips``: other source clips than the sample.
 
     PYTHONPATH=$PWD python tools/fidelity_sample.py --select fidelity --random-tries 12 --out /tmp/sample.md
     PYTHONPATH=$PWD python tools/fidelity_sample.py --select fidelity --random-tries 12 --contact-aware \\
-        --extra-random 20 --out /tmp/sample.md
+        --extra-random 20 --cache build/track_cache --out /tmp/sample.md
+    PYTHONPATH=$PWD python tools/fidelity_sample.py --select shortlist --random-tries 0 --out /tmp/sample.md
 """
 
 from __future__ import annotations
@@ -27,7 +31,14 @@ from legged_gait.gaits import GAIT_TABLE
 from legged_gait.motion.dataset import CAMP_FREQS, PER_CLIP_KEYS, load_camp_dataset
 from legged_gait.motion.dataset_fidelity import clip_fidelity, fidelity_report
 from legged_gait.motion.tracking import TrackingCfg
-from legged_gait.motion.tracking_dataset import TRACKING_VARIANTS, random_variant, track_dataset, tracked_dataset
+from legged_gait.motion.tracking_dataset import (
+    SELECTIONS,
+    TRACKING_SHORTLIST,
+    TRACKING_VARIANTS,
+    random_variant,
+    track_dataset,
+    tracked_dataset,
+)
 from legged_gait.robots.go1 import CAMP_DATASET, REPO_ROOT
 
 TRAJOPT = REPO_ROOT / "build" / "camp_trajopt.npz"
@@ -92,7 +103,7 @@ def clip_lines(label: str, data: dict[str, np.ndarray]) -> list[str]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--select", default="fidelity", choices=("first", "fidelity"))
+    p.add_argument("--select", default="fidelity", choices=SELECTIONS)
     p.add_argument("--random-tries", type=int, default=12)
     p.add_argument("--set", nargs="*", default=[], help="TrackingCfg overrides key=value of every setting tried")
     p.add_argument("--no-variants", action="store_true", help="only the base setting (plus random tries)")
@@ -104,15 +115,19 @@ def main() -> None:
     )
     p.add_argument("--extra-random", type=int, default=0, help="with --contact-aware: random settings incl. them")
     p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (reruns are free)")
+    p.add_argument("--clips", type=int, nargs="+", default=None, help="source clips instead of the sample")
     args = p.parse_args()
     start = time.perf_counter()
     source = load_camp_dataset(TRAJOPT, check_speed=False)
     shipped = load_camp_dataset(CAMP_DATASET)
-    idx = sample_clips(source)
+    idx = sample_clips(source) if args.clips is None else np.array(args.clips)
     before = subset(shipped, np.flatnonzero(np.isin(shipped["source_clip"], idx)))
     cfg = replace(TrackingCfg(), **parse_set(args.set))
     variants: tuple[dict, ...] = ({},) if args.no_variants else TRACKING_VARIANTS
-    if args.contact_aware:
+    if args.select == "shortlist" and not args.no_variants:
+        variants = tuple(TRACKING_SHORTLIST.values())
+    if args.contact_aware and args.select != "shortlist":
         variants = tuple({**v, **extra} for v in variants for extra in CONTACT_AWARE)
         rng = np.random.default_rng(0)
         variants += tuple(
@@ -125,17 +140,32 @@ def main() -> None:
             }
             for _ in range(args.extra_random)
         )
-    rows = track_dataset(source, cfg, variants, idx, None, args.random_tries, select=args.select)
+    t_track = time.perf_counter()
+    rows = track_dataset(source, cfg, variants, idx, None, args.random_tries, args.cache, select=args.select)
+    t_track = time.perf_counter() - t_track
     after = tracked_dataset(rows, source)
-    minutes = (time.perf_counter() - start) / 60
+    seconds = time.perf_counter() - start
+    if args.no_variants:
+        described = "no variants"
+    elif args.select == "shortlist":
+        described = "TRACKING_SHORTLIST"
+    else:
+        described = "TRACKING_VARIANTS" + (
+            f" x CONTACT_AWARE + {args.extra_random} random with them" if args.contact_aware else ""
+        )
+    minutes = seconds / 60
     reports = {"before": fidelity_report(before, source), "after": fidelity_report(after, source)}
     lines = [
         f"# Sample of {len(idx)} source clips: {' '.join(map(str, idx))}",
         "",
         f"after: select={args.select}, random tries {args.random_tries}, overrides {parse_set(args.set)},"
-        f" {'no variants' if args.no_variants else 'TRACKING_VARIANTS'}"
-        f"{f' x CONTACT_AWARE + {args.extra_random} random with them' if args.contact_aware else ''}"
+        f" {described}"
         f" ({len(variants)} settings + {args.random_tries} random); {minutes:.1f} min",
+        "",
+        f"settings tried per clip: mean {np.mean([r.tried for r in rows]):.1f}, median"
+        f" {np.median([r.tried for r in rows]):g}, max {max(r.tried for r in rows)}; {t_track / len(idx):.2f} s per"
+        f" clip tracking ({t_track / max(sum(r.tried for r in rows), 1):.2f} s per setting tried),"
+        f" {seconds / len(idx):.2f} s per clip with loading",
         "",
         "| target | before (shipped) | after | goal |",
         "|---|---|---|---|",
@@ -152,6 +182,8 @@ def main() -> None:
         "",
         "after, setting kept per clip: "
         + ", ".join(f"{r.clip}: #{r.variant}" + (" (dropped)" if r.problems else "") for r in rows),
+        "",
+        "settings tried per clip: " + ", ".join(f"{r.clip}: {r.tried}" for r in rows),
     ]
     text = "\n".join(lines) + "\n"
     sys.stdout.write(text)
