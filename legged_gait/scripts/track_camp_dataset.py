@@ -1,4 +1,4 @@
-"""Make the CAMP dataset reachable: track every trajectory-optimization clip with the simulated Go1 and keep what
+r"""Make the CAMP dataset reachable: track every trajectory-optimization clip with the simulated Go1 and keep what
 the robot really does (``legged_gait.motion.tracking``).
 
 Input: the trajectory-optimization file (``--source``, written by ``legged_gait.scripts.generate_camp_dataset``,
