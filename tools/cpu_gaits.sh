@@ -7,6 +7,8 @@
 # each mini-batch (the learning phase 2.3 x faster: docs/results/cpu_gaits/README.md "CPU speed"; pieces 1-3 ran
 # without these three).
 #   bash tools/cpu_gaits.sh MAX_ITERATIONS [extra train.py args, e.g. --resume CKPT]
+# GAITS: the common group's gait list (default [walk,trot,pace,pronk,bound]); a gait listed twice is drawn twice as
+# often, e.g. GAITS=[walk,walk,trot,pace,pace,pronk,bound,bound] for more samples of the gaits that miss their pattern
 # Pieces resume the newest committed checkpoint (resources/policies/go1_gaits_cpu/model.pt) with their own configs:
 #   bash tools/cpu_gaits.sh 300 --resume resources/policies/go1_gaits_cpu/model.pt
 # A resume takes the run's configs (env.yaml / train.yaml beside the checkpoint, or the ones saved in it); the --set
@@ -27,4 +29,4 @@ exec python legged_gait/scripts/train.py --task go1_gaits_flat --device cpu --nu
   env.rewards.terms.tracking_ang_vel.anneal_steps=[57600,192000] \
   algorithm.symmetry.mirror_loss_coef="${MIRROR:-5.0}" runner.save_interval=25 \
   algorithm.update_threads="${UPDATE_THREADS:-2}" algorithm.camp.disc_step_interval=2 \
-  algorithm.symmetry.mirror_loss_fraction=0.25 "$@"
+  algorithm.symmetry.mirror_loss_fraction=0.25 "env.gait.common_gaits=${GAITS:-[walk,trot,pace,pronk,bound]}" "$@"
