@@ -25,6 +25,9 @@ Subsets (``--subset``):
 * ``small``: the grid of trotting at 4 Hz, phi_stance 0.5 only (tests).
 
 ``--gaits`` / ``--freqs`` / ``--stances`` (``GenerateOptions.gaits`` / ``freqs`` / ``stances``) filter any subset.
+``--min-normal-force N`` (``GenerateOptions.min_normal_force``, ``TOConfig.min_normal_force``) keeps every stance
+foot pressed with at least N newtons at the loaded nodes of its scheduled stance (default 0: no bound, the
+committed clips; 10 N removes the optimization clips' own contact-pattern misses, docs/motion/fidelity_sample.md).
 Examples::
 
     python -m legged_gait.scripts.generate_camp_dataset                       # the tracking's source
@@ -126,6 +129,7 @@ class GenerateOptions:
     stances: list[float] | None = None  # grid stance ratios (filter)
     speed: float = PAPER_SPEED  # forward speed of the paper clips, m/s
     swing_height: float = TOConfig.swing_height  # swing apex, m
+    min_normal_force: float = TOConfig.min_normal_force  # N, least stance-foot normal force (TOConfig)
     seed: int = 0  # seed of the initial-guess perturbation
     max_iter: int = 150  # IPOPT iterations per solve
     cache: Path | None = None  # folder caching solved clips (resumable runs)
@@ -392,7 +396,9 @@ def generate(args: GenerateOptions, command: str = "python -m legged_gait.script
     paper clip is rejected or no clip passed). ``command``: how the run was started (written to the summary)."""
     global _CACHE_DIR
     _CACHE_DIR = args.cache
-    config = replace(TOConfig(), swing_height=args.swing_height, max_iter=args.max_iter)
+    config = replace(
+        TOConfig(), swing_height=args.swing_height, max_iter=args.max_iter, min_normal_force=args.min_normal_force
+    )
     start = time.perf_counter()
 
     def log(msg: str) -> None:

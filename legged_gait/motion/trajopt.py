@@ -12,7 +12,9 @@ Contact schedule: fixed by the gait parameters (phi_2, phi_3, phi_4, phi_stance,
 ``legged_gait.motion.dataset``). One cycle of period T = 1/f is split into N intervals (:func:`cycle_nodes`);
 trapezoidal collocation, forces piecewise linear between nodes. A force is a decision variable only on nodes
 whose two adjacent intervals lie inside the foot's stance, so forces are exactly zero in swing (and flight
-phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z, 0 <= f_z <= ``max_normal_force``.
+phases are ballistic: gravity only). Friction pyramid |f_x|, |f_y| <= mu f_z,
+``min_normal_force`` <= f_z <= ``max_normal_force`` at the loaded nodes (the touch-down and lift-off nodes of a
+stance carry no force variable, so f_z ramps from and to 0 over their interval whatever the lower bound).
 
 Command: a constant planar body twist (v_x, v_y [m/s] of the trunk origin in the base frame, yaw rate omega_z
 [rad/s]). Its nominal base frame B(t) = (heading omega_z t, origin o(t) = int_0^t Rz(omega_z s) (v_x, v_y) ds)
@@ -64,7 +66,7 @@ from legged_gait.motion.trajopt_nlp import (
     solve_problem,
 )
 from legged_gait.robots.go1 import FOOT_RADIUS, LEG_FRONT, LEG_SIDE, NOMINAL_JOINT_POS, THIGH_LENGTH, THIGH_OFFSET_Y
-from legged_gait.utils.config import Ge, Gt, ensure_checked
+from legged_gait.utils.config import ConfigError, Ge, Gt, ensure_checked
 
 # link inertial figures of shared/reference/unitree_go1.md (left-front leg; y mirrored for right legs)
 TRUNK_MASS = 5.204
@@ -124,6 +126,10 @@ class TOConfig:
     node_dt: Annotated[float, Gt(0)] = 0.01
     mu: Annotated[float, Gt(0)] = 0.6  # friction coefficient of the linearized cone
     max_normal_force: Annotated[float, Gt(0)] = 160.0  # N per foot
+    # N, least normal force of a foot at every loaded node of its scheduled stance (the touch-down and lift-off
+    # nodes carry none, so the force still ramps from and to 0 over one interval); 0: no bound (the committed
+    # source clips). Keeps the stance feet pressed to the end of their stance (see docs/motion/fidelity_sample.md)
+    min_normal_force: Annotated[float, Ge(0)] = 0.0
     swing_height: Annotated[float, Ge(0)] = 0.06  # m, apex of the swing-foot bump above the stance height ...
     # m/s, ... at most this times the swing duration (slows short swings' knees)
     swing_height_rate: Annotated[float, Ge(0)] = 0.5
@@ -143,6 +149,14 @@ class TOConfig:
     init_noise: Annotated[float, Ge(0)] = 1e-3
     max_iter: Annotated[int, Ge(1)] = 1000
     tol: Annotated[float, Gt(0)] = 1e-8
+
+    def validate(self) -> None:
+        """Cross-field checks: the normal-force bounds are ordered."""
+        if self.min_normal_force >= self.max_normal_force:
+            raise ConfigError(
+                f"min_normal_force: {self.min_normal_force!r} is not allowed; must be < max_normal_force"
+                f" ({self.max_normal_force!r})"
+            )
 
 
 def cycle_nodes(params: np.ndarray, node_dt: float) -> int:

@@ -112,7 +112,8 @@ class CycleProblem:
 
 
 def build_problem(ca, cycle: CycleSchedule, body: BodyModel, config: TOConfig) -> CycleProblem:
-    """Variables, the periodic trapezoidal collocation, reach, friction-cone and force-bound constraints, the
+    """Variables, the periodic trapezoidal collocation, reach, friction-cone and force-bound constraints
+    (``min_normal_force`` <= f_z <= ``max_normal_force`` at the loaded nodes), the
     gauge and the cost (per-node mean) of the ``trajopt`` docstring, in one fixed order (the solve is
     deterministic)."""
     nodes, h, command, period = cycle.nodes, cycle.h, cycle.command, cycle.period
@@ -124,6 +125,9 @@ def build_problem(ca, cycle: CycleSchedule, body: BodyModel, config: TOConfig) -
     force_var = opti.variable(3, max(n_loaded, 1))  # units of m g
     index = -np.ones((nodes, 4), dtype=int)
     index[cycle.loaded] = np.arange(n_loaded)
+    # least normal force (units of m g) at every loaded node: a loaded node lies inside its scheduled stance (both
+    # intervals next to it); the touch-down / lift-off nodes carry no force variable and stay at 0
+    f_min = config.min_normal_force / weight
 
     def force(k: int, i: int):
         return force_var[:, index[k, i]] * weight if index[k, i] >= 0 else ca.DM.zeros(3)
@@ -173,7 +177,7 @@ def build_problem(ca, cycle: CycleSchedule, body: BodyModel, config: TOConfig) -
             cost += config.w_foot * ca.sumsqr((rel[0:2] - nominal[0:2]) / 0.05)
             if index[k, i] >= 0:
                 fk = force_var[:, index[k, i]]
-                opti.subject_to(opti.bounded(0, fk[2], config.max_normal_force / weight))
+                opti.subject_to(opti.bounded(f_min, fk[2], config.max_normal_force / weight))
                 opti.subject_to(opti.bounded(-config.mu * fk[2], fk[0:2], config.mu * fk[2]))
                 cost += config.w_force * ca.sumsqr(fk)
             df = force(k1, i) - force(k, i)

@@ -28,6 +28,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--stances", nargs="+", type=float, default=None, help="grid stance ratios (filter)")
     parser.add_argument("--speed", type=float, default=DEFAULTS.speed, help="forward speed of the paper clips, m/s")
     parser.add_argument("--swing-height", type=float, default=DEFAULTS.swing_height, help="swing apex, m")
+    parser.add_argument(
+        "--min-normal-force",
+        type=float,
+        default=DEFAULTS.min_normal_force,
+        help="N, least normal force of a foot during its scheduled stance (0: no bound)",
+    )
     parser.add_argument("--seed", type=int, default=DEFAULTS.seed, help="seed of the initial-guess perturbation")
     parser.add_argument("--max-iter", type=int, default=DEFAULTS.max_iter, help="IPOPT iterations per solve")
     parser.add_argument("--cache", type=Path, default=None, help="folder caching solved clips (resumable runs)")

@@ -228,3 +228,43 @@ def test_base_height_target_is_tracked():
     assert low.success
     z = low.sample(np.linspace(0.0, low.period, 50))["base_pos"][:, 2]
     assert z.mean() == pytest.approx(0.2, abs=0.01)
+
+
+def test_min_normal_force_holds_at_every_loaded_node():
+    """``min_normal_force``: a short walking clip, whose stance feet carry less than the bound without it, keeps
+    every loaded (scheduled-stance) node's normal force >= the bound; touch-down / lift-off nodes stay at 0."""
+    params = gait_params("walking", 2.0)
+    free = solve_gait(params, SPEED, SMALL, seed=0)
+    bounded = solve_gait(params, SPEED, replace(SMALL, min_normal_force=20.0), seed=0)
+    loaded = force_nodes(params, free.state.shape[0])
+    assert free.success and free.forces[..., 2][loaded].min() < 20.0  # the bound is active
+    assert bounded.success and bounded.max_violation < 1e-6
+    fz = bounded.forces[..., 2]
+    assert fz[loaded].min() >= 20.0 - 1e-6
+    assert fz[loaded].max() <= SMALL.max_normal_force + 1e-6
+    assert np.all(bounded.forces[~loaded] == 0.0)
+    # the sampled clip: every scheduled-stance time away from touch-down / lift-off is pressed too
+    h = bounded.period / bounded.state.shape[0]
+    times = np.linspace(0.0, bounded.period, 500, endpoint=False)
+    inner = stance_mask(times - h, params) & stance_mask(times + h, params)
+    assert bounded.sample(times)["grf"][..., 2][inner].min() >= 20.0 - 1e-6
+
+
+def test_min_normal_force_default_is_no_bound_and_bad_values_are_rejected():
+    from legged_gait.utils.config import ConfigError, check_config
+
+    assert TOConfig().min_normal_force == 0.0  # the committed source clips
+    with pytest.raises(ConfigError, match=r"^min_normal_force: -1\.0 is not allowed; must be >= 0$"):
+        check_config(TOConfig(min_normal_force=-1.0))
+    with pytest.raises(ConfigError, match=r"^min_normal_force: 160\.0 is not allowed; must be < max_normal_force"):
+        check_config(TOConfig(min_normal_force=160.0))
+    with pytest.raises(ConfigError, match="min_normal_force"):
+        solve_gait(gait_params("trotting", 4.0), SPEED, replace(SMALL, min_normal_force=float("nan")))
+
+
+def test_generate_camp_dataset_passes_min_normal_force():
+    from legged_gait.motion.camp_pipeline import GenerateOptions
+    from legged_gait.scripts.generate_camp_dataset import parse_args
+
+    assert GenerateOptions(**vars(parse_args(["--min-normal-force", "12.5"]))).min_normal_force == 12.5
+    assert parse_args([]).min_normal_force == GenerateOptions().min_normal_force
