@@ -13,13 +13,23 @@ export OMP_NUM_THREADS=1
 mkdir -p "$OUTD" "$POL"
 CKPT=${CKPT:-$(ls -t "$RUN"/*.pt | head -1)}
 echo "checkpoint: $CKPT"
-TAGS="Train/mean_episode_length Train/mean_reward Gait_LinVelError/walk Gait_LinVelError/trot Gait_LinVelError/pace
+TAGS="Train/mean_episode_length Train/mean_reward CAMP/disc_accuracy_policy CAMP/style_reward Gait_LinVelError/walk Gait_LinVelError/trot Gait_LinVelError/pace
   Gait_LinVelError/pronk Gait_LinVelError/bound Gait_LinVelError/adaptive Gait_Contact/walk Gait_Contact/trot
   Gait_Contact/pace Gait_Contact/pronk Gait_Contact/bound Curriculum/trot/segment_agreement
   Curriculum/bound/segment_agreement Episode/termination_trunk_contact Loss/estimator Perf/collection_time
   Perf/learning_time"
 # shellcheck disable=SC2086
 python -m legged_gait.scripts.export_scalars "$@" --out "$OUTD" --tags $TAGS
+# the committed CSV keeps the curves' tags and the command grids' cells and agreement (all 132 tags were 24 MB at 2384
+# iterations)
+python - "$OUTD/scalars.csv" $TAGS <<'PY'
+import csv, sys
+path, keep = sys.argv[1], set(sys.argv[2:])
+rows = list(csv.reader(open(path)))
+kept = [r for r in rows[1:] if r[1] in keep or r[1].endswith(("/enabled_cells", "/segment_agreement"))]
+with open(path, "w", newline="") as f:
+    csv.writer(f).writerows([rows[0], *kept])
+PY
 cp "$CKPT" "$POL/model.pt"; cp "$RUN/env.yaml" "$RUN/train.yaml" "$POL/"
 python -m legged_gait.scripts.export_policy --checkpoint "$POL/model.pt" --out "$POL" --name policy
 for g in walk trot pace pronk bound; do

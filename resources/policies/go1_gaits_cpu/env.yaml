@@ -191,6 +191,7 @@ commands:
 rewards:
   terms:
     tracking_lin_vel:
+      func: legged_gait.envs.mdp.rewards:tracking_lin_vel
       weight: 1.0
       common_only: false
       values: nonnegative
@@ -201,6 +202,7 @@ rewards:
       - 57600
       - 192000
     tracking_ang_vel:
+      func: legged_gait.envs.mdp.rewards:tracking_ang_vel
       weight: 0.5
       common_only: false
       values: nonnegative
@@ -211,31 +213,38 @@ rewards:
       - 57600
       - 192000
     torques:
+      func: legged_gait.envs.mdp.rewards:torques
       weight: -0.0001
       common_only: false
       values: nonnegative
     dof_acc:
+      func: legged_gait.envs.mdp.rewards:dof_acc
       weight: -2.5e-07
       common_only: false
       values: nonnegative
     dof_pos_change:
+      func: legged_gait.envs.mdp.rewards:dof_pos_change
       weight: -0.1
       common_only: false
       values: nonnegative
     action_rate:
+      func: legged_gait.envs.mdp.rewards:action_rate
       weight: 0.0
       common_only: false
       values: nonnegative
     base_height:
+      func: legged_gait.envs.mdp.rewards:base_height
       weight: -1.0
       common_only: false
       values: nonnegative
     collision:
+      func: legged_gait.envs.mdp.rewards:collision
       weight: -0.1
       common_only: false
       values: nonnegative
       threshold: 0.1
     gait_contact:
+      func: legged_gait.envs.mdp.rewards:gait_contact
       weight: 1.0
       common_only: true
       values: nonpositive
