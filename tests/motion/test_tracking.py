@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from legged_gait.motion.dataset import FPS, load_camp_dataset, paper_mask, speed_errors
+from legged_gait.motion.dataset import FPS, paper_mask, speed_errors
 from legged_gait.motion.tracking import (
     ClipReference,
     Go1Sim,
@@ -28,16 +28,6 @@ from legged_gait.robots import go1
 from legged_gait.utils.config import ConfigError, ensure_checked
 
 SHORT = TrackingCfg(lead_in_s=0.4, record_s=1.0)
-
-
-@pytest.fixture(scope="module")
-def data():
-    return load_camp_dataset()
-
-
-@pytest.fixture(scope="module")
-def sim():
-    return Go1Sim()
 
 
 @pytest.fixture(scope="module")

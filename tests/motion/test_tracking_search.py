@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from legged_gait.motion.dataset import FPS, load_camp_dataset
+from legged_gait.motion.dataset import FPS
 from legged_gait.motion.dataset_fidelity import clip_fidelity
-from legged_gait.motion.tracking import ClipReference, Go1Sim, TrackingCfg, track_clip
+from legged_gait.motion.tracking import ClipReference, TrackingCfg, track_clip
 from legged_gait.motion.tracking_dataset import (
     RANDOM_TRIES,
     SELECTIONS,
@@ -25,16 +25,6 @@ from legged_gait.utils.config import ensure_checked
 SHORT = TrackingCfg(lead_in_s=0.5, record_s=1.0)
 #: lands the swing feet on time: on the trotting 2 Hz clip (2) the one of these settings that meets the target
 LANDING = {"swing_world_height": True, "landing_depth": 0.02, "landing_window": 0.5}
-
-
-@pytest.fixture(scope="module")
-def data():
-    return load_camp_dataset()
-
-
-@pytest.fixture(scope="module")
-def sim():
-    return Go1Sim()
 
 
 def outcome(sim, data, clip: int, overrides: dict) -> tuple[list[str], bool, float]:
