@@ -322,6 +322,45 @@ def paired_reference(data: dict[str, np.ndarray], ref: dict[str, np.ndarray]) ->
     return ref, "all"
 
 
+def policy_jitter_rows(
+    data: dict[str, np.ndarray],
+    policy_states: np.ndarray,
+    valid: np.ndarray,
+    ref: dict[str, np.ndarray] | None = None,
+) -> list[dict[str, Any]]:
+    """Per gait, the jitter a trained policy shows on the robot: the pooled base roll / pitch-rate std of its
+    states ``policy_states`` (C, F', 30) run under each clip's condition, command and height
+    (`legged_gait.analysis.policy_clips`), over the clips where it stayed up (``valid`` (C,)), beside the same figure
+    of the dataset's clips and (``ref``, paired by :func:`paired_reference`) of their optimization clips, on the
+    same clips, and the ratios to the optimization clips. It tells how far the jitter target (:data:`JITTER_TARGET`
+    x the optimization clips') is from what the PD robot does under a learned controller at 50 Hz."""
+    names = _names(data)
+    states = np.asarray(data["states"], dtype=np.float64)
+    pol = np.asarray(policy_states, dtype=np.float64)
+    ok = np.asarray(valid, dtype=bool)
+    if pol.shape[0] != len(names) or ok.shape != (len(names),):
+        raise ValueError(f"policy_jitter_rows: {len(names)} clips, policy states {pol.shape}, valid {ok.shape}")
+    paired = None
+    if ref is not None:
+        paired, kind = paired_reference(data, ref)
+        paired = paired if kind == "sources" else None  # ratios only against each clip's own source
+    rows = []
+    for gait in _gait_order(names):
+        m = (names == gait) & ok
+        row: dict[str, Any] = {"gait": gait, "clips": int((names == gait).sum()), "valid": int(m.sum())}
+        for axis, col in (("roll", ROLL_RATE), ("pitch", PITCH_RATE)):
+            row[f"policy_{axis}_std"] = _pooled_std(pol[m][:, :, col])
+            row[f"dataset_{axis}_std"] = _pooled_std(states[m][:, :, col])
+            if paired is not None:
+                ref_std = _pooled_std(np.asarray(paired["states"], dtype=np.float64)[m][:, :, col])
+                row[f"ref_{axis}_std"] = ref_std
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    row[f"policy_{axis}_ratio"] = float(np.divide(row[f"policy_{axis}_std"], ref_std))
+                    row[f"dataset_{axis}_ratio"] = float(np.divide(row[f"dataset_{axis}_std"], ref_std))
+        rows.append(row)
+    return rows
+
+
 # ---------------------------------------------------------------- the report
 
 
@@ -359,6 +398,7 @@ def fidelity_report(
     max_gap: int = 0,
     tolerance: float = PATTERN_TOLERANCE,
     motion_gap: dict[str, Any] | None = None,
+    policy: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The dataset ``data`` against issue 31's targets.
 
@@ -368,7 +408,8 @@ def fidelity_report(
     ``reference_coverage`` and the settings. ``ref``: the trajectory-optimization clips, measured the same way (all
     of them; the jitter reference is the sources of the dataset's clips where :func:`paired_reference` finds them).
     ``motion_gap``: the JSON of ``legged_gait.scripts.motion_gap`` for the classifier-gap target (used if its clip
-    count is the dataset's)."""
+    count is the dataset's). ``policy``: ``{"checkpoint": name, "states": (C, F', 30), "valid": (C,)}``, a trained
+    policy's states under the dataset's clips, for the ``policy_jitter`` rows (:func:`policy_jitter_rows`)."""
     fid = clip_fidelity(data, threshold, max_gap, tolerance)
     n = len(fid.pattern_ok)
     paired, paired_kind, paired_fid, ref_fid = None, None, None, None
@@ -462,6 +503,12 @@ def fidelity_report(
         "stances": condition_rows(data, fid, 3),
         "coverage": coverage,
         "reference_coverage": ref_coverage,
+        "policy_jitter": None
+        if policy is None
+        else {
+            "checkpoint": str(policy["checkpoint"]),
+            "rows": policy_jitter_rows(data, policy["states"], policy["valid"], ref),
+        },
     }
 
 
@@ -572,4 +619,37 @@ def report_markdown(report: dict[str, Any]) -> str:
             for r in report["coverage"]
         ],
     )
+    pj = report.get("policy_jitter")
+    if pj is not None:
+        lines += [
+            "",
+            "## The robot's own jitter under a trained policy",
+            "",
+            f"`{pj['checkpoint']}` run under each clip's condition, command and trunk height (flat ground, 1 s lead-in,"
+            " then the clip's frames; `legged_gait.analysis.policy_clips`), on the clips where it stayed up: base"
+            " roll / pitch-rate std over all frames of a gait's clips, the policy / this dataset / the clips' own"
+            " optimization sources, and the policy's and the dataset's ratios to the sources.",
+            "",
+        ]
+        rows = []
+        for r in pj["rows"]:
+            cells = [r["gait"], f"{r['valid']} of {r['clips']}"]
+            for axis in ("roll", "pitch"):
+                cells.append(
+                    f"{_fmt(r[f'policy_{axis}_std'])} / {_fmt(r[f'dataset_{axis}_std'])} / "
+                    f"{_fmt(r.get(f'ref_{axis}_std'))}"
+                )
+                cells.append(f"{_fmt(r.get(f'policy_{axis}_ratio'))}x / {_fmt(r.get(f'dataset_{axis}_ratio'))}x")
+            rows.append(cells)
+        lines += _table(
+            [
+                "gait",
+                "clips (policy up)",
+                "roll-rate std: policy / dataset / sources [rad/s]",
+                "ratio to sources: policy / dataset",
+                "pitch-rate std: policy / dataset / sources [rad/s]",
+                "ratio to sources: policy / dataset",
+            ],
+            rows,
+        )
     return "\n".join(lines) + "\n"

@@ -10,6 +10,11 @@ same way and the jitter reference. Prints Markdown (the targets with met / not m
 
     python -m legged_gait.scripts.dataset_fidelity --out docs/motion/fidelity.md
     python -m legged_gait.scripts.dataset_fidelity --dataset /tmp/sample.npz --trajopt none --json
+    python -m legged_gait.scripts.dataset_fidelity --policy resources/policies/go1_gaits_cpu/model.pt
+
+``--policy CKPT`` also runs a trained policy under every clip's condition, command and trunk height (CPU, one
+batched env, about 15 s for 577 clips) and adds the jitter it shows on the robot beside the dataset's and the
+optimization clips' (how far the jitter target is from what a learned 50 Hz controller does).
 """
 
 from __future__ import annotations
@@ -51,6 +56,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=str(MOTION_GAP_JSON),
         help="motion_gap.py JSON for the classifier-gap target (used if it has the dataset's clip count); 'none' to"
         " skip",
+    )
+    p.add_argument(
+        "--policy",
+        type=Path,
+        default=None,
+        help="checkpoint of a trained policy: add the jitter it shows under the dataset's clips (CPU, ~15 s)",
     )
     p.add_argument("--threshold", type=float, default=CONTACT_THRESHOLD, help="stance: vertical foot force > this [N]")
     p.add_argument("--max-gap", type=int, default=0, help="swing gaps of at most this many frames count as stance")
@@ -129,9 +140,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             gap = json.loads(Path(args.motion_gap).read_text())
         if args.max_gap < 0 or args.threshold < 0 or args.tolerance <= 0:
             raise CLIError("--max-gap and --threshold must be >= 0, --tolerance > 0")
+        if args.policy is not None and not args.policy.is_file():
+            raise CLIError(f"--policy: {args.policy} is not a file")
     except (OSError, ValueError) as e:
         fail("dataset_fidelity", e)
-    report = fidelity_report(data, ref, args.threshold, args.max_gap, args.tolerance, gap)
+    policy = None
+    if args.policy is not None:
+        from legged_gait.analysis.policy_clips import policy_clips
+
+        states, valid = policy_clips(args.policy, data)
+        policy = {"checkpoint": _display(args.policy), "states": states, "valid": valid}
+    report = fidelity_report(data, ref, args.threshold, args.max_gap, args.tolerance, gap, policy)
     shown = list(argv if argv is not None else sys.argv[1:])
     command = " ".join(["python -m legged_gait.scripts.dataset_fidelity", *shown]).strip()
     text = document(report, args.dataset, trajopt, command, note)

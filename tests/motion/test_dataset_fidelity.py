@@ -16,6 +16,7 @@ from legged_gait.motion.dataset_fidelity import (
     fidelity_report,
     gait_rows,
     high_frequency_share,
+    policy_jitter_rows,
     report_markdown,
 )
 from legged_gait.robots.go1 import CAMP_DATASET, JOINT_NAMES, NOMINAL_JOINT_POS
@@ -157,6 +158,37 @@ def test_jitter_maths_on_sines():
     assert row["roll_std"] == pytest.approx(np.sqrt((1 + 4) / 4), rel=0.02)  # pooled over both clips
     assert row["roll_ratio"] == pytest.approx(2.0, rel=1e-3)
     assert row["pitch_ratio"] == pytest.approx(1.0, rel=1e-6)
+
+
+def test_policy_jitter_against_the_dataset_and_the_sources_on_the_clips_it_stayed_up():
+    names = ["trotting", "trotting", "pacing"]
+    data = dataset(names, [trot(2.0), trot(4.0), gait_params("pacing", 2.0)])
+    data["source_clip"] = np.array([2, 0, 1])
+    ref = dataset(["trotting", "pacing", "trotting"], [trot(4.0), gait_params("pacing", 2.0), trot(2.0)])
+    tt = np.arange(NUM_FRAMES) / FPS
+    wave = np.sqrt(2) * np.sin(2 * np.pi * 2.0 * tt)  # std about 1 (101 frames: 4 cycles and one frame)
+    policy = np.zeros((3, NUM_FRAMES, STATE_DIM))
+    for c, (amp_pol, amp_data, amp_ref) in enumerate(((0.6, 1.2, 0.2), (5.0, 5.0, 5.0), (0.9, 1.5, 0.3))):
+        policy[c, :, ROLL_RATE] = amp_pol * wave
+        data["states"][c, :, ROLL_RATE] = amp_data * wave
+        ref["states"][data["source_clip"][c], :, ROLL_RATE] = amp_ref * wave
+    valid = np.array([True, False, True])  # the 4 Hz trot fell: left out of all three figures
+    rows = {r["gait"]: r for r in policy_jitter_rows(data, policy, valid, ref)}
+    assert list(rows) == ["trotting", "pacing"]
+    trotting, pacing = rows["trotting"], rows["pacing"]
+    assert (trotting["clips"], trotting["valid"], pacing["valid"]) == (2, 1, 1)
+    assert trotting["policy_roll_std"] == pytest.approx(0.6, rel=0.01)
+    assert trotting["dataset_roll_std"] == pytest.approx(1.2, rel=0.01)
+    assert trotting["ref_roll_std"] == pytest.approx(0.2, rel=0.01)
+    assert trotting["policy_roll_ratio"] == pytest.approx(3.0, rel=1e-3)
+    assert trotting["dataset_roll_ratio"] == pytest.approx(6.0, rel=1e-3)
+    assert pacing["policy_roll_ratio"] == pytest.approx(3.0, rel=1e-3) and pacing["policy_pitch_std"] == 0.0
+    report = fidelity_report(data, ref, policy={"checkpoint": "ckpt.pt", "states": policy, "valid": valid})
+    text = report_markdown(report)
+    assert "## The robot's own jitter under a trained policy" in text and "`ckpt.pt`" in text
+    assert "| trotting | 1 of 2 | " in text and " | 3.00x / 6.00x | " in text
+    with pytest.raises(ValueError, match="3 clips"):
+        policy_jitter_rows(data, policy[:2], valid[:2])
 
 
 def test_coverage_of_the_paper_conditions_and_the_targets():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from legged_gait.motion.dataset import FPS, NUM_FRAMES, gait_params, save_camp_dataset, stance_mask
+from legged_gait.robots.go1 import REPO_ROOT
 from legged_gait.scripts import dataset_fidelity
 from tests.motion.test_dataset_fidelity import dataset
 
@@ -54,3 +55,32 @@ def test_a_rewrite_keeps_the_hand_written_notes(tmp_path, capsys):
     text = out.read_text()
     assert text.count("## Notes") == 1 and text.endswith("\n## Notes\n\nWhy the figures differ.\n")
     assert text.count("## Targets") == 1
+
+
+def test_policy_jitter_of_the_committed_cpu_policy_on_two_clips(tmp_path, capsys):
+    """``--policy``: the shipped CPU policy runs under the file's two clips; the report gains its jitter rows."""
+    params = [gait_params("trotting", 4.0), gait_params("bounding", 2.0)]
+    path = tmp_path / "two.npz"
+    save_camp_dataset(path, dataset(["trotting", "bounding"], params, speeds=[0.5, 0.5]), check_speed=False)
+    checkpoint = REPO_ROOT / "resources" / "policies" / "go1_gaits_cpu" / "model.pt"
+    argv = ["--dataset", str(path), "--trajopt", "none", "--motion-gap", "none", "--policy", str(checkpoint)]
+    report = dataset_fidelity.main(argv)
+    text = capsys.readouterr().out
+    rows = {r["gait"]: r for r in report["policy_jitter"]["rows"]}
+    assert set(rows) == {"trotting", "bounding"} and all(r["clips"] == 1 for r in rows.values())
+    for r in rows.values():
+        assert r["dataset_roll_std"] == 0.0  # the hand-made clips' trunk is still; the robot's is not
+        if r["valid"]:
+            assert 0.0 < r["policy_roll_std"] < 5.0 and 0.0 < r["policy_pitch_std"] < 5.0
+    assert "## The robot's own jitter under a trained policy" in text
+    assert "`resources/policies/go1_gaits_cpu/model.pt`" in text
+
+
+def test_a_missing_policy_is_one_line_exit_2(tmp_path, capsys):
+    path = tmp_path / "one.npz"
+    save_camp_dataset(path, dataset(["trotting"], [gait_params("trotting", 2.0)]), check_speed=False)
+    with pytest.raises(SystemExit) as e:
+        dataset_fidelity.main(["--dataset", str(path), "--trajopt", "none", "--policy", str(tmp_path / "no.pt")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--policy" in err[0]
