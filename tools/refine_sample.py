@@ -32,11 +32,7 @@ from mujoco import rollout
 
 from legged_gait.motion.dataset import (
     BASE_ANG_VEL,
-    BASE_LIN_VEL,
     FPS,
-    JOINT_POS,
-    JOINT_VEL,
-    STATE_DIM,
     load_camp_dataset,
     stance_mask,
 )
@@ -48,7 +44,9 @@ from legged_gait.motion.tracking import (
     Go1Sim,
     TrackedClip,
     TrackingCfg,
-    _trunk_lowest,
+    empty_recording,
+    policy_step,
+    record_frame,
     track_clip,
 )
 from legged_gait.motion.tracking_dataset import (
@@ -151,13 +149,7 @@ class Refiner:
         cycle = int(round(FPS / ref.gait_params[4]))
         first = max(start - cycle, 0)
         frames = int(round(cfg.record_s * FPS)) + 1
-        out = {
-            "states": np.zeros((frames, STATE_DIM)),
-            "base_pos": np.zeros((frames, 3)),
-            "base_quat": np.zeros((frames, 4)),
-            "grf": np.zeros((frames, 4, 3)),
-            "contact": np.zeros((frames, 4), dtype=bool),
-        }
+        out = empty_recording(frames)
         actions = np.zeros((total, 12))
         clearance, body_contact = np.inf, False
         state = np.zeros(mujoco.mj_stateSize(model, STATE_SPEC))
@@ -165,7 +157,7 @@ class Refiner:
         last = nominal[0]
         for step in range(total):
             if step >= start:
-                self._record(data, out, step - start)
+                record_frame(sim, data, out, step - start)
             if step < first:
                 action = nominal[step]
             else:
@@ -184,13 +176,9 @@ class Refiner:
                 action = plan[0]
             last = actions[step] = action
             data.ctrl[:] = go1.NOMINAL_JOINT_POS + go1.ACTION_SCALE * action
-            for _ in range(DECIMATION):
-                mujoco.mj_step(model, data)
-                if step >= start:
-                    mujoco.mj_subtreeVel(model, data)
-                    clearance = min(clearance, _trunk_lowest(sim, data))
-                    body_contact |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
-        self._record(data, out, frames - 1)
+            low, touched = policy_step(sim, data, watch=step >= start)
+            clearance, body_contact = min(clearance, low), body_contact | touched
+        record_frame(sim, data, out, frames - 1)
         return TrackedClip(
             **out,
             trunk_clearance=float(clearance),
@@ -199,18 +187,6 @@ class Refiner:
             actions=actions,
             start=start,
         )
-
-    def _record(self, data: mujoco.MjData, out: dict[str, np.ndarray], j: int) -> None:
-        rot = data.xmat[self.sim.trunk].reshape(3, 3)
-        out["states"][j, JOINT_POS] = data.qpos[7:]
-        out["states"][j, JOINT_VEL] = data.qvel[6:]
-        out["states"][j, BASE_LIN_VEL] = rot.T @ data.qvel[:3]
-        out["states"][j, BASE_ANG_VEL] = data.qvel[3:6]
-        out["base_pos"][j] = data.qpos[:3]
-        out["base_quat"][j] = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
-        grf = np.stack([-data.sensordata[a : a + 3] for a in self.sim.foot_force])
-        out["grf"][j] = grf
-        out["contact"][j] = grf[:, 2] > 1.0
 
 
 def judge(tracked: TrackedClip, ref: ClipReference, cfg: TrackingCfg) -> dict:

@@ -539,6 +539,47 @@ def _trunk_lowest(sim: Go1Sim, data: mujoco.MjData) -> float:
     return float(np.min(data.geom_xpos[geoms, 2] + np.sum(rot_z * center, 1) - np.sum(np.abs(rot_z) * half, 1)))
 
 
+def empty_recording(frames: int) -> dict[str, np.ndarray]:
+    """Zeroed arrays of a recorded window of ``frames`` frames (the :class:`TrackedClip` fields filled by
+    :func:`record_frame`)."""
+    return {
+        "states": np.zeros((frames, STATE_DIM)),
+        "base_pos": np.zeros((frames, 3)),
+        "base_quat": np.zeros((frames, 4)),
+        "grf": np.zeros((frames, 4, 3)),
+        "contact": np.zeros((frames, 4), dtype=bool),
+    }
+
+
+def record_frame(sim: Go1Sim, data: mujoco.MjData, out: dict[str, np.ndarray], j: int) -> None:
+    """Write frame ``j`` of a recording (:func:`empty_recording`) from the simulated state: the CAMP state, the
+    trunk pose, the ground's force on each foot (world frame) and the feet in contact (force > 1 N)."""
+    rot = data.xmat[sim.trunk].reshape(3, 3)
+    out["states"][j, JOINT_POS] = data.qpos[7:]
+    out["states"][j, JOINT_VEL] = data.qvel[6:]
+    out["states"][j, BASE_LIN_VEL] = rot.T @ data.qvel[:3]
+    out["states"][j, BASE_ANG_VEL] = data.qvel[3:6]
+    out["base_pos"][j] = data.qpos[:3]
+    out["base_quat"][j] = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
+    grf = np.stack([-data.sensordata[a : a + 3] for a in sim.foot_force])
+    out["grf"][j] = grf
+    out["contact"][j] = grf[:, 2] > 1.0
+
+
+def policy_step(sim: Go1Sim, data: mujoco.MjData, watch: bool) -> tuple[float, bool]:
+    """One policy step: ``DECIMATION`` physics steps under the PD targets in ``data.ctrl`` (``subtree_com`` /
+    ``subtree_linvel`` kept current for the controller). With ``watch``: (lowest trunk point [m], whether a thigh,
+    calf or the trunk touched the ground) over its physics steps; else (inf, False)."""
+    lowest, touched = np.inf, False
+    for _ in range(DECIMATION):
+        mujoco.mj_step(sim.model, data)
+        mujoco.mj_subtreeVel(sim.model, data)
+        if watch:
+            lowest = min(lowest, _trunk_lowest(sim, data))
+            touched |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
+    return lowest, touched
+
+
 def lead_in_steps(ref: ClipReference, cfg: TrackingCfg) -> int:
     """Policy steps before the recorded window: ``lead_in_s`` rounded up to whole cycles of the gait (so that
     frame j of the window is at the gait phase of the reference's frame j)."""
@@ -565,41 +606,19 @@ def track_clip(sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg, seed: int = 0)
     start = lead_in_steps(ref, cfg)
     frames = int(round(cfg.record_s * FPS)) + 1
     total = start + frames - 1
-    out = {
-        "states": np.zeros((frames, STATE_DIM)),
-        "base_pos": np.zeros((frames, 3)),
-        "base_quat": np.zeros((frames, 4)),
-        "grf": np.zeros((frames, 4, 3)),
-        "contact": np.zeros((frames, 4), dtype=bool),
-    }
+    out = empty_recording(frames)
     actions = np.zeros((total, 12))
     clearance, body_contact = np.inf, False
 
-    def record(j: int) -> None:
-        rot = data.xmat[sim.trunk].reshape(3, 3)
-        out["states"][j, JOINT_POS] = data.qpos[7:]
-        out["states"][j, JOINT_VEL] = data.qvel[6:]
-        out["states"][j, BASE_LIN_VEL] = rot.T @ data.qvel[:3]
-        out["states"][j, BASE_ANG_VEL] = data.qvel[3:6]
-        out["base_pos"][j] = data.qpos[:3]
-        out["base_quat"][j] = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
-        grf = np.stack([-data.sensordata[a : a + 3] for a in sim.foot_force])
-        out["grf"][j] = grf
-        out["contact"][j] = grf[:, 2] > 1.0
-
     for step in range(total):
         if step >= start:
-            record(step - start)
+            record_frame(sim, data, out, step - start)
         target, _ = controller.targets(data, step)
         data.ctrl[:] = target
         actions[step] = (target - go1.NOMINAL_JOINT_POS) / go1.ACTION_SCALE
-        for _ in range(DECIMATION):
-            mujoco.mj_step(model, data)
-            mujoco.mj_subtreeVel(model, data)
-            if step >= start:
-                clearance = min(clearance, _trunk_lowest(sim, data))
-                body_contact |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
-    record(frames - 1)
+        low, touched = policy_step(sim, data, watch=step >= start)
+        clearance, body_contact = min(clearance, low), body_contact | touched
+    record_frame(sim, data, out, frames - 1)
     return TrackedClip(
         **cast(dict[str, Any], out),
         trunk_clearance=float(clearance),
