@@ -572,6 +572,7 @@ def track_dataset(
     random_tries: int = 0,
     cache: Path | None = None,
     select: str = "first",
+    require_pattern: bool = False,
 ) -> list[TrackingRow]:
     """Track every clip of ``data`` (or the indices ``clips``) with the settings ``variants`` (overrides of
     ``cfg``; default: :data:`TRACKING_SHORTLIST` for ``select="shortlist"``, else :data:`TRACKING_VARIANTS`), then
@@ -584,11 +585,15 @@ def track_dataset(
     :func:`fidelity_cost` (the recording that best shows its gait); ``"shortlist"`` (the production search) tries
     the settings in order and stops at the first that passes and meets the pattern target
     (:func:`fidelity_score`), else keeps, of those that pass, the one of least cost. A clip that no setting passes
-    is dropped with the last setting's problems."""
+    is dropped with the last setting's problems. ``require_pattern`` (``"fidelity"`` and ``"shortlist"`` only): a
+    clip is also dropped when none of the settings that pass shows the gait pattern (:func:`fidelity_score`), so
+    that every kept clip meets the pattern target."""
     from dataclasses import replace
 
     if select not in SELECTIONS:
         raise ValueError(f"track_dataset: select must be one of {', '.join(map(repr, SELECTIONS))}, got {select!r}")
+    if require_pattern and select == "first":
+        raise ValueError("track_dataset: require_pattern needs select 'fidelity' or 'shortlist', got 'first'")
     if variants is None:
         variants = tuple(TRACKING_SHORTLIST.values()) if select == "shortlist" else TRACKING_VARIANTS
 
@@ -599,7 +604,8 @@ def track_dataset(
         ref = ClipReference.from_dataset(data, int(c))
         rng = np.random.default_rng(_clip_seed(ref))
         tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
-        best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked) of fidelity / shortlist
+        best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked, met) of fidelity / shortlist
+        passed = 0  # settings that pass the tracking checks
         for k, overrides in enumerate(tries):
             chosen = k
             setting = replace(cfg, **overrides)
@@ -611,12 +617,18 @@ def track_dataset(
                     break
                 continue
             met, cost = fidelity_score(tracked, ref) if not problems else (False, np.inf)
+            passed += not problems
             if best is None or cost < best[0] or (best[0] == np.inf and k == len(tries) - 1):
-                best = (cost, k, overrides, metrics, problems, tracked)
+                best = (cost, k, overrides, metrics, problems, tracked, met)
             if select == "shortlist" and met:
                 break
         if select != "first" and best is not None:
-            _, chosen, overrides, metrics, problems, tracked = best
+            _, chosen, overrides, metrics, problems, tracked, met = best
+            if require_pattern and not problems and not met:
+                problems = [
+                    f"no setting shows the gait pattern (one touch-down per cycle, offsets and duty within "
+                    f"{PATTERN_TOLERANCE:g}): {passed} of {k + 1} pass the tracking checks"
+                ]
         paper = bool(data["paper"][c]) if "paper" in data else False
         rows.append(
             TrackingRow(

@@ -79,6 +79,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         " production search: TRACKING_SHORTLIST in order, stopping at the first that passes and meets the pattern"
         " target, else the passing one that best shows its gait",
     )
+    parser.add_argument(
+        "--require-pattern",
+        action="store_true",
+        help="with --select fidelity / shortlist: drop a clip that no passing setting makes show its gait pattern"
+        " (every kept clip then meets the pattern target; the summary lists what is dropped and why)",
+    )
     parser.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (resumable runs)")
     parser.add_argument(
         "--workers", type=int, default=1, help="processes tracking the clips (every WORKERS-th clip each); same output"
@@ -86,6 +92,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
+    if args.require_pattern and args.select == "first":
+        parser.error("--require-pattern needs --select fidelity or shortlist ('first' does not score the gait)")
     return args
 
 
@@ -94,9 +102,10 @@ def _worker_log(msg: str) -> None:
 
 
 def _track_chunk(job: tuple) -> list[TrackingRow]:
-    """``track_dataset`` of one worker's clips: ``job`` = (source, clips, variants, random_tries, cache, select)."""
-    source, clips, variants, random_tries, cache, select = job
-    return track_dataset(source, TrackingCfg(), variants, clips, _worker_log, random_tries, cache, select)
+    """``track_dataset`` of one worker's clips: ``job`` = (source, clips, variants, random_tries, cache, select,
+    require_pattern)."""
+    source, clips, variants, random_tries, cache, select, require = job
+    return track_dataset(source, TrackingCfg(), variants, clips, _worker_log, random_tries, cache, select, require)
 
 
 def track_in_processes(
@@ -108,12 +117,13 @@ def track_in_processes(
     select: str,
     workers: int,
     pool_map=None,
+    require_pattern: bool = False,
 ) -> list[TrackingRow]:
     """``track_dataset`` of ``clips`` split over ``workers`` processes (worker i tracks clips[i::workers], so gaits
     and frequencies spread evenly); the rows come back in the order of ``clips``, as one process gives them (each
     clip's search is independent and seeded by the clip). ``pool_map``: a ``map`` to use instead of a process
     pool's (tests)."""
-    jobs = [(source, clips[i::workers], variants, random_tries, cache, select) for i in range(workers)]
+    jobs = [(source, clips[i::workers], variants, random_tries, cache, select, require_pattern) for i in range(workers)]
     jobs = [j for j in jobs if len(j[1])]
     if pool_map is None:
         with multiprocessing.Pool(len(jobs)) as pool:
@@ -140,9 +150,21 @@ def main(argv: list[str] | None = None) -> int:
     clips = np.arange(len(source["gait_names"])) if args.clips is None else np.array(args.clips)
     if args.workers > 1:
         log(f"tracking {len(clips)} clips in {args.workers} processes")
-        rows = track_in_processes(source, clips, variants, args.random_tries, args.cache, args.select, args.workers)
+        rows = track_in_processes(
+            source,
+            clips,
+            variants,
+            args.random_tries,
+            args.cache,
+            args.select,
+            args.workers,
+            require_pattern=args.require_pattern,
+        )
     else:
-        rows = track_dataset(source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache, args.select)
+        require = args.require_pattern
+        rows = track_dataset(
+            source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache, args.select, require
+        )
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
         return 1

@@ -65,6 +65,29 @@ def test_shortlist_without_a_setting_on_target_keeps_the_passing_one_of_least_co
     assert not row.problems and row.tracked is not None
 
 
+def test_require_pattern_drops_a_clip_that_no_passing_setting_makes_show_its_gait(data, sim, tmp_path):
+    """Walking 2 Hz (three settings pass, none meets the pattern): kept without the requirement, dropped with it
+    (every setting tried, the reason names the pattern and how many passed); trotting 2 Hz, whose LANDING setting
+    meets it, is kept either way with the same recording. The requirement needs a rule that scores the gait."""
+    variants = ({}, {"kp_attitude": 300.0, "kd_attitude": 30.0}, LANDING, {"max_joint_rms": 1e-6})
+    clips = np.array([0, 2])
+    plain = track_dataset(data, SHORT, variants, clips, cache=tmp_path, select="shortlist")
+    strict = track_dataset(data, SHORT, variants, clips, cache=tmp_path, select="shortlist", require_pattern=True)
+    assert not plain[0].problems and plain[0].tracked is not None
+    assert strict[0].tracked is None and strict[0].tried == 4
+    assert strict[0].problems == [
+        "no setting shows the gait pattern (one touch-down per cycle, offsets and duty within 0.1): 3 of 4 pass the"
+        " tracking checks"
+    ]
+    assert not strict[1].problems and strict[1].variant == plain[1].variant == 2
+    np.testing.assert_array_equal(strict[1].tracked.states, plain[1].tracked.states)
+    with pytest.raises(ValueError, match="require_pattern needs select"):
+        track_dataset(data, SHORT, variants, clips, select="first", require_pattern=True)
+    with pytest.raises(SystemExit):
+        parse_args(["--require-pattern"])
+    assert parse_args(["--require-pattern", "--select", "shortlist"]).require_pattern
+
+
 def test_shortlist_drops_a_clip_that_no_setting_passes(data, sim):
     """Walking 4 Hz at this short lead-in: no setting passes; the clip is dropped with the last setting's
     problems."""
