@@ -15,7 +15,7 @@ simulated CAMP states, trunk pose and foot forces, the source clip's condition, 
 Exit code 1 if a paper clip is dropped.
 
     python -m legged_gait.scripts.generate_camp_dataset                 # the source (~37 min), build/camp_trajopt.npz
-    python -m legged_gait.scripts.track_camp_dataset                    # the shipped dataset (~30 min, 2 cores)
+    python -m legged_gait.scripts.track_camp_dataset --select shortlist  # the shipped dataset 3 (48 min, 1 process)
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --workers 2 --out build/camp_dataset3.npz \
         --docs build/camp_dataset3 --rows build/camp_dataset3/rows.json

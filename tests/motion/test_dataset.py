@@ -317,7 +317,8 @@ def test_pipeline_reproduces_a_committed_clip(tmp_path, data):
     assert optimize(args) == 0
     assert "| trotting | 4.0 | Solve_Succeeded |" in (tmp_path / "trajopt_summary.md").read_text()
     out = tmp_path / "tracked.npz"
-    assert track(["--source", str(src), "--out", str(out), "--docs", str(tmp_path)]) == 0
+    # the shipped file's rule: the production search (the settings of TRACKING_SHORTLIST, then seeded random ones)
+    assert track(["--source", str(src), "--out", str(out), "--docs", str(tmp_path), "--select", "shortlist"]) == 0
     one = load_camp_dataset(out)
     c = [
         i

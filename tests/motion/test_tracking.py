@@ -75,8 +75,10 @@ def test_tracked_clip_follows_its_reference(trot, tracked):
     assert tracking_problems(metrics, trot, SHORT) == []
     assert metrics["joint_rms"] < 0.1 and metrics["height_error"] < 0.02 and metrics["contact_match"] > 0.85
     assert metrics["mean_vx"] == pytest.approx(0.5, abs=0.05)
-    # the recorded window starts at the reference's phase 0: its contacts follow the schedule from frame 0
-    assert tracked.contact[0].tolist() == tracked.contact[int(FPS / trot.gait_params[4])].tolist()
+    # the recorded window starts at the reference's phase 0: frame 0 has the contacts of frame 25, two whole cycles
+    # later at 4 Hz (one cycle is 12.5 frames, so frame 12 is half a frame early: a foot may be touching down)
+    cycles = 2 * FPS / trot.gait_params[4]
+    assert cycles == int(cycles) and tracked.contact[0].tolist() == tracked.contact[int(cycles)].tolist()
 
 
 def test_a_clip_the_robot_cannot_follow_is_rejected(sim, data, trot):

@@ -23,7 +23,7 @@ from legged_gait.scripts.track_camp_dataset import parse_args
 from legged_gait.utils.config import ensure_checked
 
 SHORT = TrackingCfg(lead_in_s=0.5, record_s=1.0)
-#: lands the swing feet on time: on the trotting 2 Hz clip (2) the one of these settings that meets the target
+#: lands the swing feet on time: on the trotting 4 Hz clip (3) the one of these settings that meets the target
 LANDING = {"swing_world_height": True, "landing_depth": 0.02, "landing_window": 0.5}
 
 
@@ -39,17 +39,17 @@ def outcome(sim, data, clip: int, overrides: dict) -> tuple[list[str], bool, flo
 
 
 def test_shortlist_stops_at_the_first_setting_that_meets_the_target(data, sim, tmp_path):
-    """Trotting 2 Hz: the default and min_stance_force pass the checks but miss the pattern, LANDING meets it; the
+    """Trotting 4 Hz: the default and min_stance_force pass the checks but miss the pattern, LANDING meets it; the
     search keeps LANDING (#2), tracks nothing after it (3 tried, 3 cached recordings), while select="fidelity"
     tracks all four."""
     variants = ({}, {"min_stance_force": 15.0}, LANDING, {"stance_ik": False})
-    expected = [outcome(sim, data, 2, v) for v in variants[:3]]
+    expected = [outcome(sim, data, 3, v) for v in variants[:3]]
     assert [(not p, m) for p, m, _ in expected] == [(True, False), (True, False), (True, True)]
-    (row,) = track_dataset(data, SHORT, variants, np.array([2]), cache=tmp_path, select="shortlist")
+    (row,) = track_dataset(data, SHORT, variants, np.array([3]), cache=tmp_path, select="shortlist")
     assert (row.variant, row.tried, row.setting) == (2, 3, LANDING)
     assert not row.problems and row.tracked is not None
     assert len(list(tmp_path.glob("*.pkl"))) == 3
-    (full,) = track_dataset(data, SHORT, variants, np.array([2]), select="fidelity")
+    (full,) = track_dataset(data, SHORT, variants, np.array([3]), select="fidelity")
     assert full.tried == 4
 
 
@@ -67,10 +67,10 @@ def test_shortlist_without_a_setting_on_target_keeps_the_passing_one_of_least_co
 
 def test_require_pattern_drops_a_clip_that_no_passing_setting_makes_show_its_gait(data, sim, tmp_path):
     """Walking 2 Hz (three settings pass, none meets the pattern): kept without the requirement, dropped with it
-    (every setting tried, the reason names the pattern and how many passed); trotting 2 Hz, whose LANDING setting
+    (every setting tried, the reason names the pattern and how many passed); trotting 4 Hz, whose LANDING setting
     meets it, is kept either way with the same recording. The requirement needs a rule that scores the gait."""
     variants = ({}, {"kp_attitude": 300.0, "kd_attitude": 30.0}, LANDING, {"max_joint_rms": 1e-6})
-    clips = np.array([0, 2])
+    clips = np.array([0, 3])
     plain = track_dataset(data, SHORT, variants, clips, cache=tmp_path, select="shortlist")
     strict = track_dataset(data, SHORT, variants, clips, cache=tmp_path, select="shortlist", require_pattern=True)
     assert not plain[0].problems and plain[0].tracked is not None
