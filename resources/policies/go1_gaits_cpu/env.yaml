@@ -107,9 +107,12 @@ gait:
   adaptive_stance: 0.5
   common_gaits:
   - walk
+  - walk
   - trot
   - pace
+  - pace
   - pronk
+  - bound
   - bound
   condition_sampling: grid
   condition_grid:
