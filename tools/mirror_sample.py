@@ -7,78 +7,60 @@ rate and verdict (``docs/motion/fidelity.md``, "Left / right asymmetry").
     PYTHONPATH=$PWD python tools/mirror_sample.py
 """
 
+from __future__ import annotations
+
 import numpy as np
 
 from legged_gait.motion.dataset import BASE_ANG_VEL, BASE_LIN_VEL, JOINT_POS, JOINT_VEL, load_camp_dataset
 from legged_gait.motion.tracking import ClipReference, Go1Sim, TrackingCfg, track_clip
 from legged_gait.motion.tracking_dataset import tracking_metrics, tracking_problems
+from legged_gait.robots.go1 import REPO_ROOT
 
-src = load_camp_dataset("build/camp_trajopt.npz", check_speed=False)
-PERM = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8])
-SIGN = np.array([-1, 1, 1] * 4, dtype=float)
-
-
-def mirror(c):
-    d = {}
-    st = np.asarray(src["states"][c], float).copy()
-    m = st.copy()
-    m[:, JOINT_POS] = st[:, JOINT_POS][:, PERM] * SIGN
-    m[:, JOINT_VEL] = st[:, JOINT_VEL][:, PERM] * SIGN
-    lv = st[:, BASE_LIN_VEL]
-    av = st[:, BASE_ANG_VEL]
-    m[:, BASE_LIN_VEL] = lv * [1, -1, 1]
-    m[:, BASE_ANG_VEL] = av * [-1, 1, -1]
-    pos = np.asarray(src["base_pos"][c], float) * [1, -1, 1]
-    q = np.asarray(src["base_quat"][c], float) * [1, -1, 1, -1]
-    grf = np.asarray(src["grf"][c], float)[:, [1, 0, 3, 2]] * [1, -1, 1]
-    cmd = np.asarray(src["command"][c], float) * [1, -1, -1]
-    one = lambda a: np.asarray(a)[None]
-    return {
-        "states": one(m),
-        "base_pos": one(pos),
-        "base_quat": one(q),
-        "grf": one(grf),
-        "gait_params": one(src["gait_params"][c]),
-        "gait_names": one(src["gait_names"][c]),
-        "command": one(cmd),
-        "base_height": one(src["base_height"][c]),
-        "speed": one(src["speed"][c]),
-        "fps": src["fps"],
-    }
+KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "command", "base_height", "speed")
+LEGS = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8])  # FL <-> FR, RL <-> RR (hip, thigh, calf each)
+HIPS = np.array([-1.0, 1.0, 1.0] * 4)  # a hip's abduction changes sign in the mirror image
 
 
-def orig(c):
-    return {
-        k: (np.asarray(src[k][c])[None] if k not in ("fps",) else src[k])
-        for k in (
-            "states",
-            "base_pos",
-            "base_quat",
-            "grf",
-            "gait_params",
-            "gait_names",
-            "command",
-            "base_height",
-            "speed",
-            "fps",
-        )
-    }
+def one_clip(source: dict[str, np.ndarray], c: int) -> dict[str, np.ndarray]:
+    """Clip ``c`` of ``source`` as a one-clip dataset dict."""
+    return {**{k: np.asarray(source[k][c])[None] for k in KEYS}, "fps": source["fps"]}
 
 
-sim = Go1Sim()
-cfg = TrackingCfg()
-names = src["gait_names"].astype(str)
-cmd = src["command"]
-for gait in ("bounding", "pronking"):
-    sel = np.flatnonzero((names == gait) & (np.abs(cmd[:, 2]) > 0.05))[:8]
-    for c in sel:
-        out = []
-        for lab, data in (("orig", orig(c)), ("mirror", mirror(c))):
-            ref = ClipReference.from_dataset(data, 0)
-            tr = track_clip(sim, ref, cfg)
-            met = tracking_metrics(tr, ref)
-            pr = tracking_problems(met, ref, cfg)
-            out.append(
-                f"{lab}: wz {data['command'][0][2]:+.2f} rms {met['joint_rms']:.3f} wz_meas {met['mean_wz']:+.2f} {'ok' if not pr else pr[0][:30]}"
-            )
-        print(c, gait, src["gait_params"][c][3:], " | ".join(out), flush=True)
+def mirrored(source: dict[str, np.ndarray], c: int) -> dict[str, np.ndarray]:
+    """Clip ``c`` mirrored in the trunk's x-z plane, as a one-clip dataset dict."""
+    data = one_clip(source, c)
+    states = data["states"][0].astype(np.float64)
+    out = states.copy()
+    out[:, JOINT_POS] = states[:, JOINT_POS][:, LEGS] * HIPS
+    out[:, JOINT_VEL] = states[:, JOINT_VEL][:, LEGS] * HIPS
+    out[:, BASE_LIN_VEL] = states[:, BASE_LIN_VEL] * [1.0, -1.0, 1.0]
+    out[:, BASE_ANG_VEL] = states[:, BASE_ANG_VEL] * [-1.0, 1.0, -1.0]
+    data["states"] = out[None]
+    data["base_pos"] = data["base_pos"] * [1.0, -1.0, 1.0]
+    data["base_quat"] = data["base_quat"] * [1.0, -1.0, 1.0, -1.0]
+    data["grf"] = data["grf"][:, :, [1, 0, 3, 2]] * [1.0, -1.0, 1.0]
+    data["command"] = data["command"] * [1.0, -1.0, -1.0]
+    return data
+
+
+def main() -> None:
+    source = load_camp_dataset(REPO_ROOT / "build" / "camp_trajopt.npz", check_speed=False)
+    sim, cfg = Go1Sim(), TrackingCfg()
+    names, commands = source["gait_names"].astype(str), source["command"]
+    for gait in ("bounding", "pronking"):
+        for c in np.flatnonzero((names == gait) & (np.abs(commands[:, 2]) > 0.05))[:8]:
+            cells = []
+            for label, data in (("clip", one_clip(source, c)), ("mirror", mirrored(source, c))):
+                ref = ClipReference.from_dataset(data, 0)
+                metrics = tracking_metrics(track_clip(sim, ref, cfg), ref)
+                problems = tracking_problems(metrics, ref, cfg)
+                verdict = "kept" if not problems else problems[0][:30]
+                cells.append(
+                    f"{label}: omega_z {data['command'][0][2]:+.2f} joint RMS {metrics['joint_rms']:.3f}"
+                    f" measured omega_z {metrics['mean_wz']:+.2f} {verdict}"
+                )
+            print(c, gait, source["gait_params"][c][3:], " | ".join(cells), flush=True)
+
+
+if __name__ == "__main__":
+    main()
