@@ -36,7 +36,6 @@ from legged_gait.motion.dataset import (
     load_camp_dataset,
     stance_mask,
 )
-from legged_gait.motion.kinematics import quat_to_rotmat
 from legged_gait.motion.tracking import (
     DECIMATION,
     VELOCITY_LIMITS,
@@ -51,6 +50,7 @@ from legged_gait.motion.tracking import (
 )
 from legged_gait.motion.tracking_dataset import (
     TRACKING_SHORTLIST,
+    _roll_pitch,
     fidelity_score,
     tracking_metrics,
     tracking_problems,
@@ -78,8 +78,8 @@ WEIGHTS = {
 
 
 def roll_pitch(quat: np.ndarray) -> np.ndarray:
-    rot = quat_to_rotmat(quat / np.linalg.norm(quat, axis=-1, keepdims=True))
-    return np.stack([np.arctan2(rot[..., 2, 1], rot[..., 2, 2]), -np.arcsin(np.clip(rot[..., 2, 0], -1, 1))], -1)
+    """(..., 2) roll and pitch of (possibly unnormalized) quaternions (..., 4), as the tracking metrics take them."""
+    return _roll_pitch(quat / np.linalg.norm(quat, axis=-1, keepdims=True))
 
 
 class Refiner:

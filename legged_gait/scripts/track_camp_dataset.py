@@ -161,9 +161,16 @@ def main(argv: list[str] | None = None) -> int:
             require_pattern=args.require_pattern,
         )
     else:
-        require = args.require_pattern
         rows = track_dataset(
-            source, TrackingCfg(), variants, clips, log, args.random_tries, args.cache, args.select, require
+            source,
+            TrackingCfg(),
+            variants,
+            clips,
+            log,
+            args.random_tries,
+            args.cache,
+            args.select,
+            require_pattern=args.require_pattern,
         )
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
