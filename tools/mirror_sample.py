@@ -1,8 +1,9 @@
 """Issue 31: is the tracker mirror-symmetric? Track turning source clips of bounding and pronking (the first eight
-of each with |omega_z| > 0.05 in ``build/camp_trajopt.npz``) and their exact mirror images (legs swapped left /
-right, hip angles, lateral velocity and position, roll and yaw negated; both gaits are their own mirror images, so
-the gait parameters stay) with the default ``TrackingCfg``, and print each pair's joint RMS error, measured yaw
-rate and verdict (``docs/motion/fidelity.md``, "Left / right asymmetry").
+of each with |omega_z| > 0.05 in ``build/camp_trajopt.npz``) and their exact mirror images
+(``legged_gait.motion.dataset.mirror_clips``: legs swapped left / right, hip angles, lateral velocity and position,
+roll and yaw negated; both gaits are their own mirror images, so the gait parameters stay) with the default
+``TrackingCfg``, and print each pair's joint RMS error, measured yaw rate and verdict (``docs/motion/fidelity.md``,
+"Left / right asymmetry").
 
     PYTHONPATH=$PWD python tools/mirror_sample.py
 """
@@ -11,36 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from legged_gait.motion.dataset import BASE_ANG_VEL, BASE_LIN_VEL, JOINT_POS, JOINT_VEL, load_camp_dataset
+from legged_gait.motion.dataset import load_camp_dataset, mirror_clips
 from legged_gait.motion.tracking import ClipReference, Go1Sim, TrackingCfg, track_clip
 from legged_gait.motion.tracking_dataset import tracking_metrics, tracking_problems
 from legged_gait.robots.go1 import REPO_ROOT
 
 KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "command", "base_height", "speed")
-LEGS = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8])  # FL <-> FR, RL <-> RR (hip, thigh, calf each)
-HIPS = np.array([-1.0, 1.0, 1.0] * 4)  # a hip's abduction changes sign in the mirror image
 
 
 def one_clip(source: dict[str, np.ndarray], c: int) -> dict[str, np.ndarray]:
     """Clip ``c`` of ``source`` as a one-clip dataset dict."""
     return {**{k: np.asarray(source[k][c])[None] for k in KEYS}, "fps": source["fps"]}
-
-
-def mirrored(source: dict[str, np.ndarray], c: int) -> dict[str, np.ndarray]:
-    """Clip ``c`` mirrored in the trunk's x-z plane, as a one-clip dataset dict."""
-    data = one_clip(source, c)
-    states = data["states"][0].astype(np.float64)
-    out = states.copy()
-    out[:, JOINT_POS] = states[:, JOINT_POS][:, LEGS] * HIPS
-    out[:, JOINT_VEL] = states[:, JOINT_VEL][:, LEGS] * HIPS
-    out[:, BASE_LIN_VEL] = states[:, BASE_LIN_VEL] * [1.0, -1.0, 1.0]
-    out[:, BASE_ANG_VEL] = states[:, BASE_ANG_VEL] * [-1.0, 1.0, -1.0]
-    data["states"] = out[None]
-    data["base_pos"] = data["base_pos"] * [1.0, -1.0, 1.0]
-    data["base_quat"] = data["base_quat"] * [1.0, -1.0, 1.0, -1.0]
-    data["grf"] = data["grf"][:, :, [1, 0, 3, 2]] * [1.0, -1.0, 1.0]
-    data["command"] = data["command"] * [1.0, -1.0, -1.0]
-    return data
 
 
 def main() -> None:
@@ -50,7 +32,7 @@ def main() -> None:
     for gait in ("bounding", "pronking"):
         for c in np.flatnonzero((names == gait) & (np.abs(commands[:, 2]) > 0.05))[:8]:
             cells = []
-            for label, data in (("clip", one_clip(source, c)), ("mirror", mirrored(source, c))):
+            for label, data in (("clip", one_clip(source, c)), ("mirror", mirror_clips(one_clip(source, c)))):
                 ref = ClipReference.from_dataset(data, 0)
                 metrics = tracking_metrics(track_clip(sim, ref, cfg), ref)
                 problems = tracking_problems(metrics, ref, cfg)

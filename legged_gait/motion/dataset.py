@@ -24,6 +24,8 @@ key             shape / dtype      content
 ``paper``       (C,) bool          (optional) the clip is one of the paper's table clips (``--subset paper``)
 ``source_clip`` (C,) int64         (optional) index of the clip in the trajectory-optimization file it was
                                    tracked from (``legged_gait.motion.tracking``)
+``mirrored``    (C,) bool          (optional) the clip is the left-right mirror image of the tracked recording of
+                                   ``source_clip`` (:func:`mirror_clips`), not a recording itself
 ``fps``         () int64           50
 ``joint_names`` (12,) str          ``legged_gait.robots.go1.JOINT_NAMES``
 ==============  =================  ========================================================================
@@ -79,7 +81,7 @@ BASE_LIN_VEL = CAMP_STATE_SLICES["base_lin_vel"]
 BASE_ANG_VEL = CAMP_STATE_SLICES["base_ang_vel"]
 
 REQUIRED_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", "fps", "joint_names")
-OPTIONAL_KEYS = ("command", "base_height", "paper", "source_clip")
+OPTIONAL_KEYS = ("command", "base_height", "paper", "source_clip", "mirrored")
 PER_CLIP_KEYS = ("states", "base_pos", "base_quat", "grf", "gait_params", "gait_names", "speed", *OPTIONAL_KEYS)
 DATASET_SUBSETS = ("all", "paper")
 PAPER_SPEED = 0.5  # m/s, forward speed of the paper's table clips
@@ -222,7 +224,13 @@ def validate_camp_dataset(
         "fps": (),
         "joint_names": (len(JOINT_NAMES),),
     }
-    optional = {"command": (clips, 3), "base_height": (clips,), "paper": (clips,), "source_clip": (clips,)}
+    optional = {
+        "command": (clips, 3),
+        "base_height": (clips,),
+        "paper": (clips,),
+        "source_clip": (clips,),
+        "mirrored": (clips,),
+    }
     expected.update({k: s for k, s in optional.items() if k in data})
     problems += [f"{k} has shape {data[k].shape}, expected {s}" for k, s in expected.items() if data[k].shape != s]
     if problems:
@@ -247,8 +255,9 @@ def validate_camp_dataset(
             problems.append("command[:, 0] (v_x) differs from speed")
     if "base_height" in data and not np.all((data["base_height"] > 0.0) & (data["base_height"] < 0.5)):
         problems.append("base_height outside (0, 0.5) m")
-    if "paper" in data and data["paper"].dtype != np.bool_:
-        problems.append(f"paper must be bool, got {data['paper'].dtype}")
+    for key in ("paper", "mirrored"):
+        if key in data and data[key].dtype != np.bool_:
+            problems.append(f"{key} must be bool, got {data[key].dtype}")
     margin = joint_limit_margin(states[..., JOINT_POS]).min(initial=np.inf)
     if margin < -limit_tol:
         problems.append(f"joint positions outside the limits by {-margin:.4f} rad")
@@ -266,6 +275,53 @@ def validate_camp_dataset(
             )
     if problems:
         raise ValueError("; ".join(problems))
+
+
+#: feet of ``grf`` (FL, FR, RL, RR) in the mirror image: FL <-> FR, RL <-> RR
+MIRROR_FEET = (1, 0, 3, 2)
+
+
+def mirrors_onto_itself(gait_params: np.ndarray) -> np.ndarray:
+    """(C,) bool: the gait of each (phi_2, phi_3, phi_4, phi_stance, f) row is its own mirror image with leg 1's phase
+    unchanged (varphi_2 = 0 and varphi_4 = varphi_3: pronk and bound), so a mirrored clip keeps its contact schedule
+    in time (`legged_gait.envs.mirror`: the mirror shifts phi_1 by varphi_2)."""
+    gp = np.atleast_2d(np.asarray(gait_params, dtype=np.float64))
+    return (np.abs(gp[:, 0]) < 1e-6) & (np.abs(gp[:, 2] - gp[:, 1]) < 1e-6)
+
+
+def mirror_clips(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The left-right mirror images of the clips of ``data`` (per-clip arrays of the file format; the keys present
+    are mirrored, the others copied): the reflection about the trunk's x-z plane of `legged_gait.envs.mirror`
+    (joints from the mirrored leg, hip abduction negated; lateral velocity and position, roll and yaw negated;
+    forces of the swapped feet with y negated; command (v_x, -v_y, -omega_z)), ``mirrored`` set. On a left-right
+    symmetric robot (the Go1 model is, up to its trunk's 2 mm centre-of-mass offset) the image of a simulated
+    recording is the recording of the mirrored clip. Only gaits that :func:`mirrors_onto_itself` (pronk, bound):
+    the others' images start half a cycle later in the gait's phase, which a 50 Hz clip of whole cycles cannot
+    hold; ValueError names them."""
+    from legged_gait.envs.mirror import JOINT_PERM, JOINT_SIGN  # the one mirror table (torch only at import)
+
+    bad = ~mirrors_onto_itself(data["gait_params"])
+    if bad.any():
+        names = sorted({str(n) for n in np.asarray(data["gait_names"])[bad]})
+        raise ValueError(f"mirror_clips: gaits {names} do not mirror onto themselves with phi_1 kept (pronk, bound do)")
+    perm, sign = np.array(JOINT_PERM), np.array(JOINT_SIGN)
+    out = {k: np.array(v, copy=True) for k, v in data.items()}
+    states = np.asarray(data["states"])
+    new = states.copy()
+    new[..., JOINT_POS] = states[..., JOINT_POS][..., perm] * sign
+    new[..., JOINT_VEL] = states[..., JOINT_VEL][..., perm] * sign
+    new[..., BASE_LIN_VEL] = states[..., BASE_LIN_VEL] * np.array([1.0, -1.0, 1.0], dtype=states.dtype)
+    new[..., BASE_ANG_VEL] = states[..., BASE_ANG_VEL] * np.array([-1.0, 1.0, -1.0], dtype=states.dtype)
+    out["states"] = new
+    out["base_pos"] = np.asarray(data["base_pos"]) * np.array([1.0, -1.0, 1.0], dtype=np.float32)
+    out["base_quat"] = np.asarray(data["base_quat"]) * np.array([1.0, -1.0, 1.0, -1.0], dtype=np.float32)
+    out["grf"] = np.asarray(data["grf"])[..., MIRROR_FEET, :] * np.array([1.0, -1.0, 1.0], dtype=np.float32)
+    if "command" in data:
+        out["command"] = np.asarray(data["command"]) * np.array([1.0, -1.0, -1.0], dtype=np.float32)
+    if "paper" in data:
+        out["paper"] = np.zeros_like(np.asarray(data["paper"]))
+    out["mirrored"] = ~np.asarray(data.get("mirrored", np.zeros(len(states), dtype=bool)))
+    return out
 
 
 def paper_mask(data: dict[str, np.ndarray]) -> np.ndarray:

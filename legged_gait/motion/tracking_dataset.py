@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import hashlib
 import pickle
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +19,11 @@ from legged_gait.motion.dataset import (
     JOINT_POS,
     JOINT_VEL,
     LIMIT_TOLERANCE,
+    MIRROR_FEET,
     SPEED_TOLERANCE,
     STATE_DIM,
+    mirror_clips,
+    mirrors_onto_itself,
     speed_errors,
     stance_mask,
 )
@@ -117,26 +121,32 @@ def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: Tracki
     return out
 
 
+def pattern_scores(data: dict[str, np.ndarray], tolerance: float = PATTERN_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
+    """(met (C,) bool, cost (C,)) of the clips of a dataset dict (``grf``, ``states``, ``gait_params``, ``fps``):
+    whether each meets the pattern target (`dataset_fidelity.clip_fidelity`'s ``pattern_ok``: one touch-down per
+    cycle per foot, every phase offset and every foot's duty within ``tolerance``) and its :func:`fidelity_cost`."""
+    fid = clip_fidelity(data, tolerance=tolerance)
+    counts, whole = cycle_touchdowns(contact_flags(data["grf"]), data["gait_params"], float(data["fps"]))
+    off_cycles = (np.where(whole, np.abs(counts - 1), 0).sum(axis=2) / np.maximum(whole.sum(axis=2), 1)).sum(axis=1)
+    offset = np.nan_to_num(fid.offset_error, nan=0.5).max(axis=1) / tolerance
+    duty = np.abs(fid.duty_error).max(axis=1) / tolerance
+    jitter = fid.roll_rate_std + fid.pitch_rate_std
+    met = fid.pattern_ok
+    return met, 10.0 * ~met + off_cycles + offset + duty + jitter
+
+
 def fidelity_score(
     tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE
 ) -> tuple[bool, float]:
-    """Whether a recording meets the pattern target (`dataset_fidelity.clip_fidelity`'s ``pattern_ok``: one
-    touch-down per cycle per foot, every phase offset and every foot's duty within ``tolerance``) and its
-    :func:`fidelity_cost`."""
+    """:func:`pattern_scores` of one recording: (meets the pattern target, :func:`fidelity_cost`)."""
     clip = {
         "grf": tracked.grf[None],
         "states": tracked.states[None],
         "gait_params": ref.gait_params[None],
         "fps": np.array(FPS),
     }
-    fid = clip_fidelity(clip, tolerance=tolerance)
-    counts, whole = cycle_touchdowns(contact_flags(clip["grf"]), clip["gait_params"], FPS)
-    off_cycles = np.where(whole, np.abs(counts - 1), 0).sum(axis=2) / np.maximum(whole.sum(axis=2), 1)
-    offset = np.nan_to_num(fid.offset_error, nan=0.5).max() / tolerance
-    duty = np.abs(fid.duty_error).max() / tolerance
-    jitter = float(fid.roll_rate_std[0] + fid.pitch_rate_std[0])
-    ok = bool(fid.pattern_ok[0])
-    return ok, float(10.0 * (not ok) + off_cycles.sum() + offset + duty + jitter)
+    met, cost = pattern_scores(clip, tolerance)
+    return bool(met[0]), float(cost[0])
 
 
 def fidelity_cost(tracked: TrackedClip, ref: ClipReference, tolerance: float = PATTERN_TOLERANCE) -> float:
@@ -545,6 +555,7 @@ class TrackingRow:
     problems: list[str]
     tracked: TrackedClip | None = None
     tried: int = 0  # how many settings were tracked for the clip (track_dataset's search)
+    mirrored: bool = False  # the left-right mirror image of clip ``clip``'s recording (compose_rows), not a recording
 
 
 def _tracked(sim: Go1Sim, ref: ClipReference, setting: TrackingCfg, cache: Path | None) -> TrackedClip:
@@ -588,8 +599,6 @@ def track_dataset(
     is dropped with the last setting's problems. ``require_pattern`` (``"fidelity"`` and ``"shortlist"`` only): a
     clip is also dropped when none of the settings that pass shows the gait pattern (:func:`fidelity_score`), so
     that every kept clip meets the pattern target."""
-    from dataclasses import replace
-
     if select not in SELECTIONS:
         raise ValueError(f"track_dataset: select must be one of {', '.join(map(repr, SELECTIONS))}, got {select!r}")
     if require_pattern and select == "first":
@@ -654,6 +663,166 @@ def track_dataset(
     return rows
 
 
+#: how the kept clips of a tracking run become the dataset (:func:`compose_rows`)
+COMPOSITIONS = ("all", "pattern-first")
+#: pattern-first: the clips per (gait, phi_stance, f) condition kept even when they miss the pattern
+MIN_PER_CONDITION = 3
+#: pattern-first: the clips kept in a condition of the paper's table (the agile test's and the style prior's
+#: conditions: the paper clip and five at other speeds)
+MIN_PER_PAPER_CONDITION = 6
+#: pattern-first: the start of the problem of a passing clip that the composition drops
+COMPOSED_DROP = "misses the gait pattern (composition pattern-first"
+#: pattern-first: a clip turning or stepping sideways faster than this (rad/s, m/s) gets its mirror image
+MIRROR_MIN_TWIST = 0.05
+
+
+def mirror_tracked(tracked: TrackedClip, gait_params: np.ndarray) -> TrackedClip:
+    """The left-right mirror image of a recording (`legged_gait.motion.dataset.mirror_clips`; contacts of the
+    swapped feet, actions as the joints, :func:`mirror_metrics`)."""
+    from legged_gait.envs.mirror import JOINT_PERM, JOINT_SIGN
+
+    one = {
+        "states": tracked.states[None],
+        "base_pos": tracked.base_pos[None],
+        "base_quat": tracked.base_quat[None],
+        "grf": tracked.grf[None],
+        "gait_params": np.asarray(gait_params)[None],
+        "gait_names": np.array(["clip"]),
+    }
+    image = mirror_clips(one)
+    return replace(
+        tracked,
+        states=image["states"][0],
+        base_pos=image["base_pos"][0],
+        base_quat=image["base_quat"][0],
+        grf=image["grf"][0],
+        contact=tracked.contact[:, list(MIRROR_FEET)],
+        actions=tracked.actions[:, JOINT_PERM] * np.array(JOINT_SIGN),
+        metrics=mirror_metrics(tracked.metrics),
+    )
+
+
+def mirror_metrics(metrics: dict) -> dict:
+    """:func:`tracking_metrics` of the mirror image: the mean lateral speed and yaw rate negated."""
+    return {k: (-v if k in ("mean_vy", "mean_wz") else v) for k, v in metrics.items()}
+
+
+def _recording(row: TrackingRow) -> TrackedClip:
+    if row.tracked is None:
+        raise ValueError(f"clip {row.clip} ({row.name}) has no recording")
+    return row.tracked
+
+
+def _row_arrays(rows: list[TrackingRow]) -> dict[str, np.ndarray]:
+    return {
+        "grf": np.stack([_recording(r).grf for r in rows]),
+        "states": np.stack([_recording(r).states for r in rows]),
+        "gait_params": np.stack([r.gait_params for r in rows]),
+        "fps": np.array(FPS),
+    }
+
+
+def compose_rows(
+    rows: list[TrackingRow], min_per_condition: int = MIN_PER_CONDITION, mirror: bool = True
+) -> tuple[list[TrackingRow], list[TrackingRow]]:
+    """The ``"pattern-first"`` composition of a tracking run's outcomes (issue 31): which kept clips make the dataset.
+
+    Every kept clip that meets the pattern target (:func:`pattern_scores`) stays, and so does every paper clip;
+    with ``mirror``, the kept pattern clips of the gaits that :func:`~legged_gait.motion.dataset.mirrors_onto_itself`
+    (pronk, bound) that turn or step sideways (``|omega_z|`` or ``|v_y|`` > :data:`MIRROR_MIN_TWIST`) get their
+    left-right mirror images (the tracker is mirror-symmetric: ``docs/motion/fidelity.md``) where the image meets
+    the target too (its offsets are measured against the other front foot). A clip that misses the
+    pattern stays only where the dataset would otherwise lose what the tracking kept: its (gait, phi_stance, f)
+    condition holds fewer than ``min_per_condition`` clips (:data:`MIN_PER_PAPER_CONDITION` in a condition of the
+    paper's table; those of least :func:`fidelity_cost` first), or it is
+    the gait's most extreme clip in v_x, v_y, omega_z or trunk height in either direction, or its condition's
+    fastest forward clip, and no clip that stays reaches that far. The others are dropped with the reason as their
+    problem.
+
+    Returns (the rows, updated, in their order; the mirror rows, ``mirrored`` set, in the order of their sources)."""
+    rows = list(rows)
+    kept = [i for i, r in enumerate(rows) if r.tracked is not None and not r.problems]
+    if not kept:
+        return rows, []
+    met, cost = pattern_scores(_row_arrays([rows[i] for i in kept]))
+    met_of = dict(zip(kept, met.tolist()))
+    cost_of = dict(zip(kept, cost.tolist()))
+    chosen = {i for i in kept if met_of[i] or rows[i].paper}
+    mirrors: list[TrackingRow] = []
+    if mirror:
+        for i in sorted(chosen):
+            r = rows[i]
+            twist = max(abs(float(r.command[1])), abs(float(r.command[2])))
+            if not met_of[i] or twist <= MIRROR_MIN_TWIST or not mirrors_onto_itself(r.gait_params)[0]:
+                continue
+            image = mirror_tracked(_recording(r), r.gait_params)
+            mirrors.append(
+                replace(
+                    r,
+                    command=np.asarray(r.command) * np.array([1.0, -1.0, -1.0]),
+                    paper=False,
+                    metrics=mirror_metrics(r.metrics),
+                    tracked=image,
+                    mirrored=True,
+                )
+            )
+
+    if mirrors:  # the image measures its offsets against another foot: keep those that still show the pattern
+        images_met, _ = pattern_scores(_row_arrays(mirrors))
+        mirrors = [m for m, ok in zip(mirrors, images_met) if ok]
+
+    def condition(r: TrackingRow) -> tuple:
+        return r.name, round(float(r.gait_params[3]), 4), round(float(r.gait_params[4]), 4)
+
+    counts: dict[tuple, int] = {}
+    for r in [rows[i] for i in chosen] + mirrors:
+        counts[condition(r)] = counts.get(condition(r), 0) + 1
+    reasons: dict[int, str] = {}
+    paper_conditions = {condition(rows[i]) for i in kept if rows[i].paper}
+    for i in sorted((i for i in kept if i not in chosen), key=lambda i: cost_of[i]):
+        key = condition(rows[i])
+        least = max(min_per_condition, MIN_PER_PAPER_CONDITION) if key in paper_conditions else min_per_condition
+        if counts.get(key, 0) < least:
+            counts[key] = counts.get(key, 0) + 1
+            chosen.add(i)
+    features: tuple[Callable[[TrackingRow], float], ...] = (
+        lambda r: float(r.command[0]),  # v_x
+        lambda r: float(r.command[1]),  # v_y
+        lambda r: float(r.command[2]),  # omega_z
+        lambda r: float(r.base_height),
+    )
+
+    # (the clips that share a key, the features whose extremes they keep, the directions): each gait's command and
+    # height range, and each condition's fastest forward clip (the speed range the agile test asks at a frequency)
+    def gait(r: TrackingRow) -> tuple:
+        return (r.name,)
+
+    groups: list[tuple[Callable[[TrackingRow], tuple], tuple, tuple[Callable[[TrackingRow], float], ...], tuple]]
+    groups = [(gait, gait(rows[i]), features, (1.0, -1.0)) for i in kept]
+    groups += [(condition, condition(rows[i]), features[:1], (1.0,)) for i in kept]
+    for key_of, key, values, signs in dict.fromkeys(groups):
+        mine = [i for i in kept if key_of(rows[i]) == key]
+        for value in values:
+            for sign in signs:
+                best = max(mine, key=lambda i: (sign * value(rows[i]), -cost_of[i]))
+                reach = max(
+                    [sign * value(rows[i]) for i in mine if i in chosen]
+                    + [sign * value(m) for m in mirrors if key_of(m) == key],
+                    default=-np.inf,
+                )
+                if sign * value(rows[best]) > reach + 1e-6:
+                    chosen.add(best)
+    for i in kept:
+        if i not in chosen:
+            reasons[i] = (
+                f"{COMPOSED_DROP}: its condition keeps"
+                f" {counts.get(condition(rows[i]), 0)} clips, none of the gait's extremes)"
+            )
+    for i, why in reasons.items():
+        rows[i] = replace(rows[i], problems=[why], tracked=None)
+    return rows, mirrors
+
+
 #: mantissa bits kept per stored array (``legged_gait.motion.dataset.round_mantissa``): relative error 1.2e-4 of
 #: the CAMP state, 7.6e-6 of the trunk position (0.04 mm at 5 m), 3e-5 of the quaternion, 2e-3 of the forces
 STORED_MANTISSA_BITS = {"states": 12, "base_pos": 16, "base_quat": 14, "grf": 8}
@@ -662,7 +831,7 @@ STORED_MANTISSA_BITS = {"states": 12, "base_pos": 16, "base_quat": 14, "grf": 8}
 def tracked_dataset(rows: list[TrackingRow], source: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The kept clips of ``rows`` (in order) as a dataset dict in the file format (``legged_gait.motion.dataset``):
     simulated states, trunk pose and foot forces (rounded, :data:`STORED_MANTISSA_BITS`), the source clip's gait
-    parameters, name, command, trunk height and paper flag, and ``source_clip``."""
+    parameters, name, command, trunk height and paper flag, ``source_clip`` and ``mirrored``."""
     from legged_gait.motion.dataset import round_mantissa
 
     kept = [r for r in rows if r.tracked is not None]
@@ -681,6 +850,7 @@ def tracked_dataset(rows: list[TrackingRow], source: dict[str, np.ndarray]) -> d
         "base_height": np.array([r.base_height for r in kept], dtype=np.float32),
         "paper": np.array([r.paper for r in kept], dtype=bool),
         "source_clip": np.array([r.clip for r in kept], dtype=np.int64),
+        "mirrored": np.array([r.mirrored for r in kept], dtype=bool),
         "fps": np.array(FPS, dtype=np.int64),
         "joint_names": np.array(go1.JOINT_NAMES),
     }

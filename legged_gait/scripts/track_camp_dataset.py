@@ -9,13 +9,16 @@ dropped if none passes. ``--select shortlist`` (the production search of issue 3
 ``TRACKING_SHORTLIST`` (then the ``--random-tries`` seeded random settings) in order instead and stops at the first
 that passes and shows the clip's gait pattern (one touch-down per cycle per foot, phase offsets and duties within
 0.1), else keeps the passing one of least ``fidelity_cost``; ``--workers`` splits the clips over processes.
+``--compose pattern-first`` (dataset 4) then keeps the clips that show their gait pattern, adds the left-right mirror
+images of the turning and sideways pronk and bound ones, and keeps a clip that misses the pattern only where its
+condition or its gait's command and height range would otherwise be lost (``compose_rows``).
 Output: the dataset of the kept clips (``--out``, default the shipped ``resources/robots/go1/camp_dataset.npz``:
 simulated CAMP states, trunk pose and foot forces, the source clip's condition, command and height), its summary
 (``--docs``/summary.md, with the dropped clips and why) and ``grid_coverage.png`` (kept clips per condition).
 Exit code 1 if a paper clip is dropped.
 
     python -m legged_gait.scripts.generate_camp_dataset                 # the source (~37 min), build/camp_trajopt.npz
-    python -m legged_gait.scripts.track_camp_dataset --select shortlist  # the shipped dataset 3 (48 min, 1 process)
+    python -m legged_gait.scripts.track_camp_dataset --select shortlist --compose pattern-first  # the shipped dataset 4
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --workers 2 --out build/camp_dataset3.npz \
         --docs build/camp_dataset3 --rows build/camp_dataset3/rows.json
@@ -38,11 +41,14 @@ from legged_gait.motion.camp_report import display_path
 from legged_gait.motion.dataset import load_camp_dataset, save_camp_dataset
 from legged_gait.motion.tracking import TrackingCfg
 from legged_gait.motion.tracking_dataset import (
+    COMPOSITIONS,
+    MIN_PER_CONDITION,
     RANDOM_TRIES,
     SELECTIONS,
     TRACKING_SHORTLIST,
     TRACKING_VARIANTS,
     TrackingRow,
+    compose_rows,
     track_dataset,
     tracked_dataset,
 )
@@ -85,6 +91,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="with --select fidelity / shortlist: drop a clip that no passing setting makes show its gait pattern"
         " (every kept clip then meets the pattern target; the summary lists what is dropped and why)",
     )
+    parser.add_argument(
+        "--compose",
+        choices=COMPOSITIONS,
+        default="all",
+        help="which kept clips make the dataset: 'all' every clip that passes the tracking checks; 'pattern-first'"
+        " those that show their gait pattern, plus left-right mirror images of the turning / sideways pronk and"
+        " bound ones, and clips that miss the pattern only where a condition would hold fewer than"
+        f" {MIN_PER_CONDITION} clips or a gait would lose its most extreme command or trunk height (compose_rows)",
+    )
     parser.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (resumable runs)")
     parser.add_argument(
         "--workers", type=int, default=1, help="processes tracking the clips (every WORKERS-th clip each); same output"
@@ -94,6 +109,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.require_pattern and args.select == "first":
         parser.error("--require-pattern needs --select fidelity or shortlist ('first' does not score the gait)")
+    if args.require_pattern and args.compose != "all":
+        parser.error(f"--require-pattern drops every clip that misses the pattern: --compose {args.compose} has none")
     return args
 
 
@@ -175,6 +192,13 @@ def main(argv: list[str] | None = None) -> int:
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
         return 1
+    if args.compose == "pattern-first":
+        rows, mirrors = compose_rows(rows)
+        rows = rows + mirrors
+        log(
+            f"composition pattern-first: {sum(not r.problems for r in rows)} clips, {len(mirrors)} of them mirror"
+            " images"
+        )
     data = tracked_dataset(rows, source)
     save_camp_dataset(args.out, data, compression=zipfile.ZIP_LZMA)
     argv_shown = list(argv if argv is not None else sys.argv[1:])
@@ -192,9 +216,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.rows is not None:
         args.rows.parent.mkdir(parents=True, exist_ok=True)
         args.rows.write_text(json_text(tracking_rows(rows), indent=1))
-    kept = sum(not r.problems for r in rows)
+    kept = sum(not r.problems for r in rows if not r.mirrored)
     log(
-        f"wrote {display_path(args.out)}: {kept}/{len(rows)} clips kept; infeasible conditions: "
+        f"wrote {display_path(args.out)}: {kept}/{sum(not r.mirrored for r in rows)} clips kept; infeasible"
+        " conditions: "
         f"{infeasible_conditions(rows)}"
     )
     lost = [r for r in rows if r.paper and r.problems]
