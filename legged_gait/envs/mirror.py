@@ -239,14 +239,7 @@ def mirror_observations(obs: TensorDict, groups: dict[str, Group] = OBSERVATION_
 # ---------------------------------------------------------------- joints, actions, commands, gaits, state
 
 
-def _joint_map() -> tuple[list[int], list[float]]:
-    names = list(go1.JOINT_NAMES)
-    perm = [names.index(mirror_leg_name(j)) for j in names]
-    sign = [-1.0 if j.split("_")[1] in SIGN_FLIP_JOINTS else 1.0 for j in names]
-    return perm, sign
-
-
-JOINT_PERM, JOINT_SIGN = _joint_map()
+JOINT_PERM, JOINT_SIGN = list(go1.MIRROR_JOINT_PERM), list(go1.MIRROR_JOINT_SIGN)  # the robot's table
 
 
 def mirror_joints(x: Tensor) -> Tensor:

@@ -47,7 +47,7 @@ import numpy as np
 from legged_gait import gaits
 from legged_gait.gaits import CAMP_GAITS
 from legged_gait.motion.kinematics import inverse_kinematics, joint_limit_margin, joint_velocities, quat_to_rotmat
-from legged_gait.robots.go1 import CAMP_DATASET, JOINT_NAMES
+from legged_gait.robots.go1 import CAMP_DATASET, JOINT_NAMES, MIRROR_JOINT_PERM, MIRROR_JOINT_SIGN, MIRROR_LEGS
 
 CAMP_FREQS = (2.0, 4.0)  # Hz, slow and fast clip per gait
 FPS = 50
@@ -278,7 +278,7 @@ def validate_camp_dataset(
 
 
 #: feet of ``grf`` (FL, FR, RL, RR) in the mirror image: FL <-> FR, RL <-> RR
-MIRROR_FEET = (1, 0, 3, 2)
+MIRROR_FEET = MIRROR_LEGS
 
 
 def mirrors_onto_itself(gait_params: np.ndarray) -> np.ndarray:
@@ -298,13 +298,11 @@ def mirror_clips(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     recording is the recording of the mirrored clip. Only gaits that :func:`mirrors_onto_itself` (pronk, bound):
     the others' images start half a cycle later in the gait's phase, which a 50 Hz clip of whole cycles cannot
     hold; ValueError names them."""
-    from legged_gait.envs.mirror import JOINT_PERM, JOINT_SIGN  # the one mirror table (torch only at import)
-
     bad = ~mirrors_onto_itself(data["gait_params"])
     if bad.any():
         names = sorted({str(n) for n in np.asarray(data["gait_names"])[bad]})
         raise ValueError(f"mirror_clips: gaits {names} do not mirror onto themselves with phi_1 kept (pronk, bound do)")
-    perm, sign = np.array(JOINT_PERM), np.array(JOINT_SIGN)
+    perm, sign = np.array(MIRROR_JOINT_PERM), np.array(MIRROR_JOINT_SIGN)
     out = {k: np.array(v, copy=True) for k, v in data.items()}
     states = np.asarray(data["states"])
     new = states.copy()

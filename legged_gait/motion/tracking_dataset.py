@@ -679,8 +679,6 @@ MIRROR_MIN_TWIST = 0.05
 def mirror_tracked(tracked: TrackedClip, gait_params: np.ndarray) -> TrackedClip:
     """The left-right mirror image of a recording (`legged_gait.motion.dataset.mirror_clips`; contacts of the
     swapped feet, actions as the joints, :func:`mirror_metrics`)."""
-    from legged_gait.envs.mirror import JOINT_PERM, JOINT_SIGN
-
     one = {
         "states": tracked.states[None],
         "base_pos": tracked.base_pos[None],
@@ -697,7 +695,7 @@ def mirror_tracked(tracked: TrackedClip, gait_params: np.ndarray) -> TrackedClip
         base_quat=image["base_quat"][0],
         grf=image["grf"][0],
         contact=tracked.contact[:, list(MIRROR_FEET)],
-        actions=tracked.actions[:, JOINT_PERM] * np.array(JOINT_SIGN),
+        actions=tracked.actions[:, list(go1.MIRROR_JOINT_PERM)] * np.array(go1.MIRROR_JOINT_SIGN),
         metrics=mirror_metrics(tracked.metrics),
     )
 

@@ -34,6 +34,12 @@ LEG_NAMES = ("FL", "FR", "RL", "RR")  # paper order; leg i <-> phase phi_{i+1}
 JOINT_TYPES = ("hip", "thigh", "calf")
 JOINT_NAMES = tuple(f"{leg}_{j}_joint" for leg in LEG_NAMES for j in JOINT_TYPES)
 FOOT_NAMES = tuple(f"{leg}_foot" for leg in LEG_NAMES)
+#: The left-right mirror (reflection about the trunk's x-z plane; `legged_gait.envs.mirror`): leg i's image
+#: (FL <-> FR, RL <-> RR); per joint in model order, the joint it takes its value from and the sign of its angle
+#: (hip abduction turns about x, an axis in the mirror plane, so its angle flips; thigh and calf keep theirs)
+MIRROR_LEGS = (1, 0, 3, 2)
+MIRROR_JOINT_PERM = tuple(3 * MIRROR_LEGS[i // 3] + i % 3 for i in range(3 * len(LEG_NAMES)))
+MIRROR_JOINT_SIGN = tuple(-1.0 if JOINT_TYPES[i % 3] == "hip" else 1.0 for i in range(3 * len(LEG_NAMES)))
 # +1 for left legs, -1 for right legs; +1 front, -1 rear
 LEG_SIDE = np.array([1.0, -1.0, 1.0, -1.0])
 LEG_FRONT = np.array([1.0, 1.0, -1.0, -1.0])

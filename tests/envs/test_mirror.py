@@ -90,6 +90,11 @@ def test_every_observation_column_has_a_mirror_and_the_maps_are_involutions():
 def test_mirror_rules_read_from_the_column_names():
     assert mirror_leg_name("FL_hip_joint") == "FR_hip_joint" and mirror_leg_name("RR_foot") == "RL_foot"
     assert mirror_leg_name("FLOOR") == "FLOOR"
+    # the robot's joint table (go1.MIRROR_JOINT_PERM / _SIGN, which the dataset's mirror reads) is the names' rule
+    names = list(go1.JOINT_NAMES)
+    assert list(go1.MIRROR_JOINT_PERM) == [names.index(mirror_leg_name(j)) for j in names]
+    assert [mirror_column(f"{j}_pos-nominal")[1] for j in names] == list(go1.MIRROR_JOINT_SIGN)
+    assert [go1.FOOT_NAMES[i] for i in go1.MIRROR_LEGS] == [mirror_leg_name(f) for f in go1.FOOT_NAMES]
     assert mirror_column("FL_hip_joint_pos-nominal") == ("FR_hip_joint_pos-nominal", -1.0)  # abduction about x
     assert mirror_column("RR_thigh_joint_vel") == ("RL_thigh_joint_vel", 1.0)
     assert mirror_column("RL_calf_joint_prev_action") == ("RR_calf_joint_prev_action", 1.0)
