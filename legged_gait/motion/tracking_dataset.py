@@ -775,7 +775,6 @@ def compose_rows(
     counts: dict[tuple, int] = {}
     for r in [rows[i] for i in chosen] + mirrors:
         counts[condition(r)] = counts.get(condition(r), 0) + 1
-    reasons: dict[int, str] = {}
     paper_conditions = {condition(rows[i]) for i in kept if rows[i].paper}
     for i in sorted((i for i in kept if i not in chosen), key=lambda i: cost_of[i]):
         key = condition(rows[i])
@@ -810,13 +809,9 @@ def compose_rows(
                 )
                 if sign * value(rows[best]) > reach + 1e-6:
                     chosen.add(best)
-    for i in kept:
-        if i not in chosen:
-            reasons[i] = (
-                f"{COMPOSED_DROP}: its condition keeps"
-                f" {counts.get(condition(rows[i]), 0)} clips, none of the gait's extremes)"
-            )
-    for i, why in reasons.items():
+    for i in (i for i in kept if i not in chosen):
+        n = counts.get(condition(rows[i]), 0)
+        why = f"{COMPOSED_DROP}: its condition keeps {n} clips, none of the gait's extremes)"
         rows[i] = replace(rows[i], problems=[why], tracked=None)
     return rows, mirrors
 
