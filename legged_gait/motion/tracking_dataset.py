@@ -186,6 +186,17 @@ RANDOM_RANGES = {
 #: the random settings a dataset run tries after the variants (``track_camp_dataset --random-tries``, motion_gap)
 RANDOM_TRIES = 12
 
+#: ``random_variant``'s kinds: ``"gains"`` draws :data:`RANDOM_GAINS` / :data:`RANDOM_RANGES`; ``"contact-phase"``
+#: also the contact-phase-aware settings (:data:`CONTACT_PHASE_RANGES` and ``swing_world_height``), the ones most
+#: of :data:`TRACKING_SHORTLIST` use (issue 31: on 12 clips of dataset 4 that miss the pattern, 40 such settings
+#: made 3 show it after the shortlist and 12 gain-only settings had made none; ``track_dataset``'s ``phase_tries``)
+RANDOM_KINDS = ("gains", "contact-phase")
+CONTACT_PHASE_RANGES = {
+    "min_stance_force": (0.0, 25.0),
+    "landing_depth": (0.0, 0.03),
+    "landing_window": (0.3, 0.6),
+}
+
 
 #: The production search's settings (``track_dataset(select="shortlist")``), tried in this order until one passes
 #: :func:`tracking_problems` and meets the pattern target: name -> overrides of :class:`TrackingCfg` (issue 31).
@@ -530,12 +541,31 @@ def _clip_seed(ref: ClipReference) -> int:
     return int.from_bytes(hashlib.sha1(key).digest()[:8], "little")
 
 
-def random_variant(rng: np.random.Generator, cfg: TrackingCfg) -> dict:
-    """One random controller setting (overrides of ``cfg``) from :data:`RANDOM_GAINS` / :data:`RANDOM_RANGES`."""
+def random_variant(rng: np.random.Generator, cfg: TrackingCfg, kind: str = "gains") -> dict:
+    """One random controller setting (overrides of ``cfg``) from :data:`RANDOM_GAINS` / :data:`RANDOM_RANGES`, and
+    for ``kind="contact-phase"`` (:data:`RANDOM_KINDS`) :data:`CONTACT_PHASE_RANGES` and ``swing_world_height`` too
+    (drawn after the others, so both kinds share their gains for a seed)."""
+    if kind not in RANDOM_KINDS:
+        raise ValueError(f"random_variant: kind must be one of {', '.join(map(repr, RANDOM_KINDS))}, got {kind!r}")
     out: dict = {k: float(getattr(cfg, k) * 2.0 ** rng.uniform(-1.0, 1.0)) for k in RANDOM_GAINS}
     out.update({k: float(rng.uniform(*bounds)) for k, bounds in RANDOM_RANGES.items()})
     out["stance_ik"] = bool(rng.random() < 0.7)
+    if kind == "contact-phase":
+        out.update({k: float(rng.uniform(*bounds)) for k, bounds in CONTACT_PHASE_RANGES.items()})
+        out["swing_world_height"] = bool(rng.random() < 0.5)
     return out
+
+
+def search_settings(
+    ref: ClipReference, cfg: TrackingCfg, variants: tuple[dict, ...], random_tries: int, phase_tries: int = 0
+) -> list[dict]:
+    """The settings ``track_dataset`` tries on a clip, in order: ``variants`` (``({},)`` if empty), ``random_tries``
+    of :func:`random_variant` seeded by the clip (:func:`_clip_seed`), then ``phase_tries`` of kind
+    ``"contact-phase"`` from a second stream (seed + 1), so the ones before them do not depend on them."""
+    rng = np.random.default_rng(_clip_seed(ref))
+    phase_rng = np.random.default_rng(_clip_seed(ref) + 1)
+    tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
+    return tries + [random_variant(phase_rng, cfg, "contact-phase") for _ in range(phase_tries)]
 
 
 @dataclass
@@ -584,6 +614,7 @@ def track_dataset(
     cache: Path | None = None,
     select: str = "first",
     require_pattern: bool = False,
+    phase_tries: int = 0,
 ) -> list[TrackingRow]:
     """Track every clip of ``data`` (or the indices ``clips``) with the settings ``variants`` (overrides of
     ``cfg``; default: :data:`TRACKING_SHORTLIST` for ``select="shortlist"``, else :data:`TRACKING_VARIANTS`), then
@@ -598,7 +629,11 @@ def track_dataset(
     (:func:`fidelity_score`), else keeps, of those that pass, the one of least cost. A clip that no setting passes
     is dropped with the last setting's problems. ``require_pattern`` (``"fidelity"`` and ``"shortlist"`` only): a
     clip is also dropped when none of the settings that pass shows the gait pattern (:func:`fidelity_score`), so
-    that every kept clip meets the pattern target."""
+    that every kept clip meets the pattern target. ``phase_tries``: after those, up to this many random settings of
+    kind ``"contact-phase"`` (:func:`random_variant`), from a second stream seeded by the clip, so the settings tried
+    before them are the same with or without them."""
+    if phase_tries < 0 or random_tries < 0:
+        raise ValueError(f"track_dataset: random_tries and phase_tries must be >= 0, got {random_tries}, {phase_tries}")
     if select not in SELECTIONS:
         raise ValueError(f"track_dataset: select must be one of {', '.join(map(repr, SELECTIONS))}, got {select!r}")
     if require_pattern and select == "first":
@@ -611,8 +646,7 @@ def track_dataset(
     idx = np.arange(len(data["gait_names"])) if clips is None else np.asarray(clips)
     for n, c in enumerate(idx):
         ref = ClipReference.from_dataset(data, int(c))
-        rng = np.random.default_rng(_clip_seed(ref))
-        tries = list(variants or ({},)) + [random_variant(rng, cfg) for _ in range(random_tries)]
+        tries = search_settings(ref, cfg, variants, random_tries, phase_tries)
         best: tuple | None = None  # (cost, index, overrides, metrics, problems, tracked, met) of fidelity / shortlist
         passed = 0  # settings that pass the tracking checks
         for k, overrides in enumerate(tries):

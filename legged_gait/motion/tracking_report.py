@@ -132,19 +132,25 @@ def composition_paragraph(rows: list[TrackingRow]) -> list[str]:
         f" every paper clip, and those that miss it only where their (gait, phi_stance, f) condition would hold fewer"
         f" than {MIN_PER_CONDITION} clips ({MIN_PER_PAPER_CONDITION} in a condition of the paper's table) or where"
         " they are the gait's most extreme clip in v_x, v_y, omega_z or trunk height or their condition's fastest"
-        " forward clip. {len(mirrors)} left-right mirror images of pattern clips that turn or step sideways were added"
+        f" forward clip. {len(mirrors)} left-right mirror images of pattern clips that turn or step sideways were added"
         f" ({per_gait or 'none'}; only pronk and bound mirror onto themselves in time).",
         "",
     ]
 
 
-def _search_text(select: str, n_settings: int | None, random_tries: int) -> str:
+def _search_text(select: str, n_settings: int | None, random_tries: int, phase_tries: int = 0) -> str:
     """The summary's sentence on how a clip's controller setting was chosen (``track_dataset(select=...)``)."""
     if select == "shortlist":
         n = len(TRACKING_SHORTLIST) if n_settings is None else n_settings
         return (
             f"Each clip was tried with the settings of `TRACKING_SHORTLIST` ({n} in all) in order"
             + (f", then with up to {random_tries} seeded random settings" if random_tries else "")
+            + (
+                f", then with up to {phase_tries} more with the contact-phase-aware settings too (`random_variant` of"
+                " kind `contact-phase`: a minimum stance force, the landing and the world-height swing)"
+                if phase_tries
+                else ""
+            )
             + ", stopping at the first that passes and meets the pattern target (one touch-down per cycle per foot,"
             " every phase offset and duty within 0.1), else keeping of those that pass the one of least"
             " `fidelity_cost`; kept clips by the setting kept (index into that list)"
@@ -177,6 +183,8 @@ def tracking_summary(
     minutes: float,
     select: str = "first",
     n_settings: int | None = None,
+    phase_tries: int = 0,
+    cached: bool = False,
 ) -> str:
     """``summary.md`` of a tracking run: ``rows`` (every source clip's outcome), the ``source`` clips, the kept
     ``data``; ``paths`` = (source file, written dataset), ``random_tries``, ``command``, the rule ``select`` of
@@ -203,14 +211,13 @@ def tracking_summary(
         f" `{display_path(out_path)}` ({len(kept)} of {len(recorded)} clips kept"
         + (f" + {len(mirrors)} mirror images" if mirrors else "")
         + f" x {data['states'].shape[1]} frames at"
-        f" 50 Hz, {size / 1e6:.1f} MB; kept/source per gait: {counts}). This run: {minutes:.0f} min; from scratch"
-        " (no `--cache`) the 777 clips take about "
+        f" 50 Hz, {size / 1e6:.1f} MB; kept/source per gait: {counts}). This run: {minutes:.0f} min"
         + (
-            "48 min in one process with `--select shortlist` (2026-12-25"
-            if select == "shortlist"
-            else "34 min in one process with `--select first` (2026-12-17"
-        )
-        + "; CPU, 2-core dev machine shared with other jobs).",
+            " (with `--cache`: recordings tracked by an earlier run were read, not tracked again; the times from"
+            " scratch are in `fidelity.md`'s notes)."
+            if cached
+            else " (every recording tracked, no cache)."
+        ),
         "",
         "## What the clips are",
         "",
@@ -234,7 +241,7 @@ def tracking_summary(
         f" max({cfg.yaw_rate_tolerance:g} rad/s, 10 %), trunk >= {100 * cfg.min_trunk_clearance:g} cm above the"
         " ground, no thigh, calf or trunk contact, joints inside their range (up to 0.02 rad of MuJoCo's soft"
         " limit) and below the motors' speed limits. "
-        + _search_text(select, n_settings, random_tries)
+        + _search_text(select, n_settings, random_tries, phase_tries)
         + ": "
         + ", ".join(f"#{k} {v}" for k, v in sorted(variants.items()))
         + ".",

@@ -77,6 +77,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--random-tries", type=int, default=RANDOM_TRIES, help="seeded random settings tried after the variants"
     )
     parser.add_argument(
+        "--phase-tries",
+        type=int,
+        default=0,
+        help="then this many seeded random settings with the contact-phase-aware ones too (minimum stance force,"
+        " landing, world-height swing: random_variant kind 'contact-phase')",
+    )
+    parser.add_argument(
         "--select",
         choices=SELECTIONS,
         default="first",
@@ -105,6 +112,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--workers", type=int, default=1, help="processes tracking the clips (every WORKERS-th clip each); same output"
     )
     args = parser.parse_args(argv)
+    if args.random_tries < 0 or args.phase_tries < 0:
+        parser.error(f"--random-tries and --phase-tries must be >= 0, got {args.random_tries}, {args.phase_tries}")
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.require_pattern and args.select == "first":
@@ -120,9 +129,11 @@ def _worker_log(msg: str) -> None:
 
 def _track_chunk(job: tuple) -> list[TrackingRow]:
     """``track_dataset`` of one worker's clips: ``job`` = (source, clips, variants, random_tries, cache, select,
-    require_pattern)."""
-    source, clips, variants, random_tries, cache, select, require = job
-    return track_dataset(source, TrackingCfg(), variants, clips, _worker_log, random_tries, cache, select, require)
+    require_pattern, phase_tries)."""
+    source, clips, variants, random_tries, cache, select, require, phase = job
+    return track_dataset(
+        source, TrackingCfg(), variants, clips, _worker_log, random_tries, cache, select, require, phase
+    )
 
 
 def track_in_processes(
@@ -135,12 +146,16 @@ def track_in_processes(
     workers: int,
     pool_map=None,
     require_pattern: bool = False,
+    phase_tries: int = 0,
 ) -> list[TrackingRow]:
     """``track_dataset`` of ``clips`` split over ``workers`` processes (worker i tracks clips[i::workers], so gaits
     and frequencies spread evenly); the rows come back in the order of ``clips``, as one process gives them (each
     clip's search is independent and seeded by the clip). ``pool_map``: a ``map`` to use instead of a process
     pool's (tests)."""
-    jobs = [(source, clips[i::workers], variants, random_tries, cache, select, require_pattern) for i in range(workers)]
+    jobs = [
+        (source, clips[i::workers], variants, random_tries, cache, select, require_pattern, phase_tries)
+        for i in range(workers)
+    ]
     jobs = [j for j in jobs if len(j[1])]
     if pool_map is None:
         with multiprocessing.Pool(len(jobs)) as pool:
@@ -176,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
             args.select,
             args.workers,
             require_pattern=args.require_pattern,
+            phase_tries=args.phase_tries,
         )
     else:
         rows = track_dataset(
@@ -188,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
             args.cache,
             args.select,
             require_pattern=args.require_pattern,
+            phase_tries=args.phase_tries,
         )
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
@@ -209,7 +226,17 @@ def main(argv: list[str] | None = None) -> int:
     minutes = (time.perf_counter() - start) / 60
     args.docs.mkdir(parents=True, exist_ok=True)
     summary = tracking_summary(
-        rows, source, data, (args.source, args.out), args.random_tries, command, minutes, args.select, len(variants)
+        rows,
+        source,
+        data,
+        (args.source, args.out),
+        args.random_tries,
+        command,
+        minutes,
+        args.select,
+        len(variants),
+        args.phase_tries,
+        cached=args.cache is not None,
     )
     (args.docs / "summary.md").write_text(summary)
     plot_tracking_coverage(tracking_conditions(rows), args.docs / "grid_coverage.png")

@@ -85,3 +85,23 @@ def test_mean_stance_pose_and_rows():
     np.testing.assert_allclose(pose, np.arange(12))
     rows = json.loads(json.dumps(tracking_report.tracking_rows(ROWS[:1])))
     assert rows[0]["gait"] == "trotting" and rows[0]["problems"] == [] and len(rows[0]["gait_params"]) == 5
+
+
+def test_search_and_composition_sentences_give_their_numbers():
+    """The summary's search sentence names the contact-phase tries when there are some; the composition paragraph
+    counts the dropped clips and the mirror images (per gait) with numbers, not placeholders."""
+    from dataclasses import replace
+
+    from legged_gait.motion.tracking_dataset import COMPOSED_DROP
+
+    short = tracking_report._search_text("shortlist", 18, 12, phase_tries=18)
+    assert "up to 12 seeded random settings" in short and "up to 18 more with the contact-phase-aware" in short
+    assert "contact-phase" not in tracking_report._search_text("shortlist", 18, 12)
+    rows = [
+        _row(0, "bounding", 2.0, True),
+        replace(_row(1, "trotting", 2.0, False), problems=[COMPOSED_DROP + ")"]),
+        replace(_row(0, "bounding", 2.0, True), mirrored=True),
+    ]
+    text = " ".join(tracking_report.composition_paragraph(rows))
+    assert "1 that miss the gait pattern were dropped and 1 stay" in text
+    assert "1 left-right mirror images" in text and "(bounding 1;" in text and "{" not in text

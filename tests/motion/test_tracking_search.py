@@ -11,10 +11,15 @@ from legged_gait.motion.dataset import FPS
 from legged_gait.motion.dataset_fidelity import clip_fidelity
 from legged_gait.motion.tracking import ClipReference, TrackingCfg, track_clip
 from legged_gait.motion.tracking_dataset import (
+    CONTACT_PHASE_RANGES,
+    RANDOM_KINDS,
+    RANDOM_RANGES,
     RANDOM_TRIES,
     SELECTIONS,
     TRACKING_SHORTLIST,
     fidelity_cost,
+    random_variant,
+    search_settings,
     track_dataset,
     tracking_metrics,
     tracking_problems,
@@ -143,3 +148,46 @@ def test_tracking_in_processes_gives_the_rows_of_one_process(data):
     ]
     few = track_in_processes(data, clips[:1], ({},), 0, None, "shortlist", workers=4, pool_map=map)
     assert [r.clip for r in few] == [3] and few[0].metrics == one[0].metrics
+
+
+def test_contact_phase_random_settings_add_the_landing_and_stance_force_to_the_same_gains():
+    """random_variant(kind="contact-phase"): the gains-kind setting of the same seed plus a minimum stance force,
+    landing and world-height swing inside their ranges; every draw a valid TrackingCfg; a bad kind is refused."""
+    assert RANDOM_KINDS == ("gains", "contact-phase")
+    seen_world_swing = set()
+    for seed in range(20):
+        gains = random_variant(np.random.default_rng(seed), TrackingCfg())
+        rich = random_variant(np.random.default_rng(seed), TrackingCfg(), "contact-phase")
+        assert {k: rich[k] for k in gains} == gains
+        assert set(rich) - set(gains) == {*CONTACT_PHASE_RANGES, "swing_world_height"}
+        for k, (lo, hi) in {**RANDOM_RANGES, **CONTACT_PHASE_RANGES}.items():
+            assert lo <= rich[k] <= hi, k
+        seen_world_swing.add(rich["swing_world_height"])
+        ensure_checked(replace(TrackingCfg(), **rich))
+    assert seen_world_swing == {True, False}
+    with pytest.raises(ValueError, match="'gains', 'contact-phase'.*got 'all'"):
+        random_variant(np.random.default_rng(0), TrackingCfg(), "all")
+
+
+def test_phase_tries_come_after_the_same_random_settings_and_reach_the_command_line(data, capsys):
+    """search_settings / track_dataset(phase_tries=N): the N contact-phase settings come after the variants and the
+    gains-kind random settings, which are the same with or without them (their own stream); on the trotting clip
+    a phase setting gives the recording of least cost. --phase-tries chooses N (default 0); negative counts are
+    refused."""
+    ref = ClipReference.from_dataset(data, 3)
+    plain = search_settings(ref, SHORT, ({"kp_height": 0.0},), 2)
+    more = search_settings(ref, SHORT, ({"kp_height": 0.0},), 2, phase_tries=3)
+    assert len(plain) == 3 and more[:3] == plain
+    assert all({"min_stance_force", "landing_depth", "swing_world_height"} <= set(s) for s in more[3:])
+    assert len({repr(sorted(s.items())) for s in more}) == 6
+    (row,) = track_dataset(
+        data, SHORT, ({"kp_height": 0.0},), np.array([3]), random_tries=2, phase_tries=3, select="fidelity"
+    )
+    assert row.tried == 6 and row.variant >= 3 and not row.problems and row.setting == more[row.variant]
+    with pytest.raises(ValueError, match="phase_tries must be >= 0"):
+        track_dataset(data, SHORT, ({},), np.array([3]), phase_tries=-1)
+    assert parse_args([]).phase_tries == 0
+    assert parse_args(["--phase-tries", "18"]).phase_tries == 18
+    with pytest.raises(SystemExit):
+        parse_args(["--phase-tries", "-2"])
+    assert "--phase-tries must be >= 0" in capsys.readouterr().err
