@@ -1,7 +1,7 @@
 seed: 1
 runner:
   num_steps_per_env: 24
-  max_iterations: 1500
+  max_iterations: 1600
   save_interval: 25
   experiment_name: go1_gaits
   run_name: cpu_gaits
