@@ -543,8 +543,9 @@ def _clip_seed(ref: ClipReference) -> int:
 
 def random_variant(rng: np.random.Generator, cfg: TrackingCfg, kind: str = "gains") -> dict:
     """One random controller setting (overrides of ``cfg``) from :data:`RANDOM_GAINS` / :data:`RANDOM_RANGES`, and
-    for ``kind="contact-phase"`` (:data:`RANDOM_KINDS`) :data:`CONTACT_PHASE_RANGES` and ``swing_world_height`` too
-    (drawn after the others, so both kinds share their gains for a seed)."""
+    for ``kind="contact-phase"`` (:data:`RANDOM_KINDS`) :data:`CONTACT_PHASE_RANGES` and ``swing_world_height`` too,
+    drawn after the others (so one draw of either kind from the same state has the same gains; a search keeps the
+    kinds on separate streams, :func:`search_settings`)."""
     if kind not in RANDOM_KINDS:
         raise ValueError(f"random_variant: kind must be one of {', '.join(map(repr, RANDOM_KINDS))}, got {kind!r}")
     out: dict = {k: float(getattr(cfg, k) * 2.0 ** rng.uniform(-1.0, 1.0)) for k in RANDOM_GAINS}

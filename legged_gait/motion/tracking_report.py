@@ -140,17 +140,18 @@ def composition_paragraph(rows: list[TrackingRow]) -> list[str]:
 
 def _search_text(select: str, n_settings: int | None, random_tries: int, phase_tries: int = 0) -> str:
     """The summary's sentence on how a clip's controller setting was chosen (``track_dataset(select=...)``)."""
+    phase = (
+        f", then with up to {phase_tries} more with the contact-phase-aware settings too (`random_variant` of kind"
+        " `contact-phase`: a minimum stance force, the landing and the world-height swing)"
+        if phase_tries
+        else ""
+    )
     if select == "shortlist":
         n = len(TRACKING_SHORTLIST) if n_settings is None else n_settings
         return (
             f"Each clip was tried with the settings of `TRACKING_SHORTLIST` ({n} in all) in order"
             + (f", then with up to {random_tries} seeded random settings" if random_tries else "")
-            + (
-                f", then with up to {phase_tries} more with the contact-phase-aware settings too (`random_variant` of"
-                " kind `contact-phase`: a minimum stance force, the landing and the world-height swing)"
-                if phase_tries
-                else ""
-            )
+            + phase
             + ", stopping at the first that passes and meets the pattern target (one touch-down per cycle per foot,"
             " every phase offset and duty within 0.1), else keeping of those that pass the one of least"
             " `fidelity_cost`; kept clips by the setting kept (index into that list)"
@@ -169,7 +170,7 @@ def _search_text(select: str, n_settings: int | None, random_tries: int, phase_t
     index = f"#0 the default, #1-{n - 1} the variants, #{n}+ random" if n > 1 else "#0 the default, #1+ random"
     return (
         f"{head} ({n} in all), then with up to {random_tries} seeded random settings (`random_variant`: gains x"
-        f" 1/2 .. 2, step correction, touch-down and lead-in ranges); {tail} ({index})"
+        f" 1/2 .. 2, step correction, touch-down and lead-in ranges){phase}; {tail} ({index})"
     )
 
 
@@ -188,7 +189,8 @@ def tracking_summary(
 ) -> str:
     """``summary.md`` of a tracking run: ``rows`` (every source clip's outcome), the ``source`` clips, the kept
     ``data``; ``paths`` = (source file, written dataset), ``random_tries``, ``command``, the rule ``select`` of
-    ``track_dataset`` and the number of fixed settings it tried (``n_settings``) as run."""
+    ``track_dataset``, the number of fixed settings it tried (``n_settings``) and its ``phase_tries`` as run;
+    ``cached``: the run read earlier recordings from a ``--cache`` (its minutes are then not a from-scratch time)."""
     source_path, out_path = paths
     cfg = TrackingCfg()
     recorded = [r for r in rows if not r.mirrored]
