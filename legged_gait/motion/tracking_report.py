@@ -23,6 +23,30 @@ from legged_gait.motion.tracking_dataset import (
 )
 from legged_gait.robots.go1 import NOMINAL_JOINT_POS
 
+#: issue 24's two pacing clips, found by their condition (phi_stance, f), command and trunk height (their index
+#: in the optimization file moves when the grid gains clips: 346 and 355 of the 777-clip file)
+ISSUE24_CLIPS = (
+    ("pacing", 0.25, 1.0, (0.162, 0.0, 0.9), 0.25),
+    ("pacing", 0.375, 1.0, (-0.112, -0.2987, 0.0), 0.2),
+)
+ISSUE24_TEXT = "pacing at 1 Hz / 0.25 turning at 0.16 m/s, 0.9 rad/s, and 1 Hz / 0.375 at (-0.11, -0.30) m/s"
+
+
+def issue24_rows(rows: list[TrackingRow]) -> list[TrackingRow]:
+    """The rows (not mirror images) of :data:`ISSUE24_CLIPS`, in that order (those the run tracked)."""
+    out = []
+    for name, stance, freq, command, height in ISSUE24_CLIPS:
+        out += [
+            r
+            for r in rows
+            if not r.mirrored
+            and r.name == name
+            and np.allclose(r.gait_params[3:5], (stance, freq))
+            and np.allclose(r.command, command, atol=1e-3)
+            and abs(r.base_height - height) < 1e-3
+        ]
+    return out
+
 
 def mean_stance_pose(states: np.ndarray, params: np.ndarray) -> np.ndarray:
     """(12,) mean joint positions over the scheduled stance frames of each leg, clips (C, F, 30), params (C, 5)."""
@@ -254,17 +278,16 @@ def tracking_summary(
         f" contact match {_stats(kept, 'contact_match')}, largest |a| {_stats(kept, 'max_action')}, share of"
         f" targets at the band's edge {_stats(kept, 'saturation')}. Speed check of the file: largest error"
         f" {err.max():.3f} m/s (allowed {allowed[np.argmax(err)]:.3f} for that clip); the two pacing clips of issue"
-        " 24 (source clips 346, 355) "
+        f" 24 ({ISSUE24_TEXT}) "
         + ", ".join(
-            f"{r.clip}: "
+            f"source clip {r.clip}: "
             + (
                 f"kept at ({r.metrics['mean_vx']:+.2f}, {r.metrics['mean_vy']:+.2f}) m/s for a command of"
                 f" ({r.command[0]:+.2f}, {r.command[1]:+.2f})"
                 if not r.problems
                 else f"dropped ({r.problems[0]})"
             )
-            for r in rows
-            if r.clip in (346, 355)
+            for r in issue24_rows(rows)
         )
         + ".",
         "",

@@ -9,7 +9,8 @@ dropped if none passes. ``--select shortlist`` (the production search of issue 3
 ``TRACKING_SHORTLIST`` (then the ``--random-tries`` seeded random settings) in order instead and stops at the first
 that passes and shows the clip's gait pattern (one touch-down per cycle per foot, phase offsets and duties within
 0.1), else keeps the passing one of least ``fidelity_cost``; ``--workers`` splits the clips over processes.
-``--compose pattern-first`` (dataset 4) then keeps the clips that show their gait pattern, adds the left-right mirror
+``--phase-tries 18`` (dataset 6) adds 18 random settings that draw the contact-phase-aware settings too.
+``--compose pattern-first`` (dataset 4 on) then keeps the clips that show their gait pattern, adds the left-right mirror
 images of the turning and sideways pronk and bound ones, and keeps a clip that misses the pattern only where its
 condition or its gait's command and height range would otherwise be lost (``compose_rows``).
 Output: the dataset of the kept clips (``--out``, default the shipped ``resources/robots/go1/camp_dataset.npz``:
@@ -17,8 +18,9 @@ simulated CAMP states, trunk pose and foot forces, the source clip's condition, 
 (``--docs``/summary.md, with the dropped clips and why) and ``grid_coverage.png`` (kept clips per condition).
 Exit code 1 if a paper clip is dropped.
 
-    python -m legged_gait.scripts.generate_camp_dataset                 # the source (~37 min), build/camp_trajopt.npz
-    python -m legged_gait.scripts.track_camp_dataset --select shortlist --compose pattern-first  # the shipped dataset 4
+    python -m legged_gait.scripts.generate_camp_dataset                 # the source (103 min), build/camp_trajopt.npz
+    python -m legged_gait.scripts.track_camp_dataset --select shortlist --compose pattern-first --phase-tries 18 \
+        --workers 2                                                     # the shipped dataset 6
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --workers 2 --out build/camp_dataset3.npz \
         --docs build/camp_dataset3 --rows build/camp_dataset3/rows.json

@@ -2,6 +2,8 @@
 trajectory-optimization source clips (generated here, ``--subset small``) for the optimization's own guarantees;
 the two-stage pipeline reproduces the committed clips."""
 
+import re
+
 import mujoco
 import numpy as np
 import pytest
@@ -315,7 +317,13 @@ def test_pipeline_reproduces_a_committed_clip(tmp_path, data):
     src = tmp_path / "one.npz"
     args = ["--subset", "paper", "--gaits", "trotting", "--freqs", "4", "--out", str(src), "--plots", str(tmp_path)]
     assert optimize(args) == 0
-    assert "| trotting | 4.0 | Solve_Succeeded |" in (tmp_path / "trajopt_summary.md").read_text()
+    trajopt_summary = (tmp_path / "trajopt_summary.md").read_text()
+    assert "| trotting | 4.0 | Solve_Succeeded |" in trajopt_summary
+    # the run's own time, not a figure of another run (one clip solves in seconds)
+    minutes = float(
+        re.search(r"this run \(speed searches and rejected tries included\) ([0-9.]+) min", trajopt_summary)[1]
+    )
+    assert minutes < 5 and "no cache" in trajopt_summary and "37 min" not in trajopt_summary
     out = tmp_path / "tracked.npz"
     # the shipped file's rule: the production search (the settings of TRACKING_SHORTLIST, then seeded random ones)
     assert track(["--source", str(src), "--out", str(out), "--docs", str(tmp_path), "--select", "shortlist"]) == 0

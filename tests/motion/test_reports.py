@@ -105,3 +105,24 @@ def test_search_and_composition_sentences_give_their_numbers():
     text = " ".join(tracking_report.composition_paragraph(rows))
     assert "1 that miss the gait pattern were dropped and 1 stay" in text
     assert "1 left-right mirror images" in text and "(bounding 1;" in text and "{" not in text
+
+
+def test_issue24_clips_are_found_by_condition_not_by_index():
+    """Issue 24's two pacing clips are named by condition, command and trunk height: in the 1126-clip optimization
+    file (both turn directions at every height) they are clips 497 and 508, not 346 and 355 as in the 777-clip one."""
+    import dataclasses
+
+    def pacing(clip: int, stance: float, command, height: float, mirrored: bool = False) -> TrackingRow:
+        params = np.array([0.5, 0.0, 0.5, stance, 1.0], dtype=np.float32)
+        row = dataclasses.replace(_row(clip, "pacing", 1.0, True), gait_params=params, base_height=height)
+        return dataclasses.replace(row, command=np.array(command, dtype=np.float32), mirrored=mirrored)
+
+    rows = [
+        pacing(346, 0.25, (0.2, 0.0, 0.0), 0.3),  # the old index, another clip now
+        pacing(508, 0.375, (-0.112, -0.29866666, 0.0), 0.2),
+        pacing(497, 0.25, (0.162, 0.0, 0.9), 0.25),
+        pacing(497, 0.25, (0.162, 0.0, -0.9), 0.25, mirrored=True),
+        pacing(600, 0.25, (0.162, 0.0, 0.9), 0.3),  # another trunk height
+    ]
+    assert [r.clip for r in tracking_report.issue24_rows(rows)] == [497, 508]
+    assert tracking_report.issue24_rows(ROWS) == []

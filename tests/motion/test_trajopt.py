@@ -268,3 +268,22 @@ def test_generate_camp_dataset_passes_min_normal_force():
 
     assert GenerateOptions(**vars(parse_args(["--min-normal-force", "12.5"]))).min_normal_force == 12.5
     assert parse_args([]).min_normal_force == GenerateOptions().min_normal_force
+
+
+def test_condition_specs_make_each_turn_and_sideways_direction_at_both_heights():
+    """Issue 31: a direction made at one trunk height only left the tracker a side it failed (taller and lower
+    trunks fail more often); every turn and sideways direction now comes at both of the grid's heights."""
+    from legged_gait.motion.camp_pipeline import condition_specs
+    from legged_gait.motion.trajopt import TOConfig
+
+    specs = condition_specs("pacing", (0.5, 0.0, 0.5), 0.5, 2.0, vmax=1.0, vback=0.8, config=TOConfig())
+    assert len({s.role for s in specs}) == len(specs)
+    turns = {(np.sign(s.wz), round(s.height, 2)) for s in specs if s.wz != 0.0}
+    assert turns == {(1.0, 0.25), (1.0, 0.35), (-1.0, 0.25), (-1.0, 0.35)}
+    sideways = {(np.sign(s.vy), round(s.height, 2)) for s in specs if s.vy != 0.0}
+    assert sideways == {(1.0, 0.2), (1.0, 0.3), (-1.0, 0.2), (-1.0, 0.3)}
+    # a sideways clip goes forward at the default height and backward at the low one, in either direction
+    for s in specs:
+        if s.vy != 0.0:
+            assert (s.vx > 0) == (round(s.height, 2) == 0.3)
+    assert all(s.params == (0.5, 0.0, 0.5, 0.5, 2.0) for s in specs)
