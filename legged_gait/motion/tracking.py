@@ -80,6 +80,29 @@ DECIMATION = int(round(go1.POLICY_DT / go1.PHYSICS_DT))  # physics steps per pol
 VELOCITY_LIMITS = np.array([go1.VELOCITY_LIMIT[j] for _ in go1.LEG_NAMES for j in go1.JOINT_TYPES])  # rad/s
 
 
+#: the joints a knot of ``TrackingCfg.target_offsets`` moves (both legs of a pair alike, each in its own phase; hips
+#: not at all: the offsets shape the legs' push and swing, not their stance width)
+OFFSET_COLUMNS = ("front thigh", "front calf", "rear thigh", "rear calf")
+MAX_TARGET_OFFSET = 1.0  # rad
+
+
+def target_offset(offsets: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """(12,) PD-target offsets [rad] of the legs at their gait phases ``phase`` (4,) in [0, 1): ``offsets`` (K, 4)
+    holds K knots at phases 0, 1/K, ... of (front thigh, front calf, rear thigh, rear calf), interpolated linearly
+    and periodically; hips get 0."""
+    knots = len(offsets)
+    x = np.asarray(phase, dtype=np.float64) * knots
+    i0 = np.floor(x).astype(np.int64) % knots
+    w = (x - np.floor(x))[:, None]
+    pair = np.array([0, 0, 2, 2])  # FL, FR: front columns; RL, RR: rear columns
+    leg = (1.0 - w) * offsets[i0[:, None], pair[:, None] + np.arange(2)] + w * offsets[
+        ((i0 + 1) % knots)[:, None], pair[:, None] + np.arange(2)
+    ]  # (4, 2) thigh, calf
+    out = np.zeros((4, 3))
+    out[:, 1:] = leg
+    return out.reshape(12)
+
+
 @dataclass(frozen=True)
 class TrackingCfg:
     """Tracking controller, run length and acceptance tolerances (SI units)."""
@@ -126,6 +149,11 @@ class TrackingCfg:
     # the stance IK's base goal: the current pose moved towards the reference by at most this much
     pose_step: Annotated[float, Gt(0)] = 0.02  # m
     pose_rotation_step: Annotated[float, Gt(0)] = 0.1  # rad
+    # periodic PD-target offsets [rad] in each leg's own gait phase, added to the controller's band-limited targets
+    # and limited to the band again (issue 31's per-clip search, `tracking_dataset.offset_search`): OFFSET_COLUMNS
+    # values per knot, knots spread evenly over the cycle from phase 0, linear in between (`target_offset`); ()
+    # adds none
+    target_offsets: Annotated[tuple[float, ...], Ge(-MAX_TARGET_OFFSET), Le(MAX_TARGET_OFFSET)] = ()
     # acceptance (recorded window vs the reference clip)
     max_joint_rms: Annotated[float, Gt(0)] = 0.15  # rad, RMS joint-position error over joints and frames
     max_height_error: Annotated[float, Gt(0)] = 0.04  # m, mean |trunk height error|
@@ -134,6 +162,13 @@ class TrackingCfg:
     yaw_rate_tolerance: Annotated[float, Gt(0)] = 0.15  # rad/s, or 10 % of omega_z if larger
     min_contact_match: Annotated[float, Ge(0), Le(1)] = 0.8  # fraction of (frame, foot) where contact = schedule
     min_trunk_clearance: Annotated[float, Ge(0)] = 0.03  # m, lowest trunk point above the ground
+
+    def validate(self) -> None:
+        if len(self.target_offsets) % len(OFFSET_COLUMNS):
+            raise ValueError(
+                f"target_offsets: {len(self.target_offsets)} values, not a whole number of knots of"
+                f" {len(OFFSET_COLUMNS)} ({', '.join(OFFSET_COLUMNS)})"
+            )
 
 
 @dataclass
@@ -397,6 +432,7 @@ class TrackingController:
         band = cfg.action_bound * go1.ACTION_SCALE
         self.low = np.maximum(go1.NOMINAL_JOINT_POS - band, sim.ctrl_low + cfg.target_limit_margin)
         self.high = np.minimum(go1.NOMINAL_JOINT_POS + band, sim.ctrl_high - cfg.target_limit_margin)
+        self.offsets = np.asarray(cfg.target_offsets, dtype=np.float64).reshape(-1, len(OFFSET_COLUMNS))
         self.saturated = 0  # joint-steps whose target hit the band
         self.steps = 0
 
@@ -508,6 +544,8 @@ class TrackingController:
                     q_des[sl], _ = leg_ik(p, leg)
         target = q_des + (tau + go1.KD * qd_des) / go1.KP
         clipped = np.clip(target, self.low, self.high)
+        if len(self.offsets):  # moves the band-limited target, so a saturated joint is moved too
+            clipped = np.clip(clipped + target_offset(self.offsets, phase), self.low, self.high)
         self.saturated += int(np.sum(clipped != target))
         self.steps += 1
         return clipped, residual

@@ -30,6 +30,8 @@ from legged_gait.motion.dataset import (
 from legged_gait.motion.dataset_fidelity import PATTERN_TOLERANCE, clip_fidelity, contact_flags, cycle_touchdowns
 from legged_gait.motion.kinematics import joint_limit_margin, quat_to_rotmat
 from legged_gait.motion.tracking import (
+    MAX_TARGET_OFFSET,
+    OFFSET_COLUMNS,
     VELOCITY_LIMITS,
     ClipReference,
     Go1Sim,
@@ -534,6 +536,15 @@ TRACKING_SHORTLIST: dict[str, dict] = {
 #: the rules of ``track_dataset(select=...)``
 SELECTIONS = ("first", "fidelity", "shortlist")
 
+#: the per-clip offset search (issue 31, :func:`offset_search`): knots per gait cycle of ``target_offsets``,
+#: candidates per round, the best candidates that move the mean, the first round's spread [rad]. With these, 20
+#: rounds made the standing and the 0.48 m/s pronk at 2 Hz / phi 0.5 pass the tracking checks (no setting of the
+#: search had: the trunk did not leave the ground for the 0.25 s flight), about 80 s per clip on one core.
+OFFSET_KNOTS = 6
+OFFSET_POPULATION = 24
+OFFSET_ELITE = 4
+OFFSET_SPREAD = 0.25
+
 
 def _clip_seed(ref: ClipReference) -> int:
     """Seed of a clip's random settings from its condition, command and height (not its index in a file)."""
@@ -569,6 +580,95 @@ def search_settings(
     return tries + [random_variant(phase_rng, cfg, "contact-phase") for _ in range(phase_tries)]
 
 
+def offset_score(tracked: TrackedClip, ref: ClipReference, cfg: TrackingCfg) -> tuple[float, list[str], bool]:
+    """(score, :func:`tracking_problems`, meets the pattern target) of a recording, the offset search's objective
+    (higher is better): the contact-schedule match less each tracking check's excess (joint RMS x 5, trunk height
+    x 10, roll / pitch x 5, trunk clearance x 2; speed and yaw-rate errors x 2, body contact x 1), and for a
+    recording that passes the checks 1, plus 2 if it meets the pattern target, less 0.2 x its :func:`fidelity_cost`
+    without the cost's miss penalty (touch-downs off one per cycle, offset and duty errors, jitter)."""
+    m = tracking_metrics(tracked, ref)
+    problems = tracking_problems(m, ref, cfg)
+    score = (
+        m["contact_match"]
+        - 5.0 * max(0.0, m["joint_rms"] - cfg.max_joint_rms)
+        - 10.0 * max(0.0, m["height_error"] - cfg.max_height_error)
+        - 5.0 * max(0.0, m["attitude_error"] - cfg.max_attitude_error)
+        - 2.0 * max(0.0, cfg.min_trunk_clearance - m["trunk_clearance"])
+        - 2.0 * m["speed_error"]
+        - 2.0 * m["yaw_rate_error"]
+        - m["body_contact"]
+    )
+    met = False
+    if not problems:
+        met, cost = fidelity_score(tracked, ref)
+        score += 1.0 + 2.0 * met - 0.2 * (cost - 10.0 * (not met))
+    return float(score), problems, met
+
+
+@dataclass
+class OffsetResult:
+    """The outcome of :func:`offset_search`: the best setting found (``target_offsets`` set), its recording,
+    score, problems and pattern verdict, and how many recordings the search tracked."""
+
+    setting: TrackingCfg
+    tracked: TrackedClip
+    score: float
+    problems: list[str]
+    met: bool
+    tried: int
+
+
+def offset_search(
+    sim: Go1Sim,
+    ref: ClipReference,
+    setting: TrackingCfg,
+    rounds: int,
+    cache: Path | None = None,
+    population: int = OFFSET_POPULATION,
+    knots: int = OFFSET_KNOTS,
+) -> OffsetResult:
+    """A short search per clip (issue 31): the cross-entropy method over periodic PD-target offsets in each leg's
+    own gait phase (``TrackingCfg.target_offsets``, ``knots`` x :data:`~legged_gait.motion.tracking.OFFSET_COLUMNS`)
+    on top of ``setting``, maximizing :func:`offset_score`. Each round tracks ``population`` candidates (the first
+    is the current mean; seeded by the clip, so a run is reproducible and ``cache`` resumes it), moves the mean and
+    spread towards the :data:`OFFSET_ELITE` best, and the search stops after the round that found a recording which
+    passes the tracking checks and meets the pattern target, or after ``rounds`` (at once if ``setting`` itself
+    does). The offsets are rounded to 0.1
+    mrad, so a setting's ``repr`` (the cache key) is stable."""
+    if rounds < 0 or population < OFFSET_ELITE or knots < 1:
+        raise ValueError(
+            f"offset_search: rounds must be >= 0, population >= {OFFSET_ELITE} and knots >= 1, got {rounds},"
+            f" {population}, {knots}"
+        )
+    rng = np.random.default_rng(_clip_seed(ref) + 2)  # its own stream (random_variant's use seed and seed + 1)
+    tracked = _tracked(sim, ref, setting, cache)
+    best = OffsetResult(setting, tracked, *offset_score(tracked, ref, setting), tried=0)
+    tried = 1
+    cols = len(OFFSET_COLUMNS)
+    mean, spread = np.zeros((knots, cols)), np.full((knots, cols), OFFSET_SPREAD)
+    for _ in range(rounds if not (best.met and not best.problems) else 0):
+        candidates = np.clip(
+            mean + spread * rng.standard_normal((population, knots, cols)), -MAX_TARGET_OFFSET, MAX_TARGET_OFFSET
+        )
+        candidates[0] = mean
+        scores = np.empty(population)
+        for n, offsets in enumerate(candidates):
+            trial = replace(setting, target_offsets=tuple(float(x) for x in np.round(offsets, 4).reshape(-1)))
+            tracked = _tracked(sim, ref, trial, cache)
+            score, problems, met = offset_score(tracked, ref, trial)
+            scores[n] = score
+            tried += 1
+            if score > best.score:
+                best = OffsetResult(trial, tracked, score, problems, met, tried=0)
+        elite = candidates[np.argsort(scores)[-OFFSET_ELITE:]]
+        mean = 0.6 * elite.mean(axis=0) + 0.4 * mean
+        spread = 0.6 * elite.std(axis=0) + 0.4 * spread + 0.01
+        if best.met and not best.problems:
+            break
+    best.tried = tried
+    return best
+
+
 @dataclass
 class TrackingRow:
     """The outcome for one source clip: its index, the variant that was kept (or the last one tried), metrics,
@@ -589,12 +689,25 @@ class TrackingRow:
     mirrored: bool = False  # the left-right mirror image of clip ``clip``'s recording (compose_rows), not a recording
 
 
+def setting_key(setting: TrackingCfg) -> str:
+    """The text a setting adds to its tracking-cache key: its ``repr``, without ``target_offsets`` when it has none
+    (so the recordings cached before the field existed stay valid), else with the version of how the controller
+    applies them (:data:`OFFSETS_APPLIED`)."""
+    text = repr(setting)
+    return text.replace(", target_offsets=()", "") if not setting.target_offsets else f"{text} {OFFSETS_APPLIED}"
+
+
+#: how ``TrackingController`` applies ``target_offsets`` (part of the cache key of a setting with offsets; a first
+#: version added them before the band's limit, which left saturated joints where they were)
+OFFSETS_APPLIED = "offsets on the band-limited target"
+
+
 def _tracked(sim: Go1Sim, ref: ClipReference, setting: TrackingCfg, cache: Path | None) -> TrackedClip:
     """``track_clip`` of one (clip, setting), through the folder ``cache`` if given."""
     if cache is None:
         return track_clip(sim, ref, setting)
     key = hashlib.sha1(
-        ref.qpos.tobytes() + ref.qvel.tobytes() + repr(setting).encode() + sim.fingerprint.encode()
+        ref.qpos.tobytes() + ref.qvel.tobytes() + setting_key(setting).encode() + sim.fingerprint.encode()
     ).hexdigest()[:20]
     path = Path(cache) / f"{key}.pkl"
     if path.is_file():
@@ -616,6 +729,7 @@ def track_dataset(
     select: str = "first",
     require_pattern: bool = False,
     phase_tries: int = 0,
+    offset_rounds: int = 0,
 ) -> list[TrackingRow]:
     """Track every clip of ``data`` (or the indices ``clips``) with the settings ``variants`` (overrides of
     ``cfg``; default: :data:`TRACKING_SHORTLIST` for ``select="shortlist"``, else :data:`TRACKING_VARIANTS`), then
@@ -632,13 +746,21 @@ def track_dataset(
     clip is also dropped when none of the settings that pass shows the gait pattern (:func:`fidelity_score`), so
     that every kept clip meets the pattern target. ``phase_tries``: after those, up to this many random settings of
     kind ``"contact-phase"`` (:func:`random_variant`), from a second stream seeded by the clip, so the settings tried
-    before them are the same with or without them."""
+    before them are the same with or without them. ``offset_rounds`` (``"fidelity"`` and ``"shortlist"`` only): a
+    clip for which no setting made a recording that passes and meets the pattern gets :func:`offset_search` for up
+    to that many rounds, on top of the passing setting of least cost (else ``cfg``); its best recording is kept if
+    it passes and meets the pattern, or passes where no setting did (the row's ``variant`` is then the number of
+    settings, i.e. one past the last, and its ``setting`` holds the ``target_offsets``)."""
     if phase_tries < 0 or random_tries < 0:
         raise ValueError(f"track_dataset: random_tries and phase_tries must be >= 0, got {random_tries}, {phase_tries}")
     if select not in SELECTIONS:
         raise ValueError(f"track_dataset: select must be one of {', '.join(map(repr, SELECTIONS))}, got {select!r}")
     if require_pattern and select == "first":
         raise ValueError("track_dataset: require_pattern needs select 'fidelity' or 'shortlist', got 'first'")
+    if offset_rounds and select == "first":
+        raise ValueError("track_dataset: offset_rounds needs select 'fidelity' or 'shortlist', got 'first'")
+    if offset_rounds < 0:
+        raise ValueError(f"track_dataset: offset_rounds must be >= 0, got {offset_rounds}")
     if variants is None:
         variants = tuple(TRACKING_SHORTLIST.values()) if select == "shortlist" else TRACKING_VARIANTS
 
@@ -666,6 +788,22 @@ def track_dataset(
                 best = (cost, k, overrides, metrics, problems, tracked, met)
             if select == "shortlist" and met:
                 break
+        if offset_rounds and not (best is not None and best[6] and not best[4]):
+            start = best[2] if best is not None and not best[4] else {}
+            found = offset_search(sim, ref, replace(cfg, **start), offset_rounds, cache)
+            k += found.tried
+            if not found.problems and (found.met or best is None or best[4]):
+                cost = fidelity_score(found.tracked, ref)[1]
+                extra = {"target_offsets": found.setting.target_offsets}
+                best = (
+                    cost,
+                    len(tries),
+                    {**start, **extra},
+                    tracking_metrics(found.tracked, ref),
+                    [],
+                    found.tracked,
+                    found.met,
+                )
         if select != "first" and best is not None:
             _, chosen, overrides, metrics, problems, tracked, met = best
             if require_pattern and not problems and not met:

@@ -162,6 +162,24 @@ def composition_paragraph(rows: list[TrackingRow]) -> list[str]:
     ]
 
 
+#: the summary's name for the clips kept by the offset search (``target_offsets`` in their setting)
+OFFSET_KEY = "offset search"
+
+
+def _offset_text(offset: dict) -> str:
+    """The summary's sentence on the offset search (``track_camp_dataset.offset_pass``)."""
+    return (
+        f" Then the offset search (`--offset-rounds {offset['rounds']}`, `tracking_dataset.offset_search`: the"
+        " cross-entropy method over periodic PD-target offsets of the thighs and calves in each leg's own gait"
+        f" phase, {offset['population']} candidates a round, on the setting of least cost) for the clips of the"
+        f" {offset['conditions']} conditions that held fewer than {offset['target']} recordings showing the gait"
+        f" pattern, up to {offset['clips']} clips each ({offset['paper_clips']} in a condition of the paper's table)"
+        f" until a condition held that many: {offset['searched']} clips"
+        f" searched, {offset['passed']} of them came to pass the tracking checks and {offset['pattern']} to show the"
+        " pattern (kept clips by the offset search: `offset search` above)."
+    )
+
+
 def _search_text(select: str, n_settings: int | None, random_tries: int, phase_tries: int = 0) -> str:
     """The summary's sentence on how a clip's controller setting was chosen (``track_dataset(select=...)``)."""
     phase = (
@@ -210,11 +228,13 @@ def tracking_summary(
     n_settings: int | None = None,
     phase_tries: int = 0,
     cached: bool = False,
+    offset: dict | None = None,
 ) -> str:
     """``summary.md`` of a tracking run: ``rows`` (every source clip's outcome), the ``source`` clips, the kept
     ``data``; ``paths`` = (source file, written dataset), ``random_tries``, ``command``, the rule ``select`` of
     ``track_dataset``, the number of fixed settings it tried (``n_settings``) and its ``phase_tries`` as run;
-    ``cached``: the run read earlier recordings from a ``--cache`` (its minutes are then not a from-scratch time)."""
+    ``cached``: the run read earlier recordings from a ``--cache`` (its minutes are then not a from-scratch time);
+    ``offset``: the offset search's rounds, target and counts (``track_camp_dataset.offset_pass``), if it ran."""
     source_path, out_path = paths
     cfg = TrackingCfg()
     recorded = [r for r in rows if not r.mirrored]
@@ -225,7 +245,8 @@ def tracking_summary(
     counts = ", ".join(f"{n} {sum(r.name == n for r in kept)}/{sum(r.name == n for r in recorded)}" for n in names)
     variants: dict = {}
     for r in kept:
-        variants[r.variant] = variants.get(r.variant, 0) + 1
+        key = OFFSET_KEY if "target_offsets" in r.setting else r.variant
+        variants[key] = variants.get(key, 0) + 1
     conditions = tracking_conditions(rows)
     size = out_path.stat().st_size if out_path.is_file() else 0
     err, allowed = speed_errors(data)
@@ -269,8 +290,12 @@ def tracking_summary(
         " limit) and below the motors' speed limits. "
         + _search_text(select, n_settings, random_tries, phase_tries)
         + ": "
-        + ", ".join(f"#{k} {v}" for k, v in sorted(variants.items()))
-        + ".",
+        + ", ".join(
+            f"#{k} {v}" if k != OFFSET_KEY else f"{k} {v}"
+            for k, v in sorted(variants.items(), key=lambda kv: (kv[0] == OFFSET_KEY, str(kv[0]).zfill(4)))
+        )
+        + "."
+        + (_offset_text(offset) if offset else ""),
         "",
         "Tracking of the kept clips (median / 95th percentile / max): "
         f"joint RMS error {_stats(kept, 'joint_rms')} rad, trunk height error {_stats(kept, 'height_error')} m,"

@@ -60,6 +60,29 @@ def retrack(data: dict[str, np.ndarray], cfg: TrackingCfg = RETRACK, log=None) -
     return states, valid
 
 
+def paired_source_states(
+    data: dict[str, np.ndarray], source: dict[str, np.ndarray], data_path, source_path
+) -> np.ndarray:
+    """(C, F, 30) the optimization clips the dataset's clips were tracked from (``source_clip``), after checking that
+    ``source`` is their file: every index inside it with the same gait name and parameters (an optimization file
+    of another grid pairs other clips; SystemExit naming both files)."""
+    idx = np.asarray(data["source_clip"], dtype=np.int64)
+    n = len(source["gait_names"])
+    ok = idx.size > 0 and idx.min() >= 0 and idx.max() < n
+    if ok:
+        ok = np.array_equal(
+            np.asarray(source["gait_names"]).astype(str)[idx], np.asarray(data["gait_names"]).astype(str)
+        )
+        ok = ok and np.allclose(np.asarray(source["gait_params"])[idx], data["gait_params"], atol=1e-5)
+    if not ok:
+        raise SystemExit(
+            f"{source_path}: not the optimization file {data_path} was tracked from (its source_clip indices"
+            f" {idx.min() if idx.size else '-'}..{idx.max() if idx.size else '-'} do not name clips of the same gait"
+            f" and parameters among its {n}); pass --source with that file"
+        )
+    return source["states"][idx]
+
+
 def issue_figures(states: np.ndarray, params: np.ndarray, valid: np.ndarray | None = None) -> dict[str, float]:
     """The numbers issue 24 compared: mean front thigh and rear calf over stance, std of the roll rate, mean
     |per-step change of the joint velocities|."""
@@ -124,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     if "source_clip" not in data:
         raise SystemExit(f"{args.dataset}: no source_clip array (not a tracked dataset)")
     source = load_camp_dataset(args.source, check_speed=False)
-    to_states = source["states"][data["source_clip"]]
+    to_states = paired_source_states(data, source, args.dataset, args.source)
     params, names = data["gait_params"], data["gait_names"]
     cfg = ClassifierCfg(steps=args.steps)
     if args.rollouts is not None and args.rollouts.is_file():

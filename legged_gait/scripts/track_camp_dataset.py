@@ -10,6 +10,10 @@ dropped if none passes. ``--select shortlist`` (the production search of issue 3
 that passes and shows the clip's gait pattern (one touch-down per cycle per foot, phase offsets and duties within
 0.1), else keeps the passing one of least ``fidelity_cost``; ``--workers`` splits the clips over processes.
 ``--phase-tries 18`` (dataset 6) adds 18 random settings that draw the contact-phase-aware settings too.
+``--offset-rounds R`` then gives the clips of each condition that holds fewer than ``--offset-target`` recordings
+showing the gait pattern the per-clip offset search (``offset_search``: periodic PD-target offsets found by the
+cross-entropy method), condition by condition over ``--workers``, at most ``--offset-clips`` clips each
+(``--offset-only GAIT:PHI:F ...`` limits it to those conditions).
 ``--compose pattern-first`` (dataset 4 on) then keeps the clips that show their gait pattern, adds the left-right mirror
 images of the turning and sideways pronk and bound ones, and keeps a clip that misses the pattern only where its
 condition or its gait's command and height range would otherwise be lost (``compose_rows``).
@@ -38,19 +42,22 @@ from pathlib import Path
 
 import numpy as np
 
+from legged_gait.gaits import CAMP_GAITS
 from legged_gait.motion.camp_pipeline import TRAJOPT_DATASET
 from legged_gait.motion.camp_report import display_path
 from legged_gait.motion.dataset import load_camp_dataset, save_camp_dataset
-from legged_gait.motion.tracking import TrackingCfg
+from legged_gait.motion.tracking import ClipReference, TrackingCfg
 from legged_gait.motion.tracking_dataset import (
     COMPOSITIONS,
     MIN_PER_CONDITION,
+    OFFSET_POPULATION,
     RANDOM_TRIES,
     SELECTIONS,
     TRACKING_SHORTLIST,
     TRACKING_VARIANTS,
     TrackingRow,
     compose_rows,
+    fidelity_score,
     track_dataset,
     tracked_dataset,
 )
@@ -109,6 +116,42 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         " bound ones, and clips that miss the pattern only where a condition would hold fewer than"
         f" {MIN_PER_CONDITION} clips or a gait would lose its most extreme command or trunk height (compose_rows)",
     )
+    parser.add_argument(
+        "--offset-rounds",
+        type=int,
+        default=0,
+        help="then the per-clip offset search (offset_search: periodic PD-target offsets, cross-entropy method) for up"
+        " to this many rounds on the clips of each condition that holds fewer than --offset-target recordings"
+        " showing the gait pattern, condition by condition until it holds that many (0: off)",
+    )
+    parser.add_argument(
+        "--offset-target",
+        type=int,
+        default=MIN_PER_CONDITION,
+        help="pattern recordings a condition should hold (the offset search's stop per condition)",
+    )
+    parser.add_argument(
+        "--offset-clips",
+        type=int,
+        default=6,
+        help="at most this many clips searched per condition (its paper clip first, then the ones that pass the"
+        " checks, then the others, each group in the source's order)",
+    )
+    parser.add_argument(
+        "--offset-paper-clips",
+        type=int,
+        default=10,
+        help="--offset-clips for a condition of the paper's table (the agile test's and the style prior's)",
+    )
+    parser.add_argument(
+        "--offset-only",
+        type=str,
+        nargs="+",
+        default=None,
+        metavar="GAIT:PHI:F",
+        help="the offset search only for these conditions (e.g. pronking:0.5:2); default every condition short of"
+        " --offset-target",
+    )
     parser.add_argument("--cache", type=Path, default=None, help="folder caching tracked clips (resumable runs)")
     parser.add_argument(
         "--workers", type=int, default=1, help="processes tracking the clips (every WORKERS-th clip each); same output"
@@ -120,9 +163,150 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--workers must be >= 1, got {args.workers}")
     if args.require_pattern and args.select == "first":
         parser.error("--require-pattern needs --select fidelity or shortlist ('first' does not score the gait)")
+    if min(args.offset_rounds, args.offset_clips, args.offset_paper_clips) < 0 or args.offset_target < 1:
+        parser.error(
+            "--offset-rounds, --offset-clips and --offset-paper-clips must be >= 0 and --offset-target >= 1, got"
+            f" {args.offset_rounds}, {args.offset_clips}, {args.offset_paper_clips}, {args.offset_target}"
+        )
+    if args.offset_rounds and args.select == "first":
+        parser.error("--offset-rounds needs --select fidelity or shortlist ('first' does not score the gait)")
+    if args.offset_only is not None:
+        args.offset_only = [parse_condition(text, parser.error) for text in args.offset_only]
     if args.require_pattern and args.compose != "all":
         parser.error(f"--require-pattern drops every clip that misses the pattern: --compose {args.compose} has none")
     return args
+
+
+def parse_condition(text: str, error=None) -> tuple[str, float, float]:
+    """``"GAIT:PHI:F"`` (a dataset gait name, e.g. ``pronking:0.5:2``) -> (gait, phi_stance, f); a malformed one
+    goes to ``error`` (a parser's ``error``), else raises ValueError."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 3 or parts[0] not in CAMP_GAITS:
+            raise ValueError
+        return parts[0], round(float(parts[1]), 4), round(float(parts[2]), 4)
+    except ValueError:
+        msg = f"--offset-only: {text!r} is not GAIT:PHI:F with GAIT one of {', '.join(CAMP_GAITS)}"
+        if error is not None:
+            error(msg)
+        raise ValueError(msg) from None
+
+
+def _condition(r: TrackingRow) -> tuple[str, float, float]:
+    return r.name, round(float(r.gait_params[3]), 4), round(float(r.gait_params[4]), 4)
+
+
+def _shows_pattern(row: TrackingRow, source: dict[str, np.ndarray]) -> bool:
+    return not row.problems and row.tracked is not None and fidelity_score(row.tracked, _reference(source, row))[0]
+
+
+def _reference(source: dict[str, np.ndarray], row: TrackingRow) -> ClipReference:
+    return ClipReference.from_dataset(source, row.clip)
+
+
+def offset_jobs(
+    rows: list[TrackingRow],
+    source: dict[str, np.ndarray],
+    target: int,
+    max_clips: int,
+    only: list[tuple[str, float, float]] | None = None,
+    paper_clips: int | None = None,
+) -> list[tuple[int, list[tuple[int, int]]]]:
+    """The offset search's work: per condition that holds fewer than ``target`` recordings showing the gait pattern
+    (of those in ``only``, if given), (the pattern recordings it holds, [(index into ``rows``, source clip)] of at
+    most ``max_clips`` of its clips without one (``paper_clips`` in a condition with a paper clip, if given), in the
+    order they are searched: the paper clip, then those that pass the tracking checks, then the others, each in the
+    source's order)."""
+    jobs: dict[tuple, list] = {}
+    for i, r in enumerate(rows):
+        key = _condition(r)
+        if only is None or key in only:
+            have, todo = jobs.setdefault(key, [0, []])
+            if _shows_pattern(r, source):
+                jobs[key][0] += 1
+            else:
+                todo.append(i)
+    paper = {_condition(r) for r in rows if r.paper}
+    out = []
+    for key, (have, todo) in jobs.items():
+        if have < target and todo:
+            todo.sort(key=lambda i: (not rows[i].paper, bool(rows[i].problems), rows[i].clip))
+            n = paper_clips if paper_clips is not None and key in paper else max_clips
+            out.append((have, [(i, rows[i].clip) for i in todo[:n]]))
+    return out
+
+
+def _offset_chunk(job: tuple) -> list[tuple[int, TrackingRow]]:
+    """One condition's offset search (an ``offset_jobs`` item): its clips in turn until the condition holds
+    ``target`` pattern recordings; (index into the rows, the clip's new row) of each clip searched."""
+    source, (have, todo), variants, random_tries, cache, select, phase_tries, rounds, target = job
+    out = []
+    for i, clip in todo:
+        if have >= target:
+            break
+        (row,) = track_dataset(
+            source,
+            TrackingCfg(),
+            variants,
+            np.array([clip]),
+            _worker_log,
+            random_tries,
+            cache,
+            select,
+            phase_tries=phase_tries,
+            offset_rounds=rounds,
+        )
+        out.append((i, row))
+        have += _shows_pattern(row, source)
+    return out
+
+
+def offset_pass(
+    source: dict[str, np.ndarray],
+    rows: list[TrackingRow],
+    args: argparse.Namespace,
+    variants: tuple[dict, ...],
+    pool_map=None,
+) -> tuple[list[TrackingRow], dict[str, int]]:
+    """The rows after the offset search of ``--offset-rounds`` (``offset_jobs``, the conditions spread over
+    ``--workers`` processes; ``pool_map``: a ``map`` to use instead, tests) and its counts: conditions and clips
+    searched, clips the search made pass the tracking checks, and show the gait pattern."""
+    jobs = offset_jobs(rows, source, args.offset_target, args.offset_clips, args.offset_only, args.offset_paper_clips)
+    print(
+        f"offset search: {len(jobs)} conditions short of {args.offset_target} pattern recordings: "
+        + ", ".join(f"{_condition(rows[todo[0][0]])} ({have}, {len(todo)} to search)" for have, todo in jobs),
+        file=sys.stderr,
+        flush=True,
+    )
+    work = [
+        (
+            source,
+            job,
+            variants,
+            args.random_tries,
+            args.cache,
+            args.select,
+            args.phase_tries,
+            args.offset_rounds,
+            args.offset_target,
+        )
+        for job in jobs
+    ]
+    if pool_map is None and args.workers > 1 and len(work) > 1:
+        with multiprocessing.Pool(min(args.workers, len(work))) as pool:
+            parts = pool.map(_offset_chunk, work, chunksize=1)
+    else:
+        parts = list((pool_map or map)(_offset_chunk, work))
+    rows = list(rows)
+    counts = {"conditions": len(jobs), "searched": 0, "passed": 0, "pattern": 0}
+    for part in parts:
+        for i, row in part:
+            counts["searched"] += 1
+            if "target_offsets" in row.setting and not row.problems:
+                counts["passed"] += bool(rows[i].problems)
+                counts["pattern"] += _shows_pattern(row, source)
+            rows[i] = row
+    return rows, counts
 
 
 def _worker_log(msg: str) -> None:
@@ -208,6 +392,21 @@ def main(argv: list[str] | None = None) -> int:
             require_pattern=args.require_pattern,
             phase_tries=args.phase_tries,
         )
+    offset = None
+    if args.offset_rounds:
+        rows, counts = offset_pass(source, rows, args, variants)
+        offset = {
+            "rounds": args.offset_rounds,
+            "population": OFFSET_POPULATION,
+            "target": args.offset_target,
+            "clips": args.offset_clips,
+            "paper_clips": args.offset_paper_clips,
+            **counts,
+        }
+        log(
+            f"offset search: {counts['searched']} clips of {counts['conditions']} conditions searched,"
+            f" {counts['passed']} came to pass the tracking checks, {counts['pattern']} show the gait pattern"
+        )
     if not any(not r.problems for r in rows):
         print("no clip was kept", file=sys.stderr)
         return 1
@@ -239,6 +438,7 @@ def main(argv: list[str] | None = None) -> int:
         len(variants),
         args.phase_tries,
         cached=args.cache is not None,
+        offset=offset,
     )
     (args.docs / "summary.md").write_text(summary)
     plot_tracking_coverage(tracking_conditions(rows), args.docs / "grid_coverage.png")

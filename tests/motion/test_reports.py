@@ -126,3 +126,26 @@ def test_issue24_clips_are_found_by_condition_not_by_index():
     ]
     assert [r.clip for r in tracking_report.issue24_rows(rows)] == [497, 508]
     assert tracking_report.issue24_rows(ROWS) == []
+
+
+def test_offset_search_sentence_gives_its_numbers():
+    text = tracking_report._offset_text(
+        {
+            "rounds": 20,
+            "population": 24,
+            "target": 3,
+            "clips": 3,
+            "paper_clips": 10,
+            "conditions": 18,
+            "searched": 40,
+            "passed": 9,
+            "pattern": 7,
+        }
+    )
+    assert "`--offset-rounds 20`" in text and "24 candidates a round" in text
+    assert (
+        "18 conditions that held fewer than 3 recordings" in text
+        and "up to 3 clips each (10 in a condition of the paper's table)" in text
+    )
+    assert "40 clips searched, 9 of them came to pass the tracking checks and 7 to show the pattern" in text
+    assert "{" not in text
