@@ -37,11 +37,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=DEFAULTS.seed, help="seed of the initial-guess perturbation")
     parser.add_argument("--max-iter", type=int, default=DEFAULTS.max_iter, help="IPOPT iterations per solve")
     parser.add_argument("--cache", type=Path, default=None, help="folder caching solved clips (resumable runs)")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULTS.workers,
+        help="processes solving the grid conditions (one condition each at a time); the same output",
+    )
     parser.add_argument("--out", type=Path, default=DEFAULTS.out, help="output .npz")
     parser.add_argument(
         "--plots", type=Path, default=DEFAULTS.plots, help="folder for gait diagrams and trajopt_summary.md"
     )
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,7 @@ simulated CAMP states, trunk pose and foot forces, the source clip's condition, 
 (``--docs``/summary.md, with the dropped clips and why) and ``grid_coverage.png`` (kept clips per condition).
 Exit code 1 if a paper clip is dropped.
 
-    python -m legged_gait.scripts.generate_camp_dataset                 # the source (103 min), build/camp_trajopt.npz
+    python -m legged_gait.scripts.generate_camp_dataset --workers 2     # the source (27 min), build/camp_trajopt.npz
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --compose pattern-first --phase-tries 18 \
         --workers 2                                                     # the shipped dataset 6
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three

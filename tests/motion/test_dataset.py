@@ -360,3 +360,24 @@ def test_validation_of_the_optional_keys(data):
         validate_camp_dataset(dict(data, paper=data["paper"].astype(np.int64)))
     with pytest.raises(ValueError, match="source_clip has shape"):
         validate_camp_dataset(dict(data, source_clip=data["source_clip"][:-1]))
+
+
+def test_workers_solve_the_grid_in_order_with_the_clips_of_one_process(tmp_path, source):
+    """``generate_camp_dataset --workers 2`` solves the grid's conditions in two processes (issue 31's generation
+    time) and writes them in the grid's order, each with the clips one process makes (the ``source`` fixture's
+    condition, solved alone in this process, is the second one here)."""
+    from legged_gait.scripts.generate_camp_dataset import main, parse_args
+
+    small, _ = source
+    out = tmp_path / "two.npz"
+    grid = ["--subset", "grid", "--gaits", "trotting", "--freqs", "4", "--stances", "0.75", "0.5"]
+    assert main([*grid, "--workers", "2", "--out", str(out), "--plots", str(tmp_path)]) == 0
+    two = load_camp_dataset(out, check_speed=False)
+    n = len(small["states"])
+    stance = two["gait_params"][:, 3]
+    assert len(stance) > n and np.all(stance[:-n] == 0.75) and np.all(stance[-n:] == 0.5)
+    for key in ("states", "base_pos", "base_quat", "grf", "command", "base_height"):
+        np.testing.assert_array_equal(two[key][-n:], small[key], err_msg=key)
+    assert "in 2 processes (`--workers`)" in (tmp_path / "trajopt_summary.md").read_text()
+    with pytest.raises(SystemExit):
+        parse_args(["--workers", "0"])
