@@ -155,11 +155,10 @@ def test_motion_dataset_paper_subset_keeps_exactly_the_table_clips():
     paper = MotionDataset(CAMP_DATASET, expected_fps=50.0, subset="paper")
     data = load_camp_dataset(CAMP_DATASET)
     frames = data["states"].shape[1]
-    # nine of the ten table clips: the simulated Go1 could not track pronking at 2 Hz (docs/motion/summary.md)
-    untracked = {(*np.round(CAMP_GAITS["pronking"], 6), 2.0)}
-    assert paper.num_clips == len(CAMP_GAITS) * len(CAMP_FREQS) - len(untracked) == 9
-    assert len(paper) == 9 * (frames - 1) and full.num_clips > paper.num_clips
-    table = {(*np.round(v, 6), round(f, 6)) for v in CAMP_GAITS.values() for f in CAMP_FREQS} - untracked
+    # all ten table clips (since dataset 7: pronking at 2 Hz by the per-clip offset search, docs/motion/fidelity.md)
+    assert paper.num_clips == len(CAMP_GAITS) * len(CAMP_FREQS) == 10
+    assert len(paper) == 10 * (frames - 1) and full.num_clips > paper.num_clips
+    table = {(*np.round(v, 6), round(f, 6)) for v in CAMP_GAITS.values() for f in CAMP_FREQS}
     conds = {tuple(np.round(c, 6)) for c in paper.transitions.cond.numpy()}
     assert conds == table
     keep = np.flatnonzero(data["paper"])

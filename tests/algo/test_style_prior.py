@@ -112,7 +112,7 @@ def test_default_expert_batches_follow_the_policy_condition_frequencies(default_
 
 def test_style_reward_ceiling_is_the_same_under_every_condition(default_run):
     """(b) The best r^s of a perfect imitation, from the expert's and the policy's condition shares: 0.75 under
-    every condition with the default config (computed and as sampled), 0.18 to 0.89 with "clips"."""
+    every condition with the default config (computed and as sampled), 0.19 to 0.89 with "clips"."""
     gait_cfg, camp = default_run
     dataset = expert_dataset(camp, gait_cfg)
     probs = policy_condition_probs(gait_cfg, dataset.conditions)
@@ -122,13 +122,13 @@ def test_style_reward_ceiling_is_the_same_under_every_condition(default_run):
     np.testing.assert_allclose(sampled, 0.75, atol=0.01)
 
     rows = ceiling_table(dataset, probs)
-    assert len(rows) == len(dataset.conditions) == 87
+    assert len(rows) == len(dataset.conditions) == 88
     before, after = ceiling_summary(rows, "ceiling_clips"), ceiling_summary(rows, "ceiling")
     assert after["all"][1:] == pytest.approx((0.75, 0.75, 0.75))
     n, low, median, high = before["all"]
-    assert n == 87 and (round(low, 2), round(median, 2), round(high, 2)) == (0.18, 0.75, 0.89)
+    assert n == 88 and (round(low, 2), round(median, 2), round(high, 2)) == (0.19, 0.75, 0.89)
     worst = min(rows, key=lambda r: r["ceiling_clips"])
-    assert worst["gait"] == "pronk" and worst["cond"][3:] == (0.25, 3.0)
+    assert worst["gait"] == "pronk" and worst["cond"][3:] == (0.375, 2.0)
     clips = expert_dataset(dataclasses.replace(camp, expert_weighting="clips"), gait_cfg)
     varying = style_reward_ceiling(_sampled_probs(clips), p_policy)
     assert varying.max() - varying.min() > 0.5

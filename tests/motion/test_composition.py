@@ -179,7 +179,7 @@ def test_pattern_first_keeps_the_pattern_clips_and_only_what_coverage_needs(data
 def test_the_shipped_file_is_its_own_pattern_first_composition(data):
     """Composing the shipped file's clips again (mirror images included, no new ones) drops nothing: every clip
     that misses the pattern is there because its condition needs it or it holds an extreme."""
-    assert data["mirrored"].sum() == 38
+    assert data["mirrored"].sum() == 39
     out, mirrors = compose_rows(rows_of(data, np.arange(len(data["gait_names"]))), MIN_PER_CONDITION, mirror=False)
     assert not mirrors and not [r for r in out if r.problems]
 

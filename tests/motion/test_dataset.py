@@ -69,15 +69,16 @@ def clip_feet(data, c):
     return forward_kinematics(data["base_pos"][c], data["base_quat"][c], data["states"][c, :, JOINT_POS])
 
 
-# the paper's pronking at 2 Hz (phi_stance 0.5, half the cycle in flight): the simulated Go1 could not follow it
-# within the tracking tolerances (docs/motion/summary.md), so the committed file holds nine of the ten table clips
-UNTRACKED_PAPER_CLIPS = {("pronking", 2.0)}
+# the paper's pronking at 2 Hz (phi_stance 0.5, half the cycle in flight): the simulated Go1 followed only its table
+# clip (0.5 m/s) and stepping in place, both by the per-clip offset search (dataset 7, docs/motion/fidelity.md);
+# its other clips land the trunk on the ground, so that condition has one grid clip
+SHORT_PAPER_CONDITIONS = {("pronking", 2.0)}
 
 
 def test_file_holds_the_paper_table_as_its_paper_subset(data):
     assert CAMP_DATASET.stat().st_size < 6_000_000  # committed: keep it a few MB
     paper = select_subset(data, "paper")
-    expected = [(g, f) for g in CAMP_GAITS for f in CAMP_FREQS if (g, f) not in UNTRACKED_PAPER_CLIPS]
+    expected = [(g, f) for g in CAMP_GAITS for f in CAMP_FREQS]  # all ten since dataset 7
     assert [(str(g), float(p[4])) for g, p in zip(paper["gait_names"], paper["gait_params"])] == expected
     for name, params in zip(paper["gait_names"], paper["gait_params"]):
         np.testing.assert_allclose(params[:4], CAMP_GAITS[str(name)])
@@ -115,8 +116,7 @@ def test_grid_covers_speeds_turns_heights_and_the_common_group_conditions(data):
     for gait, table in CAMP_GAITS.items():
         for f in CAMP_FREQS:
             same = (names == gait) & np.all(np.abs(data["gait_params"] - [*table, f]) < 1e-6, axis=1)
-            if (gait, f) not in UNTRACKED_PAPER_CLIPS:
-                assert (same & ~data["paper"]).sum() >= 5, (gait, f)
+            assert (same & ~data["paper"]).sum() >= (1 if (gait, f) in SHORT_PAPER_CONDITIONS else 5), (gait, f)
 
 
 def test_trajopt_contact_pattern_matches_schedule(source):
