@@ -118,7 +118,8 @@ def test_every_float_field_refuses_nan_and_inf(root, path):
         owner, leaf = _owner(cfg, path)
         tp = _hints(type(owner))[leaf]
         value = getattr(owner, leaf)
-        value = _bad_value(tp, bad) if value is None else _with(value, bad)
+        empty = isinstance(value, list | tuple | dict) and not value  # e.g. TrackingCfg.target_offsets = ()
+        value = _bad_value(tp, bad) if value is None or empty else _with(value, bad)
         object.__setattr__(owner, leaf, value)  # frozen dataclasses too
         if math.isinf(bad) and _allows_inf(tp):
             check_config(cfg)
