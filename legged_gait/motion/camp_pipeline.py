@@ -433,6 +433,8 @@ def solve_conditions(args: GenerateOptions, config: TOConfig, log) -> list[tuple
 def generate(args: GenerateOptions, command: str = "python -m legged_gait.scripts.generate_camp_dataset") -> int:
     """Generate, check and write the dataset, the summary and the gait diagrams; returns the exit code (1 if a
     paper clip is rejected or no clip passed). ``command``: how the run was started (written to the summary)."""
+    if args.workers < 1:  # before any solve
+        raise ValueError(f"GenerateOptions.workers must be >= 1, got {args.workers}")
     global _CACHE_DIR
     _CACHE_DIR = args.cache
     config = replace(
@@ -457,8 +459,6 @@ def generate(args: GenerateOptions, command: str = "python -m legged_gait.script
             clips.append(clip)
             paper_rows.append(row)
             log(f"paper {spec.name} {spec.params[4]:g} Hz: {row['status']}; problems: {row['problems'] or 'none'}")
-    if args.workers < 1:
-        raise ValueError(f"GenerateOptions.workers must be >= 1, got {args.workers}")
     if args.subset in ("full", "grid", "small"):
         for name, freq, stance, (c_clips, c_rows, rejected) in solve_conditions(args, config, log):
             clips += c_clips

@@ -123,6 +123,10 @@ def tracking_problems(metrics: dict[str, float], ref: ClipReference, cfg: Tracki
     return out
 
 
+#: what :func:`fidelity_cost` adds for a recording that misses the pattern target (above any passing one's rest)
+PATTERN_MISS_COST = 10.0
+
+
 def pattern_scores(data: dict[str, np.ndarray], tolerance: float = PATTERN_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """(met (C,) bool, cost (C,)) of the clips of a dataset dict (``grf``, ``states``, ``gait_params``, ``fps``):
     whether each meets the pattern target (`dataset_fidelity.clip_fidelity`'s ``pattern_ok``: one touch-down per
@@ -134,7 +138,7 @@ def pattern_scores(data: dict[str, np.ndarray], tolerance: float = PATTERN_TOLER
     duty = np.abs(fid.duty_error).max(axis=1) / tolerance
     jitter = fid.roll_rate_std + fid.pitch_rate_std
     met = fid.pattern_ok
-    return met, 10.0 * ~met + off_cycles + offset + duty + jitter
+    return met, PATTERN_MISS_COST * ~met + off_cycles + offset + duty + jitter
 
 
 def fidelity_score(
@@ -601,7 +605,7 @@ def offset_score(tracked: TrackedClip, ref: ClipReference, cfg: TrackingCfg) -> 
     met = False
     if not problems:
         met, cost = fidelity_score(tracked, ref)
-        score += 1.0 + 2.0 * met - 0.2 * (cost - 10.0 * (not met))
+        score += 1.0 + 2.0 * met - 0.2 * (cost - PATTERN_MISS_COST * (not met))
     return float(score), problems, met
 
 

@@ -223,11 +223,11 @@ def offset_jobs(
     for i, r in enumerate(rows):
         key = _condition(r)
         if only is None or key in only:
-            have, todo = jobs.setdefault(key, [0, []])
+            entry = jobs.setdefault(key, [0, []])  # [pattern recordings, rows to search]
             if _shows_pattern(r, source):
-                jobs[key][0] += 1
+                entry[0] += 1
             else:
-                todo.append(i)
+                entry[1].append(i)
     paper = {_condition(r) for r in rows if r.paper}
     out = []
     for key, (have, todo) in jobs.items():
