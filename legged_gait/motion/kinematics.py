@@ -18,6 +18,8 @@ functions take ``(..., 4, 3)`` foot arrays and return ``(..., 12)`` joint arrays
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from legged_gait.robots.go1 import (
@@ -43,6 +45,17 @@ MAX_LEG_EXTENSION = float(
 def quat_to_rotmat(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) from unit quaternions (..., 4) in (w, x, y, z) order (base -> world)."""
     q = np.asarray(quat, dtype=np.float64)
+    if q.shape == (4,):  # one quaternion (the tracker's hot path): the same operations on floats, 5x faster
+        w, x, y, z = (float(v) for v in q)
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / n, x / n, y / n, z / n
+        return np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w, x, y, z = np.moveaxis(q, -1, 0)
     rot = np.stack(
@@ -97,8 +110,9 @@ def rpy_rates_to_body_omega(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray
 # ----------------------------------------------------------------------------------------------------------------
 # one leg, base frame
 # ----------------------------------------------------------------------------------------------------------------
-def leg_fk(q_leg: np.ndarray, leg: int) -> np.ndarray:
-    """Foot position (..., 3), m, in the base frame from leg joint angles (..., 3) (hip, thigh, calf), rad."""
+def leg_fk(q_leg: np.ndarray, leg: int | np.ndarray) -> np.ndarray:
+    """Foot position (..., 3), m, in the base frame from leg joint angles (..., 3) (hip, thigh, calf), rad. ``leg``:
+    one leg index, or an int array (...) of one per row (several legs at once, each row as alone)."""
     q = np.asarray(q_leg, dtype=np.float64)
     q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
     x = -THIGH_LENGTH * np.sin(q2) - CALF_LENGTH * np.sin(q2 + q3)
@@ -108,8 +122,9 @@ def leg_fk(q_leg: np.ndarray, leg: int) -> np.ndarray:
     return HIPS[leg] + np.stack([x, c1 * y - s1 * z, s1 * y + c1 * z], axis=-1)
 
 
-def leg_jacobian(q_leg: np.ndarray, leg: int) -> np.ndarray:
-    """Jacobian (..., 3, 3) d p_foot / d q of :func:`leg_fk` (base frame, m/rad); columns hip, thigh, calf."""
+def leg_jacobian(q_leg: np.ndarray, leg: int | np.ndarray) -> np.ndarray:
+    """Jacobian (..., 3, 3) d p_foot / d q of :func:`leg_fk` (base frame, m/rad); columns hip, thigh, calf. ``leg``:
+    as :func:`leg_fk`'s."""
     q = np.asarray(q_leg, dtype=np.float64)
     q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
     c1, s1 = np.cos(q1), np.sin(q1)
@@ -119,36 +134,41 @@ def leg_jacobian(q_leg: np.ndarray, leg: int) -> np.ndarray:
     dz2 = THIGH_LENGTH * np.sin(q2) + CALF_LENGTH * np.sin(q2 + q3)
     dx3 = -CALF_LENGTH * np.cos(q2 + q3)
     dz3 = CALF_LENGTH * np.sin(q2 + q3)
-    zero = np.zeros_like(q1)
-    col1 = np.stack([zero, -s1 * y - c1 * z, c1 * y - s1 * z], axis=-1)
-    col2 = np.stack([dx2, -s1 * dz2, c1 * dz2], axis=-1)
-    col3 = np.stack([dx3, -s1 * dz3, c1 * dz3], axis=-1)
-    return np.stack([col1, col2, col3], axis=-1)
+    jac = np.empty(np.shape(q1) + (3, 3))  # [..., row, column]
+    jac[..., 0, 0], jac[..., 1, 0], jac[..., 2, 0] = 0.0, -s1 * y - c1 * z, c1 * y - s1 * z
+    jac[..., 0, 1], jac[..., 1, 1], jac[..., 2, 1] = dx2, -s1 * dz2, c1 * dz2
+    jac[..., 0, 2], jac[..., 1, 2], jac[..., 2, 2] = dx3, -s1 * dz3, c1 * dz3
+    return jac
 
 
-def leg_ik(p_foot: np.ndarray, leg: int) -> tuple[np.ndarray, np.ndarray]:
+def leg_ik_angles(p_foot: np.ndarray, leg: int | np.ndarray) -> np.ndarray:
     """Leg joint angles (..., 3), rad, that put the foot at ``p_foot`` (..., 3) (base frame, m); knee backward.
-
-    Unreachable targets are clamped (straight knee when too far, foot on the thigh axis when too close to the
-    abduction axis), so the result is always finite. Returns ``(q_leg, error)`` with ``error`` (...) the distance
-    in m between ``leg_fk(q_leg)`` and the target (0 for reachable targets up to rounding).
-    """
+    ``leg``: as :func:`leg_fk`'s. Unreachable targets are clamped (straight knee when too far, foot on the thigh
+    axis when too close to the abduction axis), so the result is always finite (:func:`leg_ik` adds the error)."""
     p = np.asarray(p_foot, dtype=np.float64)
     rel = p - HIPS[leg]
     px, py, pz = rel[..., 0], rel[..., 1], rel[..., 2]
     side = LEG_SIDE[leg]
     # hip abduction: (py, pz) is (side*l1, z) rotated by q1 in the y-z plane, z < 0 (foot below the thigh axis)
-    z = -np.sqrt(np.maximum(py**2 + pz**2 - THIGH_OFFSET_Y**2, 0.0))
+    z = -np.sqrt(np.maximum(py * py + pz * pz - THIGH_OFFSET_Y**2, 0.0))
     q1 = np.arctan2(pz, py) - np.arctan2(z, side * THIGH_OFFSET_Y)
     q1 = (q1 + np.pi) % (2.0 * np.pi) - np.pi
     # knee from the thigh-foot distance (law of cosines), backward branch q3 < 0
-    d2 = px**2 + z**2
+    d2 = px * px + z * z
     cos3 = (d2 - THIGH_LENGTH**2 - CALF_LENGTH**2) / (2.0 * THIGH_LENGTH * CALF_LENGTH)
     q3 = -np.arccos(np.clip(cos3, -1.0, 1.0))
     # thigh: angle of (-x, -z) minus the angle of the knee triangle
     q2 = np.arctan2(-px, -z) - np.arctan2(CALF_LENGTH * np.sin(q3), THIGH_LENGTH + CALF_LENGTH * np.cos(q3))
-    q_leg = np.stack([q1, q2, q3], axis=-1)
-    error = np.linalg.norm(leg_fk(q_leg, leg) - p, axis=-1)
+    out = np.empty(q1.shape + (3,))
+    out[..., 0], out[..., 1], out[..., 2] = q1, q2, q3
+    return out
+
+
+def leg_ik(p_foot: np.ndarray, leg: int | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`leg_ik_angles` and the error: ``(q_leg (..., 3), error (...))``, ``error`` the distance in m between
+    ``leg_fk(q_leg)`` and the target (0 for reachable targets up to rounding)."""
+    q_leg = leg_ik_angles(p_foot, leg)
+    error = np.linalg.norm(leg_fk(q_leg, leg) - np.asarray(p_foot, dtype=np.float64), axis=-1)
     return q_leg, error
 
 

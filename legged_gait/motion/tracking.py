@@ -48,6 +48,7 @@ first frame, then ``record_s`` = 2 s recorded at 50 Hz (101 frames).
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass, field
 from typing import Annotated, Any, cast
 
@@ -67,7 +68,7 @@ from legged_gait.motion.dataset import (
 from legged_gait.motion.kinematics import (
     feet_world_to_base,
     leg_fk,
-    leg_ik,
+    leg_ik_angles,
     leg_jacobian,
     quat_to_rotmat,
 )
@@ -191,6 +192,17 @@ class ClipReference:
     cycle_from: np.ndarray = field(default_factory=lambda: np.zeros(3))
     cycle_to: np.ndarray = field(default_factory=lambda: np.zeros(3))
     velocity_offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, base frame
+    #: :func:`inverse_dynamics` of this reference per (model, force-distribution settings), filled by
+    #: :meth:`feedforward` (a search tracks one clip with many settings that share them)
+    feedforward_cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def feedforward(self, sim: Go1Sim, cfg: TrackingCfg) -> Feedforward:
+        """:func:`inverse_dynamics` of this reference, computed once per model and per the settings it reads (those
+        of :func:`distribute_forces`)."""
+        key = (sim.fingerprint, cfg.force_damping, cfg.friction, cfg.max_normal_force, cfg.min_stance_force)
+        if key not in self.feedforward_cache:
+            self.feedforward_cache[key] = inverse_dynamics(sim, self, cfg)
+        return self.feedforward_cache[key]
 
     @property
     def period(self) -> int:
@@ -302,6 +314,8 @@ class Go1Sim:
         self.foot_geoms = np.array([m.geom(name).id for name in go1.FOOT_NAMES])
         self.foot_bodies = np.array([m.geom_bodyid[g] for g in self.foot_geoms])
         self.trunk_geoms = np.flatnonzero(m.geom_bodyid == self.trunk)
+        self.trunk_aabb_center = m.geom_aabb[self.trunk_geoms, :3].copy()
+        self.trunk_aabb_half = m.geom_aabb[self.trunk_geoms, 3:].copy()
         self.foot_force = [m.sensor(f"{name}_force").adr[0] for name in go1.FOOT_NAMES]
         others = [f"{leg}_{part}_contact" for leg in go1.LEG_NAMES for part in ("thigh", "calf")] + ["trunk_contact"]
         self.body_contacts = np.concatenate([m.sensor(name).adr[0] + np.arange(3) for name in others])
@@ -407,7 +421,7 @@ def _rotation_error(rot_des: np.ndarray, rot: np.ndarray) -> np.ndarray:
 
 
 def _rotvec_to_mat(vec: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(vec))
+    angle = math.sqrt(float(vec @ vec))
     quat = np.array([1.0, 0.0, 0.0, 0.0])
     if angle > 1e-12:
         quat = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * vec / angle])
@@ -416,8 +430,17 @@ def _rotvec_to_mat(vec: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of a (3,) and rows (n, 3), the same products without its axis handling."""
+    out = np.empty_like(b)
+    out[:, 0] = a[1] * b[:, 2] - a[2] * b[:, 1]
+    out[:, 1] = a[2] * b[:, 0] - a[0] * b[:, 2]
+    out[:, 2] = a[0] * b[:, 1] - a[1] * b[:, 0]
+    return out
+
+
 def _clip_norm(vec: np.ndarray, limit: float) -> np.ndarray:
-    norm = float(np.linalg.norm(vec))
+    norm = math.sqrt(float(vec @ vec))
     return vec * (limit / norm) if norm > limit else vec
 
 
@@ -426,13 +449,17 @@ class TrackingController:
 
     def __init__(self, sim: Go1Sim, ref: ClipReference, cfg: TrackingCfg) -> None:
         self.sim, self.ref, self.cfg = sim, ref, cfg
-        self.ff = inverse_dynamics(sim, ref, cfg)
+        self.ff = ref.feedforward(sim, cfg)
         _, _, inertia = composite_rigid_body()
         self.inertia = inertia
         band = cfg.action_bound * go1.ACTION_SCALE
         self.low = np.maximum(go1.NOMINAL_JOINT_POS - band, sim.ctrl_low + cfg.target_limit_margin)
         self.high = np.minimum(go1.NOMINAL_JOINT_POS + band, sim.ctrl_high - cfg.target_limit_margin)
         self.offsets = np.asarray(cfg.target_offsets, dtype=np.float64).reshape(-1, len(OFFSET_COLUMNS))
+        self.kp_position = np.array([cfg.kp_planar, cfg.kp_planar, cfg.kp_height])
+        self.kd_position = np.array([cfg.kd_planar, cfg.kd_planar, cfg.kd_height])
+        self.kp_rotation = np.array([cfg.kp_attitude, cfg.kp_attitude, cfg.kp_yaw])
+        self.kd_rotation = np.array([cfg.kd_attitude, cfg.kd_attitude, cfg.kd_yaw])
         self.saturated = 0  # joint-steps whose target hit the band
         self.steps = 0
 
@@ -452,14 +479,10 @@ class TrackingController:
         e_pos = com_ref - data.subtree_com[sim.trunk]
         e_pos[:2] = _clip_norm(e_pos[:2], cfg.max_planar_error)
         e_vel = com_vel_ref - data.subtree_linvel[sim.trunk]
-        kp = np.array([cfg.kp_planar, cfg.kp_planar, cfg.kp_height])
-        kd = np.array([cfg.kd_planar, cfg.kd_planar, cfg.kd_height])
-        force = sim.mass * (kp * e_pos + kd * e_vel)
+        force = sim.mass * (self.kp_position * e_pos + self.kd_position * e_vel)
         e_rot = rot.T @ _rotation_error(rot_ref, rot)  # body frame
         e_omega = qvel_ref[3:6] - data.qvel[3:6]
-        kp = np.array([cfg.kp_attitude, cfg.kp_attitude, cfg.kp_yaw])
-        kd = np.array([cfg.kd_attitude, cfg.kd_attitude, cfg.kd_yaw])
-        torque = self.inertia @ (kp * e_rot + kd * e_omega)
+        torque = self.inertia @ (self.kp_rotation * e_rot + self.kd_rotation * e_omega)
         return np.concatenate([force, torque])
 
     def targets(self, data: mujoco.MjData, step: int) -> tuple[np.ndarray, np.ndarray]:
@@ -486,10 +509,10 @@ class TrackingController:
         com_vel_ref = qvel0[:3] + turn0 @ ff.com_vel_offset[k0]
 
         wrench_fb = self.feedback_wrench(data, qpos0, qvel0, com_ref, com_vel_ref)
-        scheduled = stance_mask(np.array(t_mid), ref.gait_params)
-        foot_z = data.geom_xpos[sim.foot_geoms, 2] - go1.FOOT_RADIUS
         phase = leg_phases(np.array(t_mid), ref.gait_params)
         stance_ratio = ref.gait_params[3]
+        scheduled = phase < stance_ratio  # dataset.stance_mask
+        foot_z = data.geom_xpos[sim.foot_geoms, 2] - go1.FOOT_RADIUS
         progress = np.clip((phase - stance_ratio) / (1.0 - stance_ratio), 0.0, 1.0)  # of the swing, 0 in stance
         # support: a scheduled stance foot on the ground, or one that touched down early (second half of its swing)
         late = ~scheduled & (progress > cfg.early_touchdown) if cfg.early_touchdown < 1.0 else np.zeros(4, dtype=bool)
@@ -514,34 +537,34 @@ class TrackingController:
             feet_b = feet_world_to_base(pos_des, quat_des, feet_w)
             v_b = rot_des.T @ vel_mid[:3]
             omega_b = vel_mid[3:6]
-            for j, leg in enumerate(legs.tolist()):
-                sl = slice(3 * leg, 3 * leg + 3)
-                q_leg, _ = leg_ik(feet_b[j], leg)
-                q_des[sl] = q_leg
-                # the foot fixed in the world while the base moves with the reference twist
-                dp_b = -v_b - np.cross(omega_b, feet_b[j])
-                jac_leg = leg_jacobian(q_leg, leg)
-                qd_des[sl] = np.linalg.solve(jac_leg.T @ jac_leg + 1e-6 * np.eye(3), jac_leg.T @ dp_b)
-        swing = np.flatnonzero(~stance)
-        if swing.size:
+            # all stance legs at once (row by row the same operations as one leg at a time)
+            cols = (3 * legs[:, None] + np.arange(3)).reshape(-1)
+            q_legs = leg_ik_angles(feet_b, legs)
+            q_des[cols] = q_legs.reshape(-1)
+            # the foot fixed in the world while the base moves with the reference twist
+            dp_b = -v_b - _cross(omega_b, feet_b)
+            jac = leg_jacobian(q_legs, legs)
+            jac_t = jac.transpose(0, 2, 1)
+            qd = np.linalg.solve(jac_t @ jac + 1e-6 * np.eye(3), jac_t @ dp_b[:, :, None])
+            qd_des[cols] = qd.reshape(-1)
+        free = np.flatnonzero(~stance & ~scheduled)  # swing legs flown along the reference path (+ step correction)
+        if free.size:
             v_err_b = rot.T @ (data.subtree_linvel[sim.trunk] - com_vel_ref)
             p_err_b = rot.T @ (data.subtree_com[sim.trunk] - com_ref)
             step_fix = cfg.raibert_gain * v_err_b[:2] + cfg.step_position_gain * p_err_b[:2]
             step_fix = _clip_norm(step_fix, cfg.max_step_correction)
-            for leg in swing.tolist():
-                if not scheduled[leg]:
-                    sl = slice(3 * leg, 3 * leg + 3)
-                    p = leg_fk(q_mid[sl], leg)
-                    if cfg.swing_world_height:
-                        z_ref = float((base_mid + rot_mid @ p)[2])
-                        p_w = base_pos + rot @ p
-                        p_w[2] = z_ref
-                        p = rot.T @ (p_w - base_pos)
-                    p[:2] += progress[leg] * step_fix
-                    if cfg.landing_depth > 0.0:
-                        ramp = (progress[leg] - (1.0 - cfg.landing_window)) / cfg.landing_window
-                        p[2] -= cfg.landing_depth * float(np.clip(ramp, 0.0, 1.0))
-                    q_des[sl], _ = leg_ik(p, leg)
+            cols = (3 * free[:, None] + np.arange(3)).reshape(-1)
+            p = leg_fk(q_mid[cols].reshape(-1, 3), free)
+            if cfg.swing_world_height:
+                z_ref = (base_mid + (rot_mid @ p[:, :, None])[:, :, 0])[:, 2]
+                p_w = base_pos + (rot @ p[:, :, None])[:, :, 0]
+                p_w[:, 2] = z_ref
+                p = (rot.T @ (p_w - base_pos)[:, :, None])[:, :, 0]
+            p[:, :2] += progress[free, None] * step_fix
+            if cfg.landing_depth > 0.0:
+                ramp = (progress[free] - (1.0 - cfg.landing_window)) / cfg.landing_window
+                p[:, 2] -= cfg.landing_depth * np.clip(ramp, 0.0, 1.0)
+            q_des[cols] = leg_ik_angles(p, free).reshape(-1)
         target = q_des + (tau + go1.KD * qd_des) / go1.KP
         clipped = np.clip(target, self.low, self.high)
         if len(self.offsets):  # moves the band-limited target, so a saturated joint is moved too
@@ -570,10 +593,9 @@ class TrackedClip:
 
 
 def _trunk_lowest(sim: Go1Sim, data: mujoco.MjData) -> float:
-    m = sim.model
     geoms = sim.trunk_geoms
-    rot_z = data.geom_xmat[geoms].reshape(-1, 3, 3)[:, 2, :]
-    center, half = m.geom_aabb[geoms, :3], m.geom_aabb[geoms, 3:]
+    rot_z = data.geom_xmat[geoms, 6:9]  # the rows of the geoms' rotations that give world z
+    center, half = sim.trunk_aabb_center, sim.trunk_aabb_half
     return float(np.min(data.geom_xpos[geoms, 2] + np.sum(rot_z * center, 1) - np.sum(np.abs(rot_z) * half, 1)))
 
 
@@ -611,10 +633,10 @@ def policy_step(sim: Go1Sim, data: mujoco.MjData, watch: bool) -> tuple[float, b
     lowest, touched = np.inf, False
     for _ in range(DECIMATION):
         mujoco.mj_step(sim.model, data)
-        mujoco.mj_subtreeVel(sim.model, data)
         if watch:
             lowest = min(lowest, _trunk_lowest(sim, data))
             touched |= bool(np.any(np.abs(data.sensordata[sim.body_contacts]) > 1e-6))
+    mujoco.mj_subtreeVel(sim.model, data)  # what the controller reads (mj_step does not need it)
     return lowest, touched
 
 

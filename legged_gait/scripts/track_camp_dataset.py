@@ -25,7 +25,7 @@ Exit code 1 if a paper clip is dropped.
     python -m legged_gait.scripts.generate_camp_dataset --workers 2     # the source (27 min), build/camp_trajopt.npz
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --compose pattern-first --phase-tries 18 \
         --workers 2                                                     # dataset 6 (42 min)
-    # the shipped dataset 7 (71 min): the same, then --offset-rounds 20 --offset-clips 3 --offset-paper-clips 3
+    # the shipped dataset 7 (71-74 min): the same, then --offset-rounds 20 --offset-clips 3 --offset-paper-clips 3
     # --offset-only with its 18 conditions (the whole command: the first lines of docs/motion/summary.md)
     python -m legged_gait.scripts.track_camp_dataset --clips 0 1 2 --out /tmp/three.npz --docs /tmp/three
     python -m legged_gait.scripts.track_camp_dataset --select shortlist --workers 2 --out build/camp_dataset3.npz \

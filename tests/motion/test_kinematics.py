@@ -14,6 +14,7 @@ from legged_gait.motion.kinematics import (
     joint_velocities,
     leg_fk,
     leg_ik,
+    leg_ik_angles,
     leg_jacobian,
     quat_to_rotmat,
     rpy_rates_to_body_omega,
@@ -211,3 +212,23 @@ def test_static_joint_torques_balance_virtual_work():
     dq = rng.normal(size=(5, 12)) * 1e-7
     dp = forward_kinematics(base_pos, base_quat, q + dq) - forward_kinematics(base_pos, base_quat, q)
     np.testing.assert_allclose(np.sum(tau * dq, axis=1), -np.sum(grf * dp, axis=(1, 2)), rtol=1e-4, atol=1e-9)
+
+
+def test_several_legs_at_once_give_each_leg_as_alone():
+    """The tracker's batched calls (an array of legs, one per row) are row by row the one-leg functions, bit for
+    bit; the one-quaternion path of quat_to_rotmat is the batched formula's."""
+    rng = np.random.default_rng(5)
+    legs = np.tile(np.arange(4), 50)
+    q = np.stack([rng.uniform(-0.5, 0.5, 200), rng.uniform(0.3, 1.2, 200), rng.uniform(-2.5, -1.0, 200)], axis=1)
+    feet = leg_fk(q, legs)
+    ik = leg_ik_angles(feet, legs)
+    jac = leg_jacobian(q, legs)
+    for n, leg in enumerate(legs.tolist()):
+        np.testing.assert_array_equal(feet[n], leg_fk(q[n], leg))
+        np.testing.assert_array_equal(jac[n], leg_jacobian(q[n], leg))
+        np.testing.assert_array_equal(ik[n], leg_ik(feet[n], leg)[0])
+    np.testing.assert_allclose(ik, q, atol=1e-9)  # and it is the inverse
+    quats = rng.normal(size=(100, 4))
+    batch = quat_to_rotmat(quats)
+    for n in range(len(quats)):
+        np.testing.assert_array_equal(quat_to_rotmat(quats[n]), batch[n])

@@ -12,6 +12,7 @@ from legged_gait.motion.tracking import (
     ClipReference,
     Go1Sim,
     TrackingCfg,
+    _cross,
     distribute_forces,
     inverse_dynamics,
     track_clip,
@@ -122,6 +123,28 @@ def test_inverse_dynamics_carries_the_weight(sim, trot):
     assert ff.wrench[:-1, 2].mean() == pytest.approx(sim.mass * GRAVITY, rel=0.05)
     assert np.abs(ff.forces[:-1, :, 2].sum(1).mean() - sim.mass * GRAVITY) < 0.1 * sim.mass * GRAVITY
     assert np.all(ff.forces[..., 2] >= 0.0)
+
+
+def test_the_feedforward_is_computed_once_per_force_setting(sim, data, trot):
+    """A search tracks one reference with many settings: those that distribute the forces alike share one inverse
+    dynamics (equal to a fresh one), a setting that distributes them otherwise gets its own, and a recording made
+    through the shared one equals a recording from a fresh reference."""
+    ref = ClipReference.from_dataset(data, 0)
+    first = ref.feedforward(sim, TrackingCfg())
+    assert ref.feedforward(sim, TrackingCfg(kp_attitude=300.0, target_offsets=(0.1, 0.0, 0.0, 0.0))) is first
+    pressed = ref.feedforward(sim, TrackingCfg(min_stance_force=15.0))
+    assert pressed is not first and len(ref.feedforward_cache) == 2
+    fresh = inverse_dynamics(sim, ref, TrackingCfg(min_stance_force=15.0))
+    np.testing.assert_array_equal(pressed.forces, fresh.forces)
+    assert not np.array_equal(pressed.forces, first.forces)
+    again = track_clip(sim, ref, SHORT)
+    np.testing.assert_array_equal(again.states, track_clip(sim, ClipReference.from_dataset(data, 0), SHORT).states)
+
+
+def test_the_batched_cross_product_is_numpy_s():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=3), rng.normal(size=(4, 3))
+    np.testing.assert_array_equal(_cross(a, b), np.cross(a, b))
 
 
 def test_track_dataset_keeps_and_stores_clips(data, trot):
