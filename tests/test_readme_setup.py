@@ -48,7 +48,7 @@ def test_the_set_up_says_how_to_install_the_cpu_build_of_torch():
 
 def test_the_test_section_states_the_suites_time_and_where_it_was_measured():
     section = " ".join(_section("Test").split())
-    assert "1028 tests" in section and "5 min 30 s of pytest on the 2-core dev machine" in section
+    assert "1031 tests" in section and "8 min 17 s of pytest on the 2-core dev machine" in section
 
 
 def test_every_script_is_in_the_readme():
