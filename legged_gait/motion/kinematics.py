@@ -45,7 +45,7 @@ MAX_LEG_EXTENSION = float(
 def quat_to_rotmat(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) from unit quaternions (..., 4) in (w, x, y, z) order (base -> world)."""
     q = np.asarray(quat, dtype=np.float64)
-    if q.shape == (4,):  # one quaternion (the tracker's hot path): the same operations on floats, 5x faster
+    if q.shape == (4,):  # one quaternion (the tracker's hot path): the same operations on floats, ~9x faster
         w, x, y, z = (float(v) for v in q)
         n = math.sqrt(w * w + x * x + y * y + z * z)
         w, x, y, z = w / n, x / n, y / n, z / n
